@@ -1,0 +1,203 @@
+//! The fixed-size frames every inhand process exchanges over iceoryx2.
+//!
+//! All frames are `#[repr(C)]`, hold only primitives and fixed-size arrays, and have no
+//! implicit padding (padding is an explicit `_reserved` field), so a Python `ctypes` mirror
+//! can match them byte for byte. Their iceoryx2 type names carry a version: change a layout,
+//! bump the version, and old peers fail to connect instead of misreading bytes.
+//!
+//! Ground truth that only the recorder may read lives in [`GroundTruth`], a separate frame on
+//! a separate service: the controller links no code that subscribes to it.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Fingertips in frame order: thumb, first, middle, ring.
+pub const FINGERS: usize = 4;
+/// Joints of the hand model in frame order (see [`crate::hand::JOINT_NAMES`]).
+pub const JOINTS: usize = 17;
+
+/// Version of the frame layouts; part of every type name.
+pub const FRAME_VERSION: u32 = 1;
+
+/// The episode phase a frame belongs to (paper §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u32)]
+pub enum Phase {
+    /// Object fixed in the world; the fingers close until they touch it.
+    Grasp = 1,
+    /// Object released; force control settles the grasp.
+    Stabilise = 2,
+    /// The target pose follows the task's reference trajectory.
+    Manipulate = 3,
+    /// The episode is over; peers shut down.
+    Done = 4,
+}
+
+impl Phase {
+    /// Decodes the header's raw phase; `None` for a value no phase has.
+    pub fn from_raw(raw: u32) -> Option<Self> {
+        match raw {
+            1 => Some(Self::Grasp),
+            2 => Some(Self::Stabilise),
+            3 => Some(Self::Manipulate),
+            4 => Some(Self::Done),
+            _ => None,
+        }
+    }
+}
+
+/// Carried by every frame.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.FrameHeader.v1")]
+#[repr(C)]
+pub struct FrameHeader {
+    /// Control cycle this frame belongs to; a command answers the state of the same `seq`.
+    pub seq: u64,
+    /// Simulation time of the state this frame belongs to.
+    pub sim_time_ns: u64,
+    /// CLOCK_MONOTONIC when the frame was sent, for latency measurement only.
+    pub send_time_ns: u64,
+    /// Hash of the run id: frames of another run are rejected.
+    pub run_tag: u64,
+    /// [`Phase`] as `u32`.
+    pub phase: u32,
+    /// Frame-specific status bits (see each frame's `*_FLAG_*` constants).
+    pub flags: u32,
+}
+
+/// A rigid pose: position and unit quaternion.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.Pose.v1")]
+#[repr(C)]
+pub struct Pose {
+    pub position_m: [f64; 3],
+    /// Unit quaternion, scalar last.
+    pub orientation_xyzw: [f64; 4],
+}
+
+impl Pose {
+    pub const IDENTITY: Self = Self { position_m: [0.0; 3], orientation_xyzw: [0.0, 0.0, 0.0, 1.0] };
+}
+
+/// What one tactile fingertip reports.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.FingertipContact.v1")]
+#[repr(C)]
+pub struct FingertipContact {
+    /// Contact location (force-weighted over the patch) in the palm frame.
+    pub location_palm_m: [f64; 3],
+    /// Contact force magnitude.
+    pub force_n: f64,
+    /// 1 when the fingertip touches something, else 0.
+    pub in_contact: u32,
+    pub _reserved: u32,
+}
+
+impl FingertipContact {
+    pub const NONE: Self = Self { location_palm_m: [0.0; 3], force_n: 0.0, in_contact: 0, _reserved: 0 };
+
+    pub fn touching(&self) -> bool {
+        self.in_contact != 0
+    }
+}
+
+/// What the hand senses: published by the simulator, noised by the noise injector, read by
+/// the controller. Contains nothing about the object but its pose.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.SimState.v1")]
+#[repr(C)]
+pub struct SimState {
+    pub header: FrameHeader,
+    pub joint_angles_rad: [f64; JOINTS],
+    /// Thumb, first, middle, ring.
+    pub fingertips: [FingertipContact; FINGERS],
+    /// Object pose in the palm frame (from vision in a real setup).
+    pub object_pose_palm: Pose,
+}
+
+/// One fingertip's true contact, as the simulator knows it.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.TrueContact.v1")]
+#[repr(C)]
+pub struct TrueContact {
+    /// Force-weighted contact point in the world frame.
+    pub point_world_m: [f64; 3],
+    /// Unit contact normal, from the object towards the fingertip, world frame.
+    pub normal_world: [f64; 3],
+    /// Contact normal in the object's frame: a jump means the fingertip changed face.
+    pub normal_object: [f64; 3],
+    pub force_n: f64,
+    pub in_contact: u32,
+    pub _reserved: u32,
+}
+
+impl TrueContact {
+    pub const NONE: Self = Self {
+        point_world_m: [0.0; 3],
+        normal_world: [0.0; 3],
+        normal_object: [0.0; 3],
+        force_n: 0.0,
+        in_contact: 0,
+        _reserved: 0,
+    };
+}
+
+/// Simulator ground truth for the recorder only: never subscribed to on the control path.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.GroundTruth.v1")]
+#[repr(C)]
+pub struct GroundTruth {
+    pub header: FrameHeader,
+    pub object_pose_world: Pose,
+    pub object_linear_velocity_m_s: [f64; 3],
+    pub object_angular_velocity_rad_s: [f64; 3],
+    pub contacts: [TrueContact; FINGERS],
+    /// Bit `i * FINGERS + j` set when finger `i` touches finger `j` (i < j).
+    pub finger_collisions: u32,
+    /// Bit `i` set when a link of finger `i` other than its fingertip touches the object.
+    pub non_tip_object_contacts: u32,
+    /// 1 while the object is held fixed in the world (grasp phase).
+    pub object_fixed: u32,
+    pub _reserved: u32,
+}
+
+/// Set in a command's header flags when the force planner found no strictly positive solution
+/// and fell back to equal forces.
+pub const COMMAND_FLAG_NO_POSITIVE_FORCES: u32 = 1 << 0;
+/// Set when the command was clamped to joint limits or the maximum step.
+pub const COMMAND_FLAG_CLAMPED: u32 = 1 << 1;
+
+/// The controller's answer to one [`SimState`].
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.JointCommand.v1")]
+#[repr(C)]
+pub struct JointCommand {
+    pub header: FrameHeader,
+    pub target_joint_angles_rad: [f64; JOINTS],
+    /// The controller's reference object pose for this cycle, palm frame.
+    pub reference_pose_palm: Pose,
+    /// Planned contact force magnitudes (eq. 3–5), thumb, first, middle, ring.
+    pub planned_force_n: [f64; FINGERS],
+}
+
+impl FrameHeader {
+    pub const ZERO: Self = Self { seq: 0, sim_time_ns: 0, send_time_ns: 0, run_tag: 0, phase: 0, flags: 0 };
+
+    pub fn phase(&self) -> Option<Phase> {
+        Phase::from_raw(self.phase)
+    }
+}
+
+// Layouts are a protocol: pin them at compile time.
+const _: () = {
+    use core::mem::{align_of, size_of};
+    assert!(size_of::<FrameHeader>() == 40 && align_of::<FrameHeader>() == 8);
+    assert!(size_of::<Pose>() == 56 && align_of::<Pose>() == 8);
+    assert!(size_of::<FingertipContact>() == 40);
+    assert!(size_of::<TrueContact>() == 88);
+    assert!(size_of::<SimState>() == 40 + 8 * JOINTS + 40 * FINGERS + 56);
+    assert!(size_of::<SimState>() == 392 && align_of::<SimState>() == 8);
+    assert!(size_of::<GroundTruth>() == 40 + 56 + 48 + 88 * FINGERS + 16);
+    assert!(size_of::<JointCommand>() == 40 + 8 * JOINTS + 56 + 8 * FINGERS);
+    assert!(size_of::<JointCommand>() == 264 && align_of::<JointCommand>() == 8);
+};

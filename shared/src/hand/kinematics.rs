@@ -1,0 +1,154 @@
+//! Forward kinematics, contact-point Jacobians and damped-least-squares inverse kinematics of
+//! one finger chain. Everything is expressed in the palm frame.
+
+use super::model::{FingerChain, MAX_DOFS};
+use crate::frames::JOINTS;
+use nalgebra::{Isometry3, Matrix3, Point3, SMatrix, SVector, Vector3};
+
+/// A 3 × `MAX_DOFS` point Jacobian over a chain's actuated DoFs; unused columns are zero.
+pub type PointJacobian = SMatrix<f64, 3, MAX_DOFS>;
+/// Per-DoF values of one chain; unused entries are zero.
+pub type DofVector = SVector<f64, MAX_DOFS>;
+
+/// Joint frames of one chain at one configuration.
+#[derive(Debug, Clone)]
+pub struct ChainPose {
+    /// Pose of each joint's frame (after its rotation) in the palm frame.
+    pub joint_frames: Vec<Isometry3<f64>>,
+}
+
+impl ChainPose {
+    /// Pose of the fingertip link in the palm frame.
+    pub fn tip(&self) -> Isometry3<f64> {
+        *self.joint_frames.last().expect("chains have at least one joint")
+    }
+}
+
+/// Result of one inverse-kinematics step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkStep {
+    /// New joint targets of the chain's joints, as `(index into joint_angles_rad, angle)`.
+    pub targets: Vec<(usize, f64)>,
+    /// True when a joint limit cut the step short.
+    pub limited: bool,
+}
+
+impl FingerChain {
+    /// Forward kinematics of the chain at the hand configuration `q`.
+    pub fn forward(&self, q: &[f64; JOINTS]) -> ChainPose {
+        let mut pose = Isometry3::identity();
+        let joint_frames = self
+            .joints
+            .iter()
+            .map(|j| {
+                let rotation = nalgebra::UnitQuaternion::from_axis_angle(&j.axis, q[j.index]);
+                pose = pose * j.origin * rotation;
+                pose
+            })
+            .collect();
+        ChainPose { joint_frames }
+    }
+
+    /// Centre of the fingertip sphere in the palm frame.
+    pub fn tip_centre(&self, q: &[f64; JOINTS]) -> Point3<f64> {
+        self.forward(q).tip() * self.tip_centre
+    }
+
+    /// Current value of each actuated DoF (coupled joints: their mean).
+    pub fn dof_values(&self, q: &[f64; JOINTS]) -> DofVector {
+        let mut s = DofVector::zeros();
+        for (d, dof) in self.dofs.iter().enumerate() {
+            let sum: f64 = dof.joints.iter().map(|&k| q[self.joints[k].index]).sum();
+            s[d] = sum / dof.joints.len() as f64;
+        }
+        s
+    }
+
+    /// Jacobian of a point rigidly attached to the fingertip link (given in the palm frame at
+    /// configuration `q`) with respect to the chain's actuated DoFs.
+    pub fn point_jacobian(&self, q: &[f64; JOINTS], point_palm: &Point3<f64>) -> PointJacobian {
+        let pose = self.forward(q);
+        let mut jac = PointJacobian::zeros();
+        for (d, dof) in self.dofs.iter().enumerate() {
+            for &k in &dof.joints {
+                let frame = pose.joint_frames[k];
+                let axis = frame.rotation * self.joints[k].axis.into_inner();
+                let column = axis.cross(&(point_palm - Point3::from(frame.translation.vector)));
+                jac.set_column(d, &(jac.column(d) + column));
+            }
+        }
+        jac
+    }
+
+    /// One damped-least-squares step moving `point_palm` (fixed to the fingertip) by `step_m`.
+    /// DoFs that would leave their limits are clamped there and the rest re-solved without
+    /// them, so the step never asks a joint past a limit. Coupled joints get equal targets.
+    pub fn ik_step(&self, q: &[f64; JOINTS], point_palm: &Point3<f64>, step_m: &Vector3<f64>, damping: f64) -> IkStep {
+        let jac = self.point_jacobian(q, point_palm);
+        let s = self.dof_values(q);
+        let n = self.dofs.len();
+        let mut active = [false; MAX_DOFS];
+        active[..n].fill(true);
+        let mut fixed = DofVector::zeros();
+        let mut remaining = *step_m;
+        let mut limited = false;
+        let mut delta = DofVector::zeros();
+        for _ in 0..=n {
+            let mut j = jac;
+            for d in 0..MAX_DOFS {
+                if !active[d] {
+                    j.set_column(d, &Vector3::zeros());
+                }
+            }
+            let jjt = j * j.transpose() + Matrix3::identity() * (damping * damping);
+            let Some(inverse) = jjt.try_inverse() else { break };
+            delta = j.transpose() * (inverse * remaining);
+            // Clamp the DoF that overshoots its limit the most, then re-solve without it.
+            let mut worst: Option<(usize, f64, f64)> = None;
+            for d in 0..n {
+                if !active[d] {
+                    continue;
+                }
+                let (lo, hi) = (self.dofs[d].lower_rad, self.dofs[d].upper_rad);
+                let next = s[d] + delta[d];
+                let over = (lo - next).max(next - hi);
+                if over > 0.0 && worst.is_none_or(|(_, o, _)| over > o) {
+                    worst = Some((d, over, next.clamp(lo, hi) - s[d]));
+                }
+            }
+            let Some((d, _, allowed)) = worst else { break };
+            limited = true;
+            active[d] = false;
+            fixed[d] = allowed;
+            remaining -= jac.column(d) * allowed;
+            delta = DofVector::zeros();
+        }
+        let mut targets = Vec::with_capacity(self.joints.len());
+        for (d, dof) in self.dofs.iter().enumerate() {
+            let value = s[d] + if active[d] { delta[d] } else { fixed[d] };
+            let value = value.clamp(dof.lower_rad, dof.upper_rad);
+            targets.extend(dof.joints.iter().map(|&k| (self.joints[k].index, value)));
+        }
+        IkStep { targets, limited }
+    }
+
+    /// Iterates [`Self::ik_step`] until the fingertip centre reaches `target_palm` or stops
+    /// moving; returns the configuration and the remaining distance. For planning postures and
+    /// tests, not the control loop (which takes one step per cycle).
+    pub fn solve_tip_position(&self, q0: &[f64; JOINTS], target_palm: &Point3<f64>, iterations: usize) -> ([f64; JOINTS], f64) {
+        let mut q = *q0;
+        for _ in 0..iterations {
+            let tip = self.tip_centre(&q);
+            let error = target_palm - tip;
+            if error.norm() < 1e-7 {
+                break;
+            }
+            let step = if error.norm() > 0.01 { error * (0.01 / error.norm()) } else { error };
+            for (index, value) in self.ik_step(&q, &tip, &step, 1e-3).targets {
+                q[index] = value;
+            }
+        }
+        let remaining = (target_palm - self.tip_centre(&q)).norm();
+        (q, remaining)
+    }
+}

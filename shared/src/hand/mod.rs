@@ -1,0 +1,10 @@
+//! The hand model: the URDF, its chains and their kinematics.
+
+mod kinematics;
+mod model;
+
+pub use kinematics::{ChainPose, DofVector, IkStep, PointJacobian};
+pub use model::{
+    ChainJoint, Dof, Finger, FingerChain, HAND_URDF, HAND_URDF_PATH, HandModel, JOINT_NAMES, MAX_DOFS, ModelError,
+    GRASP_CENTRE_PALM, grasp_axis_palm, palm_in_world,
+};

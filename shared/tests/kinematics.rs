@@ -1,0 +1,180 @@
+//! The hand model's kinematics: forward kinematics matches hand-computed poses, the contact
+//! point Jacobian matches finite differences, and damped-least-squares IK reaches reachable
+//! targets while never leaving joint limits.
+
+use inhand_shared::frames::JOINTS;
+use inhand_shared::hand::{Finger, HandModel, palm_in_world};
+use nalgebra::{Point3, Vector3};
+
+fn close(a: Point3<f64>, b: Point3<f64>) -> bool {
+    (a - b).norm() < 1e-9
+}
+
+/// A tiny deterministic generator so tests need no RNG crate.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// A configuration inside the limits, with each finger's J1 = J2 as the coupling demands.
+    fn configuration(&mut self, hand: &HandModel, margin: f64) -> [f64; JOINTS] {
+        let mut q = [0.0; JOINTS];
+        for chain in &hand.chains {
+            for dof in &chain.dofs {
+                let (lo, hi) = (dof.lower_rad + margin, dof.upper_rad - margin);
+                let v = lo + self.next() * (hi - lo);
+                for &k in &dof.joints {
+                    q[chain.joints[k].index] = v;
+                }
+            }
+        }
+        q
+    }
+}
+
+#[test]
+fn forward_kinematics_matches_hand_computed_poses() {
+    let hand = HandModel::shadow();
+    let first = hand.chain(Finger::First);
+    let mut q = [0.0; JOINTS];
+    // Straight finger: knuckle + proximal 45 mm + middle 25 mm + tip centre 16 mm along z.
+    assert!(close(first.tip_centre(&q), Point3::new(0.033, 0.0, 0.181)));
+    // Proximal flexed 90°: the finger points along −y (towards the palm's front).
+    q[6] = std::f64::consts::FRAC_PI_2;
+    assert!(close(first.tip_centre(&q), Point3::new(0.033, -0.086, 0.095)));
+    // All three flexed 90°: proximal along −y, middle back down −z, distal along +y.
+    q[7] = std::f64::consts::FRAC_PI_2;
+    q[8] = std::f64::consts::FRAC_PI_2;
+    assert!(close(first.tip_centre(&q), Point3::new(0.033, -0.029, 0.070)));
+
+    // Middle finger abducted 0.3 rad about −y tilts towards −x.
+    let mut q = [0.0; JOINTS];
+    q[9] = 0.3;
+    let expected = Point3::new(0.011 - 0.086 * 0.3f64.sin(), 0.0, 0.099 + 0.086 * 0.3f64.cos());
+    assert!(close(hand.chain(Finger::Middle).tip_centre(&q), expected));
+
+    // Thumb straight: 87.5 mm along the base's z axis, which is tilted 45° about y.
+    let q = [0.0; JOINTS];
+    let d = 0.0875 * std::f64::consts::FRAC_1_SQRT_2;
+    // (The URDF gives 45° to six decimals, hence the looser tolerance.)
+    let thumb = hand.chain(Finger::Thumb).tip_centre(&q);
+    assert!((thumb - Point3::new(0.034 + d, -0.0085, 0.029 + d)).norm() < 1e-7, "{thumb}");
+}
+
+#[test]
+fn point_jacobian_matches_finite_differences() {
+    let hand = HandModel::shadow();
+    let mut rng = Lcg(7);
+    for _ in 0..20 {
+        let q = rng.configuration(&hand, 0.05);
+        for chain in &hand.chains {
+            // A point on the fingertip's surface, fixed to the tip link.
+            let local = chain.tip_centre + Vector3::new(0.003, -0.008, 0.004);
+            let point = chain.forward(&q).tip() * local;
+            let jac = chain.point_jacobian(&q, &point);
+            for (d, dof) in chain.dofs.iter().enumerate() {
+                let eps = 1e-6;
+                let moved = |sign: f64| {
+                    let mut qq = q;
+                    for &k in &dof.joints {
+                        qq[chain.joints[k].index] += sign * eps;
+                    }
+                    chain.forward(&qq).tip() * local
+                };
+                let numeric = (moved(1.0) - moved(-1.0)) / (2.0 * eps);
+                let analytic = jac.column(d).into_owned();
+                assert!((numeric - analytic).norm() < 1e-7, "{:?} dof {d}: {numeric} vs {analytic}", chain.finger);
+            }
+            for d in chain.dofs.len()..jac.ncols() {
+                assert_eq!(jac.column(d).norm(), 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn inverse_kinematics_reaches_reachable_targets() {
+    let hand = HandModel::shadow();
+    let mut rng = Lcg(11);
+    for _ in 0..20 {
+        let goal = rng.configuration(&hand, 0.15);
+        let start = rng.configuration(&hand, 0.15);
+        for chain in &hand.chains {
+            let target = chain.tip_centre(&goal);
+            let (q, remaining) = chain.solve_tip_position(&start, &target, 500);
+            assert!(remaining < 1e-5, "{:?} stopped {remaining} m short", chain.finger);
+            assert!((chain.tip_centre(&q) - target).norm() < 1e-5);
+        }
+    }
+}
+
+#[test]
+fn inverse_kinematics_stops_at_joint_limits() {
+    let hand = HandModel::shadow();
+    let limits = hand.joint_limits();
+    let mut rng = Lcg(3);
+    for _ in 0..10 {
+        let start = rng.configuration(&hand, 0.1);
+        for chain in &hand.chains {
+            // A target far out of reach: the finger stretches as far as its limits allow.
+            let target = Point3::new(0.0, 0.5, 0.5);
+            let (q, remaining) = chain.solve_tip_position(&start, &target, 300);
+            assert!(remaining > 0.3);
+            for j in &chain.joints {
+                let (lo, hi) = limits[j.index];
+                assert!(q[j.index] >= lo - 1e-12 && q[j.index] <= hi + 1e-12, "{} left its limits: {}", j.name, q[j.index]);
+            }
+            // One large step from the limit reports that a limit cut it short.
+            let tip = chain.tip_centre(&q);
+            let step = chain.ik_step(&q, &tip, &((target - tip) * 0.1), 1e-3);
+            assert!(step.limited, "{:?}", chain.finger);
+            for (index, value) in step.targets {
+                assert!(value >= limits[index].0 && value <= limits[index].1);
+            }
+        }
+    }
+}
+
+#[test]
+fn coupled_joints_get_equal_targets() {
+    let hand = HandModel::shadow();
+    let mut q = [0.0; JOINTS];
+    q[7] = 0.4;
+    q[8] = 0.6; // the simulator's joints need not be exactly equal
+    let chain = hand.chain(Finger::First);
+    let tip = chain.tip_centre(&q);
+    let step = chain.ik_step(&q, &tip, &Vector3::new(0.0, -0.002, -0.001), 1e-3);
+    let target = |i: usize| step.targets.iter().find(|(k, _)| *k == i).unwrap().1;
+    assert_eq!(target(7), target(8));
+}
+
+#[test]
+fn the_palm_mount_puts_the_grasp_axis_on_world_y() {
+    let mount = palm_in_world();
+    let centre = Point3::from(inhand_shared::hand::GRASP_CENTRE_PALM);
+    assert!((mount * centre).coords.norm() < 1e-12, "the grasp centre is the world origin");
+    let axis = mount * inhand_shared::hand::grasp_axis_palm();
+    assert!((axis - Vector3::y()).norm() < 1e-12);
+    assert!((mount * Vector3::x() - Vector3::z()).norm() < 1e-12, "finger spread along world z");
+}
+
+#[test]
+fn malformed_urdf_is_a_one_line_error_naming_the_file() {
+    let broken = inhand_shared::hand::HAND_URDF.replace("</robot>", "");
+    let err = HandModel::from_urdf_str(&broken, "broken.urdf").unwrap_err().to_string();
+    assert!(err.contains("broken.urdf") && !err.contains('\n'), "{err}");
+
+    let renamed = inhand_shared::hand::HAND_URDF.replace("\"FFJ3\"", "\"FFJ9\"");
+    let err = HandModel::from_urdf_str(&renamed, "renamed.urdf").unwrap_err().to_string();
+    assert!(err.contains("FFJ9") && err.contains("FFJ3"), "{err}");
+
+    let err = HandModel::from_urdf_file(std::path::Path::new("/nonexistent/hand.urdf")).unwrap_err().to_string();
+    assert!(err.contains("/nonexistent/hand.urdf"), "{err}");
+}
+
+#[test]
+fn the_shipped_urdf_file_matches_the_embedded_one() {
+    let from_file = HandModel::from_urdf_file(std::path::Path::new(inhand_shared::hand::HAND_URDF_PATH)).unwrap();
+    assert_eq!(from_file.joint_limits(), HandModel::shadow().joint_limits());
+}
