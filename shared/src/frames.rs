@@ -201,3 +201,17 @@ const _: () = {
     assert!(size_of::<JointCommand>() == 40 + 8 * JOINTS + 56 + 8 * FINGERS);
     assert!(size_of::<JointCommand>() == 264 && align_of::<JointCommand>() == 8);
 };
+
+impl Pose {
+    /// As a nalgebra isometry (the quaternion is renormalised).
+    pub fn to_isometry(&self) -> nalgebra::Isometry3<f64> {
+        let [x, y, z, w] = self.orientation_xyzw;
+        let rotation = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(self.position_m), rotation)
+    }
+
+    pub fn from_isometry(pose: &nalgebra::Isometry3<f64>) -> Self {
+        let q = pose.rotation.quaternion();
+        Self { position_m: pose.translation.vector.into(), orientation_xyzw: [q.i, q.j, q.k, q.w] }
+    }
+}

@@ -123,7 +123,12 @@ fn inverse_kinematics_stops_at_joint_limits() {
             assert!(remaining > 0.3);
             for j in &chain.joints {
                 let (lo, hi) = limits[j.index];
-                assert!(q[j.index] >= lo - 1e-12 && q[j.index] <= hi + 1e-12, "{} left its limits: {}", j.name, q[j.index]);
+                assert!(
+                    q[j.index] >= lo - 1e-12 && q[j.index] <= hi + 1e-12,
+                    "{} left its limits: {}",
+                    j.name,
+                    q[j.index]
+                );
             }
             // One large step from the limit reports that a limit cut it short.
             let tip = chain.tip_centre(&q);

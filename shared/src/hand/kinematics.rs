@@ -135,7 +135,12 @@ impl FingerChain {
     /// Iterates [`Self::ik_step`] until the fingertip centre reaches `target_palm` or stops
     /// moving; returns the configuration and the remaining distance. For planning postures and
     /// tests, not the control loop (which takes one step per cycle).
-    pub fn solve_tip_position(&self, q0: &[f64; JOINTS], target_palm: &Point3<f64>, iterations: usize) -> ([f64; JOINTS], f64) {
+    pub fn solve_tip_position(
+        &self,
+        q0: &[f64; JOINTS],
+        target_palm: &Point3<f64>,
+        iterations: usize,
+    ) -> ([f64; JOINTS], f64) {
         let mut q = *q0;
         for _ in 0..iterations {
             let tip = self.tip_centre(&q);

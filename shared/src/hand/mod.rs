@@ -5,6 +5,6 @@ mod model;
 
 pub use kinematics::{ChainPose, DofVector, IkStep, PointJacobian};
 pub use model::{
-    ChainJoint, Dof, Finger, FingerChain, HAND_URDF, HAND_URDF_PATH, HandModel, JOINT_NAMES, MAX_DOFS, ModelError,
-    GRASP_CENTRE_PALM, grasp_axis_palm, palm_in_world,
+    ChainJoint, Dof, Finger, FingerChain, GRASP_CENTRE_PALM, HAND_URDF, HAND_URDF_PATH, HandModel, JOINT_NAMES,
+    MAX_DOFS, ModelError, grasp_axis_palm, palm_in_world,
 };

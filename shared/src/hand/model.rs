@@ -114,7 +114,8 @@ pub fn palm_in_world() -> Isometry3<f64> {
     let y_world = grasp_axis_palm();
     let x_world = y_world.cross(&z_world);
     // Columns: world axes in palm coordinates, i.e. the palm-from-world rotation.
-    let palm_from_world = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x_world, y_world, z_world]));
+    let palm_from_world =
+        nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x_world, y_world, z_world]));
     let world_from_palm = UnitQuaternion::from_rotation_matrix(&palm_from_world.transpose());
     let centre = Vector3::from(GRASP_CENTRE_PALM);
     Isometry3::from_parts(Translation3::from(-(world_from_palm * centre)), world_from_palm)
@@ -141,7 +142,9 @@ impl HandModel {
         let invalid = |message: String| ModelError::Invalid { file: file.to_string(), message };
         let robot = urdf_rs::read_from_string(text).map_err(|e| invalid(one_line(&e.to_string())))?;
         let chain = |finger: Finger| build_chain(&robot, finger).map_err(&invalid);
-        Ok(Self { chains: [chain(Finger::Thumb)?, chain(Finger::First)?, chain(Finger::Middle)?, chain(Finger::Ring)?] })
+        Ok(Self {
+            chains: [chain(Finger::Thumb)?, chain(Finger::First)?, chain(Finger::Middle)?, chain(Finger::Ring)?],
+        })
     }
 
     pub fn chain(&self, finger: Finger) -> &FingerChain {
@@ -185,7 +188,10 @@ fn build_chain(robot: &urdf_rs::Robot, finger: Finger) -> Result<FingerChain, St
     let mut joints = Vec::new();
     for (k, joint) in reversed.iter().rev().enumerate() {
         if !matches!(joint.joint_type, urdf_rs::JointType::Revolute) {
-            return Err(format!("joint {:?} is {:?}; only revolute joints are supported", joint.name, joint.joint_type));
+            return Err(format!(
+                "joint {:?} is {:?}; only revolute joints are supported",
+                joint.name, joint.joint_type
+            ));
         }
         let want = expected.get(k).copied().unwrap_or("<none>");
         if joint.name != want {

@@ -1,0 +1,104 @@
+//! Composite position+force controller (paper eq. 6), one per finger:
+//! `u_i = k_P^p·Δp_i + k_stiff·(k_P^f·Δf_i + k_I^f·∫Δf_i)·f̂_i`.
+//!
+//! `u_i` is the fingertip displacement commanded this cycle relative to where the fingertip
+//! is; the joint servos' stiffness turns the part along `f̂_i` into contact force (indirect
+//! force control). The integral is what holds the force: without it, a force error remains
+//! (paper §5), which the tests show.
+
+use inhand_shared::config::ControllerConfig;
+use nalgebra::Vector3;
+
+/// The force branch's integrator for one finger, with clamping anti-windup.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ForceIntegrator {
+    pub integral_n_s: f64,
+}
+
+impl ForceIntegrator {
+    /// Adds `error_n · dt_s` and clamps the sum to ±`limit`, so a contact that cannot build
+    /// force (or a lost one) does not wind the integral up without bound.
+    pub fn update(&mut self, error_n: f64, dt_s: f64, limit: f64) -> f64 {
+        self.integral_n_s = (self.integral_n_s + error_n * dt_s).clamp(-limit, limit);
+        self.integral_n_s
+    }
+
+    pub fn reset(&mut self) {
+        self.integral_n_s = 0.0;
+    }
+}
+
+/// Eq. 6 for one finger. `position_step_m` is the planner's `Δp_i`, `force_error_n` is
+/// `f_i(planned) − f_i(measured)` and `direction` the planned unit force direction `f̂_i`.
+pub fn composite_step(
+    gains: &ControllerConfig,
+    position_step_m: &Vector3<f64>,
+    force_error_n: f64,
+    direction: &Vector3<f64>,
+    integrator: &mut ForceIntegrator,
+    dt_s: f64,
+) -> Vector3<f64> {
+    let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
+    let force_correction = gains.kp_force * force_error_n + gains.ki_force_per_s * integral;
+    position_step_m * gains.kp_position + direction * (gains.k_stiff_m_per_n * force_correction)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The PI force branch drives a constant force error to zero against a compliant contact,
+    //! where the P branch alone leaves an error; the integral stays bounded when no force
+    //! can be built.
+    use super::*;
+
+    /// A fingertip pressed on a rigid surface through a position servo of stiffness
+    /// `k_contact` (N/m): the force is the stiffness times the commanded offset into the surface.
+    fn settle(gains: &ControllerConfig, steps: usize, desired_n: f64) -> (f64, ForceIntegrator) {
+        let k_contact = 1200.0;
+        let dt = 0.001;
+        let direction = Vector3::new(0.0, -1.0, 0.0);
+        let mut integrator = ForceIntegrator::default();
+        let mut force = 0.0;
+        for _ in 0..steps {
+            let u = composite_step(gains, &Vector3::zeros(), desired_n - force, &direction, &mut integrator, dt);
+            force = (k_contact * u.dot(&direction)).max(0.0);
+        }
+        (force, integrator)
+    }
+
+    #[test]
+    fn the_pi_branch_drives_a_constant_force_error_to_zero() {
+        let gains = ControllerConfig::default();
+        let (force, _) = settle(&gains, 3000, 1.0);
+        assert!((force - 1.0).abs() < 1e-6, "settled at {force} N");
+    }
+
+    #[test]
+    fn without_the_integral_a_force_error_remains() {
+        let gains = ControllerConfig { ki_force_per_s: 0.0, ..ControllerConfig::default() };
+        let (force, _) = settle(&gains, 3000, 1.0);
+        // P only: f = g/(1+g)·f_d with loop gain g = k_contact·k_stiff·k_P^f.
+        let g = 1200.0 * gains.k_stiff_m_per_n * gains.kp_force;
+        assert!((force - g / (1.0 + g)).abs() < 1e-6, "{force}");
+        assert!(1.0 - force > 0.1);
+    }
+
+    #[test]
+    fn anti_windup_bounds_the_integral() {
+        let gains = ControllerConfig::default();
+        let mut integrator = ForceIntegrator::default();
+        for _ in 0..100_000 {
+            // A fingertip in the air: the force error never shrinks.
+            composite_step(&gains, &Vector3::zeros(), 1.0, &Vector3::y(), &mut integrator, 0.001);
+        }
+        assert_eq!(integrator.integral_n_s, gains.force_integral_limit_n_s);
+    }
+
+    #[test]
+    fn the_position_branch_is_proportional() {
+        let gains = ControllerConfig { kp_position: 0.5, ..ControllerConfig::default() };
+        let mut integrator = ForceIntegrator::default();
+        let dp = Vector3::new(0.001, -0.002, 0.0005);
+        let u = composite_step(&gains, &dp, 0.0, &Vector3::y(), &mut integrator, 0.001);
+        assert!((u - dp * 0.5).norm() < 1e-15);
+    }
+}

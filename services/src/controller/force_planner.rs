@@ -1,0 +1,231 @@
+//! Contact force planner (paper eq. 3–5).
+//!
+//! Directions point from each contact to the contacts' centroid, so all lines of action meet
+//! in one point and the moment about it is zero. The magnitudes `F` solve `F̂ · F = 0`: they
+//! lie in the null space of `F̂ ∈ R^{3×N}`, found by SVD. Of that null space we take the
+//! vector closest to equal forces (the projection of the all-ones vector) and scale it so that
+//! the mean magnitude is the desired grip force.
+//!
+//! A strictly positive solution always exists for distinct contacts: `f_i = ‖p̄ − p_i‖` gives
+//! `Σ f_i f̂_i = Σ (p̄ − p_i) = N p̄ − Σ p_i = 0` (the paper left this open, §5 (iii)). When the
+//! null space has more than one dimension (coplanar contacts) the projection can have a
+//! non-positive entry; the planner then falls back to that distance-proportional solution.
+//! Input that admits neither (coincident contacts, non-finite values) is an explicit error.
+
+use inhand_shared::frames::FINGERS;
+use nalgebra::{Point3, SMatrix, SVector, Vector3};
+
+/// Why no force plan could be made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoForcePlan {
+    /// Fewer than two contacts, or contacts on one point.
+    TooFewContacts,
+    /// A contact location is NaN or infinite.
+    NonFiniteInput,
+    /// The null space of `F̂` holds no vector with every magnitude strictly positive (only for
+    /// non-finite input: see the module docs).
+    NoPositiveSolution,
+}
+
+/// Directions and magnitudes for the contacts in use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForcePlan {
+    /// Unit directions `f̂_i` towards the centroid; zero for unused contacts.
+    pub directions: [Vector3<f64>; FINGERS],
+    /// Magnitudes `f_i > 0`; zero for unused contacts.
+    pub magnitudes_n: [f64; FINGERS],
+    pub centroid: Point3<f64>,
+}
+
+/// Smallest magnitude, relative to the largest, that counts as strictly positive.
+const MIN_RELATIVE_FORCE: f64 = 1e-3;
+
+/// The centroid `p̄` of the used contacts and the directions `f̂_i = (p̄ − p_i)/‖p̄ − p_i‖` (eq. 3).
+pub fn directions(
+    points: &[Point3<f64>; FINGERS],
+    used: &[bool; FINGERS],
+) -> Option<(Point3<f64>, [Vector3<f64>; FINGERS])> {
+    let n = used.iter().filter(|u| **u).count();
+    if n < 2 {
+        return None;
+    }
+    let sum = (0..FINGERS).filter(|&i| used[i]).fold(Vector3::zeros(), |acc, i| acc + points[i].coords);
+    let centroid = Point3::from(sum / n as f64);
+    let mut dirs = [Vector3::zeros(); FINGERS];
+    for i in (0..FINGERS).filter(|&i| used[i]) {
+        let to_centre = centroid - points[i];
+        let length = to_centre.norm();
+        if length < 1e-9 {
+            return None;
+        }
+        dirs[i] = to_centre / length;
+    }
+    Some((centroid, dirs))
+}
+
+fn strictly_positive(magnitudes: &SVector<f64, FINGERS>, used: &[bool; FINGERS]) -> bool {
+    let largest = magnitudes.max();
+    largest.is_finite()
+        && largest > 0.0
+        && (0..FINGERS).all(|i| !used[i] || (magnitudes[i].is_finite() && magnitudes[i] > MIN_RELATIVE_FORCE * largest))
+}
+
+/// Plans contact forces that sum to zero with zero moment about the centroid (eq. 3–5).
+pub fn plan_forces(
+    points: &[Point3<f64>; FINGERS],
+    used: &[bool; FINGERS],
+    grip_force_n: f64,
+) -> Result<ForcePlan, NoForcePlan> {
+    if (0..FINGERS).any(|i| used[i] && !points[i].coords.iter().all(|v| v.is_finite())) {
+        return Err(NoForcePlan::NonFiniteInput);
+    }
+    let (centroid, dirs) = directions(points, used).ok_or(NoForcePlan::TooFewContacts)?;
+    let f_hat = SMatrix::<f64, 3, FINGERS>::from_columns(&dirs);
+    // Row space of F̂ from its SVD; the null space is its orthogonal complement. Unused
+    // contacts have zero columns, so they stay out of the row space and get zero force.
+    let svd = f_hat.try_svd(false, true, 1e-14, 200).ok_or(NoForcePlan::NoPositiveSolution)?;
+    let v_t = svd.v_t.expect("requested V^T");
+    let tolerance = 1e-9 * svd.singular_values.max().max(1.0);
+    let ones = SVector::<f64, FINGERS>::from_fn(|i, _| if used[i] { 1.0 } else { 0.0 });
+    let mut magnitudes = ones;
+    for (k, sigma) in svd.singular_values.iter().enumerate() {
+        if *sigma > tolerance {
+            let row = v_t.row(k).transpose();
+            magnitudes -= row * row.dot(&ones);
+        }
+    }
+    if !strictly_positive(&magnitudes, used) {
+        // The distance-proportional solution, positive by construction.
+        magnitudes = SVector::from_fn(|i, _| if used[i] { (centroid - points[i]).norm() } else { 0.0 });
+    }
+    if !strictly_positive(&magnitudes, used) {
+        return Err(NoForcePlan::NoPositiveSolution);
+    }
+    let n = ones.sum();
+    let scale = grip_force_n * n / magnitudes.sum();
+    let mut magnitudes_n = [0.0; FINGERS];
+    for i in 0..FINGERS {
+        magnitudes_n[i] = magnitudes[i] * scale;
+    }
+    Ok(ForcePlan { directions: dirs, magnitudes_n, centroid })
+}
+
+#[cfg(test)]
+mod tests {
+    //! Planned forces sum to zero and have zero moment about the centroid, are strictly
+    //! positive with the desired mean, and impossible plans are reported, not made negative.
+    use super::*;
+
+    const ALL: [bool; FINGERS] = [true; FINGERS];
+
+    /// A thumb opposing three fingertips, roughly as the hand grasps a cylinder.
+    fn grasp() -> [Point3<f64>; FINGERS] {
+        [
+            Point3::new(0.013, -0.062, 0.085),
+            Point3::new(0.030, -0.038, 0.126),
+            Point3::new(0.011, -0.036, 0.128),
+            Point3::new(-0.008, -0.039, 0.125),
+        ]
+    }
+
+    fn net_force_and_moment(plan: &ForcePlan, points: &[Point3<f64>; FINGERS]) -> (Vector3<f64>, Vector3<f64>) {
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for i in 0..FINGERS {
+            let f = plan.directions[i] * plan.magnitudes_n[i];
+            force += f;
+            moment += (points[i] - plan.centroid).cross(&f);
+        }
+        (force, moment)
+    }
+
+    fn check_balanced(points: &[Point3<f64>; FINGERS], used: &[bool; FINGERS], grip: f64) {
+        let plan = plan_forces(points, used, grip).expect("opposing contacts have a positive plan");
+        let (force, moment) = net_force_and_moment(&plan, points);
+        assert!(force.norm() < 1e-12 * grip.max(1.0), "net force {force}");
+        assert!(moment.norm() < 1e-12, "net moment {moment}");
+        let n = used.iter().filter(|u| **u).count() as f64;
+        let mean = plan.magnitudes_n.iter().sum::<f64>() / n;
+        assert!((mean - grip).abs() < 1e-12);
+        for i in 0..FINGERS {
+            if used[i] {
+                assert!(plan.magnitudes_n[i] > 0.0);
+            } else {
+                assert_eq!(plan.magnitudes_n[i], 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn planned_forces_balance_and_are_positive() {
+        check_balanced(&grasp(), &ALL, 1.0);
+        check_balanced(&grasp(), &ALL, 2.5);
+        // Perturbed grasps (noisy contact locations) still balance.
+        let mut seed = 5u64;
+        for _ in 0..200 {
+            let mut points = grasp();
+            for p in &mut points {
+                for k in 0..3 {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    p[k] += ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.01;
+                }
+            }
+            check_balanced(&points, &ALL, 1.0);
+        }
+    }
+
+    #[test]
+    fn subsets_of_contacts_balance_too() {
+        check_balanced(&grasp(), &[true, true, false, true], 1.0);
+        check_balanced(&grasp(), &[true, false, true, false], 1.0);
+    }
+
+    #[test]
+    fn two_opposing_contacts_get_equal_forces() {
+        let plan = plan_forces(&grasp(), &[true, false, true, false], 1.0).unwrap();
+        assert!((plan.magnitudes_n[0] - plan.magnitudes_n[2]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn too_few_contacts_is_reported() {
+        assert_eq!(plan_forces(&grasp(), &[false, true, false, false], 1.0), Err(NoForcePlan::TooFewContacts));
+        let same = [Point3::new(0.0, 0.0, 0.0); FINGERS];
+        assert_eq!(plan_forces(&same, &ALL, 1.0), Err(NoForcePlan::TooFewContacts));
+    }
+
+    #[test]
+    fn coplanar_contacts_fall_back_to_a_positive_plan() {
+        // Four coplanar contacts: the null space is two-dimensional and the projection of the
+        // all-ones vector goes negative for the contact close to the centroid.
+        let points = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.04, 0.0, 0.0),
+            Point3::new(0.0, 0.04, 0.0),
+            Point3::new(0.012, 0.012, 0.0),
+        ];
+        check_balanced(&points, &ALL, 1.0);
+    }
+
+    #[test]
+    fn random_distinct_contacts_always_have_a_positive_plan() {
+        let mut seed = 17u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2000 {
+            let points: [Point3<f64>; FINGERS] =
+                std::array::from_fn(|_| Point3::new(next(), next(), next() * 0.01) * 0.1);
+            check_balanced(&points, &ALL, 1.0);
+        }
+    }
+
+    #[test]
+    fn non_finite_input_is_an_explicit_error() {
+        let mut points = grasp();
+        points[2].x = f64::NAN;
+        assert_eq!(plan_forces(&points, &ALL, 1.0), Err(NoForcePlan::NonFiniteInput));
+        points[2].x = f64::INFINITY;
+        assert_eq!(plan_forces(&points, &ALL, 1.0), Err(NoForcePlan::NonFiniteInput));
+    }
+}

@@ -1,0 +1,128 @@
+//! The paper's controller (§3) as a pure function of the sensed state, its own integrator
+//! state and its gains: no IPC, no clock, no I/O.
+//!
+//! It reads only what a real hand would sense — joint angles, each fingertip's contact
+//! location and force magnitude, and the object pose — and the user's task. Nothing about the
+//! object's shape, size, mass or friction, and no contact normals, is an input.
+
+pub mod composite;
+pub mod force_planner;
+pub mod position_planner;
+
+use composite::{ForceIntegrator, composite_step};
+use force_planner::{ForcePlan, directions, plan_forces};
+use inhand_shared::config::{ControllerConfig, TimingConfig};
+use inhand_shared::frames::{
+    COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JointCommand, Phase, Pose, SimState,
+};
+use inhand_shared::hand::{HandModel, palm_in_world};
+use inhand_shared::task::Task;
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// The controller of one episode.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    hand: HandModel,
+    config: ControllerConfig,
+    timing: TimingConfig,
+    task: Task,
+    integrators: [ForceIntegrator; FINGERS],
+    /// Object pose (palm frame) when it was released: held during stabilisation.
+    hold_pose: Option<Isometry3<f64>>,
+    /// Sim time and world pose at the start of the manipulate phase.
+    manipulate_start: Option<(u64, Isometry3<f64>)>,
+}
+
+impl Controller {
+    pub fn new(hand: HandModel, config: ControllerConfig, timing: TimingConfig, task: Task) -> Self {
+        Self {
+            hand,
+            config,
+            timing,
+            task,
+            integrators: [ForceIntegrator::default(); FINGERS],
+            hold_pose: None,
+            manipulate_start: None,
+        }
+    }
+
+    /// The reference object pose (palm frame) for a state, or `None` while grasping.
+    fn reference(&mut self, phase: Phase, sim_time_ns: u64, object: &Isometry3<f64>) -> Option<Isometry3<f64>> {
+        match phase {
+            Phase::Grasp | Phase::Done => None,
+            Phase::Stabilise => Some(*self.hold_pose.get_or_insert(*object)),
+            Phase::Manipulate => {
+                let mount = palm_in_world();
+                let (start_ns, start_world) = *self.manipulate_start.get_or_insert((sim_time_ns, mount * object));
+                let t = sim_time_ns.saturating_sub(start_ns) as f64 * 1e-9;
+                Some(mount.inverse() * self.task.reference_world(&start_world, t, &self.timing))
+            }
+        }
+    }
+
+    /// One control cycle: the joint targets answering `state`.
+    pub fn step(&mut self, state: &SimState) -> JointCommand {
+        let q = state.joint_angles_rad;
+        let phase = state.header.phase().unwrap_or(Phase::Grasp);
+        let object = state.object_pose_palm.to_isometry();
+        let reference = self.reference(phase, state.header.sim_time_ns, &object);
+
+        // Each finger acts at its contact or, without one, at its fingertip's centre.
+        let touching: [bool; FINGERS] = std::array::from_fn(|i| state.fingertips[i].touching());
+        let points: [Point3<f64>; FINGERS] = std::array::from_fn(|i| {
+            if touching[i] {
+                Point3::from(state.fingertips[i].location_palm_m)
+            } else {
+                self.hand.chains[i].tip_centre(&q)
+            }
+        });
+        let mut flags = 0;
+        let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n).unwrap_or_else(|_| {
+            flags |= COMMAND_FLAG_NO_POSITIVE_FORCES;
+            equal_forces(&points, self.config.grip_force_n)
+        });
+
+        let dt_s = self.timing.step_s;
+        let mut targets = q;
+        for i in 0..FINGERS {
+            let u = if touching[i] {
+                let position_step = match &reference {
+                    Some(target) => position_planner::contact_step(&object, target, &points[i]),
+                    None => Vector3::zeros(),
+                };
+                let force_error = plan.magnitudes_n[i] - state.fingertips[i].force_n;
+                composite_step(
+                    &self.config,
+                    &position_step,
+                    force_error,
+                    &plan.directions[i],
+                    &mut self.integrators[i],
+                    dt_s,
+                )
+            } else {
+                // No contact: close towards the others; a fresh contact starts a fresh integral.
+                self.integrators[i].reset();
+                plan.directions[i] * self.config.approach_step_m
+            };
+            let step = self.hand.chains[i].ik_step(&q, &points[i], &u, self.config.ik_damping_m);
+            for (index, value) in step.targets {
+                targets[index] = value;
+            }
+        }
+
+        JointCommand {
+            header: FrameHeader { flags, send_time_ns: 0, ..state.header },
+            target_joint_angles_rad: targets,
+            reference_pose_palm: Pose::from_isometry(&reference.unwrap_or(object)),
+            planned_force_n: plan.magnitudes_n,
+        }
+    }
+}
+
+/// Fallback when no plan can be made: the desired force on every finger, towards the centroid
+/// where one exists.
+fn equal_forces(points: &[Point3<f64>; FINGERS], grip_force_n: f64) -> ForcePlan {
+    let (centroid, dirs) =
+        directions(points, &[true; FINGERS]).unwrap_or((Point3::origin(), [Vector3::zeros(); FINGERS]));
+    ForcePlan { directions: dirs, magnitudes_n: [grip_force_n; FINGERS], centroid }
+}

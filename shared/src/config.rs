@@ -1,0 +1,190 @@
+//! The configuration a user can set with `--config FILE.toml`: controller gains, the desired
+//! grip force and the episode timing. Every key is checked: unknown keys and out-of-range
+//! values are errors naming the key.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Errors reading a configuration.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    #[error("inhand-shared: config {file}: {message}")]
+    Invalid { file: String, message: String },
+}
+
+/// Gains of the composite position+force controller (paper eq. 6) and its helpers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// k_P^p: fraction of the planned contact step commanded per cycle.
+    pub kp_position: f64,
+    /// k_stiff: metres of fingertip displacement per newton of force correction.
+    pub k_stiff_m_per_n: f64,
+    /// k_P^f: proportional force gain (dimensionless).
+    pub kp_force: f64,
+    /// k_I^f: integral force gain, per second.
+    pub ki_force_per_s: f64,
+    /// Anti-windup: bound on each finger's force-error integral.
+    pub force_integral_limit_n_s: f64,
+    /// Desired grip force: the mean of the planned contact force magnitudes.
+    pub grip_force_n: f64,
+    /// Offset towards the contacts' centroid commanded to a fingertip that has no contact.
+    pub approach_step_m: f64,
+    /// Damping of the damped-least-squares inverse kinematics, metres.
+    pub ik_damping_m: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            kp_position: 1.0,
+            k_stiff_m_per_n: 0.001,
+            kp_force: 0.5,
+            ki_force_per_s: 20.0,
+            force_integral_limit_n_s: 0.2,
+            grip_force_n: 1.0,
+            approach_step_m: 0.002,
+            ik_damping_m: 0.002,
+        }
+    }
+}
+
+/// Durations of the episode's phases and the simulation step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimingConfig {
+    /// Simulation step = control period (lockstep: one command per step).
+    pub step_s: f64,
+    /// Grasp phase (object fixed) length.
+    pub grasp_s: f64,
+    /// Stabilise phase (object released) length.
+    pub stabilise_s: f64,
+    /// Ramp time of `translate-y` and `rotate-y`.
+    pub motion_s: f64,
+    /// Duration of one `figure-eight`.
+    pub figure_eight_s: f64,
+    /// Hold time after the motion, before the final error is measured.
+    pub hold_s: f64,
+}
+
+impl Default for TimingConfig {
+    fn default() -> Self {
+        Self { step_s: 0.001, grasp_s: 0.6, stabilise_s: 0.4, motion_s: 1.5, figure_eight_s: 4.0, hold_s: 0.5 }
+    }
+}
+
+/// Everything `--config FILE.toml` can set.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InhandConfig {
+    pub controller: ControllerConfig,
+    pub timing: TimingConfig,
+}
+
+impl InhandConfig {
+    /// Reads and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::Invalid { file: file.clone(), message: e.to_string() })?;
+        Self::from_toml_str(&text, &file)
+    }
+
+    /// Parses and validates TOML text; `file` only names the source in errors.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ConfigError> {
+        let invalid = |message: String| ConfigError::Invalid { file: file.to_string(), message };
+        let config: Self = toml::from_str(text).map_err(|e| invalid(one_line(e.message(), e.span(), text)))?;
+        config.validate().map_err(invalid)?;
+        Ok(config)
+    }
+
+    /// The defaults as TOML: a valid `--config` file.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("plain numeric config serialises")
+    }
+
+    /// Checks every value's range; the error names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let c = &self.controller;
+        let t = &self.timing;
+        let checks: [(&str, f64, f64, f64); 14] = [
+            ("controller.kp_position", c.kp_position, 0.0, 2.0),
+            ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
+            ("controller.kp_force", c.kp_force, 0.0, 10.0),
+            ("controller.ki_force_per_s", c.ki_force_per_s, 0.0, 1000.0),
+            ("controller.force_integral_limit_n_s", c.force_integral_limit_n_s, 0.0, 100.0),
+            ("controller.grip_force_n", c.grip_force_n, 1e-3, 20.0),
+            ("controller.approach_step_m", c.approach_step_m, 0.0, 0.01),
+            ("controller.ik_damping_m", c.ik_damping_m, 1e-6, 0.1),
+            ("timing.step_s", t.step_s, 1e-4, 0.002),
+            ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
+            ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
+            ("timing.motion_s", t.motion_s, 0.05, 60.0),
+            ("timing.figure_eight_s", t.figure_eight_s, 0.1, 120.0),
+            ("timing.hold_s", t.hold_s, 0.0, 60.0),
+        ];
+        for (key, value, lo, hi) in checks {
+            if !(value.is_finite() && (lo..=hi).contains(&value)) {
+                return Err(format!("{key} = {value} is out of range {lo} … {hi}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn one_line(message: &str, span: Option<std::ops::Range<usize>>, text: &str) -> String {
+    let message = message.split_whitespace().collect::<Vec<_>>().join(" ");
+    match span {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {message}")
+        }
+        None => message,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Every shipped default is valid, the printed defaults parse back to themselves, and each
+    //! kind of bad input is a one-line error naming the file and the key.
+    use super::*;
+
+    #[test]
+    fn printed_defaults_are_a_valid_config() {
+        let text = InhandConfig::default().to_toml();
+        assert_eq!(InhandConfig::from_toml_str(&text, "defaults.toml").unwrap(), InhandConfig::default());
+    }
+
+    #[test]
+    fn partial_files_keep_the_other_defaults() {
+        let config = InhandConfig::from_toml_str("[controller]\ngrip_force_n = 1.5\n", "f.toml").unwrap();
+        assert_eq!(config.controller.grip_force_n, 1.5);
+        assert_eq!(config.timing, TimingConfig::default());
+    }
+
+    fn error_of(text: &str) -> String {
+        let err = InhandConfig::from_toml_str(text, "bad.toml").unwrap_err().to_string();
+        assert!(err.contains("bad.toml") && !err.contains('\n'), "{err}");
+        err
+    }
+
+    #[test]
+    fn unknown_keys_are_errors() {
+        assert!(error_of("[controller]\nkp_postion = 1.0\n").contains("kp_postion"));
+        assert!(error_of("[gains]\nkp = 1\n").contains("gains"));
+    }
+
+    #[test]
+    fn out_of_range_values_name_the_key() {
+        assert!(error_of("[controller]\ngrip_force_n = -1.0\n").contains("controller.grip_force_n"));
+        assert!(error_of("[timing]\nstep_s = 0.01\n").contains("timing.step_s"));
+        assert!(error_of("[controller]\nkp_force = nan\n").contains("controller.kp_force"));
+    }
+
+    #[test]
+    fn malformed_toml_names_the_line() {
+        assert!(error_of("[controller]\nkp_force = \n").contains("line 2"));
+        assert!(error_of("[controller]\nkp_force = \"high\"\n").contains("line 2"));
+    }
+}
