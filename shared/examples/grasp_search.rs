@@ -1,3 +1,6 @@
+//! Searches the grasp centre and grasp-axis tilt from which thumb and fingertips reach objects
+//! of every preset thickness (how `GRASP_CENTRE_PALM` was chosen).
+//! `cargo run --release -p inhand-shared --example grasp_search`
 use inhand_shared::hand::{Finger, HandModel};
 use nalgebra::{Point3, Vector3};
 fn main() {

@@ -29,7 +29,7 @@ pub struct ControllerConfig {
     pub force_integral_limit_n_s: f64,
     /// Desired grip force: the mean of the planned contact force magnitudes.
     pub grip_force_n: f64,
-    /// Offset towards the contacts' centroid commanded to a fingertip that has no contact.
+    /// Offset along the opposition axis commanded to a fingertip that has no contact.
     pub approach_step_m: f64,
     /// Damping of the damped-least-squares inverse kinematics, metres.
     pub ik_damping_m: f64,
@@ -44,7 +44,7 @@ impl Default for ControllerConfig {
             ki_force_per_s: 20.0,
             force_integral_limit_n_s: 0.2,
             grip_force_n: 1.0,
-            approach_step_m: 0.002,
+            approach_step_m: 0.001,
             ik_damping_m: 0.002,
         }
     }

@@ -5,6 +5,7 @@ pub mod config;
 pub mod frames;
 pub mod hand;
 pub mod layout;
+pub mod object;
 pub mod task;
 
 /// The iceoryx2 version every process (Rust or Python) must run.

@@ -100,9 +100,9 @@ impl Controller {
                     dt_s,
                 )
             } else {
-                // No contact: close towards the others; a fresh contact starts a fresh integral.
+                // No contact: close along the opposition axis; a fresh contact starts a fresh integral.
                 self.integrators[i].reset();
-                plan.directions[i] * self.config.approach_step_m
+                approach_direction(i, &points) * self.config.approach_step_m
             };
             let step = self.hand.chains[i].ik_step(&q, &points[i], &u, self.config.ik_damping_m);
             for (index, value) in step.targets {
@@ -117,6 +117,15 @@ impl Controller {
             planned_force_n: plan.magnitudes_n,
         }
     }
+}
+
+/// The direction a fingertip without contact closes in: the thumb towards the fingers' mean,
+/// each finger parallel to that axis the other way. Unlike the direction to the centroid it
+/// does not draw the fingers together sideways, so they close without colliding.
+fn approach_direction(finger: usize, points: &[Point3<f64>; FINGERS]) -> Vector3<f64> {
+    let fingers_mean = (points[1].coords + points[2].coords + points[3].coords) / 3.0;
+    let axis = (fingers_mean - points[0].coords).try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
+    if finger == 0 { axis } else { -axis }
 }
 
 /// Fallback when no plan can be made: the desired force on every finger, towards the centroid

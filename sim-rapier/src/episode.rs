@@ -1,0 +1,95 @@
+//! The episode as the simulator runs it: it owns time and the phases (paper §4). The object is
+//! fixed while the fingers close, released for stabilisation, then manipulated.
+
+use crate::scene::{Scene, SceneError, SimSettings, pregrasp_posture};
+use inhand_shared::config::TimingConfig;
+use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
+use inhand_shared::hand::HandModel;
+use inhand_shared::object::ObjectSpec;
+use inhand_shared::task::Task;
+
+/// Fingertip clearance of the pre-grasp posture.
+pub const PREGRASP_CLEARANCE_M: f64 = 0.008;
+
+/// One episode on rapier.
+pub struct Simulation {
+    scene: Scene,
+    timing: TimingConfig,
+    task: Task,
+    seq: u64,
+    run_tag: u64,
+    phase: Phase,
+}
+
+impl Simulation {
+    pub fn new(object: &ObjectSpec, task: Task, timing: &TimingConfig, run_tag: u64) -> Result<Self, SceneError> {
+        let hand = HandModel::shadow();
+        let q0 = pregrasp_posture(&hand, object.half_width_y_m(), PREGRASP_CLEARANCE_M, &object.name)?;
+        let settings = SimSettings { step_s: timing.step_s, ..SimSettings::default() };
+        let scene = Scene::new(object, &q0, settings)?;
+        Ok(Self { scene, timing: timing.clone(), task, seq: 0, run_tag, phase: Phase::Grasp })
+    }
+
+    /// Number of steps in the whole episode.
+    pub fn total_steps(&self) -> u64 {
+        let t = self.timing.grasp_s + self.timing.stabilise_s + self.task.manipulate_s(&self.timing);
+        (t / self.timing.step_s).round() as u64
+    }
+
+    fn phase_at(&self, seq: u64) -> Phase {
+        let t = seq as f64 * self.timing.step_s;
+        if seq >= self.total_steps() {
+            Phase::Done
+        } else if t < self.timing.grasp_s {
+            Phase::Grasp
+        } else if t < self.timing.grasp_s + self.timing.stabilise_s {
+            Phase::Stabilise
+        } else {
+            Phase::Manipulate
+        }
+    }
+
+    pub fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The sensed state and the ground truth of the current step.
+    pub fn observe(&self) -> (SimState, GroundTruth) {
+        let sensed = self.scene.sense();
+        let header = FrameHeader {
+            seq: self.seq,
+            sim_time_ns: (self.seq as f64 * self.timing.step_s * 1e9).round() as u64,
+            send_time_ns: 0,
+            run_tag: self.run_tag,
+            phase: self.phase as u32,
+            flags: 0,
+        };
+        let state = SimState {
+            header,
+            joint_angles_rad: sensed.joint_angles_rad,
+            fingertips: sensed.fingertips,
+            object_pose_palm: sensed.object_pose_palm,
+        };
+        (state, GroundTruth { header, ..sensed.truth })
+    }
+
+    /// Applies the command answering the current state and advances one step.
+    pub fn advance(&mut self, command: &JointCommand) {
+        self.scene.command(&command.target_joint_angles_rad);
+        self.scene.step();
+        self.seq += 1;
+        let next = self.phase_at(self.seq);
+        if self.phase == Phase::Grasp && next != Phase::Grasp {
+            self.scene.set_object_fixed(false);
+        }
+        self.phase = next;
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+}

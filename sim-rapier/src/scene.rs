@@ -1,0 +1,415 @@
+//! The rapier3d scene: the Shadow hand from the repository's URDF, one object, joint position
+//! servos, and tactile sensing of each fingertip.
+//!
+//! Physics settings for centimetre-scale objects (measured in a grasp probe; see the README):
+//! - `length_unit` 0.01: rapier's tolerances (allowed error, prediction distance) scale with
+//!   it; at the default 1 a 2 cm prediction distance made touch register early.
+//! - contact natural frequency 300 Hz: the default 30 Hz let a 1 N grip sink ~1 mm and the
+//!   grasp went soft.
+//! - dt 1 ms with 8 solver iterations: what matters is dt ÷ iterations.
+//! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
+
+use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
+use inhand_shared::hand::{
+    Finger, GRASP_CENTRE_PALM, HAND_URDF, HandModel, JOINT_NAMES, grasp_axis_palm, palm_in_world,
+};
+use inhand_shared::object::{ObjectSpec, Shape};
+use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+/// Physics and servo settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    pub step_s: f64,
+    pub solver_iterations: usize,
+    pub contact_natural_frequency_hz: f64,
+    pub length_unit_m: f64,
+    pub servo_stiffness_nm_per_rad: f64,
+    pub servo_damping_nms_per_rad: f64,
+    pub servo_max_torque_nm: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            step_s: 0.001,
+            solver_iterations: 8,
+            contact_natural_frequency_hz: 300.0,
+            length_unit_m: 0.01,
+            servo_stiffness_nm_per_rad: 5.0,
+            servo_damping_nms_per_rad: 0.1,
+            servo_max_torque_nm: 1.0,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    #[error("inhand-sim-rapier: hand URDF: {0}")]
+    Urdf(String),
+    #[error(
+        "inhand-sim-rapier: the pre-grasp for {object} is out of the hand's reach ({finger:?} {missing_mm:.1} mm short)"
+    )]
+    Unreachable { object: String, finger: Finger, missing_mm: f64 },
+}
+
+/// What one physics step senses.
+#[derive(Debug, Clone, Copy)]
+pub struct Sensed {
+    pub joint_angles_rad: [f64; JOINTS],
+    pub fingertips: [FingertipContact; FINGERS],
+    pub object_pose_palm: Pose,
+    pub truth: GroundTruth,
+}
+
+/// Collision groups: each finger collides with the object and the other fingers, not with
+/// itself or the palm (their capsules overlap at the joints by construction).
+const PALM_GROUP: Group = Group::GROUP_1;
+const OBJECT_GROUP: Group = Group::GROUP_6;
+fn finger_group(finger: usize) -> Group {
+    [Group::GROUP_2, Group::GROUP_3, Group::GROUP_4, Group::GROUP_5][finger]
+}
+
+/// The hand, the object and the physics world.
+pub struct Scene {
+    world: PhysicsWorld,
+    /// Multibody handle of each joint, in frame order.
+    joints: [MultibodyJointHandle; JOINTS],
+    /// Colliders of each finger's tactile distal link.
+    tip_colliders: [Vec<ColliderHandle>; FINGERS],
+    /// Colliders of each finger's other links.
+    link_colliders: [Vec<ColliderHandle>; FINGERS],
+    object_body: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    palm_in_world: Isometry3<f64>,
+    step_s: f64,
+    settings: SimSettings,
+}
+
+fn to_rapier(pose: &Isometry3<f64>) -> RPose {
+    let t = pose.translation.vector;
+    let q = pose.rotation.quaternion();
+    RPose::from_parts(
+        RVec::new(t.x as f32, t.y as f32, t.z as f32),
+        Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize(),
+    )
+}
+
+fn from_rapier(pose: &RPose) -> Isometry3<f64> {
+    let t = pose.translation;
+    let q = pose.rotation;
+    Isometry3::from_parts(
+        Translation3::new(t.x as f64, t.y as f64, t.z as f64),
+        UnitQuaternion::from_quaternion(Quaternion::new(q.w as f64, q.x as f64, q.y as f64, q.z as f64)),
+    )
+}
+
+fn vec3(v: RVec) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+/// Palm-x position of each fingertip in the pre-grasp: the fingertip spheres (2 cm across)
+/// clear each other.
+pub const TIP_SPREAD_X_M: [f64; FINGERS] = [0.013, 0.035, 0.011, -0.013];
+
+/// A posture whose fingertips stand `clearance_m` off an object `half_width_m` thick along the
+/// grasp axis: the scenario's pre-grasp, solved with the hand's own IK.
+pub fn pregrasp_posture(
+    hand: &HandModel,
+    half_width_m: f64,
+    clearance_m: f64,
+    name: &str,
+) -> Result<[f64; JOINTS], SceneError> {
+    let centre = Point3::from(GRASP_CENTRE_PALM);
+    let axis = grasp_axis_palm();
+    let mut q = [0.0; JOINTS];
+    for i in [6, 7, 8, 10, 11, 12, 14, 15, 16] {
+        q[i] = 0.6;
+    }
+    q[0] = 0.7;
+    q[1] = 0.8;
+    for finger in Finger::ALL {
+        let x = TIP_SPREAD_X_M[finger.index()];
+        let side = if finger == Finger::Thumb { -1.0 } else { 1.0 };
+        let reach = half_width_m + hand.chain(finger).tip_radius_m + clearance_m;
+        let tip = Point3::new(x, centre.y, centre.z) + axis * (side * reach);
+        let (solved, remaining) = hand.chain(finger).solve_tip_position(&q, &tip, 500);
+        if remaining > 1e-4 {
+            return Err(SceneError::Unreachable { object: name.to_string(), finger, missing_mm: remaining * 1e3 });
+        }
+        q[finger.joint_range()].copy_from_slice(&solved[finger.joint_range()]);
+    }
+    Ok(q)
+}
+
+impl Scene {
+    /// Builds the hand at `initial_q` and the object at the grasp centre, fixed.
+    pub fn new(object: &ObjectSpec, initial_q: &[f64; JOINTS], settings: SimSettings) -> Result<Self, SceneError> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = RVec::new(0.0, 0.0, -9.81);
+        let p = &mut world.integration_parameters;
+        p.dt = settings.step_s as f32;
+        p.num_solver_iterations = settings.solver_iterations;
+        p.length_unit = settings.length_unit_m as f32;
+        p.contact_softness.natural_frequency = settings.contact_natural_frequency_hz as f32;
+        p.static_contact_softness.natural_frequency = 2.0 * settings.contact_natural_frequency_hz as f32;
+
+        let palm_in_world = palm_in_world();
+        let options =
+            UrdfLoaderOptions { make_roots_fixed: true, shift: to_rapier(&palm_in_world), ..Default::default() };
+        let (robot, urdf) = UrdfRobot::from_str(HAND_URDF, options, std::path::Path::new("."))
+            .map_err(|e| SceneError::Urdf(e.to_string()))?;
+        let link_names: Vec<String> = robot.links.iter().map(|l| urdf.links[l.urdf_link_index].name.clone()).collect();
+        let joint_names: Vec<String> =
+            robot.joints.iter().map(|j| urdf.joints[j.urdf_joint_index].name.clone()).collect();
+        let handles = robot.insert_using_multibody_joints(
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+            UrdfMultibodyOptions::empty(),
+        );
+
+        let mut joints = [MultibodyJointHandle::invalid(); JOINTS];
+        for (k, name) in JOINT_NAMES.iter().enumerate() {
+            let at = joint_names
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| SceneError::Urdf(format!("no joint {name}")))?;
+            joints[k] =
+                handles.joints[at].joint.ok_or_else(|| SceneError::Urdf(format!("joint {name} not inserted")))?;
+        }
+        let mut tip_colliders: [Vec<ColliderHandle>; FINGERS] = Default::default();
+        let mut link_colliders: [Vec<ColliderHandle>; FINGERS] = Default::default();
+        let prefixes = ["th", "ff", "mf", "rf"];
+        for (link, name) in handles.links.iter().zip(&link_names) {
+            let finger = prefixes.iter().position(|p| name.starts_with(p));
+            let (member, filter) = match finger {
+                Some(f) => (finger_group(f), Group::ALL.difference(finger_group(f)).difference(PALM_GROUP)),
+                None => (PALM_GROUP, OBJECT_GROUP),
+            };
+            for c in &link.colliders {
+                let collider = world.colliders.get_mut(c.handle).expect("just inserted");
+                collider.set_collision_groups(InteractionGroups::new(member, filter, InteractionTestMode::And));
+                collider.set_friction(2.0);
+                if let Some(f) = finger {
+                    if name.ends_with("distal") {
+                        tip_colliders[f].push(c.handle)
+                    } else {
+                        link_colliders[f].push(c.handle)
+                    }
+                }
+            }
+        }
+
+        let (object_body, object_collider) = insert_object(&mut world, object);
+        let mut scene = Self {
+            world,
+            joints,
+            tip_colliders,
+            link_colliders,
+            object_body,
+            object_collider,
+            palm_in_world,
+            step_s: settings.step_s,
+            settings,
+        };
+        scene.set_posture(initial_q);
+        scene.command(initial_q);
+        Ok(scene)
+    }
+
+    /// Teleports the joints (insertion resets them to zero).
+    fn set_posture(&mut self, q: &[f64; JOINTS]) {
+        let (multibody, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("hand multibody");
+        let mut displacement = vec![0.0f32; multibody.ndofs()];
+        let mut dof_of_link = Vec::new();
+        let mut offset = 0;
+        for link in multibody.links() {
+            dof_of_link.push(offset);
+            offset += link.joint().ndofs();
+        }
+        for k in 0..JOINTS {
+            let (_, link_id) = self.world.multibody_joints.get(self.joints[k]).expect("joint");
+            displacement[dof_of_link[link_id]] = q[k] as f32;
+        }
+        let (multibody, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("hand multibody");
+        multibody.apply_displacements(&displacement);
+        multibody.forward_kinematics(&self.world.bodies, true);
+        multibody.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// Sets the servo targets.
+    pub fn command(&mut self, targets: &[f64; JOINTS]) {
+        let s = &self.settings;
+        for k in 0..JOINTS {
+            let (multibody, link_id) = self.world.multibody_joints.get_mut(self.joints[k]).expect("joint");
+            let joint = &mut multibody.link_mut(link_id).expect("link").joint.data;
+            joint
+                .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
+                .set_motor_position(
+                    JointAxis::AngX,
+                    targets[k] as f32,
+                    s.servo_stiffness_nm_per_rad as f32,
+                    s.servo_damping_nms_per_rad as f32,
+                )
+                .set_motor_max_force(JointAxis::AngX, s.servo_max_torque_nm as f32);
+        }
+    }
+
+    /// Frees the object (end of the grasp phase) or fixes it again.
+    pub fn set_object_fixed(&mut self, fixed: bool) {
+        let body = self.world.bodies.get_mut(self.object_body).expect("object");
+        body.set_body_type(if fixed { RigidBodyType::Fixed } else { RigidBodyType::Dynamic }, true);
+    }
+
+    pub fn step(&mut self) {
+        self.world.step();
+    }
+
+    pub fn step_s(&self) -> f64 {
+        self.step_s
+    }
+
+    /// Joint angles in frame order.
+    pub fn joint_angles(&self) -> [f64; JOINTS] {
+        std::array::from_fn(|k| {
+            let (multibody, link_id) = self.world.multibody_joints.get(self.joints[k]).expect("joint");
+            multibody.link(link_id).expect("link").joint().coords()[3] as f64
+        })
+    }
+
+    /// World pose of a finger's distal (tactile) link frame.
+    pub fn tip_link_pose_world(&self, finger: Finger) -> Isometry3<f64> {
+        let last = self.joints[finger.joint_range().end - 1];
+        let (multibody, link_id) = self.world.multibody_joints.get(last).expect("joint");
+        let body = multibody.link(link_id).expect("link").rigid_body_handle();
+        from_rapier(self.world.bodies[body].position())
+    }
+
+    /// World pose of the object.
+    pub fn object_pose_world(&self) -> Isometry3<f64> {
+        from_rapier(self.world.bodies[self.object_body].position())
+    }
+
+    /// Touching contacts (distance ≤ 0 and a positive impulse) between the object and any of
+    /// `colliders`: total normal force and force-weighted world point and normal.
+    fn contacts_with(&self, colliders: &[ColliderHandle]) -> Option<(f64, Point3<f64>, Vector3<f64>)> {
+        let mut force = 0.0;
+        let mut point = Vector3::zeros();
+        let mut normal = Vector3::zeros();
+        for &c in colliders {
+            let Some(pair) = self.world.narrow_phase.contact_pair(self.object_collider, c) else { continue };
+            let object_first = pair.collider1 == self.object_collider;
+            let (c1, c2) = (&self.world.colliders[pair.collider1], &self.world.colliders[pair.collider2]);
+            for manifold in pair.manifolds() {
+                // The manifold normal points from collider 1 to collider 2.
+                let n = vec3(manifold.data.normal) * if object_first { 1.0 } else { -1.0 };
+                for contact in &manifold.points {
+                    if contact.dist > 0.0 || contact.data.impulse <= 0.0 {
+                        continue; // speculative: not touching
+                    }
+                    let f = contact.data.impulse as f64 / self.step_s;
+                    let p1 = vec3(c1.position().transform_point(contact.local_p1));
+                    let p2 = vec3(c2.position().transform_point(contact.local_p2));
+                    force += f;
+                    point += (p1 + p2) * (0.5 * f);
+                    normal += n * f;
+                }
+            }
+        }
+        (force > 0.0).then(|| (force, Point3::from(point / force), normal.normalize()))
+    }
+
+    fn touching(&self, a: &[ColliderHandle], b: &[ColliderHandle]) -> bool {
+        a.iter().any(|&x| {
+            b.iter().any(|&y| {
+                self.world.narrow_phase.contact_pair(x, y).is_some_and(|pair| {
+                    pair.manifolds().iter().any(|m| m.points.iter().any(|p| p.dist <= 0.0 && p.data.impulse > 0.0))
+                })
+            })
+        })
+    }
+
+    /// Everything sensed after the last step, and the ground truth beside it.
+    pub fn sense(&self) -> Sensed {
+        let object_world = self.object_pose_world();
+        let world_to_palm = self.palm_in_world.inverse();
+        let mut fingertips = [FingertipContact::NONE; FINGERS];
+        let mut contacts = [TrueContact::NONE; FINGERS];
+        for f in 0..FINGERS {
+            if let Some((force, point, normal)) = self.contacts_with(&self.tip_colliders[f]) {
+                fingertips[f] = FingertipContact {
+                    location_palm_m: (world_to_palm * point).coords.into(),
+                    force_n: force,
+                    in_contact: 1,
+                    _reserved: 0,
+                };
+                contacts[f] = TrueContact {
+                    point_world_m: point.coords.into(),
+                    normal_world: normal.into(),
+                    normal_object: (object_world.rotation.inverse() * normal).into(),
+                    force_n: force,
+                    in_contact: 1,
+                    _reserved: 0,
+                };
+            }
+        }
+        let mut finger_collisions = 0;
+        let mut non_tip = 0;
+        for i in 0..FINGERS {
+            let all_i: Vec<_> = self.tip_colliders[i].iter().chain(&self.link_colliders[i]).copied().collect();
+            for j in i + 1..FINGERS {
+                let all_j: Vec<_> = self.tip_colliders[j].iter().chain(&self.link_colliders[j]).copied().collect();
+                if self.touching(&all_i, &all_j) {
+                    finger_collisions |= 1 << (i * FINGERS + j);
+                }
+            }
+            if self.touching(&self.link_colliders[i], &[self.object_collider]) {
+                non_tip |= 1 << i;
+            }
+        }
+        let body = &self.world.bodies[self.object_body];
+        let truth = GroundTruth {
+            header: inhand_shared::frames::FrameHeader::ZERO,
+            object_pose_world: Pose::from_isometry(&object_world),
+            object_linear_velocity_m_s: vec3(body.linvel()).into(),
+            object_angular_velocity_rad_s: vec3(body.angvel()).into(),
+            contacts,
+            finger_collisions,
+            non_tip_object_contacts: non_tip,
+            object_fixed: u32::from(body.body_type() == RigidBodyType::Fixed),
+            _reserved: 0,
+        };
+        Sensed {
+            joint_angles_rad: self.joint_angles(),
+            fingertips,
+            object_pose_palm: Pose::from_isometry(&(world_to_palm * object_world)),
+            truth,
+        }
+    }
+}
+
+/// The object as a fixed body at the world origin (the grasp centre), principal axis along z.
+fn insert_object(world: &mut PhysicsWorld, object: &ObjectSpec) -> (RigidBodyHandle, ColliderHandle) {
+    let body = world.bodies.insert(RigidBodyBuilder::fixed().ccd_enabled(false));
+    let builder = match object.shape {
+        Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m as f32),
+        // rapier's cylinder runs along its local y: turn it onto z.
+        Shape::Cylinder { radius_m, height_m } => ColliderBuilder::cylinder(height_m as f32 / 2.0, radius_m as f32)
+            .rotation(RVec::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+        Shape::Box { size_m } => {
+            ColliderBuilder::cuboid(size_m[0] as f32 / 2.0, size_m[1] as f32 / 2.0, size_m[2] as f32 / 2.0)
+        }
+        Shape::Capsule { radius_m, height_m } => ColliderBuilder::capsule_z(height_m as f32 / 2.0, radius_m as f32),
+    };
+    let collider = builder
+        .mass(object.mass_kg as f32)
+        .friction(object.friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .collision_groups(InteractionGroups::new(OBJECT_GROUP, Group::ALL, InteractionTestMode::And));
+    let collider = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
+    (body, collider)
+}
