@@ -5,34 +5,15 @@
 use inhand_services::controller::Controller;
 use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{FINGERS, FingertipContact, FrameHeader, JOINTS, Phase, Pose, SimState};
-use inhand_shared::hand::{Finger, GRASP_CENTRE_PALM, HandModel, grasp_axis_palm, palm_in_world};
+use inhand_shared::hand::{Finger, HandModel, grasp_contacts, palm_in_world, pregrasp_posture};
 use inhand_shared::layout::protocol_layout;
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-/// A posture holding a 2.8 cm cylinder at the grasp centre, found with the hand's own IK.
+/// The pre-grasp posture for a 2.8 cm cylinder closed to contact, and its contact points.
 fn grasp_posture(hand: &HandModel) -> ([f64; JOINTS], [Point3<f64>; FINGERS]) {
-    let centre = Point3::from(GRASP_CENTRE_PALM);
-    let axis = grasp_axis_palm();
-    let mut q = [0.0; JOINTS];
-    for i in [6, 7, 8, 10, 11, 12, 14, 15, 16] {
-        q[i] = 0.6;
-    }
-    q[0] = 0.7;
-    q[1] = 0.8;
-    let mut contacts = [Point3::origin(); FINGERS];
-    for finger in Finger::ALL {
-        let x = [0.015, 0.030, 0.011, -0.008][finger.index()];
-        let side = if finger == Finger::Thumb { -1.0 } else { 1.0 };
-        let tip = Point3::new(x, centre.y, centre.z) + axis * (side * 0.024);
-        let (solved, remaining) = hand.chain(finger).solve_tip_position(&q, &tip, 500);
-        assert!(remaining < 1e-6, "{finger:?} cannot reach the grasp");
-        for k in finger.joint_range() {
-            q[k] = solved[k];
-        }
-        contacts[finger.index()] = tip - axis * (side * 0.010);
-    }
-    (q, contacts)
+    let q = pregrasp_posture(hand, 0.014, 0.0, "cylinder").unwrap();
+    (q, grasp_contacts(hand, &q))
 }
 
 fn state(
@@ -126,7 +107,14 @@ fn a_finger_without_contact_closes_towards_the_others() {
     let before = thumb.tip_centre(&q);
     let after = thumb.tip_centre(&command.target_joint_angles_rad);
     let towards_fingers = (contacts[2] - before).normalize();
-    assert!((after - before).dot(&towards_fingers) > 0.001, "the thumb did not close");
+    let step = ControllerConfig::default().approach_step_m;
+    assert!((after - before).dot(&towards_fingers) > 0.5 * step, "the thumb did not close");
+    // The other fingers, in contact and at their planned forces' neighbourhood, stay put sideways.
+    for finger in [Finger::First, Finger::Ring] {
+        let chain = hand.chain(finger);
+        let sideways = (chain.tip_centre(&command.target_joint_angles_rad) - chain.tip_centre(&q)).x.abs();
+        assert!(sideways < step, "{finger:?} moves {sideways} m sideways");
+    }
 }
 
 #[test]

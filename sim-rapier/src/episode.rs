@@ -1,10 +1,11 @@
 //! The episode as the simulator runs it: it owns time and the phases (paper §4). The object is
 //! fixed while the fingers close, released for stabilisation, then manipulated.
 
-use crate::scene::{Scene, SceneError, SimSettings, pregrasp_posture};
+use crate::scene::{Scene, SceneError, SimSettings};
 use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
 use inhand_shared::hand::HandModel;
+use inhand_shared::hand::pregrasp_posture;
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
 

@@ -4,4 +4,5 @@ pub mod episode;
 pub mod scene;
 
 pub use episode::Simulation;
-pub use scene::{Scene, SceneError, Sensed, SimSettings, pregrasp_posture};
+pub use inhand_shared::hand::pregrasp_posture;
+pub use scene::{Scene, SceneError, Sensed, SimSettings};

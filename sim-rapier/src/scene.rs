@@ -11,9 +11,7 @@
 
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
-use inhand_shared::hand::{
-    Finger, GRASP_CENTRE_PALM, HAND_URDF, HandModel, JOINT_NAMES, grasp_axis_palm, palm_in_world,
-};
+use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
 use inhand_shared::object::{ObjectSpec, Shape};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
@@ -50,10 +48,8 @@ impl Default for SimSettings {
 pub enum SceneError {
     #[error("inhand-sim-rapier: hand URDF: {0}")]
     Urdf(String),
-    #[error(
-        "inhand-sim-rapier: the pre-grasp for {object} is out of the hand's reach ({finger:?} {missing_mm:.1} mm short)"
-    )]
-    Unreachable { object: String, finger: Finger, missing_mm: f64 },
+    #[error("inhand-sim-rapier: {0}")]
+    Unreachable(#[from] inhand_shared::hand::Unreachable),
 }
 
 /// What one physics step senses.
@@ -109,40 +105,6 @@ fn from_rapier(pose: &RPose) -> Isometry3<f64> {
 
 fn vec3(v: RVec) -> Vector3<f64> {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
-}
-
-/// Palm-x position of each fingertip in the pre-grasp: the fingertip spheres (2 cm across)
-/// clear each other.
-pub const TIP_SPREAD_X_M: [f64; FINGERS] = [0.013, 0.035, 0.011, -0.013];
-
-/// A posture whose fingertips stand `clearance_m` off an object `half_width_m` thick along the
-/// grasp axis: the scenario's pre-grasp, solved with the hand's own IK.
-pub fn pregrasp_posture(
-    hand: &HandModel,
-    half_width_m: f64,
-    clearance_m: f64,
-    name: &str,
-) -> Result<[f64; JOINTS], SceneError> {
-    let centre = Point3::from(GRASP_CENTRE_PALM);
-    let axis = grasp_axis_palm();
-    let mut q = [0.0; JOINTS];
-    for i in [6, 7, 8, 10, 11, 12, 14, 15, 16] {
-        q[i] = 0.6;
-    }
-    q[0] = 0.7;
-    q[1] = 0.8;
-    for finger in Finger::ALL {
-        let x = TIP_SPREAD_X_M[finger.index()];
-        let side = if finger == Finger::Thumb { -1.0 } else { 1.0 };
-        let reach = half_width_m + hand.chain(finger).tip_radius_m + clearance_m;
-        let tip = Point3::new(x, centre.y, centre.z) + axis * (side * reach);
-        let (solved, remaining) = hand.chain(finger).solve_tip_position(&q, &tip, 500);
-        if remaining > 1e-4 {
-            return Err(SceneError::Unreachable { object: name.to_string(), finger, missing_mm: remaining * 1e3 });
-        }
-        q[finger.joint_range()].copy_from_slice(&solved[finger.joint_range()]);
-    }
-    Ok(q)
 }
 
 impl Scene {

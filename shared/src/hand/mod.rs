@@ -1,8 +1,10 @@
 //! The hand model: the URDF, its chains and their kinematics.
 
+mod grasp;
 mod kinematics;
 mod model;
 
+pub use grasp::{TIP_SPREAD_X_M, Unreachable, grasp_contacts, pregrasp_posture};
 pub use kinematics::{ChainPose, DofVector, IkStep, PointJacobian};
 pub use model::{
     ChainJoint, Dof, Finger, FingerChain, GRASP_CENTRE_PALM, HAND_URDF, HAND_URDF_PATH, HandModel, JOINT_NAMES,
