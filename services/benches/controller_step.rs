@@ -9,7 +9,7 @@ use inhand_shared::task::Task;
 use std::hint::black_box;
 
 fn grasp_state(hand: &HandModel) -> SimState {
-    let q = pregrasp_posture(hand, 0.014, 0.0, "cylinder").expect("reachable");
+    let q = pregrasp_posture(hand, 0.014, 0.045, 0.0, "cylinder").expect("reachable");
     let contacts = grasp_contacts(hand, &q);
     let fingertips = contacts.map(|c| FingertipContact {
         location_palm_m: c.coords.into(),

@@ -12,7 +12,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// The pre-grasp posture for a 2.8 cm cylinder closed to contact, and its contact points.
 fn grasp_posture(hand: &HandModel) -> ([f64; JOINTS], [Point3<f64>; FINGERS]) {
-    let q = pregrasp_posture(hand, 0.014, 0.0, "cylinder").unwrap();
+    let q = pregrasp_posture(hand, 0.014, 0.045, 0.0, "cylinder").unwrap();
     (q, grasp_contacts(hand, &q))
 }
 
@@ -78,18 +78,26 @@ fn a_balanced_grasp_without_motion_holds_still() {
 fn a_translation_moves_every_contact_by_the_same_step() {
     let hand = HandModel::shadow();
     let (q, contacts) = grasp_posture(&hand);
+    let planned =
+        controller(Task::TranslateY).step(&state(q, &contacts, [1.0; 4], Phase::Manipulate, 0)).planned_force_n;
+    // At the planned forces and the motion's start nothing moves ...
     let mut c = controller(Task::TranslateY);
-    let planned = c.step(&state(q, &contacts, [1.0; 4], Phase::Manipulate, 0)).planned_force_n;
-    // Half-way through the ramp the reference is well ahead of the (unmoved) object.
+    let first = c.step(&state(q, &contacts, planned, Phase::Manipulate, 0));
+    for (target, now) in first.target_joint_angles_rad.iter().zip(q) {
+        assert!((target - now).abs() < 1e-9);
+    }
+    // ... half-way through the ramp the reference is well ahead of the (unmoved) object.
     let t = (TimingConfig::default().motion_s * 0.5 * 1e9) as u64;
     let command = c.step(&state(q, &contacts, planned, Phase::Manipulate, t));
     let steps = commanded_steps(&hand, &q, &command.target_joint_angles_rad, &contacts);
     let world_y = palm_in_world().inverse() * Vector3::y();
     for (i, step) in steps.iter().enumerate() {
-        // The reference is 2.5 mm along world y; the IK's damping and linearisation lose a little.
+        // The reference is 2.5 mm along world y, of which k_P^p is taken this cycle; the IK's
+        // damping and linearisation lose a little.
+        let wanted = 0.0025 * ControllerConfig::default().kp_position;
         let along = step.dot(&world_y);
-        assert!((along - 0.0025).abs() < 0.0003, "finger {i} steps {along} m along y");
-        assert!((step - world_y * along).norm() < 0.0003, "finger {i} strays: {step}");
+        assert!((along - wanted).abs() < 0.1 * wanted, "finger {i} steps {along} m along y, not {wanted}");
+        assert!((step - world_y * along).norm() < 0.1 * wanted, "finger {i} strays: {step}");
     }
     let reference = command.reference_pose_palm.to_isometry();
     let reference_world = palm_in_world() * reference;
@@ -107,7 +115,7 @@ fn a_finger_without_contact_closes_towards_the_others() {
     let before = thumb.tip_centre(&q);
     let after = thumb.tip_centre(&command.target_joint_angles_rad);
     let towards_fingers = (contacts[2] - before).normalize();
-    let step = ControllerConfig::default().approach_step_m;
+    let step = ControllerConfig::default().approach_speed_m_s * TimingConfig::default().step_s;
     assert!((after - before).dot(&towards_fingers) > 0.5 * step, "the thumb did not close");
     // The other fingers, in contact and at their planned forces' neighbourhood, stay put sideways.
     for finger in [Finger::First, Finger::Ring] {

@@ -14,6 +14,10 @@ pub enum ConfigError {
 }
 
 /// Gains of the composite position+force controller (paper eq. 6) and its helpers.
+///
+/// `u_i` of eq. 6 is the motion of fingertip `i` in one control cycle; the joint targets
+/// accumulate those motions, so the position gain is the fraction of the remaining contact
+/// step taken per cycle and the force gains act per cycle too.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
@@ -21,7 +25,7 @@ pub struct ControllerConfig {
     pub kp_position: f64,
     /// k_stiff: metres of fingertip displacement per newton of force correction.
     pub k_stiff_m_per_n: f64,
-    /// k_P^f: proportional force gain (dimensionless).
+    /// k_P^f: proportional force gain (dimensionless, per cycle).
     pub kp_force: f64,
     /// k_I^f: integral force gain, per second.
     pub ki_force_per_s: f64,
@@ -29,23 +33,36 @@ pub struct ControllerConfig {
     pub force_integral_limit_n_s: f64,
     /// Desired grip force: the mean of the planned contact force magnitudes.
     pub grip_force_n: f64,
-    /// Offset along the opposition axis commanded to a fingertip that has no contact.
-    pub approach_step_m: f64,
+    /// Force directions (eq. 3): 0 points every contact force at the contacts' centroid, as
+    /// the paper does; 1 makes them parallel to the thumb–fingers opposition axis; between,
+    /// a blend. The centroid's directions are mostly sideways for fingers spread along an
+    /// object, outside any friction cone, and the fingers slide into each other.
+    pub opposition_blend: f64,
+    /// Speed at which a fingertip without contact closes along the opposition axis.
+    pub approach_speed_m_s: f64,
+    /// Anti-windup of the accumulated joint targets: how far they may lead the measured angles.
+    pub max_target_lead_rad: f64,
     /// Damping of the damped-least-squares inverse kinematics, metres.
     pub ik_damping_m: f64,
+    /// Fingertip centres closer than this are never stepped towards each other (0 disables;
+    /// the fingertip spheres are 2 cm across).
+    pub min_fingertip_distance_m: f64,
 }
 
 impl Default for ControllerConfig {
     fn default() -> Self {
         Self {
-            kp_position: 1.0,
+            kp_position: 0.1,
             k_stiff_m_per_n: 0.001,
-            kp_force: 0.5,
-            ki_force_per_s: 20.0,
+            kp_force: 0.05,
+            ki_force_per_s: 0.5,
             force_integral_limit_n_s: 0.2,
             grip_force_n: 1.0,
-            approach_step_m: 0.001,
+            opposition_blend: 0.9,
+            approach_speed_m_s: 0.05,
+            max_target_lead_rad: 0.15,
             ik_damping_m: 0.002,
+            min_fingertip_distance_m: 0.023,
         }
     }
 }
@@ -108,15 +125,18 @@ impl InhandConfig {
     pub fn validate(&self) -> Result<(), String> {
         let c = &self.controller;
         let t = &self.timing;
-        let checks: [(&str, f64, f64, f64); 14] = [
-            ("controller.kp_position", c.kp_position, 0.0, 2.0),
+        let checks: [(&str, f64, f64, f64); 17] = [
+            ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
-            ("controller.kp_force", c.kp_force, 0.0, 10.0),
+            ("controller.kp_force", c.kp_force, 0.0, 1.0),
             ("controller.ki_force_per_s", c.ki_force_per_s, 0.0, 1000.0),
             ("controller.force_integral_limit_n_s", c.force_integral_limit_n_s, 0.0, 100.0),
             ("controller.grip_force_n", c.grip_force_n, 1e-3, 20.0),
-            ("controller.approach_step_m", c.approach_step_m, 0.0, 0.01),
+            ("controller.opposition_blend", c.opposition_blend, 0.0, 1.0),
+            ("controller.approach_speed_m_s", c.approach_speed_m_s, 0.0, 0.5),
+            ("controller.max_target_lead_rad", c.max_target_lead_rad, 0.0, 1.0),
             ("controller.ik_damping_m", c.ik_damping_m, 1e-6, 0.1),
+            ("controller.min_fingertip_distance_m", c.min_fingertip_distance_m, 0.0, 0.05),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),

@@ -164,6 +164,18 @@ impl ObjectSpec {
     }
 }
 
+impl ObjectSpec {
+    /// Half the object's length along its z axis (world z, the fingers' spread).
+    pub fn half_length_z_m(&self) -> f64 {
+        match self.shape {
+            Shape::Sphere { radius_m } => radius_m,
+            Shape::Cylinder { height_m, .. } => height_m / 2.0,
+            Shape::Capsule { radius_m, height_m } => height_m / 2.0 + radius_m,
+            Shape::Box { size_m } => size_m[2] / 2.0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Presets resolve; object files are checked key by key with one-line errors.

@@ -25,7 +25,13 @@ pub struct Simulation {
 impl Simulation {
     pub fn new(object: &ObjectSpec, task: Task, timing: &TimingConfig, run_tag: u64) -> Result<Self, SceneError> {
         let hand = HandModel::shadow();
-        let q0 = pregrasp_posture(&hand, object.half_width_y_m(), PREGRASP_CLEARANCE_M, &object.name)?;
+        let q0 = pregrasp_posture(
+            &hand,
+            object.half_width_y_m(),
+            object.half_length_z_m(),
+            PREGRASP_CLEARANCE_M,
+            &object.name,
+        )?;
         let settings = SimSettings { step_s: timing.step_s, ..SimSettings::default() };
         let scene = Scene::new(object, &q0, settings)?;
         Ok(Self { scene, timing: timing.clone(), task, seq: 0, run_tag, phase: Phase::Grasp })

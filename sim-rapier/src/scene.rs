@@ -80,6 +80,8 @@ pub struct Scene {
     link_colliders: [Vec<ColliderHandle>; FINGERS],
     object_body: RigidBodyHandle,
     object_collider: ColliderHandle,
+    /// URDF link name of every hand collider, for diagnostics.
+    link_of_collider: std::collections::HashMap<ColliderHandle, String>,
     palm_in_world: Isometry3<f64>,
     step_s: f64,
     settings: SimSettings,
@@ -146,6 +148,7 @@ impl Scene {
         let mut tip_colliders: [Vec<ColliderHandle>; FINGERS] = Default::default();
         let mut link_colliders: [Vec<ColliderHandle>; FINGERS] = Default::default();
         let prefixes = ["th", "ff", "mf", "rf"];
+        let mut link_of_collider = std::collections::HashMap::new();
         for (link, name) in handles.links.iter().zip(&link_names) {
             let finger = prefixes.iter().position(|p| name.starts_with(p));
             let (member, filter) = match finger {
@@ -153,6 +156,7 @@ impl Scene {
                 None => (PALM_GROUP, OBJECT_GROUP),
             };
             for c in &link.colliders {
+                link_of_collider.insert(c.handle, name.clone());
                 let collider = world.colliders.get_mut(c.handle).expect("just inserted");
                 collider.set_collision_groups(InteractionGroups::new(member, filter, InteractionTestMode::And));
                 collider.set_friction(2.0);
@@ -174,6 +178,7 @@ impl Scene {
             link_colliders,
             object_body,
             object_collider,
+            link_of_collider,
             palm_in_world,
             step_s: settings.step_s,
             settings,
@@ -256,7 +261,7 @@ impl Scene {
         from_rapier(self.world.bodies[self.object_body].position())
     }
 
-    /// Touching contacts (distance ≤ 0 and a positive impulse) between the object and any of
+    /// Touching contacts (those the solver pushed on: a positive impulse) between the object and any of
     /// `colliders`: total normal force and force-weighted world point and normal.
     fn contacts_with(&self, colliders: &[ColliderHandle]) -> Option<(f64, Point3<f64>, Vector3<f64>)> {
         let mut force = 0.0;
@@ -270,8 +275,11 @@ impl Scene {
                 // The manifold normal points from collider 1 to collider 2.
                 let n = vec3(manifold.data.normal) * if object_first { 1.0 } else { -1.0 };
                 for contact in &manifold.points {
-                    if contact.dist > 0.0 || contact.data.impulse <= 0.0 {
-                        continue; // speculative: not touching
+                    // Speculative contacts (bodies apart, no impulse) are no touch. A positive
+                    // distance with an impulse is a touch: `dist` is measured before the step
+                    // whose solver closed the gap.
+                    if contact.data.impulse <= 0.0 {
+                        continue;
                     }
                     let f = contact.data.impulse as f64 / self.step_s;
                     let p1 = vec3(c1.position().transform_point(contact.local_p1));
@@ -285,12 +293,47 @@ impl Scene {
         (force > 0.0).then(|| (force, Point3::from(point / force), normal.normalize()))
     }
 
+    /// Every contact point rapier holds between a fingertip and the object, touching or
+    /// speculative, as `(signed distance m, normal impulse N·s, solver contacts)`: for
+    /// diagnosing the tactile filter.
+    pub fn raw_tip_contacts(&self, finger: Finger) -> Vec<(f64, f64, usize)> {
+        let mut out = Vec::new();
+        for &c in &self.tip_colliders[finger.index()] {
+            let Some(pair) = self.world.narrow_phase.contact_pair(self.object_collider, c) else { continue };
+            for manifold in pair.manifolds() {
+                for p in &manifold.points {
+                    out.push((p.dist as f64, p.data.impulse as f64, manifold.data.solver_contacts.len()));
+                }
+            }
+        }
+        out
+    }
+
+    /// Pairs of hand links that press on each other (positive impulse), by URDF link name,
+    /// with the normal force between them.
+    pub fn touching_link_pairs(&self) -> Vec<(String, String, f64)> {
+        let mut out = Vec::new();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let (Some(a), Some(b)) =
+                (self.link_of_collider.get(&pair.collider1), self.link_of_collider.get(&pair.collider2))
+            else {
+                continue;
+            };
+            let impulse: f64 = pair.manifolds().iter().flat_map(|m| &m.points).map(|p| p.data.impulse as f64).sum();
+            if impulse > 0.0 {
+                out.push((a.clone(), b.clone(), impulse / self.step_s));
+            }
+        }
+        out
+    }
+
     fn touching(&self, a: &[ColliderHandle], b: &[ColliderHandle]) -> bool {
         a.iter().any(|&x| {
             b.iter().any(|&y| {
-                self.world.narrow_phase.contact_pair(x, y).is_some_and(|pair| {
-                    pair.manifolds().iter().any(|m| m.points.iter().any(|p| p.dist <= 0.0 && p.data.impulse > 0.0))
-                })
+                self.world
+                    .narrow_phase
+                    .contact_pair(x, y)
+                    .is_some_and(|pair| pair.manifolds().iter().any(|m| m.points.iter().any(|p| p.data.impulse > 0.0)))
             })
         })
     }

@@ -12,7 +12,8 @@ fn cylinder() -> ObjectSpec {
 }
 
 fn pregrasp(object: &ObjectSpec) -> [f64; JOINTS] {
-    pregrasp_posture(&HandModel::shadow(), object.half_width_y_m(), 0.008, &object.name).unwrap()
+    pregrasp_posture(&HandModel::shadow(), object.half_width_y_m(), object.half_length_z_m(), 0.008, &object.name)
+        .unwrap()
 }
 
 #[test]

@@ -1,10 +1,10 @@
 //! Composite position+force controller (paper eq. 6), one per finger:
 //! `u_i = k_P^p·Δp_i + k_stiff·(k_P^f·Δf_i + k_I^f·∫Δf_i)·f̂_i`.
 //!
-//! `u_i` is the fingertip displacement commanded this cycle relative to where the fingertip
-//! is; the joint servos' stiffness turns the part along `f̂_i` into contact force (indirect
-//! force control). The integral is what holds the force: without it, a force error remains
-//! (paper §5), which the tests show.
+//! `u_i` is the motion of the fingertip in this cycle; the joint targets accumulate it, and
+//! the servos' stiffness turns the targets' lead into the object into contact force (indirect
+//! force control). Against a competing position step the integral is what removes the force
+//! error: without it both a force and a position deviation remain (paper §5), which the tests show.
 
 use inhand_shared::config::ControllerConfig;
 use nalgebra::Vector3;
@@ -45,22 +45,26 @@ pub fn composite_step(
 
 #[cfg(test)]
 mod tests {
-    //! The PI force branch drives a constant force error to zero against a compliant contact,
-    //! where the P branch alone leaves an error; the integral stays bounded when no force
-    //! can be built.
+    //! Against a compliant contact the PI force branch drives a constant force error to zero,
+    //! also while the position branch pulls the other way, where the P branch alone leaves an
+    //! error; the integral stays bounded when no force can be built.
     use super::*;
 
-    /// A fingertip pressed on a rigid surface through a position servo of stiffness
-    /// `k_contact` (N/m): the force is the stiffness times the commanded offset into the surface.
-    fn settle(gains: &ControllerConfig, steps: usize, desired_n: f64) -> (f64, ForceIntegrator) {
+    /// A fingertip pressed on a rigid surface through position servos of stiffness
+    /// `k_contact` (N/m): each cycle the target moves by `u`, the force is the stiffness times
+    /// the target's lead into the surface. `pull_m` is a position step away from the surface.
+    fn settle(gains: &ControllerConfig, steps: usize, desired_n: f64, pull_m: f64) -> (f64, ForceIntegrator) {
         let k_contact = 1200.0;
         let dt = 0.001;
         let direction = Vector3::new(0.0, -1.0, 0.0);
         let mut integrator = ForceIntegrator::default();
+        let mut lead = 0.0;
         let mut force = 0.0;
         for _ in 0..steps {
-            let u = composite_step(gains, &Vector3::zeros(), desired_n - force, &direction, &mut integrator, dt);
-            force = (k_contact * u.dot(&direction)).max(0.0);
+            let position_step = -direction * pull_m;
+            let u = composite_step(gains, &position_step, desired_n - force, &direction, &mut integrator, dt);
+            lead += u.dot(&direction);
+            force = (k_contact * lead).max(0.0);
         }
         (force, integrator)
     }
@@ -68,25 +72,29 @@ mod tests {
     #[test]
     fn the_pi_branch_drives_a_constant_force_error_to_zero() {
         let gains = ControllerConfig::default();
-        let (force, _) = settle(&gains, 3000, 1.0);
+        let (force, _) = settle(&gains, 20_000, 1.0, 0.0);
         assert!((force - 1.0).abs() < 1e-6, "settled at {force} N");
+        // Also against a position branch that keeps pulling the fingertip back.
+        let (force, _) = settle(&gains, 40_000, 1.0, 2e-6);
+        assert!((force - 1.0).abs() < 1e-4, "settled at {force} N");
     }
 
     #[test]
     fn without_the_integral_a_force_error_remains() {
         let gains = ControllerConfig { ki_force_per_s: 0.0, ..ControllerConfig::default() };
-        let (force, _) = settle(&gains, 3000, 1.0);
-        // P only: f = g/(1+g)·f_d with loop gain g = k_contact·k_stiff·k_P^f.
-        let g = 1200.0 * gains.k_stiff_m_per_n * gains.kp_force;
-        assert!((force - g / (1.0 + g)).abs() < 1e-6, "{force}");
-        assert!(1.0 - force > 0.1);
+        let pull = 2e-6;
+        let (force, _) = settle(&gains, 20_000, 1.0, pull);
+        // P only: the force branch balances the pull: k_stiff·k_P^f·Δf = k_P^p·pull.
+        let expected_error = gains.kp_position * pull / (gains.k_stiff_m_per_n * gains.kp_force);
+        assert!(((1.0 - force) - expected_error).abs() < 1e-6, "{force}");
+        assert!(1.0 - force > 0.001);
     }
 
     #[test]
     fn anti_windup_bounds_the_integral() {
         let gains = ControllerConfig::default();
         let mut integrator = ForceIntegrator::default();
-        for _ in 0..100_000 {
+        for _ in 0..1_000_000 {
             // A fingertip in the air: the force error never shrinks.
             composite_step(&gains, &Vector3::zeros(), 1.0, &Vector3::y(), &mut integrator, 0.001);
         }

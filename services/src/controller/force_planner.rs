@@ -1,7 +1,9 @@
 //! Contact force planner (paper eq. 3–5).
 //!
 //! Directions point from each contact to the contacts' centroid, so all lines of action meet
-//! in one point and the moment about it is zero. The magnitudes `F` solve `F̂ · F = 0`: they
+//! in one point and the moment about it is zero. `opposition_blend` > 0 turns them towards
+//! the thumb–fingers opposition axis (see `ControllerConfig::opposition_blend`); the net force
+//! stays exactly zero, the moment about the centroid is then only small. The magnitudes `F` solve `F̂ · F = 0`: they
 //! lie in the null space of `F̂ ∈ R^{3×N}`, found by SVD. Of that null space we take the
 //! vector closest to equal forces (the projection of the all-ones vector) and scale it so that
 //! the mean magnitude is the desired grip force.
@@ -40,10 +42,24 @@ pub struct ForcePlan {
 /// Smallest magnitude, relative to the largest, that counts as strictly positive.
 const MIN_RELATIVE_FORCE: f64 = 1e-3;
 
-/// The centroid `p̄` of the used contacts and the directions `f̂_i = (p̄ − p_i)/‖p̄ − p_i‖` (eq. 3).
+/// The thumb–fingers opposition axis of the used contacts: from the thumb (contact 0) to the
+/// mean of the used fingers; `None` without the thumb or any finger.
+pub fn opposition_axis(points: &[Point3<f64>; FINGERS], used: &[bool; FINGERS]) -> Option<Vector3<f64>> {
+    let fingers: Vec<usize> = (1..FINGERS).filter(|&i| used[i]).collect();
+    if !used[0] || fingers.is_empty() {
+        return None;
+    }
+    let mean = fingers.iter().fold(Vector3::zeros(), |acc, &i| acc + points[i].coords) / fingers.len() as f64;
+    (mean - points[0].coords).try_normalize(1e-9)
+}
+
+/// The centroid `p̄` of the used contacts and the directions: `f̂_i = (p̄ − p_i)/‖p̄ − p_i‖`
+/// (eq. 3) blended by `opposition_blend` with the opposition axis (thumb: along it; fingers:
+/// against it).
 pub fn directions(
     points: &[Point3<f64>; FINGERS],
     used: &[bool; FINGERS],
+    opposition_blend: f64,
 ) -> Option<(Point3<f64>, [Vector3<f64>; FINGERS])> {
     let n = used.iter().filter(|u| **u).count();
     if n < 2 {
@@ -60,6 +76,14 @@ pub fn directions(
         }
         dirs[i] = to_centre / length;
     }
+    if opposition_blend > 0.0
+        && let Some(axis) = opposition_axis(points, used)
+    {
+        for i in (0..FINGERS).filter(|&i| used[i]) {
+            let opposing = if i == 0 { axis } else { -axis };
+            dirs[i] = (dirs[i] * (1.0 - opposition_blend) + opposing * opposition_blend).try_normalize(1e-9)?;
+        }
+    }
     Some((centroid, dirs))
 }
 
@@ -70,16 +94,18 @@ fn strictly_positive(magnitudes: &SVector<f64, FINGERS>, used: &[bool; FINGERS])
         && (0..FINGERS).all(|i| !used[i] || (magnitudes[i].is_finite() && magnitudes[i] > MIN_RELATIVE_FORCE * largest))
 }
 
-/// Plans contact forces that sum to zero with zero moment about the centroid (eq. 3–5).
+/// Plans contact forces that sum to zero (eq. 3–5); with `opposition_blend` 0 (the paper's
+/// directions) their moment about the centroid is zero too.
 pub fn plan_forces(
     points: &[Point3<f64>; FINGERS],
     used: &[bool; FINGERS],
     grip_force_n: f64,
+    opposition_blend: f64,
 ) -> Result<ForcePlan, NoForcePlan> {
     if (0..FINGERS).any(|i| used[i] && !points[i].coords.iter().all(|v| v.is_finite())) {
         return Err(NoForcePlan::NonFiniteInput);
     }
-    let (centroid, dirs) = directions(points, used).ok_or(NoForcePlan::TooFewContacts)?;
+    let (centroid, dirs) = directions(points, used, opposition_blend).ok_or(NoForcePlan::TooFewContacts)?;
     let f_hat = SMatrix::<f64, 3, FINGERS>::from_columns(&dirs);
     // Row space of F̂ from its SVD; the null space is its orthogonal complement. Unused
     // contacts have zero columns, so they stay out of the row space and get zero force.
@@ -94,8 +120,8 @@ pub fn plan_forces(
             magnitudes -= row * row.dot(&ones);
         }
     }
-    if !strictly_positive(&magnitudes, used) {
-        // The distance-proportional solution, positive by construction.
+    if !strictly_positive(&magnitudes, used) && opposition_blend == 0.0 {
+        // The distance-proportional solution, positive by construction for the paper's directions.
         magnitudes = SVector::from_fn(|i, _| if used[i] { (centroid - points[i]).norm() } else { 0.0 });
     }
     if !strictly_positive(&magnitudes, used) {
@@ -140,7 +166,7 @@ mod tests {
     }
 
     fn check_balanced(points: &[Point3<f64>; FINGERS], used: &[bool; FINGERS], grip: f64) {
-        let plan = plan_forces(points, used, grip).expect("opposing contacts have a positive plan");
+        let plan = plan_forces(points, used, grip, 0.0).expect("opposing contacts have a positive plan");
         let (force, moment) = net_force_and_moment(&plan, points);
         assert!(force.norm() < 1e-12 * grip.max(1.0), "net force {force}");
         assert!(moment.norm() < 1e-12, "net moment {moment}");
@@ -182,15 +208,15 @@ mod tests {
 
     #[test]
     fn two_opposing_contacts_get_equal_forces() {
-        let plan = plan_forces(&grasp(), &[true, false, true, false], 1.0).unwrap();
+        let plan = plan_forces(&grasp(), &[true, false, true, false], 1.0, 0.0).unwrap();
         assert!((plan.magnitudes_n[0] - plan.magnitudes_n[2]).abs() < 1e-12);
     }
 
     #[test]
     fn too_few_contacts_is_reported() {
-        assert_eq!(plan_forces(&grasp(), &[false, true, false, false], 1.0), Err(NoForcePlan::TooFewContacts));
+        assert_eq!(plan_forces(&grasp(), &[false, true, false, false], 1.0, 0.0), Err(NoForcePlan::TooFewContacts));
         let same = [Point3::new(0.0, 0.0, 0.0); FINGERS];
-        assert_eq!(plan_forces(&same, &ALL, 1.0), Err(NoForcePlan::TooFewContacts));
+        assert_eq!(plan_forces(&same, &ALL, 1.0, 0.0), Err(NoForcePlan::TooFewContacts));
     }
 
     #[test]
@@ -224,8 +250,28 @@ mod tests {
     fn non_finite_input_is_an_explicit_error() {
         let mut points = grasp();
         points[2].x = f64::NAN;
-        assert_eq!(plan_forces(&points, &ALL, 1.0), Err(NoForcePlan::NonFiniteInput));
+        assert_eq!(plan_forces(&points, &ALL, 1.0, 0.0), Err(NoForcePlan::NonFiniteInput));
         points[2].x = f64::INFINITY;
-        assert_eq!(plan_forces(&points, &ALL, 1.0), Err(NoForcePlan::NonFiniteInput));
+        assert_eq!(plan_forces(&points, &ALL, 1.0, 0.0), Err(NoForcePlan::NonFiniteInput));
+    }
+
+    #[test]
+    fn blended_directions_still_sum_to_zero_force_and_stay_positive() {
+        for blend in [0.5, 0.9, 1.0] {
+            let plan = plan_forces(&grasp(), &ALL, 1.0, blend).expect("opposing contacts have a plan");
+            let (force, _) = net_force_and_moment(&plan, &grasp());
+            assert!(force.norm() < 1e-12, "blend {blend}: net force {force}");
+            assert!(plan.magnitudes_n.iter().all(|f| *f > 0.0));
+            // The thumb carries what the fingers do together.
+            let fingers: f64 = plan.magnitudes_n[1..].iter().sum();
+            assert!(plan.magnitudes_n[0] > 0.5 * fingers);
+        }
+        // Fully blended, every direction lies on the opposition axis.
+        let plan = plan_forces(&grasp(), &ALL, 1.0, 1.0).unwrap();
+        let axis = opposition_axis(&grasp(), &ALL).unwrap();
+        assert!((plan.directions[0] - axis).norm() < 1e-12);
+        for d in &plan.directions[1..] {
+            assert!((d + axis).norm() < 1e-12);
+        }
     }
 }

@@ -1,11 +1,12 @@
-//! The paper's controller (§3) as a pure function of the sensed state, its own integrator
-//! state and its gains: no IPC, no clock, no I/O.
+//! The paper's controller (§3) as a pure function of the sensed state, its own state
+//! (force integrals, accumulated joint targets) and its gains: no IPC, no clock, no I/O.
 //!
 //! It reads only what a real hand would sense — joint angles, each fingertip's contact
 //! location and force magnitude, and the object pose — and the user's task. Nothing about the
 //! object's shape, size, mass or friction, and no contact normals, is an input.
 
 pub mod composite;
+pub mod finger_spacing;
 pub mod force_planner;
 pub mod position_planner;
 
@@ -13,7 +14,7 @@ use composite::{ForceIntegrator, composite_step};
 use force_planner::{ForcePlan, directions, plan_forces};
 use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{
-    COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JointCommand, Phase, Pose, SimState,
+    COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
 use inhand_shared::hand::{HandModel, palm_in_world};
 use inhand_shared::task::Task;
@@ -31,6 +32,8 @@ pub struct Controller {
     hold_pose: Option<Isometry3<f64>>,
     /// Sim time and world pose at the start of the manipulate phase.
     manipulate_start: Option<(u64, Isometry3<f64>)>,
+    /// The joint targets of the last command: each cycle moves them by the IK's step.
+    targets: Option<[f64; JOINTS]>,
 }
 
 impl Controller {
@@ -43,6 +46,7 @@ impl Controller {
             integrators: [ForceIntegrator::default(); FINGERS],
             hold_pose: None,
             manipulate_start: None,
+            targets: None,
         }
     }
 
@@ -77,38 +81,51 @@ impl Controller {
             }
         });
         let mut flags = 0;
-        let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n).unwrap_or_else(|_| {
+        let blend = self.config.opposition_blend;
+        let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n, blend).unwrap_or_else(|_| {
             flags |= COMMAND_FLAG_NO_POSITIVE_FORCES;
-            equal_forces(&points, self.config.grip_force_n)
+            equal_forces(&points, self.config.grip_force_n, blend)
         });
 
+        // Eq. 6 per finger: this cycle's fingertip motion.
         let dt_s = self.timing.step_s;
-        let mut targets = q;
+        let mut steps = [Vector3::zeros(); FINGERS];
         for i in 0..FINGERS {
-            let u = if touching[i] {
+            steps[i] = if touching[i] {
                 let position_step = match &reference {
                     Some(target) => position_planner::contact_step(&object, target, &points[i]),
                     None => Vector3::zeros(),
                 };
                 let force_error = plan.magnitudes_n[i] - state.fingertips[i].force_n;
-                composite_step(
-                    &self.config,
-                    &position_step,
-                    force_error,
-                    &plan.directions[i],
-                    &mut self.integrators[i],
-                    dt_s,
-                )
+                let direction = plan.directions[i];
+                composite_step(&self.config, &position_step, force_error, &direction, &mut self.integrators[i], dt_s)
             } else {
-                // No contact: close along the opposition axis; a fresh contact starts a fresh integral.
-                self.integrators[i].reset();
-                approach_direction(i, &points) * self.config.approach_step_m
+                // No contact: close along the opposition axis; the force integral waits.
+                approach_direction(i, &points) * (self.config.approach_speed_m_s * dt_s)
             };
-            let step = self.hand.chains[i].ik_step(&q, &points[i], &u, self.config.ik_damping_m);
+        }
+        if self.config.min_fingertip_distance_m > 0.0 {
+            let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
+            finger_spacing::keep_fingertips_apart(&mut steps, &tips, self.config.min_fingertip_distance_m);
+        }
+
+        // IK at the measured posture; the joint steps move the previous targets.
+        let previous = *self.targets.get_or_insert(q);
+        let mut targets = previous;
+        for (i, chain) in self.hand.chains.iter().enumerate() {
+            let now = chain.dof_values(&q);
+            let step = chain.ik_step(&q, &points[i], &steps[i], self.config.ik_damping_m);
             for (index, value) in step.targets {
-                targets[index] = value;
+                let k = index - chain.joints[0].index;
+                let dof = chain.dofs.iter().position(|d| d.joints.contains(&k)).expect("every joint has a DoF");
+                let lead = self.config.max_target_lead_rad;
+                let joint = &chain.joints[k];
+                targets[index] = (previous[index] + (value - now[dof]))
+                    .clamp(q[index] - lead, q[index] + lead)
+                    .clamp(joint.lower_rad, joint.upper_rad);
             }
         }
+        self.targets = Some(targets);
 
         JointCommand {
             header: FrameHeader { flags, send_time_ns: 0, ..state.header },
@@ -128,10 +145,10 @@ fn approach_direction(finger: usize, points: &[Point3<f64>; FINGERS]) -> Vector3
     if finger == 0 { axis } else { -axis }
 }
 
-/// Fallback when no plan can be made: the desired force on every finger, towards the centroid
-/// where one exists.
-fn equal_forces(points: &[Point3<f64>; FINGERS], grip_force_n: f64) -> ForcePlan {
+/// Fallback when no plan can be made: the desired force on every finger, along the planned
+/// directions where there are any.
+fn equal_forces(points: &[Point3<f64>; FINGERS], grip_force_n: f64, blend: f64) -> ForcePlan {
     let (centroid, dirs) =
-        directions(points, &[true; FINGERS]).unwrap_or((Point3::origin(), [Vector3::zeros(); FINGERS]));
+        directions(points, &[true; FINGERS], blend).unwrap_or((Point3::origin(), [Vector3::zeros(); FINGERS]));
     ForcePlan { directions: dirs, magnitudes_n: [grip_force_n; FINGERS], centroid }
 }

@@ -5,9 +5,18 @@ use super::model::{Finger, GRASP_CENTRE_PALM, HandModel, grasp_axis_palm};
 use crate::frames::{FINGERS, JOINTS};
 use nalgebra::Point3;
 
-/// Palm-x position of each fingertip in the pre-grasp: the fingertip spheres (2 cm across)
-/// clear each other.
-pub const TIP_SPREAD_X_M: [f64; FINGERS] = [0.013, 0.035, 0.011, -0.013];
+/// Palm-x position of the thumb's and the middle fingertip's pre-grasp; the first and ring
+/// fingertips sit `spread` to either side.
+pub const TIP_CENTRE_X_M: f64 = 0.011;
+/// The narrowest spread: the fingertip spheres (2 cm across) still clear each other.
+pub const MIN_SPREAD_M: f64 = 0.022;
+/// The widest: as far as the abduction joints comfortably reach.
+pub const MAX_SPREAD_M: f64 = 0.034;
+
+/// Palm-x positions of the fingertips (thumb, first, middle, ring) for a spread.
+pub fn tip_x_positions(spread_m: f64) -> [f64; FINGERS] {
+    [TIP_CENTRE_X_M, TIP_CENTRE_X_M + spread_m, TIP_CENTRE_X_M, TIP_CENTRE_X_M - spread_m]
+}
 
 /// A fingertip the IK could not bring to its pre-grasp point.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -20,12 +29,16 @@ pub struct Unreachable {
 
 /// A posture whose fingertip spheres stand `clearance_m` off an object `half_width_m` thick
 /// along the grasp axis (thumb on one side, fingers on the other), solved with the hand's IK.
+/// The fingers spread along the object's length as far as `half_length_m` allows: adjacent
+/// Shadow fingers are only 4 mm apart at the knuckles, and spread fingers collide less.
 pub fn pregrasp_posture(
     hand: &HandModel,
     half_width_m: f64,
+    half_length_m: f64,
     clearance_m: f64,
     name: &str,
 ) -> Result<[f64; JOINTS], Unreachable> {
+    let xs = tip_x_positions((0.8 * half_length_m).clamp(MIN_SPREAD_M, MAX_SPREAD_M));
     let centre = Point3::from(GRASP_CENTRE_PALM);
     let axis = grasp_axis_palm();
     let mut q = [0.0; JOINTS];
@@ -37,14 +50,53 @@ pub fn pregrasp_posture(
     for finger in Finger::ALL {
         let side = if finger == Finger::Thumb { -1.0 } else { 1.0 };
         let reach = half_width_m + hand.chain(finger).tip_radius_m + clearance_m;
-        let tip = Point3::new(TIP_SPREAD_X_M[finger.index()], centre.y, centre.z) + axis * (side * reach);
-        let (solved, remaining) = hand.chain(finger).solve_tip_position(&q, &tip, 500);
+        let tip = Point3::new(xs[finger.index()], centre.y, centre.z) + axis * (side * reach);
+        let (solved, remaining) = if finger == Finger::Thumb {
+            // The thumb has DoFs to spare: point it at the object so that its tip, not its
+            // middle phalanx, meets the object first.
+            solve_with_pointing(hand, finger, &q, &tip, &(axis * -side))
+        } else {
+            hand.chain(finger).solve_tip_position(&q, &tip, 500)
+        };
         if remaining > 1e-4 {
             return Err(Unreachable { object: name.to_string(), finger, missing_mm: remaining * 1e3 });
         }
         q[finger.joint_range()].copy_from_slice(&solved[finger.joint_range()]);
     }
     Ok(q)
+}
+
+/// Pointing weight of the thumb's pre-grasp: metres of tip error worth one radian of pointing.
+const THUMB_POINTING_WEIGHT_M: f64 = 0.01;
+
+/// Solves the tip position with the finger turned towards `pointing` as far as it goes, from
+/// a few seeds; returns the best-pointing exact solution and its remaining distance.
+fn solve_with_pointing(
+    hand: &HandModel,
+    finger: Finger,
+    q: &[f64; JOINTS],
+    tip: &Point3<f64>,
+    pointing: &nalgebra::Vector3<f64>,
+) -> ([f64; JOINTS], f64) {
+    let chain = hand.chain(finger);
+    let seeds = [[0.7, 0.8, 0.0, 0.0, 0.3], [0.3, 1.0, 0.0, 0.5, 0.3], [1.0, 0.6, 0.0, -0.5, 0.3]];
+    let mut best: Option<([f64; JOINTS], f64, f64)> = None;
+    for seed in seeds {
+        let mut start = *q;
+        start[finger.joint_range()].copy_from_slice(&seed[..finger.joint_range().len()]);
+        let (posed, _, _) = chain.solve_tip_pose(&start, tip, pointing, THUMB_POINTING_WEIGHT_M, 300);
+        let (solved, remaining) = chain.solve_tip_position(&posed, tip, 200);
+        let alignment = (chain.forward(&solved).tip().rotation * nalgebra::Vector3::z()).dot(pointing);
+        let better = match &best {
+            None => true,
+            Some((_, r, a)) => (remaining < 1e-4 && (*r >= 1e-4 || alignment > *a)) || (*r >= 1e-4 && remaining < *r),
+        };
+        if better {
+            best = Some((solved, remaining, alignment));
+        }
+    }
+    let (solved, remaining, _) = best.expect("at least one seed");
+    (solved, remaining)
 }
 
 /// Where each fingertip touches an object of `half_width_m` in the pre-grasp posture closed

@@ -156,4 +156,58 @@ impl FingerChain {
         let remaining = (target_palm - self.tip_centre(&q)).norm();
         (q, remaining)
     }
+
+    /// Like [`Self::solve_tip_position`], but also turns the fingertip link's z axis (the
+    /// direction the finger points) towards `pointing`, weighted by `weight_m` metres per
+    /// radian of misalignment. Uses the chain's redundancy (the thumb's five DoFs) for posture.
+    pub fn solve_tip_pose(
+        &self,
+        q0: &[f64; JOINTS],
+        target_palm: &Point3<f64>,
+        pointing: &Vector3<f64>,
+        weight_m: f64,
+        iterations: usize,
+    ) -> ([f64; JOINTS], f64, f64) {
+        let mut q = *q0;
+        let pointing = pointing.normalize();
+        for _ in 0..iterations {
+            let pose = self.forward(&q);
+            let tip = pose.tip() * self.tip_centre;
+            let z = pose.tip().rotation * Vector3::z();
+            let position_error = target_palm - tip;
+            let turn = z.cross(&pointing) * weight_m;
+            // 6 × DoF Jacobian: tip-centre velocity, then weighted angular velocity.
+            let linear = self.point_jacobian(&q, &tip);
+            let mut jac = SMatrix::<f64, 6, MAX_DOFS>::zeros();
+            for (d, dof) in self.dofs.iter().enumerate() {
+                let mut angular = Vector3::zeros();
+                for &k in &dof.joints {
+                    angular += pose.joint_frames[k].rotation * self.joints[k].axis.into_inner();
+                }
+                jac.fixed_view_mut::<3, 1>(0, d).copy_from(&linear.column(d));
+                jac.fixed_view_mut::<3, 1>(3, d).copy_from(&(angular * weight_m));
+            }
+            let mut error = SVector::<f64, 6>::zeros();
+            error.fixed_rows_mut::<3>(0).copy_from(&position_error);
+            error.fixed_rows_mut::<3>(3).copy_from(&turn);
+            if error.norm() < 1e-8 {
+                break;
+            }
+            let jjt = jac * jac.transpose() + SMatrix::<f64, 6, 6>::identity() * 1e-6;
+            let Some(inverse) = jjt.try_inverse() else { break };
+            let step = jac.transpose() * (inverse * error);
+            let scale = (0.05 / step.norm()).min(1.0);
+            let s = self.dof_values(&q);
+            for (d, dof) in self.dofs.iter().enumerate() {
+                let value = (s[d] + step[d] * scale).clamp(dof.lower_rad, dof.upper_rad);
+                for &k in &dof.joints {
+                    q[self.joints[k].index] = value;
+                }
+            }
+        }
+        let pose = self.forward(&q);
+        let remaining = (target_palm - pose.tip() * self.tip_centre).norm();
+        let alignment = (pose.tip().rotation * Vector3::z()).dot(&pointing);
+        (q, remaining, alignment)
+    }
 }

@@ -4,7 +4,9 @@ mod grasp;
 mod kinematics;
 mod model;
 
-pub use grasp::{TIP_SPREAD_X_M, Unreachable, grasp_contacts, pregrasp_posture};
+pub use grasp::{
+    MAX_SPREAD_M, MIN_SPREAD_M, TIP_CENTRE_X_M, Unreachable, grasp_contacts, pregrasp_posture, tip_x_positions,
+};
 pub use kinematics::{ChainPose, DofVector, IkStep, PointJacobian};
 pub use model::{
     ChainJoint, Dof, Finger, FingerChain, GRASP_CENTRE_PALM, HAND_URDF, HAND_URDF_PATH, HandModel, JOINT_NAMES,

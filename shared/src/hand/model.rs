@@ -94,9 +94,10 @@ pub struct HandModel {
 }
 
 /// Centre of the grasp in the palm frame: where objects are placed. Found by a search over
-/// the Shadow hand's reach (`shared/examples/grasp_search.rs`): from here thumb and fingertips
-/// reach objects 4.8–9 cm thick along [`grasp_axis_palm`] with margin in every direction.
-pub const GRASP_CENTRE_PALM: [f64; 3] = [0.011, -0.050, 0.105];
+/// the Shadow hand's reach (`shared/examples/grasp_search.rs`): from here the fingertips reach
+/// objects 2.8–5 cm thick along [`grasp_axis_palm`], and the thumb can do so with its distal
+/// link turned towards the object (so its tip, not its middle phalanx, meets it).
+pub const GRASP_CENTRE_PALM: [f64; 3] = [0.011, -0.050, 0.115];
 
 /// Direction from the thumb's contact to the fingers' contacts, palm frame: tilted 60° from
 /// the palm normal towards the fingers, because the thumb meets the fingertips low in front
