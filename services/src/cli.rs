@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use inhand_shared::config::InhandConfig;
+use crate::launcher::{Launch, LaunchError, Simulator, fresh_run_id};
+use inhand_shared::episode::EpisodeArgs;
 use inhand_shared::layout::protocol_layout;
 use std::path::PathBuf;
 
@@ -21,11 +23,9 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run one episode and write DIR/summary.json.
-    ///
-    /// For now the simulator and controller run in this process, in lockstep; the
-    /// process-per-component loop over iceoryx2 is not built yet.
-    Run(RunArgs),
+    /// Run one episode as four processes (simulator, noise injector, controller, recorder)
+    /// in lockstep over iceoryx2; writes DIR/summary.json, DIR/episode.log, DIR/trajectory.svg.
+    Run(RunCommand),
     /// Print the default configuration as TOML (a valid `--config` file), or check a file.
     Config {
         /// Validate this file and print it with every default filled in.
@@ -35,58 +35,52 @@ pub enum Command {
 }
 
 #[derive(Debug, clap::Args)]
-#[command(allow_negative_numbers = true)]
-pub struct RunArgs {
-    /// Simulator: rapier (pybullet is not available yet).
-    #[arg(long, default_value = "rapier")]
-    pub sim: String,
-    /// Object preset (sphere, cylinder, box) or an object FILE.toml.
-    #[arg(long, default_value = "cylinder")]
-    pub object: String,
-    /// Task: translate-y, rotate-y or figure-eight.
-    #[arg(long, default_value = "translate-y")]
-    pub motion: String,
-    /// Contact position noise σ_p in metres (the noise injector is not built yet: only 0).
-    #[arg(long, default_value_t = 0.0)]
-    pub pos_noise: f64,
-    /// Contact force noise σ_f in newtons (only 0 for now).
-    #[arg(long, default_value_t = 0.0)]
-    pub force_noise: f64,
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Controller gains and episode timing (see `inhand config`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+pub struct RunCommand {
+    /// The simulator process.
+    #[arg(long, value_enum, default_value = "rapier")]
+    pub sim: Simulator,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
     /// Output directory (default runs/OBJECT-MOTION-SEED).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Run id shared by the processes (default: a fresh one).
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// A component silent this long is taken for dead.
+    #[arg(long, default_value_t = 2000)]
+    pub peer_timeout_ms: u64,
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
 }
 
-fn run(args: RunArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(args.sim == "rapier", "--sim {:?}: only rapier is available so far", args.sim);
-    let task = inhand_shared::task::Task::from_name(&args.motion).ok_or_else(|| {
-        anyhow::anyhow!("--motion {:?} is not one of translate-y, rotate-y, figure-eight", args.motion)
-    })?;
-    for (flag, value) in [("--pos-noise", args.pos_noise), ("--force-noise", args.force_noise)] {
-        anyhow::ensure!(value.is_finite() && value >= 0.0, "{flag} {value}: must be a non-negative number");
-        anyhow::ensure!(value == 0.0, "{flag} {value}: the noise injector is not built yet; only 0 runs");
-    }
-    let object = inhand_shared::object::ObjectSpec::resolve(&args.object)?;
-    let config = match &args.config {
-        Some(path) => InhandConfig::from_toml_file(path)?,
-        None => InhandConfig::default(),
-    };
+/// A failure of the user's input (exit code 2) rather than of the run (exit code 1).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+fn run(args: RunCommand) -> anyhow::Result<()> {
+    // Everything is checked before any process starts.
+    let episode = args.episode.resolve().map_err(|e| BadInput(e.to_string()))?;
+    let run_id = args.run_id.clone().unwrap_or_else(fresh_run_id);
+    inhand_shared::transport::validate_run_id(&run_id).map_err(|e| BadInput(e.to_string()))?;
     let out = args.out.clone().unwrap_or_else(|| {
-        let name = std::path::Path::new(&args.object).file_stem().map(|s| s.to_string_lossy().into_owned());
-        PathBuf::from("runs").join(format!("{}-{}-{}", name.unwrap_or_default(), task.name(), args.seed))
+        let stem = std::path::Path::new(&args.episode.object).file_stem().map(|s| s.to_string_lossy().into_owned());
+        PathBuf::from("runs").join(format!("{}-{}-{}", stem.unwrap_or_default(), episode.task.name(), episode.seed))
     });
-    let summary = crate::episode::run_in_process(&object, task, &config, args.seed)?;
-    std::fs::create_dir_all(&out)?;
-    let json = serde_json::to_string_pretty(&summary)?;
-    std::fs::write(out.join("summary.json"), &json)?;
+    let launch = Launch {
+        episode: args.episode.clone(),
+        sim: args.sim,
+        out: out.clone(),
+        run_id,
+        peer_timeout_ms: args.peer_timeout_ms,
+    };
+    let summary = crate::launcher::launch(&launch).map_err(|e| match e {
+        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
+        LaunchError::NoPybullet => anyhow::Error::new(BadInput(e.to_string())),
+        other => anyhow::Error::new(other),
+    })?;
     let o = &summary.outcome;
     eprintln!(
         "{} {}: success {} (failure {:?}), final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
@@ -99,7 +93,7 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         o.rms_tracking_error_ratio,
         o.cycles,
         summary.wall_s,
-        out.join("summary.json").display()
+        out.display()
     );
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);

@@ -1,7 +1,10 @@
-//! The inhand services: the controller, the recorder and the launcher, as libraries under
-//! thin process mains.
+//! The inhand services: the controller, the noise injector, the recorder and the launcher,
+//! as libraries under thin process mains.
 
 pub mod cli;
 pub mod controller;
-pub mod episode;
+pub mod controller_process;
+pub mod launcher;
+pub mod local_run;
+pub mod noise;
 pub mod recorder;

@@ -47,7 +47,7 @@ impl Phase {
 }
 
 /// Carried by every frame.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.FrameHeader.v1")]
 #[repr(C)]
 pub struct FrameHeader {
@@ -66,7 +66,7 @@ pub struct FrameHeader {
 }
 
 /// A rigid pose: position and unit quaternion.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.Pose.v1")]
 #[repr(C)]
 pub struct Pose {
@@ -80,7 +80,7 @@ impl Pose {
 }
 
 /// What one tactile fingertip reports.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.FingertipContact.v1")]
 #[repr(C)]
 pub struct FingertipContact {
@@ -103,7 +103,7 @@ impl FingertipContact {
 
 /// What the hand senses: published by the simulator, noised by the noise injector, read by
 /// the controller. Contains nothing about the object but its pose.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.SimState.v1")]
 #[repr(C)]
 pub struct SimState {
@@ -116,7 +116,7 @@ pub struct SimState {
 }
 
 /// One fingertip's true contact, as the simulator knows it.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.TrueContact.v1")]
 #[repr(C)]
 pub struct TrueContact {
@@ -143,7 +143,7 @@ impl TrueContact {
 }
 
 /// Simulator ground truth for the recorder only: never subscribed to on the control path.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.GroundTruth.v1")]
 #[repr(C)]
 pub struct GroundTruth {
@@ -168,7 +168,7 @@ pub const COMMAND_FLAG_NO_POSITIVE_FORCES: u32 = 1 << 0;
 pub const COMMAND_FLAG_CLAMPED: u32 = 1 << 1;
 
 /// The controller's answer to one [`SimState`].
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("inhand.JointCommand.v1")]
 #[repr(C)]
 pub struct JointCommand {

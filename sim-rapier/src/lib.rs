@@ -1,6 +1,7 @@
 //! The rapier3d simulator of inhand: the hand and object scene and the episode's phases.
 
 pub mod episode;
+pub mod process;
 pub mod scene;
 
 pub use episode::Simulation;

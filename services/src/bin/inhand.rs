@@ -1,18 +1,17 @@
 //! `inhand`: the user's command line. Logic lives in `inhand_services::cli`.
 
 use clap::Parser;
-use inhand_services::cli::{Cli, execute};
+use inhand_services::cli::{BadInput, Cli, execute};
 
 fn main() -> std::process::ExitCode {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
-        .init();
+    inhand_shared::logging::init();
     match execute(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("inhand: error: {e:#}");
-            std::process::ExitCode::from(2)
+            let bad_input = e.downcast_ref::<BadInput>().is_some()
+                || e.downcast_ref::<inhand_shared::config::ConfigError>().is_some();
+            std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
 }

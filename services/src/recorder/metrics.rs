@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
 
 /// Failure classes of DESIGN §4.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Failure {
     Grasp,
@@ -44,7 +44,7 @@ pub struct EpisodeMetrics {
 }
 
 /// The figures `summary.json` reports.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Outcome {
     pub success: bool,
     pub failure: Option<Failure>,

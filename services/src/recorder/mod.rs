@@ -1,3 +1,165 @@
-//! The recorder: episode metrics (and, with the process split, the episode log and plots).
+//! The recorder: subscribes to the true state, the sensed state, the ground truth and the
+//! commands; writes the episode log as it goes, then `summary.json` and the trajectory plot.
+//! It acknowledges every recorded cycle so that the lockstep simulator never outruns it.
 
+pub mod log;
 pub mod metrics;
+pub mod plot;
+pub mod summary;
+
+use inhand_shared::episode::{Episode, RunArgs};
+use inhand_shared::frames::{FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase, SimState};
+use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
+use iceoryx2::prelude::Service;
+use log::{LogError, LogHeader, LogRecord, LogWriter};
+use metrics::{EpisodeMetrics, Failure};
+use std::collections::BTreeMap;
+use summary::Summary;
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecorderError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error(transparent)]
+    Log(#[from] LogError),
+    #[error("inhand-recorder: {file}: {message}")]
+    Output { file: String, message: String },
+    #[error("inhand-recorder: cycle {seq} incomplete after {seconds} s (missing {missing}): a peer stopped answering")]
+    PeerSilent { seq: u64, seconds: f64, missing: String },
+}
+
+/// The frames of one cycle as they arrive.
+#[derive(Default)]
+struct Cycle {
+    truth: Option<GroundTruth>,
+    state: Option<SimState>,
+    sensed: Option<SimState>,
+    command: Option<JointCommand>,
+}
+
+impl Cycle {
+    fn is_last(&self) -> bool {
+        self.state.is_some_and(|s| s.header.phase() == Some(Phase::Done))
+    }
+
+    fn complete(&self) -> bool {
+        self.truth.is_some() && self.state.is_some() && self.sensed.is_some() && (self.command.is_some() || self.is_last())
+    }
+
+    fn missing(&self) -> String {
+        let parts = [
+            (self.state.is_none(), "state from inhand-sim-rapier"),
+            (self.sensed.is_none(), "sensed state from inhand-noise"),
+            (self.command.is_none(), "command from inhand-controller"),
+        ];
+        parts.iter().filter(|(m, _)| *m).map(|(_, n)| *n).collect::<Vec<_>>().join(", ")
+    }
+}
+
+/// Records one episode; `sim` names the simulator for the summary.
+pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Summary, RecorderError> {
+    let started = std::time::Instant::now();
+    let node = RunNode::<S>::new(&run.run_id, Component::Recorder)?;
+    let wake = node.wake(Component::Recorder)?;
+    let truths = node.inbox::<GroundTruth>(topic::GROUND_TRUTH)?;
+    let states = node.inbox::<SimState>(topic::SIM_STATE)?;
+    let sensed = node.inbox::<SimState>(topic::SENSED_STATE)?;
+    let commands = node.inbox::<JointCommand>(topic::COMMAND)?;
+    let acks = node.outbox::<FrameHeader>(topic::RECORDER_ACK, &[Component::Simulator])?;
+
+    std::fs::create_dir_all(&run.out)
+        .map_err(|e| RecorderError::Output { file: run.out.display().to_string(), message: e.to_string() })?;
+    let header = LogHeader {
+        frame_version: FRAME_VERSION,
+        run_id: run.run_id.clone(),
+        sim: sim.to_string(),
+        object: episode.object.name.clone(),
+        motion: episode.task.name().to_string(),
+        pos_noise_m: episode.pos_noise_m,
+        force_noise: episode.force_noise_n,
+        seed: episode.seed,
+    };
+    let mut log = LogWriter::create(&run.out.join("episode.log"), &header)?;
+    node.doorbell(Component::Simulator)?.ring()?;
+
+    let tag = node.run_tag;
+    let mut cycles: BTreeMap<u64, Cycle> = BTreeMap::new();
+    let mut next = 0u64;
+    let mut metrics = EpisodeMetrics::new(episode.task);
+    let mut trajectory = plot::Trajectory::default();
+    let mut connected = false;
+    let finished = loop {
+        let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
+        let progressed = wake.wait_until(timeout, || -> Result<Option<bool>, RecorderError> {
+            while let Some(f) = truths.take()? {
+                if f.header.run_tag == tag {
+                    cycles.entry(f.header.seq).or_default().truth = Some(f);
+                }
+            }
+            while let Some(f) = states.take()? {
+                if f.header.run_tag == tag {
+                    cycles.entry(f.header.seq).or_default().state = Some(f);
+                }
+            }
+            while let Some(f) = sensed.take()? {
+                if f.header.run_tag == tag {
+                    cycles.entry(f.header.seq).or_default().sensed = Some(f);
+                }
+            }
+            while let Some(f) = commands.take()? {
+                if f.header.run_tag == tag {
+                    cycles.entry(f.header.seq).or_default().command = Some(f);
+                }
+            }
+            let mut progressed = None;
+            while cycles.get(&next).is_some_and(Cycle::complete) {
+                let cycle = cycles.remove(&next).expect("checked");
+                let record = LogRecord {
+                    truth: cycle.truth.expect("complete"),
+                    state: cycle.state.expect("complete"),
+                    sensed: cycle.sensed.expect("complete"),
+                    command: cycle.command,
+                };
+                log.append(&record)?;
+                if let Some(command) = &record.command {
+                    metrics.add(&record.truth, command);
+                    trajectory.add(&record.truth, command);
+                }
+                if !connected {
+                    acks.connect()?;
+                    connected = true;
+                }
+                acks.send(FrameHeader { send_time_ns: monotonic_ns(), ..record.state.header })?;
+                next += 1;
+                progressed = Some(record.command.is_none());
+                if record.command.is_none() {
+                    break;
+                }
+            }
+            Ok(progressed)
+        })?;
+        match progressed {
+            Some(true) => break None,
+            Some(false) => {}
+            None => {
+                let missing = cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
+                break Some(RecorderError::PeerSilent { seq: next, seconds: timeout.as_secs_f64(), missing });
+            }
+        }
+    };
+
+    // Written in every case: a run that lost a component still leaves its log and summary.
+    let mut outcome = metrics.outcome();
+    if finished.is_some() {
+        outcome.failure = Some(Failure::ComponentDied);
+        outcome.success = false;
+    }
+    let summary = Summary::new(sim, episode, outcome, started.elapsed().as_secs_f64());
+    summary.write(&run.out.join("summary.json"))?;
+    trajectory.write_svg(&run.out.join("trajectory.svg"), episode)?;
+    match finished {
+        None => Ok(summary),
+        Some(e) => Err(e),
+    }
+}

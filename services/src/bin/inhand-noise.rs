@@ -1,0 +1,8 @@
+//! `inhand-noise`: the tactile-noise injector process of one run.
+
+fn main() -> std::process::ExitCode {
+    inhand_shared::episode::component_main("inhand-noise", |episode, run| {
+        inhand_services::noise::run::<iceoryx2::prelude::ipc::Service>(episode, run)?;
+        Ok(())
+    })
+}

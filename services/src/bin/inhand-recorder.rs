@@ -1,0 +1,8 @@
+//! `inhand-recorder`: the recorder process of one run.
+
+fn main() -> std::process::ExitCode {
+    inhand_shared::episode::component_main("inhand-recorder", |episode, run| {
+        inhand_services::recorder::run::<iceoryx2::prelude::ipc::Service>(episode, run, "rapier")?;
+        Ok(())
+    })
+}

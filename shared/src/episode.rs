@@ -1,0 +1,163 @@
+//! What every component of a run is told: one argument set, shared by the launcher, the launch
+//! scripts and every component binary, so that processes started one by one agree.
+
+use crate::config::{ConfigError, InhandConfig};
+use crate::object::{ObjectError, ObjectSpec};
+use crate::task::Task;
+use crate::transport::{TransportError, validate_run_id};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The arguments of one episode (every component accepts all of them).
+#[derive(Debug, Clone, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct EpisodeArgs {
+    /// Object preset (sphere, cylinder, box) or an object FILE.toml.
+    #[arg(long, default_value = "cylinder")]
+    pub object: String,
+    /// Task: translate-y, rotate-y or figure-eight.
+    #[arg(long, default_value = "translate-y")]
+    pub motion: String,
+    /// Contact position noise σ_p, metres per axis.
+    #[arg(long, default_value_t = 0.0)]
+    pub pos_noise: f64,
+    /// Contact force noise σ_f, newtons.
+    #[arg(long, default_value_t = 0.0)]
+    pub force_noise: f64,
+    /// Seed of the noise injector.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+/// The arguments that place a component in a run.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// The run id every process of one run shares (isolates its shared memory).
+    #[arg(long)]
+    pub run_id: String,
+    /// Where the recorder writes the log, the summary and the plots.
+    #[arg(long, default_value = "runs/latest")]
+    pub out: PathBuf,
+    /// A peer silent this long is taken for dead.
+    #[arg(long, default_value_t = 2000)]
+    pub peer_timeout_ms: u64,
+    /// How long to wait for every component to be up.
+    #[arg(long, default_value_t = 20000)]
+    pub startup_timeout_ms: u64,
+}
+
+/// Bad episode arguments: each names what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EpisodeError {
+    #[error(transparent)]
+    Object(#[from] ObjectError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Run(#[from] TransportError),
+    #[error("--motion {0:?} is not one of translate-y, rotate-y, figure-eight")]
+    UnknownTask(String),
+    #[error("{flag} {value}: must be a finite number ≥ 0 (and at most {max})")]
+    BadNoise { flag: &'static str, value: f64, max: f64 },
+    #[error("--peer-timeout-ms and --startup-timeout-ms must be 1 … 600000")]
+    BadTimeout,
+}
+
+/// The validated episode.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    pub object: ObjectSpec,
+    pub task: Task,
+    pub pos_noise_m: f64,
+    pub force_noise_n: f64,
+    pub seed: u64,
+    pub config: InhandConfig,
+}
+
+impl EpisodeArgs {
+    /// Checks every argument; the error names the first bad one.
+    pub fn resolve(&self) -> Result<Episode, EpisodeError> {
+        let task = Task::from_name(&self.motion).ok_or_else(|| EpisodeError::UnknownTask(self.motion.clone()))?;
+        for (flag, value, max) in [("--pos-noise", self.pos_noise, 0.05), ("--force-noise", self.force_noise, 10.0)] {
+            if !(value.is_finite() && (0.0..=max).contains(&value)) {
+                return Err(EpisodeError::BadNoise { flag, value, max });
+            }
+        }
+        let object = ObjectSpec::resolve(&self.object)?;
+        let config = match &self.config {
+            Some(path) => InhandConfig::from_toml_file(path)?,
+            None => InhandConfig::default(),
+        };
+        Ok(Episode {
+            object,
+            task,
+            pos_noise_m: self.pos_noise,
+            force_noise_n: self.force_noise,
+            seed: self.seed,
+            config,
+        })
+    }
+}
+
+impl RunArgs {
+    pub fn validate(&self) -> Result<(), EpisodeError> {
+        validate_run_id(&self.run_id)?;
+        for ms in [self.peer_timeout_ms, self.startup_timeout_ms] {
+            if !(1..=600_000).contains(&ms) {
+                return Err(EpisodeError::BadTimeout);
+            }
+        }
+        Ok(())
+    }
+
+    pub fn peer_timeout(&self) -> Duration {
+        Duration::from_millis(self.peer_timeout_ms)
+    }
+
+    pub fn startup_timeout(&self) -> Duration {
+        Duration::from_millis(self.startup_timeout_ms)
+    }
+}
+
+/// The command line of every component binary: where it runs and what episode.
+#[derive(Debug, clap::Parser)]
+#[command(version)]
+pub struct ComponentArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
+}
+
+/// The `main` of a component binary: parse, validate, run `body`, and turn any error into one
+/// line on stderr and exit code 1 (2 for bad arguments).
+pub fn component_main(
+    binary: &'static str,
+    body: impl FnOnce(&Episode, &RunArgs) -> Result<(), Box<dyn std::error::Error>>,
+) -> std::process::ExitCode {
+    use clap::{CommandFactory, FromArgMatches};
+    crate::logging::init();
+    let matches = ComponentArgs::command().name(binary).get_matches();
+    let args = match ComponentArgs::from_arg_matches(&matches) {
+        Ok(args) => args,
+        Err(e) => e.exit(),
+    };
+    let episode = match args.run.validate().and_then(|()| args.episode.resolve()) {
+        Ok(episode) => episode,
+        Err(e) => {
+            eprintln!("{binary}: error: {e}");
+            return std::process::ExitCode::from(2);
+        }
+    };
+    match body(&episode, &args.run) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{binary}: error: {e}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}

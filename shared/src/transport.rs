@@ -1,0 +1,340 @@
+//! iceoryx2 plumbing shared by every component: one node per process under the run's own
+//! config prefix, publish-subscribe ports for the frames, and one wake-up event per component.
+//!
+//! Every consumer owns one event service (`inhand/wake/<component>`); producers notify it after
+//! each send, so a waiting process blocks on a single listener instead of polling. Generic
+//! over the service type: `ipc::Service` between processes, `local::Service` in one process.
+
+use crate::frames::{FrameHeader, GroundTruth, JointCommand, SimState};
+use core::fmt::Debug;
+use core::time::Duration;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+
+/// The processes of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Component {
+    Simulator,
+    Noise,
+    Controller,
+    Recorder,
+}
+
+impl Component {
+    pub const ALL: [Component; 4] = [Component::Simulator, Component::Noise, Component::Controller, Component::Recorder];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Component::Simulator => "simulator",
+            Component::Noise => "noise",
+            Component::Controller => "controller",
+            Component::Recorder => "recorder",
+        }
+    }
+
+    /// The binary that runs this component (the simulator's is rapier's by default).
+    pub fn binary(self) -> &'static str {
+        match self {
+            Component::Simulator => "inhand-sim-rapier",
+            Component::Noise => "inhand-noise",
+            Component::Controller => "inhand-controller",
+            Component::Recorder => "inhand-recorder",
+        }
+    }
+}
+
+/// The frame streams of a run: (service name, frame type).
+pub mod topic {
+    /// The simulator's sensed state, noise-free.
+    pub const SIM_STATE: &str = "inhand/sim_state";
+    /// Ground truth for the recorder.
+    pub const GROUND_TRUTH: &str = "inhand/ground_truth";
+    /// The sensed state after the noise injector: what the controller reads.
+    pub const SENSED_STATE: &str = "inhand/sensed_state";
+    /// The controller's commands.
+    pub const COMMAND: &str = "inhand/command";
+    /// The recorder's acknowledgement of each recorded cycle (a bare header).
+    pub const RECORDER_ACK: &str = "inhand/recorder_ack";
+}
+
+/// Frames a subscriber may hold unread: the recorder trails the loop by a cycle or two.
+const SUBSCRIBER_BUFFER: usize = 16;
+
+/// Errors of the transport; messages name the service and iceoryx2's reason.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TransportError {
+    #[error("inhand-shared: run id {0:?} must be 1–40 characters of A–Z, a–z, 0–9, '-' or '_'")]
+    BadRunId(String),
+    #[error("inhand-shared: iceoryx2 {what}: {reason}")]
+    Iceoryx { what: String, reason: String },
+}
+
+fn iox<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> TransportError {
+    let what = what.into();
+    move |e| TransportError::Iceoryx { what, reason: format!("{e:?}") }
+}
+
+/// A stable 64-bit tag of the run id (FNV-1a), carried in every frame header.
+pub fn run_tag(run_id: &str) -> u64 {
+    run_id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// Checks a run id: it becomes part of file names in /dev/shm.
+pub fn validate_run_id(run_id: &str) -> Result<(), TransportError> {
+    let ok = !run_id.is_empty()
+        && run_id.len() <= 40
+        && run_id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    if ok { Ok(()) } else { Err(TransportError::BadRunId(run_id.to_string())) }
+}
+
+/// The iceoryx2 config prefix that isolates a run's shared memory.
+pub fn run_prefix(run_id: &str) -> String {
+    format!("inhand_{run_id}_")
+}
+
+/// CLOCK_MONOTONIC in nanoseconds: shared by all processes of the machine, for latency stamps.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes into the valid timespec we pass.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// One component's node in a run.
+pub struct RunNode<S: Service> {
+    node: Node<S>,
+    pub run_id: String,
+    pub run_tag: u64,
+}
+
+/// A publisher and the wake-up notifiers of the frame's consumers.
+pub struct Outbox<S: Service, T: Debug + ZeroCopySend + 'static> {
+    publisher: Publisher<S, T, ()>,
+    wake: Vec<Notifier<S>>,
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>,
+}
+
+/// A subscriber; its owner waits on its own wake-up listener.
+pub struct Inbox<S: Service, T: Debug + ZeroCopySend + 'static> {
+    subscriber: Subscriber<S, T, ()>,
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>,
+}
+
+/// The component's own wake-up listener.
+pub struct Wake<S: Service> {
+    listener: Listener<S>,
+}
+
+/// Wakes one component without a frame.
+pub struct Doorbell<S: Service> {
+    notifier: Notifier<S>,
+}
+
+impl<S: Service> Doorbell<S> {
+    pub fn ring(&self) -> Result<(), TransportError> {
+        self.notifier.notify().map(|_| ()).map_err(iox("notify"))
+    }
+}
+
+/// What [`Wake::wait`] saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Woken {
+    Notified,
+    TimedOut,
+}
+
+impl<S: Service> RunNode<S> {
+    /// Creates the component's node under the run's config prefix.
+    pub fn new(run_id: &str, component: Component) -> Result<Self, TransportError> {
+        validate_run_id(run_id)?;
+        let mut config = iceoryx2::config::Config::global_config().clone();
+        config.global.prefix =
+            FileName::new(run_prefix(run_id).as_bytes()).map_err(iox(format!("prefix for run {run_id}")))?;
+        let name = NodeName::new(component.name()).map_err(iox("node name"))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<S>()
+            .map_err(iox(format!("node {} of run {run_id}", component.name())))?;
+        Ok(Self { node, run_id: run_id.to_string(), run_tag: run_tag(run_id) })
+    }
+
+    fn pubsub<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>, TransportError> {
+        let name = ServiceName::new(topic).map_err(iox(format!("service name {topic}")))?;
+        self.node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .max_publishers(1)
+            .max_subscribers(4)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(0)
+            .open_or_create()
+            .map_err(iox(format!("service {topic}")))
+    }
+
+    fn event(&self, component: Component) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
+        let topic = format!("inhand/wake/{}", component.name());
+        let name = ServiceName::new(&topic).map_err(iox(format!("service name {topic}")))?;
+        self.node.service_builder(&name).event().open_or_create().map_err(iox(format!("event {topic}")))
+    }
+
+    /// A publisher of `topic` that wakes `consumers` after each send.
+    pub fn outbox<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        topic: &str,
+        consumers: &[Component],
+    ) -> Result<Outbox<S, T>, TransportError> {
+        let service = self.pubsub::<T>(topic)?;
+        let publisher = service.publisher_builder().create().map_err(iox(format!("publisher of {topic}")))?;
+        let mut wake = Vec::new();
+        for &c in consumers {
+            let event = self.event(c)?;
+            wake.push(event.notifier_builder().create().map_err(iox(format!("notifier of {}", c.name())))?);
+        }
+        Ok(Outbox { publisher, wake, service })
+    }
+
+    pub fn inbox<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &str) -> Result<Inbox<S, T>, TransportError> {
+        let service = self.pubsub::<T>(topic)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(SUBSCRIBER_BUFFER)
+            .create()
+            .map_err(iox(format!("subscriber of {topic}")))?;
+        Ok(Inbox { subscriber, service })
+    }
+
+    /// A notifier that wakes `component` without a frame: the "my ports exist" hello.
+    pub fn doorbell(&self, component: Component) -> Result<Doorbell<S>, TransportError> {
+        let event = self.event(component)?;
+        Ok(Doorbell {
+            notifier: event.notifier_builder().create().map_err(iox(format!("notifier of {}", component.name())))?,
+        })
+    }
+
+    /// (publishers, subscribers) connected to `topic` now; opens the service, creates no port.
+    pub fn connected<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &str) -> Result<(usize, usize), TransportError> {
+        let service = self.pubsub::<T>(topic)?;
+        let config = service.dynamic_config();
+        Ok((config.number_of_publishers(), config.number_of_subscribers()))
+    }
+
+    /// This component's wake-up listener.
+    pub fn wake(&self, component: Component) -> Result<Wake<S>, TransportError> {
+        let event = self.event(component)?;
+        Ok(Wake { listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))? })
+    }
+}
+
+impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outbox<S, T> {
+    /// Sends a frame zero-copy (loan, write, send) and wakes the consumers.
+    pub fn send(&self, frame: T) -> Result<(), TransportError> {
+        let sample = self.publisher.loan_uninit().map_err(iox("loan"))?;
+        sample.write_payload(frame).send().map_err(iox("send"))?;
+        for n in &self.wake {
+            n.notify().map(|_| ()).map_err(iox("notify"))?;
+        }
+        Ok(())
+    }
+
+    /// Subscribers currently connected to this frame's service.
+    pub fn subscribers(&self) -> usize {
+        self.service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Connects subscribers that arrived since the last send.
+    pub fn connect(&self) -> Result<(), TransportError> {
+        self.publisher.update_connections().map_err(iox("update connections"))
+    }
+}
+
+impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inbox<S, T> {
+    /// The next frame, if one is waiting.
+    pub fn take(&self) -> Result<Option<T>, TransportError> {
+        Ok(self.subscriber.receive().map_err(iox("receive"))?.map(|sample| *sample))
+    }
+
+    /// Publishers currently connected to this frame's service.
+    pub fn publishers(&self) -> usize {
+        self.service.dynamic_config().number_of_publishers()
+    }
+}
+
+impl<S: Service> Wake<S> {
+    /// Blocks until a producer notifies this component or `timeout` passes.
+    pub fn wait(&self, timeout: Duration) -> Result<Woken, TransportError> {
+        let n = self.listener.timed_wait(|_| {}, timeout).map_err(iox("wait"))?;
+        Ok(if n > 0 { Woken::Notified } else { Woken::TimedOut })
+    }
+
+    /// Calls `ready` after every wake-up until it yields a value; `None` once `timeout` has
+    /// passed without one (the peer is dead or stuck).
+    pub fn wait_until<T, E: From<TransportError>>(
+        &self,
+        timeout: Duration,
+        mut ready: impl FnMut() -> Result<Option<T>, E>,
+    ) -> Result<Option<T>, E> {
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            if let Some(value) = ready()? {
+                return Ok(Some(value));
+            }
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return Ok(None);
+            }
+            self.wait(left)?;
+        }
+    }
+}
+
+/// Frame types by topic, so call sites cannot pair a topic with the wrong type.
+pub type SimStateOutbox<S> = Outbox<S, SimState>;
+pub type GroundTruthOutbox<S> = Outbox<S, GroundTruth>;
+pub type CommandOutbox<S> = Outbox<S, JointCommand>;
+pub type AckOutbox<S> = Outbox<S, FrameHeader>;
+
+/// Components whose ports are not all up yet. Every component creates its subscribers before
+/// its publisher, so its publisher's presence means it is ready.
+pub fn missing_components<S: Service>(node: &RunNode<S>) -> Result<Vec<Component>, TransportError> {
+    let mut missing = Vec::new();
+    if node.connected::<SimState>(topic::SENSED_STATE)?.0 == 0 {
+        missing.push(Component::Noise);
+    }
+    if node.connected::<JointCommand>(topic::COMMAND)?.0 == 0 {
+        missing.push(Component::Controller);
+    }
+    if node.connected::<FrameHeader>(topic::RECORDER_ACK)?.0 == 0 {
+        missing.push(Component::Recorder);
+    }
+    Ok(missing)
+}
+
+/// Removes what dead nodes of a run left in shared memory (a killed process cannot clean up);
+/// returns how many it removed.
+pub fn remove_stale_nodes<S: Service>(run_id: &str) -> Result<usize, TransportError> {
+    validate_run_id(run_id)?;
+    let mut config = iceoryx2::config::Config::global_config().clone();
+    config.global.prefix =
+        FileName::new(run_prefix(run_id).as_bytes()).map_err(iox(format!("prefix for run {run_id}")))?;
+    let mut removed = 0;
+    Node::<S>::list(&config, |state| {
+        if let NodeState::Dead(dead) = state
+            && dead.try_remove_stale_resources().is_ok()
+        {
+            removed += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(iox(format!("node list of run {run_id}")))?;
+    Ok(removed)
+}

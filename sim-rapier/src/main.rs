@@ -1,0 +1,9 @@
+//! `inhand-sim-rapier`: the rapier3d simulator process of one run.
+
+fn main() -> std::process::ExitCode {
+    inhand_shared::episode::component_main("inhand-sim-rapier", |episode, run| {
+        let report = inhand_sim_rapier::process::run::<iceoryx2::prelude::ipc::Service>(episode, run)?;
+        tracing::info!(cycles = report.cycles, rejected = report.rejected_commands, "episode done");
+        Ok(())
+    })
+}

@@ -1,0 +1,152 @@
+//! The simulator as a component of a run: publishes each state, waits for the command that
+//! answers it (lockstep), steps. It owns time and the episode's phases.
+
+use crate::episode::Simulation;
+use crate::scene::SceneError;
+use inhand_shared::episode::{Episode, RunArgs};
+use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
+use inhand_shared::hand::JOINT_NAMES;
+use inhand_shared::transport::{Component, RunNode, TransportError, missing_components, monotonic_ns, topic};
+use iceoryx2::prelude::Service;
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimProcessError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error("inhand-sim-rapier: {} not up after {seconds} s", names(.missing))]
+    StartupTimeout { missing: Vec<Component>, seconds: f64 },
+    #[error("inhand-sim-rapier: no {what} for cycle {seq} within {seconds} s: {who} stopped answering")]
+    PeerSilent { what: &'static str, seq: u64, seconds: f64, who: &'static str },
+    #[error("inhand-sim-rapier: command for cycle {seq} has a non-finite target for {joint}")]
+    BadCommand { seq: u64, joint: &'static str },
+}
+
+fn names(components: &[Component]) -> String {
+    components.iter().map(|c| c.binary()).collect::<Vec<_>>().join(", ")
+}
+
+/// Counters the simulator reports when the episode ends.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SimReport {
+    pub cycles: u64,
+    /// Commands dropped because they belonged to another run or an old cycle.
+    pub rejected_commands: u64,
+}
+
+/// Runs one lockstep episode.
+pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, SimProcessError> {
+    let node = RunNode::<S>::new(&run.run_id, Component::Simulator)?;
+    let wake = node.wake(Component::Simulator)?;
+    let commands = node.inbox::<JointCommand>(topic::COMMAND)?;
+    let acks = node.inbox::<FrameHeader>(topic::RECORDER_ACK)?;
+    let truths = node.outbox::<GroundTruth>(topic::GROUND_TRUTH, &[Component::Recorder])?;
+    let states = node.outbox::<SimState>(topic::SIM_STATE, &[Component::Noise, Component::Recorder])?;
+    let mut sim = Simulation::new(&episode.object, episode.task, &episode.config.timing, node.run_tag)?;
+
+    // Every peer rings once its ports exist; the timed wait only covers a ring sent before
+    // this listener existed.
+    let started = Instant::now();
+    loop {
+        let missing = missing_components(&node)?;
+        if missing.is_empty() {
+            break;
+        }
+        if started.elapsed() > run.startup_timeout() {
+            return Err(SimProcessError::StartupTimeout { missing, seconds: run.startup_timeout().as_secs_f64() });
+        }
+        wake.wait(std::time::Duration::from_millis(100))?;
+    }
+    truths.connect()?;
+    states.connect()?;
+
+    let mut report = SimReport::default();
+    let mut acked: Option<u64> = None;
+    loop {
+        let (mut state, mut truth) = sim.observe();
+        let now = monotonic_ns();
+        state.header.send_time_ns = now;
+        truth.header.send_time_ns = now;
+        truths.send(truth)?;
+        states.send(state)?;
+        let seq = state.header.seq;
+        if state.header.phase() == Some(Phase::Done) {
+            // The recorder's acknowledgement of the last cycle means the log is complete.
+            wait_for(&wake, run, seq, "recorder acknowledgement", Component::Recorder.binary(), || {
+                drain_acks(&acks, node.run_tag, &mut acked)?;
+                Ok(acked.is_some_and(|a| a >= seq).then_some(()))
+            })?;
+            report.cycles = seq;
+            return Ok(report);
+        }
+        let mut answer: Option<JointCommand> = None;
+        let waited = wait_for(&wake, run, seq, "command", Component::Controller.binary(), || {
+            drain_acks(&acks, node.run_tag, &mut acked)?;
+            while let Some(c) = commands.take()? {
+                if c.header.run_tag == node.run_tag && c.header.seq == seq {
+                    answer = Some(c);
+                } else {
+                    report.rejected_commands += 1;
+                }
+            }
+            // Lockstep with the recorder too: it may trail by one cycle, never more.
+            let recorder_close = seq == 0 || acked.is_some_and(|a| a + 1 >= seq);
+            Ok(answer.filter(|_| recorder_close))
+        });
+        let command = match waited {
+            Ok(c) => c,
+            // The command came but the recorder fell behind: it is the one that stopped.
+            Err(SimProcessError::PeerSilent { seq, seconds, .. }) if answer.is_some() => {
+                return Err(SimProcessError::PeerSilent {
+                    what: "recorder acknowledgement",
+                    seq,
+                    seconds,
+                    who: Component::Recorder.binary(),
+                });
+            }
+            Err(e) => return Err(e),
+        };
+        if let Some(k) = (0..JOINTS).find(|&k| !command.target_joint_angles_rad[k].is_finite()) {
+            return Err(SimProcessError::BadCommand { seq, joint: JOINT_NAMES[k] });
+        }
+        sim.advance(&command);
+    }
+}
+
+fn drain_acks<S: Service>(
+    acks: &inhand_shared::transport::Inbox<S, FrameHeader>,
+    run_tag: u64,
+    acked: &mut Option<u64>,
+) -> Result<(), TransportError> {
+    while let Some(ack) = acks.take()? {
+        if ack.run_tag == run_tag {
+            *acked = Some(acked.map_or(ack.seq, |a| a.max(ack.seq)));
+        }
+    }
+    Ok(())
+}
+
+/// Blocks on the wake-up listener until `ready` yields a value or the peer times out.
+fn wait_for<S: Service, T>(
+    wake: &inhand_shared::transport::Wake<S>,
+    run: &RunArgs,
+    seq: u64,
+    what: &'static str,
+    who: &'static str,
+    mut ready: impl FnMut() -> Result<Option<T>, TransportError>,
+) -> Result<T, SimProcessError> {
+    let deadline = Instant::now() + run.peer_timeout();
+    loop {
+        if let Some(value) = ready()? {
+            return Ok(value);
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(SimProcessError::PeerSilent { what, seq, seconds: run.peer_timeout().as_secs_f64(), who });
+        }
+        wake.wait(left)?;
+    }
+}
