@@ -1,8 +1,8 @@
 //! The `inhand` command line: argument types and the subcommands' bodies.
 
+use crate::launcher::{Launch, LaunchError, Simulator, fresh_run_id};
 use clap::{Parser, Subcommand};
 use inhand_shared::config::InhandConfig;
-use crate::launcher::{Launch, LaunchError, Simulator, fresh_run_id};
 use inhand_shared::episode::EpisodeArgs;
 use inhand_shared::layout::protocol_layout;
 use std::path::PathBuf;

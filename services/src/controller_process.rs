@@ -1,11 +1,11 @@
 //! The controller as a component of a run: answers every sensed state with a command.
 
 use crate::controller::Controller;
+use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{JointCommand, Phase, SimState};
 use inhand_shared::hand::HandModel;
 use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
-use iceoryx2::prelude::Service;
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -31,8 +31,12 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, Controll
     let sensed = node.inbox::<SimState>(topic::SENSED_STATE)?;
     let commands = node.outbox::<JointCommand>(topic::COMMAND, &[Component::Simulator, Component::Recorder])?;
     node.doorbell(Component::Simulator)?.ring()?;
-    let mut controller =
-        Controller::new(HandModel::shadow(), episode.config.controller.clone(), episode.config.timing.clone(), episode.task);
+    let mut controller = Controller::new(
+        HandModel::shadow(),
+        episode.config.controller.clone(),
+        episode.config.timing.clone(),
+        episode.task,
+    );
     let mut sent = 0;
     let mut connected = false;
     loop {

@@ -175,7 +175,7 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     }
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(failure) = first_failure {
-        let _ = remove_stale_nodes::<iceoryx2::prelude::ipc::Service>(&launch.run_id);
+        let _ = remove_stale_nodes::<iceoryx2::prelude::ipc::Service>();
         return Err(failure);
     }
     let path = launch.out.join("summary.json");

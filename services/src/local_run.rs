@@ -3,8 +3,8 @@
 //! sweeps.
 
 use crate::recorder::summary::Summary;
-use inhand_shared::episode::{Episode, RunArgs};
 use iceoryx2::prelude::local;
+use inhand_shared::episode::{Episode, RunArgs};
 
 /// Runs one episode with the four components as threads of this process.
 pub fn run_local(episode: &Episode, run: &RunArgs) -> anyhow::Result<Summary> {

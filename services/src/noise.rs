@@ -3,10 +3,10 @@
 //! bit for bit. Forces stay non-negative (a tactile sensor reads pressure); the in-contact flag
 //! and everything else are untouched.
 
+use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{Phase, SimState};
 use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
-use iceoryx2::prelude::Service;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
@@ -102,7 +102,8 @@ mod tests {
     use inhand_shared::frames::{FingertipContact, FrameHeader, Pose};
 
     fn state() -> SimState {
-        let touching = FingertipContact { location_palm_m: [0.01, -0.04, 0.12], force_n: 0.2, in_contact: 1, _reserved: 0 };
+        let touching =
+            FingertipContact { location_palm_m: [0.01, -0.04, 0.12], force_n: 0.2, in_contact: 1, _reserved: 0 };
         SimState {
             header: FrameHeader::ZERO,
             joint_angles_rad: [0.3; 17],

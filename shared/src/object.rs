@@ -170,7 +170,8 @@ impl ObjectSpec {
         match self.shape {
             Shape::Sphere { radius_m } => radius_m,
             Shape::Cylinder { height_m, .. } => height_m / 2.0,
-            Shape::Capsule { radius_m, height_m } => height_m / 2.0 + radius_m,
+            // The straight part: fingertips on the caps would slide off their rounding.
+            Shape::Capsule { height_m, .. } => height_m / 2.0,
             Shape::Box { size_m } => size_m[2] / 2.0,
         }
     }

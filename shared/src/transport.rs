@@ -1,9 +1,12 @@
-//! iceoryx2 plumbing shared by every component: one node per process under the run's own
-//! config prefix, publish-subscribe ports for the frames, and one wake-up event per component.
+//! iceoryx2 plumbing shared by every component: one node per process, publish-subscribe ports
+//! for the frames, and one wake-up event per component, all under the run's service-name root
+//! `inhand/<run id>/`, so that parallel runs never see each other's frames.
 //!
-//! Every consumer owns one event service (`inhand/wake/<component>`); producers notify it after
-//! each send, so a waiting process blocks on a single listener instead of polling. Generic
-//! over the service type: `ipc::Service` between processes, `local::Service` in one process.
+//! Every consumer owns one event service (`inhand/<run>/wake/<component>`); producers notify it
+//! after each send, so a waiting process blocks on a single listener instead of polling.
+//! Generic over the service type: `ipc::Service` between processes, `local::Service` in one
+//! process. All runs share the iceoryx2 config prefix `inhand_` (one domain): a prefix per run
+//! would leave iceoryx2's persistent per-domain node counter behind in /dev/shm after every run.
 
 use crate::frames::{FrameHeader, GroundTruth, JointCommand, SimState};
 use core::fmt::Debug;
@@ -25,7 +28,8 @@ pub enum Component {
 }
 
 impl Component {
-    pub const ALL: [Component; 4] = [Component::Simulator, Component::Noise, Component::Controller, Component::Recorder];
+    pub const ALL: [Component; 4] =
+        [Component::Simulator, Component::Noise, Component::Controller, Component::Recorder];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -47,18 +51,26 @@ impl Component {
     }
 }
 
-/// The frame streams of a run: (service name, frame type).
+/// The frame streams of a run, below the run's service-name root.
 pub mod topic {
     /// The simulator's sensed state, noise-free.
-    pub const SIM_STATE: &str = "inhand/sim_state";
+    pub const SIM_STATE: &str = "sim_state";
     /// Ground truth for the recorder.
-    pub const GROUND_TRUTH: &str = "inhand/ground_truth";
+    pub const GROUND_TRUTH: &str = "ground_truth";
     /// The sensed state after the noise injector: what the controller reads.
-    pub const SENSED_STATE: &str = "inhand/sensed_state";
+    pub const SENSED_STATE: &str = "sensed_state";
     /// The controller's commands.
-    pub const COMMAND: &str = "inhand/command";
+    pub const COMMAND: &str = "command";
     /// The recorder's acknowledgement of each recorded cycle (a bare header).
-    pub const RECORDER_ACK: &str = "inhand/recorder_ack";
+    pub const RECORDER_ACK: &str = "recorder_ack";
+}
+
+/// The iceoryx2 config prefix of every inhand run.
+pub const PREFIX: &str = "inhand_";
+
+/// The full iceoryx2 service name of a topic of a run.
+pub fn service_name(run_id: &str, topic: &str) -> String {
+    format!("inhand/{run_id}/{topic}")
 }
 
 /// Frames a subscriber may hold unread: the recorder trails the loop by a cycle or two.
@@ -92,9 +104,10 @@ pub fn validate_run_id(run_id: &str) -> Result<(), TransportError> {
     if ok { Ok(()) } else { Err(TransportError::BadRunId(run_id.to_string())) }
 }
 
-/// The iceoryx2 config prefix that isolates a run's shared memory.
-pub fn run_prefix(run_id: &str) -> String {
-    format!("inhand_{run_id}_")
+fn inhand_config() -> Result<iceoryx2::config::Config, TransportError> {
+    let mut config = iceoryx2::config::Config::global_config().clone();
+    config.global.prefix = FileName::new(PREFIX.as_bytes()).map_err(iox("config prefix"))?;
+    Ok(config)
 }
 
 /// CLOCK_MONOTONIC in nanoseconds: shared by all processes of the machine, for latency stamps.
@@ -152,10 +165,10 @@ impl<S: Service> RunNode<S> {
     /// Creates the component's node under the run's config prefix.
     pub fn new(run_id: &str, component: Component) -> Result<Self, TransportError> {
         validate_run_id(run_id)?;
-        let mut config = iceoryx2::config::Config::global_config().clone();
-        config.global.prefix =
-            FileName::new(run_prefix(run_id).as_bytes()).map_err(iox(format!("prefix for run {run_id}")))?;
-        let name = NodeName::new(component.name()).map_err(iox("node name"))?;
+        // iceoryx2 warns on stdout that no config file exists; errors still show.
+        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+        let config = inhand_config()?;
+        let name = NodeName::new(&format!("{}/{run_id}", component.name())).map_err(iox("node name"))?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&config)
@@ -169,7 +182,8 @@ impl<S: Service> RunNode<S> {
         &self,
         topic: &str,
     ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>, TransportError> {
-        let name = ServiceName::new(topic).map_err(iox(format!("service name {topic}")))?;
+        let full = service_name(&self.run_id, topic);
+        let name = ServiceName::new(&full).map_err(iox(format!("service name {full}")))?;
         self.node
             .service_builder(&name)
             .publish_subscribe::<T>()
@@ -178,11 +192,14 @@ impl<S: Service> RunNode<S> {
             .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
             .history_size(0)
             .open_or_create()
-            .map_err(iox(format!("service {topic}")))
+            .map_err(iox(format!("service {full}")))
     }
 
-    fn event(&self, component: Component) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
-        let topic = format!("inhand/wake/{}", component.name());
+    fn event(
+        &self,
+        component: Component,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
+        let topic = service_name(&self.run_id, &format!("wake/{}", component.name()));
         let name = ServiceName::new(&topic).map_err(iox(format!("service name {topic}")))?;
         self.node.service_builder(&name).event().open_or_create().map_err(iox(format!("event {topic}")))
     }
@@ -222,7 +239,10 @@ impl<S: Service> RunNode<S> {
     }
 
     /// (publishers, subscribers) connected to `topic` now; opens the service, creates no port.
-    pub fn connected<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &str) -> Result<(usize, usize), TransportError> {
+    pub fn connected<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<(usize, usize), TransportError> {
         let service = self.pubsub::<T>(topic)?;
         let config = service.dynamic_config();
         Ok((config.number_of_publishers(), config.number_of_subscribers()))
@@ -231,7 +251,9 @@ impl<S: Service> RunNode<S> {
     /// This component's wake-up listener.
     pub fn wake(&self, component: Component) -> Result<Wake<S>, TransportError> {
         let event = self.event(component)?;
-        Ok(Wake { listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))? })
+        Ok(Wake {
+            listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?,
+        })
     }
 }
 
@@ -319,13 +341,10 @@ pub fn missing_components<S: Service>(node: &RunNode<S>) -> Result<Vec<Component
     Ok(missing)
 }
 
-/// Removes what dead nodes of a run left in shared memory (a killed process cannot clean up);
+/// Removes what dead inhand nodes left in shared memory (a killed process cannot clean up);
 /// returns how many it removed.
-pub fn remove_stale_nodes<S: Service>(run_id: &str) -> Result<usize, TransportError> {
-    validate_run_id(run_id)?;
-    let mut config = iceoryx2::config::Config::global_config().clone();
-    config.global.prefix =
-        FileName::new(run_prefix(run_id).as_bytes()).map_err(iox(format!("prefix for run {run_id}")))?;
+pub fn remove_stale_nodes<S: Service>() -> Result<usize, TransportError> {
+    let config = inhand_config()?;
     let mut removed = 0;
     Node::<S>::list(&config, |state| {
         if let NodeState::Dead(dead) = state
@@ -335,6 +354,6 @@ pub fn remove_stale_nodes<S: Service>(run_id: &str) -> Result<usize, TransportEr
         }
         CallbackProgression::Continue
     })
-    .map_err(iox(format!("node list of run {run_id}")))?;
+    .map_err(iox("node list"))?;
     Ok(removed)
 }

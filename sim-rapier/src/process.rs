@@ -3,11 +3,11 @@
 
 use crate::episode::Simulation;
 use crate::scene::SceneError;
+use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
 use inhand_shared::hand::JOINT_NAMES;
 use inhand_shared::transport::{Component, RunNode, TransportError, missing_components, monotonic_ns, topic};
-use iceoryx2::prelude::Service;
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]

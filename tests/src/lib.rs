@@ -1,1 +1,59 @@
-//! Helpers shared by the cross-process tests.
+//! Helpers shared by the cross-process tests: where the built binaries are, and how to run
+//! an episode and read what it wrote.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The directory of the workspace's binaries (the test executable lives in its `deps/`).
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let deps = exe.parent().expect("deps dir");
+    let dir = deps.parent().expect("profile dir").to_path_buf();
+    assert!(
+        dir.join("inhand").is_file() && dir.join("inhand-sim-rapier").is_file(),
+        "build the binaries first: cargo build --workspace --bins (scripts/test.sh does)"
+    );
+    dir
+}
+
+pub fn binary(name: &str) -> PathBuf {
+    bin_dir().join(name)
+}
+
+/// A fresh, empty output directory under the system temp dir.
+pub fn fresh_dir(name: &str) -> PathBuf {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
+    let dir = std::env::temp_dir().join(format!("inhand-test-{name}-{}-{nanos}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A run id unique to this test.
+pub fn run_id(name: &str) -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos();
+    format!("t{}{name}{:x}", std::process::id(), nanos % 0xfff_ffff)
+}
+
+/// Runs `inhand run ARGS --out DIR --json` with a peer timeout generous enough for a loaded
+/// test machine.
+pub fn inhand_run(args: &[&str], out: &Path) -> Output {
+    Command::new(binary("inhand"))
+        .arg("run")
+        .args(args)
+        .args(["--out", out.to_str().unwrap(), "--json", "--peer-timeout-ms", "20000"])
+        .output()
+        .expect("inhand runs")
+}
+
+/// The summary a successful `inhand run --json` printed last.
+pub fn summary_of(output: &Output) -> serde_json::Value {
+    assert!(output.status.success(), "inhand run failed: {}", String::from_utf8_lossy(&output.stderr));
+    let stdout = String::from_utf8(output.stdout.clone()).unwrap();
+    serde_json::from_str(stdout.lines().last().expect("a summary line")).unwrap()
+}
+
+/// The summary without its wall time, for comparing runs.
+pub fn without_wall_time(mut summary: serde_json::Value) -> serde_json::Value {
+    summary.as_object_mut().unwrap().remove("wall_s");
+    summary
+}

@@ -7,10 +7,10 @@ pub mod metrics;
 pub mod plot;
 pub mod summary;
 
+use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase, SimState};
 use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
-use iceoryx2::prelude::Service;
 use log::{LogError, LogHeader, LogRecord, LogWriter};
 use metrics::{EpisodeMetrics, Failure};
 use std::collections::BTreeMap;
@@ -44,7 +44,10 @@ impl Cycle {
     }
 
     fn complete(&self) -> bool {
-        self.truth.is_some() && self.state.is_some() && self.sensed.is_some() && (self.command.is_some() || self.is_last())
+        self.truth.is_some()
+            && self.state.is_some()
+            && self.sensed.is_some()
+            && (self.command.is_some() || self.is_last())
     }
 
     fn missing(&self) -> String {

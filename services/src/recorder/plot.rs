@@ -13,12 +13,17 @@ use std::path::Path;
 
 const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
+/// One sample: time, achieved and reference displacement (m), achieved and reference angle
+/// about y (rad), all relative to the start of the manipulate phase.
+type Sample = (f64, Vector3<f64>, Vector3<f64>, f64, f64);
+/// A plotted line and its colour.
+type Line = (Vec<(f64, f64)>, RGBColor);
+
 /// Samples of the manipulate phase, relative to the object's pose at its start.
 #[derive(Debug, Default, Clone)]
 pub struct Trajectory {
     start: Option<(u64, Isometry3<f64>)>,
-    /// (t s, achieved displacement m, reference displacement m, achieved angle rad, reference angle rad)
-    samples: Vec<(f64, Vector3<f64>, Vector3<f64>, f64, f64)>,
+    samples: Vec<Sample>,
 }
 
 impl Trajectory {
@@ -49,7 +54,7 @@ impl Trajectory {
         let root = SVGBackend::new(path, (720, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         let title = format!("{} {}: object (blue) vs reference (red)", episode.object.name, episode.task.name());
-        let (series, x_label, y_label): (Vec<(Vec<(f64, f64)>, RGBColor)>, &str, &str) = match episode.task {
+        let (series, x_label, y_label): (Vec<Line>, &str, &str) = match episode.task {
             Task::TranslateY => (
                 vec![
                     (self.samples.iter().map(|s| (s.0, s.1.y * 1e3)).collect(), BLUE),

@@ -42,7 +42,8 @@ impl Summary {
 
     pub fn read(path: &Path) -> Result<Self, RecorderError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| RecorderError::Output { file: file.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| RecorderError::Output { file: file.clone(), message: e.to_string() })?;
         serde_json::from_str(&text).map_err(|e| RecorderError::Output { file, message: e.to_string() })
     }
 }

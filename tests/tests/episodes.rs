@@ -1,0 +1,72 @@
+//! Whole episodes across real processes (`inhand run` starts simulator, noise injector,
+//! controller and recorder): the paper's tasks succeed within its tracking bound on the three
+//! presets and on objects from files, with and without noise, with the same blind controller;
+//! the process-per-component loop and the in-process `local` loop give the same episode.
+
+use inhand_tests::{fresh_dir, inhand_run, summary_of, without_wall_time};
+
+fn assert_succeeds(args: &[&str]) -> serde_json::Value {
+    let out = fresh_dir("episode");
+    let summary = summary_of(&inhand_run(args, &out));
+    let max = summary["max_tracking_error_ratio"].as_f64().unwrap();
+    assert!(summary["success"] == true && max < 0.2, "{args:?}: {summary}");
+    // The log holds every cycle and the plot exists.
+    let log = inhand_services::recorder::log::read_log(&out.join("episode.log")).unwrap();
+    assert!(!log.truncated);
+    assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
+    assert!(std::fs::metadata(out.join("trajectory.svg")).unwrap().len() > 1000);
+    std::fs::remove_dir_all(out).unwrap();
+    summary
+}
+
+#[test]
+fn the_cylinder_translates_within_the_papers_bound() {
+    assert_succeeds(&["--object", "cylinder", "--motion", "translate-y"]);
+}
+
+#[test]
+fn presets_succeed_with_the_papers_noise() {
+    assert_succeeds(&["--object", "sphere", "--motion", "translate-y", "--pos-noise", "0.005", "--force-noise", "0.3"]);
+    assert_succeeds(&["--object", "box", "--motion", "rotate-y", "--pos-noise", "0.005", "--force-noise", "0.3"]);
+}
+
+#[test]
+fn objects_from_files_run_with_the_same_controller() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let heavy = format!("{root}/../examples/cylinder-heavy.toml");
+    let capsule = format!("{root}/../examples/capsule.toml");
+    let a = assert_succeeds(&["--object", &heavy, "--motion", "translate-y"]);
+    let b = assert_succeeds(&["--object", &capsule, "--motion", "rotate-y"]);
+    assert_ne!(a["object"], b["object"]);
+}
+
+#[test]
+fn processes_and_threads_give_the_same_episode() {
+    use inhand_shared::episode::{EpisodeArgs, RunArgs};
+    let args = EpisodeArgs {
+        object: "box".into(),
+        motion: "translate-y".into(),
+        pos_noise: 0.002,
+        force_noise: 0.1,
+        seed: 5,
+        config: None,
+    };
+    let out = fresh_dir("local");
+    let run = RunArgs {
+        run_id: inhand_tests::run_id("local"),
+        out: out.clone(),
+        peer_timeout_ms: 20_000,
+        startup_timeout_ms: 20_000,
+    };
+    let local = inhand_services::local_run::run_local(&args.resolve().unwrap(), &run).unwrap();
+    let local = without_wall_time(serde_json::to_value(&local).unwrap());
+
+    let out2 = fresh_dir("ipc");
+    let ipc = summary_of(&inhand_run(
+        &["--object", "box", "--motion", "translate-y", "--pos-noise", "0.002", "--force-noise", "0.1", "--seed", "5"],
+        &out2,
+    ));
+    assert_eq!(local, without_wall_time(ipc));
+    std::fs::remove_dir_all(out).unwrap();
+    std::fs::remove_dir_all(out2).unwrap();
+}
