@@ -16,6 +16,7 @@ use inhand_shared::object::{ObjectSpec, Shape};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use urdf_rs;
 
 /// Physics and servo settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,50 +125,58 @@ impl Scene {
         let palm_in_world = palm_in_world();
         let options =
             UrdfLoaderOptions { make_roots_fixed: true, shift: to_rapier(&palm_in_world), ..Default::default() };
-        let (robot, urdf) = UrdfRobot::from_str(HAND_URDF, options, std::path::Path::new("."))
-            .map_err(|e| SceneError::Urdf(e.to_string()))?;
-        let link_names: Vec<String> = robot.links.iter().map(|l| urdf.links[l.urdf_link_index].name.clone()).collect();
-        let joint_names: Vec<String> =
-            robot.joints.iter().map(|j| urdf.joints[j.urdf_joint_index].name.clone()).collect();
-        let handles = robot.insert_using_multibody_joints(
-            &mut world.bodies,
-            &mut world.colliders,
-            &mut world.multibody_joints,
-            UrdfMultibodyOptions::empty(),
-        );
-
+        let urdf = urdf_rs::read_from_string(HAND_URDF).map_err(|e| SceneError::Urdf(e.to_string()))?;
+        let prefixes = ["th", "ff", "mf", "rf"];
         let mut joints = [MultibodyJointHandle::invalid(); JOINTS];
-        for (k, name) in JOINT_NAMES.iter().enumerate() {
-            let at = joint_names
-                .iter()
-                .position(|n| n == name)
-                .ok_or_else(|| SceneError::Urdf(format!("no joint {name}")))?;
-            joints[k] =
-                handles.joints[at].joint.ok_or_else(|| SceneError::Urdf(format!("joint {name} not inserted")))?;
-        }
         let mut tip_colliders: [Vec<ColliderHandle>; FINGERS] = Default::default();
         let mut link_colliders: [Vec<ColliderHandle>; FINGERS] = Default::default();
-        let prefixes = ["th", "ff", "mf", "rf"];
         let mut link_of_collider = std::collections::HashMap::new();
-        for (link, name) in handles.links.iter().zip(&link_names) {
-            let finger = prefixes.iter().position(|p| name.starts_with(p));
-            let (member, filter) = match finger {
-                Some(f) => (finger_group(f), Group::ALL.difference(finger_group(f)).difference(PALM_GROUP)),
-                None => (PALM_GROUP, OBJECT_GROUP),
-            };
-            for c in &link.colliders {
-                link_of_collider.insert(c.handle, name.clone());
-                let collider = world.colliders.get_mut(c.handle).expect("just inserted");
-                collider.set_collision_groups(InteractionGroups::new(member, filter, InteractionTestMode::And));
-                collider.set_friction(2.0);
-                if let Some(f) = finger {
-                    if name.ends_with("distal") {
-                        tip_colliders[f].push(c.handle)
-                    } else {
-                        link_colliders[f].push(c.handle)
+        // One multibody per finger, each on its own fixed copy of the palm: about 3× faster
+        // than one multibody for the whole hand, with the same physics (a rapier probe).
+        for (f, prefix) in prefixes.iter().enumerate() {
+            let finger_urdf = finger_robot(&urdf, prefix, f == 0);
+            let robot = UrdfRobot::from_robot(&finger_urdf, options.clone(), std::path::Path::new("."));
+            let link_names: Vec<String> =
+                robot.links.iter().map(|l| finger_urdf.links[l.urdf_link_index].name.clone()).collect();
+            let joint_names: Vec<String> =
+                robot.joints.iter().map(|j| finger_urdf.joints[j.urdf_joint_index].name.clone()).collect();
+            let handles = robot.insert_using_multibody_joints(
+                &mut world.bodies,
+                &mut world.colliders,
+                &mut world.multibody_joints,
+                UrdfMultibodyOptions::empty(),
+            );
+            for (at, name) in joint_names.iter().enumerate() {
+                let k = JOINT_NAMES
+                    .iter()
+                    .position(|n| n == name)
+                    .ok_or_else(|| SceneError::Urdf(format!("unexpected joint {name}")))?;
+                joints[k] =
+                    handles.joints[at].joint.ok_or_else(|| SceneError::Urdf(format!("joint {name} not inserted")))?;
+            }
+            for (link, name) in handles.links.iter().zip(&link_names) {
+                let finger = prefixes.iter().position(|p| name.starts_with(p));
+                let (member, filter) = match finger {
+                    Some(g) => (finger_group(g), Group::ALL.difference(finger_group(g)).difference(PALM_GROUP)),
+                    None => (PALM_GROUP, OBJECT_GROUP),
+                };
+                for c in &link.colliders {
+                    link_of_collider.insert(c.handle, name.clone());
+                    let collider = world.colliders.get_mut(c.handle).expect("just inserted");
+                    collider.set_collision_groups(InteractionGroups::new(member, filter, InteractionTestMode::And));
+                    collider.set_friction(2.0);
+                    if let Some(g) = finger {
+                        if name.ends_with("distal") {
+                            tip_colliders[g].push(c.handle)
+                        } else {
+                            link_colliders[g].push(c.handle)
+                        }
                     }
                 }
             }
+        }
+        if let Some(k) = joints.iter().position(|j| *j == MultibodyJointHandle::invalid()) {
+            return Err(SceneError::Urdf(format!("no joint {}", JOINT_NAMES[k])));
         }
 
         let (object_body, object_collider) = insert_object(&mut world, object);
@@ -190,22 +199,26 @@ impl Scene {
 
     /// Teleports the joints (insertion resets them to zero).
     fn set_posture(&mut self, q: &[f64; JOINTS]) {
-        let (multibody, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("hand multibody");
-        let mut displacement = vec![0.0f32; multibody.ndofs()];
-        let mut dof_of_link = Vec::new();
-        let mut offset = 0;
-        for link in multibody.links() {
-            dof_of_link.push(offset);
-            offset += link.joint().ndofs();
+        for finger in Finger::ALL {
+            let range = finger.joint_range();
+            let (multibody, _) = self.world.multibody_joints.get(self.joints[range.start]).expect("finger multibody");
+            let mut first_dof_of_link = Vec::new();
+            let mut dofs = 0;
+            for link in multibody.links() {
+                first_dof_of_link.push(dofs);
+                dofs += link.joint().ndofs();
+            }
+            let mut displacement = vec![0.0f32; dofs];
+            for k in range.clone() {
+                let (_, link_id) = self.world.multibody_joints.get(self.joints[k]).expect("joint");
+                displacement[first_dof_of_link[link_id]] = q[k] as f32;
+            }
+            let (multibody, _) =
+                self.world.multibody_joints.get_mut(self.joints[range.start]).expect("finger multibody");
+            multibody.apply_displacements(&displacement);
+            multibody.forward_kinematics(&self.world.bodies, true);
+            multibody.update_rigid_bodies(&mut self.world.bodies, true);
         }
-        for k in 0..JOINTS {
-            let (_, link_id) = self.world.multibody_joints.get(self.joints[k]).expect("joint");
-            displacement[dof_of_link[link_id]] = q[k] as f32;
-        }
-        let (multibody, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("hand multibody");
-        multibody.apply_displacements(&displacement);
-        multibody.forward_kinematics(&self.world.bodies, true);
-        multibody.update_rigid_bodies(&mut self.world.bodies, true);
     }
 
     /// Sets the servo targets.
@@ -395,6 +408,20 @@ impl Scene {
             truth,
         }
     }
+}
+
+/// The palm and one finger's chain, as a robot of its own. Only the first keeps the palm's
+/// collision box (the copies coincide).
+fn finger_robot(urdf: &urdf_rs::Robot, prefix: &str, palm_collides: bool) -> urdf_rs::Robot {
+    let mut robot = urdf.clone();
+    robot.links.retain(|l| l.name == "palm" || l.name.starts_with(prefix));
+    if !palm_collides {
+        for link in robot.links.iter_mut().filter(|l| l.name == "palm") {
+            link.collision.clear();
+        }
+    }
+    robot.joints.retain(|j| j.child.link.starts_with(prefix));
+    robot
 }
 
 /// The object as a fixed body at the world origin (the grasp centre), principal axis along z.

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Starts the four component processes of one run by hand, one by one, with the same run id —
+# what `inhand run` does for you. Any extra arguments (--object, --motion, --pos-noise,
+# --force-noise, --seed, --config) go to every component.
+#
+#   scripts/run-by-hand.sh --object sphere --motion rotate-y
+#
+# Each binary can equally be started in its own terminal:
+#   target/release/inhand-recorder   --run-id demo --out runs/demo
+#   target/release/inhand-controller --run-id demo
+#   target/release/inhand-noise      --run-id demo
+#   target/release/inhand-sim-rapier --run-id demo
+# They wait for each other, in any order, for --startup-timeout-ms (20 s by default).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN=${INHAND_BIN:-target/release}
+[ -x "$BIN/inhand-sim-rapier" ] || cargo build --release --workspace --bins
+RUN_ID=${RUN_ID:-hand$$}
+OUT=${OUT:-runs/$RUN_ID}
+COMMON=(--run-id "$RUN_ID" --out "$OUT" "$@")
+
+pids=()
+for component in inhand-recorder inhand-controller inhand-noise inhand-sim-rapier; do
+  "$BIN/$component" "${COMMON[@]}" &
+  pids+=("$!")
+  echo "started $component (pid $!) in run $RUN_ID"
+done
+
+status=0
+for pid in "${pids[@]}"; do
+  wait "$pid" || status=$?
+done
+if [ "$status" -eq 0 ]; then
+  echo "run $RUN_ID done: $OUT/summary.json"
+  cat "$OUT/summary.json"
+else
+  echo "run $RUN_ID failed (exit $status): see the errors above" >&2
+fi
+exit "$status"
