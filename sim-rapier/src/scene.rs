@@ -426,7 +426,8 @@ fn finger_robot(urdf: &urdf_rs::Robot, prefix: &str, palm_collides: bool) -> urd
 
 /// The object as a fixed body at the world origin (the grasp centre), principal axis along z.
 fn insert_object(world: &mut PhysicsWorld, object: &ObjectSpec) -> (RigidBodyHandle, ColliderHandle) {
-    let body = world.bodies.insert(RigidBodyBuilder::fixed().ccd_enabled(false));
+    let y = inhand_shared::hand::object_placement_m(object.half_width_y_m()) as f32;
+    let body = world.bodies.insert(RigidBodyBuilder::fixed().translation(RVec::new(0.0, y, 0.0)).ccd_enabled(false));
     let builder = match object.shape {
         Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m as f32),
         // rapier's cylinder runs along its local y: turn it onto z.

@@ -36,7 +36,8 @@ fn objects_from_files_run_with_the_same_controller() {
     let heavy = format!("{root}/../examples/cylinder-heavy.toml");
     let capsule = format!("{root}/../examples/capsule.toml");
     let a = assert_succeeds(&["--object", &heavy, "--motion", "translate-y"]);
-    let b = assert_succeeds(&["--object", &capsule, "--motion", "rotate-y"]);
+    let b = assert_succeeds(&["--object", &capsule, "--motion", "translate-y"]);
+    assert_succeeds(&["--object", &capsule, "--motion", "rotate-y", "--pos-noise", "0.005", "--force-noise", "0.3"]);
     assert_ne!(a["object"], b["object"]);
 }
 

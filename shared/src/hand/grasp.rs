@@ -18,6 +18,17 @@ pub fn tip_x_positions(spread_m: f64) -> [f64; FINGERS] {
     [TIP_CENTRE_X_M, TIP_CENTRE_X_M + spread_m, TIP_CENTRE_X_M, TIP_CENTRE_X_M - spread_m]
 }
 
+/// Half-thickness of the object the grasp centre was chosen for (the preset cylinder).
+const REFERENCE_HALF_WIDTH_M: f64 = 0.014;
+
+/// Where the simulator places an object along the grasp axis, from the grasp centre. The
+/// thumb works at the edge of its reach; an object thinner than the preset cylinder is moved
+/// towards the thumb so that the thumb meets it where it meets the cylinder (held at the
+/// grasp centre, a 24 mm cylinder slid 1 mm sideways under translation). Scenario knowledge.
+pub fn object_placement_m(half_width_m: f64) -> f64 {
+    -(REFERENCE_HALF_WIDTH_M - half_width_m).max(0.0)
+}
+
 /// A fingertip the IK could not bring to its pre-grasp point.
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("the pre-grasp for {object} is out of the hand's reach ({finger:?} {missing_mm:.1} mm short)")]
@@ -39,7 +50,7 @@ pub fn pregrasp_posture(
     name: &str,
 ) -> Result<[f64; JOINTS], Unreachable> {
     let xs = tip_x_positions((0.8 * half_length_m).clamp(MIN_SPREAD_M, MAX_SPREAD_M));
-    let centre = Point3::from(GRASP_CENTRE_PALM);
+    let centre = Point3::from(GRASP_CENTRE_PALM) + grasp_axis_palm() * object_placement_m(half_width_m);
     let axis = grasp_axis_palm();
     let mut q = [0.0; JOINTS];
     for i in [6, 7, 8, 10, 11, 12, 14, 15, 16] {
