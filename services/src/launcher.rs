@@ -23,7 +23,9 @@ pub enum Simulator {
 pub enum LaunchError {
     #[error("{0}")]
     BadInput(String),
-    #[error("cannot find {binary} next to inhand in {dir}: build them first: cargo build --release --workspace --bins (or bash scripts/run.sh)")]
+    #[error(
+        "cannot find {binary} next to inhand in {dir}: build them first: cargo build --release --workspace --bins (or bash scripts/run.sh)"
+    )]
     MissingBinary { binary: String, dir: String },
     #[error("--sim pybullet: the PyBullet bridge is not built yet; use --sim rapier")]
     NoPybullet,

@@ -123,7 +123,8 @@ impl RunArgs {
     }
 }
 
-/// The command line of every component binary: where it runs and what episode.
+/// The command line of every component binary: where it runs and what episode. All
+/// components take the same arguments, so a launch script can pass one set to all.
 #[derive(Debug, clap::Parser)]
 #[command(version)]
 pub struct ComponentArgs {
@@ -137,11 +138,12 @@ pub struct ComponentArgs {
 /// line on stderr and exit code 1 (2 for bad arguments).
 pub fn component_main(
     binary: &'static str,
+    about: &'static str,
     body: impl FnOnce(&Episode, &RunArgs) -> Result<(), Box<dyn std::error::Error>>,
 ) -> std::process::ExitCode {
     use clap::{CommandFactory, FromArgMatches};
     crate::logging::init();
-    let matches = ComponentArgs::command().name(binary).get_matches();
+    let matches = ComponentArgs::command().name(binary).about(about).get_matches();
     let args = match ComponentArgs::from_arg_matches(&matches) {
         Ok(args) => args,
         Err(e) => e.exit(),
