@@ -38,7 +38,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, Controll
         episode.task,
     );
     let mut sent = 0;
-    let mut connected = false;
     loop {
         let timeout = if sent == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let done = wake.wait_until(timeout, || -> Result<Option<bool>, ControllerError> {
@@ -53,10 +52,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, Controll
                 }
                 if !all_finite(&state) {
                     return Err(ControllerError::NonFinite { seq: state.header.seq });
-                }
-                if !connected {
-                    commands.connect()?;
-                    connected = true;
                 }
                 let mut command = controller.step(&state);
                 command.header.send_time_ns = monotonic_ns();

@@ -60,7 +60,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
     node.doorbell(Component::Simulator)?.ring()?;
     let mut injector = NoiseInjector::new(episode.pos_noise_m, episode.force_noise_n, episode.seed);
     let mut forwarded = 0;
-    let mut connected = false;
     loop {
         // The first state may take the whole start-up; later ones come every cycle.
         let timeout = if forwarded == 0 { run.startup_timeout() } else { run.peer_timeout() };
@@ -69,10 +68,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
             while let Some(state) = states.take()? {
                 if state.header.run_tag != node.run_tag {
                     continue;
-                }
-                if !connected {
-                    sensed.connect()?;
-                    connected = true;
                 }
                 let mut noisy = injector.apply(&state);
                 noisy.header.send_time_ns = monotonic_ns();

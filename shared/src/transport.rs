@@ -8,14 +8,13 @@
 //! process. All runs share the iceoryx2 config prefix `inhand_` (one domain): a prefix per run
 //! would leave iceoryx2's persistent per-domain node counter behind in /dev/shm after every run.
 
-use crate::frames::{FrameHeader, GroundTruth, JointCommand, SimState};
+use crate::frames::{FrameHeader, JointCommand, SimState};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
 /// The processes of a run.
@@ -129,13 +128,11 @@ pub struct RunNode<S: Service> {
 pub struct Outbox<S: Service, T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, T, ()>,
     wake: Vec<Notifier<S>>,
-    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>,
 }
 
 /// A subscriber; its owner waits on its own wake-up listener.
 pub struct Inbox<S: Service, T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<S, T, ()>,
-    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>,
 }
 
 /// The component's own wake-up listener.
@@ -217,7 +214,7 @@ impl<S: Service> RunNode<S> {
             let event = self.event(c)?;
             wake.push(event.notifier_builder().create().map_err(iox(format!("notifier of {}", c.name())))?);
         }
-        Ok(Outbox { publisher, wake, service })
+        Ok(Outbox { publisher, wake })
     }
 
     pub fn inbox<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &str) -> Result<Inbox<S, T>, TransportError> {
@@ -227,7 +224,7 @@ impl<S: Service> RunNode<S> {
             .buffer_size(SUBSCRIBER_BUFFER)
             .create()
             .map_err(iox(format!("subscriber of {topic}")))?;
-        Ok(Inbox { subscriber, service })
+        Ok(Inbox { subscriber })
     }
 
     /// A notifier that wakes `component` without a frame: the "my ports exist" hello.
@@ -258,7 +255,8 @@ impl<S: Service> RunNode<S> {
 }
 
 impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outbox<S, T> {
-    /// Sends a frame zero-copy (loan, write, send) and wakes the consumers.
+    /// Sends a frame zero-copy (loan, write, send) and wakes the consumers. iceoryx2's send
+    /// connects subscribers that arrived since the last one.
     pub fn send(&self, frame: T) -> Result<(), TransportError> {
         let sample = self.publisher.loan_uninit().map_err(iox("loan"))?;
         sample.write_payload(frame).send().map_err(iox("send"))?;
@@ -267,27 +265,12 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outbox<S, T> {
         }
         Ok(())
     }
-
-    /// Subscribers currently connected to this frame's service.
-    pub fn subscribers(&self) -> usize {
-        self.service.dynamic_config().number_of_subscribers()
-    }
-
-    /// Connects subscribers that arrived since the last send.
-    pub fn connect(&self) -> Result<(), TransportError> {
-        self.publisher.update_connections().map_err(iox("update connections"))
-    }
 }
 
 impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inbox<S, T> {
     /// The next frame, if one is waiting.
     pub fn take(&self) -> Result<Option<T>, TransportError> {
         Ok(self.subscriber.receive().map_err(iox("receive"))?.map(|sample| *sample))
-    }
-
-    /// Publishers currently connected to this frame's service.
-    pub fn publishers(&self) -> usize {
-        self.service.dynamic_config().number_of_publishers()
     }
 }
 
@@ -318,12 +301,6 @@ impl<S: Service> Wake<S> {
         }
     }
 }
-
-/// Frame types by topic, so call sites cannot pair a topic with the wrong type.
-pub type SimStateOutbox<S> = Outbox<S, SimState>;
-pub type GroundTruthOutbox<S> = Outbox<S, GroundTruth>;
-pub type CommandOutbox<S> = Outbox<S, JointCommand>;
-pub type AckOutbox<S> = Outbox<S, FrameHeader>;
 
 /// Components whose ports are not all up yet. Every component creates its subscribers before
 /// its publisher, so its publisher's presence means it is ready.

@@ -60,8 +60,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, Si
         }
         wake.wait(std::time::Duration::from_millis(100))?;
     }
-    truths.connect()?;
-    states.connect()?;
 
     let mut report = SimReport::default();
     let mut acked: Option<u64> = None;

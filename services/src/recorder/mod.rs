@@ -91,7 +91,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
     let mut next = 0u64;
     let mut metrics = EpisodeMetrics::new(episode.task);
     let mut trajectory = plot::Trajectory::default();
-    let mut connected = false;
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let progressed = wake.wait_until(timeout, || -> Result<Option<bool>, RecorderError> {
@@ -128,10 +127,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
                 if let Some(command) = &record.command {
                     metrics.add(&record.truth, command);
                     trajectory.add(&record.truth, command);
-                }
-                if !connected {
-                    acks.connect()?;
-                    connected = true;
                 }
                 acks.send(FrameHeader { send_time_ns: monotonic_ns(), ..record.state.header })?;
                 next += 1;
