@@ -71,17 +71,20 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, Si
         truths.send(truth)?;
         states.send(state)?;
         let seq = state.header.seq;
+        let silent =
+            |what, who| SimProcessError::PeerSilent { what, seq, seconds: run.peer_timeout().as_secs_f64(), who };
         if state.header.phase() == Some(Phase::Done) {
             // The recorder's acknowledgement of the last cycle means the log is complete.
-            wait_for(&wake, run, seq, "recorder acknowledgement", Component::Recorder.binary(), || {
+            wake.wait_until(run.peer_timeout(), || -> Result<Option<()>, TransportError> {
                 drain_acks(&acks, node.run_tag, &mut acked)?;
                 Ok(acked.is_some_and(|a| a >= seq).then_some(()))
-            })?;
+            })?
+            .ok_or_else(|| silent("recorder acknowledgement", Component::Recorder.binary()))?;
             report.cycles = seq;
             return Ok(report);
         }
         let mut answer: Option<JointCommand> = None;
-        let waited = wait_for(&wake, run, seq, "command", Component::Controller.binary(), || {
+        let command = wake.wait_until(run.peer_timeout(), || -> Result<Option<JointCommand>, TransportError> {
             drain_acks(&acks, node.run_tag, &mut acked)?;
             while let Some(c) = commands.take()? {
                 if c.header.run_tag == node.run_tag && c.header.seq == seq {
@@ -93,20 +96,13 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, Si
             // Lockstep with the recorder too: it may trail by one cycle, never more.
             let recorder_close = seq == 0 || acked.is_some_and(|a| a + 1 >= seq);
             Ok(answer.filter(|_| recorder_close))
-        });
-        let command = match waited {
-            Ok(c) => c,
-            // The command came but the recorder fell behind: it is the one that stopped.
-            Err(SimProcessError::PeerSilent { seq, seconds, .. }) if answer.is_some() => {
-                return Err(SimProcessError::PeerSilent {
-                    what: "recorder acknowledgement",
-                    seq,
-                    seconds,
-                    who: Component::Recorder.binary(),
-                });
-            }
-            Err(e) => return Err(e),
-        };
+        })?;
+        // Without a command the controller (or the noise injector before it) stopped; with
+        // one, the recorder fell behind.
+        let command = command.ok_or_else(|| match answer {
+            None => silent("command", Component::Controller.binary()),
+            Some(_) => silent("recorder acknowledgement", Component::Recorder.binary()),
+        })?;
         if let Some(k) = (0..JOINTS).find(|&k| !command.target_joint_angles_rad[k].is_finite()) {
             return Err(SimProcessError::BadCommand { seq, joint: JOINT_NAMES[k] });
         }
@@ -125,26 +121,4 @@ fn drain_acks<S: Service>(
         }
     }
     Ok(())
-}
-
-/// Blocks on the wake-up listener until `ready` yields a value or the peer times out.
-fn wait_for<S: Service, T>(
-    wake: &inhand_shared::transport::Wake<S>,
-    run: &RunArgs,
-    seq: u64,
-    what: &'static str,
-    who: &'static str,
-    mut ready: impl FnMut() -> Result<Option<T>, TransportError>,
-) -> Result<T, SimProcessError> {
-    let deadline = Instant::now() + run.peer_timeout();
-    loop {
-        if let Some(value) = ready()? {
-            return Ok(value);
-        }
-        let left = deadline.saturating_duration_since(Instant::now());
-        if left.is_zero() {
-            return Err(SimProcessError::PeerSilent { what, seq, seconds: run.peer_timeout().as_secs_f64(), who });
-        }
-        wake.wait(left)?;
-    }
 }

@@ -79,12 +79,13 @@ pub struct Scene {
     tip_colliders: [Vec<ColliderHandle>; FINGERS],
     /// Colliders of each finger's other links.
     link_colliders: [Vec<ColliderHandle>; FINGERS],
+    /// All colliders of each finger (distal and the rest), for finger–finger contacts.
+    finger_colliders: [Vec<ColliderHandle>; FINGERS],
     object_body: RigidBodyHandle,
     object_collider: ColliderHandle,
     /// URDF link name of every hand collider, for diagnostics.
     link_of_collider: std::collections::HashMap<ColliderHandle, String>,
     palm_in_world: Isometry3<f64>,
-    step_s: f64,
     settings: SimSettings,
 }
 
@@ -183,13 +184,13 @@ impl Scene {
         let mut scene = Self {
             world,
             joints,
+            finger_colliders: std::array::from_fn(|f| [tip_colliders[f].clone(), link_colliders[f].clone()].concat()),
             tip_colliders,
             link_colliders,
             object_body,
             object_collider,
             link_of_collider,
             palm_in_world,
-            step_s: settings.step_s,
             settings,
         };
         scene.set_posture(initial_q);
@@ -249,10 +250,6 @@ impl Scene {
         self.world.step();
     }
 
-    pub fn step_s(&self) -> f64 {
-        self.step_s
-    }
-
     /// Joint angles in frame order.
     pub fn joint_angles(&self) -> [f64; JOINTS] {
         std::array::from_fn(|k| {
@@ -294,7 +291,7 @@ impl Scene {
                     if contact.data.impulse <= 0.0 {
                         continue;
                     }
-                    let f = contact.data.impulse as f64 / self.step_s;
+                    let f = contact.data.impulse as f64 / self.settings.step_s;
                     let p1 = vec3(c1.position().transform_point(contact.local_p1));
                     let p2 = vec3(c2.position().transform_point(contact.local_p2));
                     force += f;
@@ -334,7 +331,7 @@ impl Scene {
             };
             let impulse: f64 = pair.manifolds().iter().flat_map(|m| &m.points).map(|p| p.data.impulse as f64).sum();
             if impulse > 0.0 {
-                out.push((a.clone(), b.clone(), impulse / self.step_s));
+                out.push((a.clone(), b.clone(), impulse / self.settings.step_s));
             }
         }
         out
@@ -378,10 +375,8 @@ impl Scene {
         let mut finger_collisions = 0;
         let mut non_tip = 0;
         for i in 0..FINGERS {
-            let all_i: Vec<_> = self.tip_colliders[i].iter().chain(&self.link_colliders[i]).copied().collect();
             for j in i + 1..FINGERS {
-                let all_j: Vec<_> = self.tip_colliders[j].iter().chain(&self.link_colliders[j]).copied().collect();
-                if self.touching(&all_i, &all_j) {
+                if self.touching(&self.finger_colliders[i], &self.finger_colliders[j]) {
                     finger_collisions |= 1 << (i * FINGERS + j);
                 }
             }

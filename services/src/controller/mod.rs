@@ -73,13 +73,13 @@ impl Controller {
 
         // Each finger acts at its contact or, without one, at its fingertip's centre.
         let touching: [bool; FINGERS] = std::array::from_fn(|i| state.fingertips[i].touching());
-        let points: [Point3<f64>; FINGERS] = std::array::from_fn(|i| {
-            if touching[i] {
-                Point3::from(state.fingertips[i].location_palm_m)
-            } else {
-                self.hand.chains[i].tip_centre(&q)
-            }
-        });
+        let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
+        let points: [Point3<f64>; FINGERS] =
+            std::array::from_fn(
+                |i| {
+                    if touching[i] { Point3::from(state.fingertips[i].location_palm_m) } else { tips[i] }
+                },
+            );
         let mut flags = 0;
         let blend = self.config.opposition_blend;
         let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n, blend).unwrap_or_else(|_| {
@@ -105,7 +105,6 @@ impl Controller {
             };
         }
         if self.config.min_fingertip_distance_m > 0.0 {
-            let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
             finger_spacing::keep_fingertips_apart(&mut steps, &tips, self.config.min_fingertip_distance_m);
         }
 

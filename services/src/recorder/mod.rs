@@ -153,7 +153,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
         outcome.failure = Some(Failure::ComponentDied);
         outcome.success = false;
     }
-    let summary = Summary::new(sim, episode, outcome, started.elapsed().as_secs_f64());
+    let summary = Summary::new(&header, outcome, started.elapsed().as_secs_f64());
     summary.write(&run.out.join("summary.json"))?;
     trajectory.write_svg(&run.out.join("trajectory.svg"), episode)?;
     match finished {

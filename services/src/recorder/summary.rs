@@ -1,8 +1,8 @@
 //! `summary.json`: the fields DESIGN §5 names, then the metrics.
 
 use super::RecorderError;
+use super::log::LogHeader;
 use super::metrics::Outcome;
-use inhand_shared::episode::Episode;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -21,14 +21,15 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn new(sim: &str, episode: &Episode, outcome: Outcome, wall_s: f64) -> Self {
+    /// The summary of the episode the log `header` describes.
+    pub fn new(header: &LogHeader, outcome: Outcome, wall_s: f64) -> Self {
         Self {
-            sim: sim.to_string(),
-            object: episode.object.name.clone(),
-            motion: episode.task.name().to_string(),
-            pos_noise_m: episode.pos_noise_m,
-            force_noise: episode.force_noise_n,
-            seed: episode.seed,
+            sim: header.sim.clone(),
+            object: header.object.clone(),
+            motion: header.motion.clone(),
+            pos_noise_m: header.pos_noise_m,
+            force_noise: header.force_noise,
+            seed: header.seed,
             outcome,
             wall_s,
         }

@@ -91,6 +91,8 @@ fn solve_with_pointing(
 ) -> ([f64; JOINTS], f64) {
     let chain = hand.chain(finger);
     let seeds = [[0.7, 0.8, 0.0, 0.0, 0.3], [0.3, 1.0, 0.0, 0.5, 0.3], [1.0, 0.6, 0.0, -0.5, 0.3]];
+    // A reached target beats any miss; among reached, the better pointing; among misses, the nearer.
+    let score = |remaining: f64, alignment: f64| if remaining < 1e-4 { 10.0 + alignment } else { -remaining };
     let mut best: Option<([f64; JOINTS], f64, f64)> = None;
     for seed in seeds {
         let mut start = *q;
@@ -98,11 +100,7 @@ fn solve_with_pointing(
         let (posed, _, _) = chain.solve_tip_pose(&start, tip, pointing, THUMB_POINTING_WEIGHT_M, 300);
         let (solved, remaining) = chain.solve_tip_position(&posed, tip, 200);
         let alignment = (chain.forward(&solved).tip().rotation * nalgebra::Vector3::z()).dot(pointing);
-        let better = match &best {
-            None => true,
-            Some((_, r, a)) => (remaining < 1e-4 && (*r >= 1e-4 || alignment > *a)) || (*r >= 1e-4 && remaining < *r),
-        };
-        if better {
+        if best.is_none_or(|(_, r, a)| score(remaining, alignment) > score(r, a)) {
             best = Some((solved, remaining, alignment));
         }
     }
