@@ -1,6 +1,8 @@
 //! The `inhand` command line: argument types and the subcommands' bodies.
 
+use crate::batch::default_jobs;
 use crate::launcher::{Launch, LaunchError, Simulator, fresh_run_id};
+use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
 use inhand_shared::config::InhandConfig;
 use inhand_shared::episode::EpisodeArgs;
@@ -26,6 +28,12 @@ pub enum Command {
     /// Run one episode as four processes (simulator, noise injector, controller, recorder)
     /// in lockstep over iceoryx2; writes DIR/summary.json, DIR/episode.log, DIR/trajectory.svg.
     Run(RunCommand),
+    /// The paper's noise-sensitivity experiments (Fig. 10–12): 10 noise levels × --runs
+    /// episodes of the cylinder's 0.5 cm step along y; writes DIR/sweep.json and plots.
+    Sweep(SweepCommand),
+    /// Rerun the paper's evaluation (Fig. 7–12) and write DIR/report.md with its figures,
+    /// the measured figures beside the paper's.
+    Report(ReportCommand),
     /// Print the default configuration as TOML (a valid `--config` file), or check a file.
     Config {
         /// Validate this file and print it with every default filled in.
@@ -53,6 +61,50 @@ pub struct RunCommand {
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SweepCommand {
+    /// Exp1: σ_f = 0, σ_p = 0.1 … 1.0 cm; Exp2: σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N.
+    #[arg(long, value_enum)]
+    pub exp: Experiment,
+    /// Episodes per noise level, each with its own seed.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// Output directory (default runs/sweep-EXP).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed of the first episode; the others count up from it.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Keep every episode's log (about 4 MB each), not only the failed episodes'.
+    #[arg(long)]
+    pub keep_logs: bool,
+    /// Print sweep.json on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReportCommand {
+    /// Output directory.
+    #[arg(long, default_value = "runs/report")]
+    pub out: PathBuf,
+    /// Episodes per sweep level (the paper: 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 /// A failure of the user's input (exit code 2) rather than of the run (exit code 1).
@@ -101,11 +153,86 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn sweep(args: SweepCommand) -> anyhow::Result<()> {
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let plan = SweepPlan {
+        exp: args.exp,
+        runs: args.runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
+        first_seed: args.seed,
+        config: args.config,
+        peer_timeout_ms: 20_000,
+        keep_logs: args.keep_logs,
+    };
+    let report = crate::sweep::run(&plan).map_err(|e| match e {
+        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
+        other => anyhow::Error::new(other),
+    })?;
+    eprintln!(
+        "{:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
+        "σ_p (m)", "σ_f (N)", "runs", "success", "rate", "err mean", "err var"
+    );
+    for level in &report.levels {
+        let failures: Vec<String> =
+            level.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+        eprintln!(
+            "{:>10.3} {:>8.2} {:>5} {:>8} {:>6} {:>10} {:>10}  {}",
+            level.pos_noise_m,
+            level.force_noise,
+            level.runs,
+            level.successes,
+            optional(level.success_rate, 3),
+            optional(level.final_error_mean, 3),
+            optional(level.final_error_var, 5),
+            failures.join(", ")
+        );
+    }
+    eprintln!(
+        "{}: overall success rate {} (paper: 0.873) over {} episodes in {:.1} s -> {}",
+        report.exp.name(),
+        optional(report.overall_success_rate, 3),
+        report.episodes,
+        report.wall_s,
+        plan.out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
+fn optional(value: Option<f64>, decimals: usize) -> String {
+    value.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
+fn report(args: ReportCommand) -> anyhow::Result<()> {
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let plan = crate::report::ReportPlan {
+        out: args.out,
+        runs: args.runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        config: args.config,
+    };
+    let page = crate::report::run(&plan).map_err(|e| match e {
+        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
+        other => anyhow::Error::new(other),
+    })?;
+    println!("{}", page.display());
+    Ok(())
+}
+
 /// Runs a parsed command; errors are one line for `main` to print.
 pub fn execute(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Layout { json } => print_layout(json),
         Command::Run(args) => run(args),
+        Command::Sweep(args) => sweep(args),
+        Command::Report(args) => report(args),
         Command::Config { check } => {
             let config = match check {
                 Some(path) => InhandConfig::from_toml_file(&path)?,

@@ -1,6 +1,7 @@
 //! The inhand services: the controller, the noise injector, the recorder and the launcher,
 //! as libraries under thin process mains.
 
+pub mod batch;
 pub mod cli;
 pub mod controller;
 pub mod controller_process;
@@ -8,3 +9,5 @@ pub mod launcher;
 pub mod local_run;
 pub mod noise;
 pub mod recorder;
+pub mod report;
+pub mod sweep;

@@ -47,6 +47,12 @@ pub struct ControllerConfig {
     /// Fingertip centres closer than this are never stepped towards each other (0 disables;
     /// the fingertip spheres are 2 cm across).
     pub min_fingertip_distance_m: f64,
+    /// Time constant of the low-pass filter on each contact location, taken in the object's
+    /// frame where a contact that does not slide stands still (the paper's micro-manipulation
+    /// assumption); 0 uses the raw readings, as the paper does.
+    pub contact_filter_s: f64,
+    /// Time constant of the low-pass filter on each contact force magnitude; 0 = raw.
+    pub force_filter_s: f64,
 }
 
 impl Default for ControllerConfig {
@@ -63,6 +69,8 @@ impl Default for ControllerConfig {
             max_target_lead_rad: 0.15,
             ik_damping_m: 0.002,
             min_fingertip_distance_m: 0.023,
+            contact_filter_s: 0.1,
+            force_filter_s: 0.005,
         }
     }
 }
@@ -125,7 +133,7 @@ impl InhandConfig {
     pub fn validate(&self) -> Result<(), String> {
         let c = &self.controller;
         let t = &self.timing;
-        let checks: [(&str, f64, f64, f64); 17] = [
+        let checks: [(&str, f64, f64, f64); 19] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -137,6 +145,8 @@ impl InhandConfig {
             ("controller.max_target_lead_rad", c.max_target_lead_rad, 0.0, 1.0),
             ("controller.ik_damping_m", c.ik_damping_m, 1e-6, 0.1),
             ("controller.min_fingertip_distance_m", c.min_fingertip_distance_m, 0.0, 0.05),
+            ("controller.contact_filter_s", c.contact_filter_s, 0.0, 10.0),
+            ("controller.force_filter_s", c.force_filter_s, 0.0, 10.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),

@@ -6,11 +6,13 @@
 //! object's shape, size, mass or friction, and no contact normals, is an input.
 
 pub mod composite;
+pub mod contact_filter;
 pub mod finger_spacing;
 pub mod force_planner;
 pub mod position_planner;
 
 use composite::{ForceIntegrator, composite_step};
+use contact_filter::ContactFilter;
 use force_planner::{ForcePlan, directions, plan_forces};
 use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{
@@ -28,6 +30,7 @@ pub struct Controller {
     timing: TimingConfig,
     task: Task,
     integrators: [ForceIntegrator; FINGERS],
+    filter: ContactFilter,
     /// Object pose (palm frame) when it was released: held during stabilisation.
     hold_pose: Option<Isometry3<f64>>,
     /// Sim time and world pose at the start of the manipulate phase.
@@ -44,6 +47,7 @@ impl Controller {
             timing,
             task,
             integrators: [ForceIntegrator::default(); FINGERS],
+            filter: ContactFilter::default(),
             hold_pose: None,
             manipulate_start: None,
             targets: None,
@@ -70,16 +74,15 @@ impl Controller {
         let phase = state.header.phase().unwrap_or(Phase::Grasp);
         let object = state.object_pose_palm.to_isometry();
         let reference = self.reference(phase, state.header.sim_time_ns, &object);
+        let dt_s = self.timing.step_s;
+        let (location_tau, force_tau) = (self.config.contact_filter_s, self.config.force_filter_s);
+        let sensed = self.filter.update(&state.fingertips, &object, dt_s, location_tau, force_tau);
 
         // Each finger acts at its contact or, without one, at its fingertip's centre.
-        let touching: [bool; FINGERS] = std::array::from_fn(|i| state.fingertips[i].touching());
+        let touching: [bool; FINGERS] = std::array::from_fn(|i| sensed[i].touching());
         let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
         let points: [Point3<f64>; FINGERS] =
-            std::array::from_fn(
-                |i| {
-                    if touching[i] { Point3::from(state.fingertips[i].location_palm_m) } else { tips[i] }
-                },
-            );
+            std::array::from_fn(|i| if touching[i] { Point3::from(sensed[i].location_palm_m) } else { tips[i] });
         let mut flags = 0;
         let blend = self.config.opposition_blend;
         let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n, blend).unwrap_or_else(|_| {
@@ -88,7 +91,6 @@ impl Controller {
         });
 
         // Eq. 6 per finger: this cycle's fingertip motion.
-        let dt_s = self.timing.step_s;
         let mut steps = [Vector3::zeros(); FINGERS];
         for i in 0..FINGERS {
             steps[i] = if touching[i] {
@@ -96,7 +98,7 @@ impl Controller {
                     Some(target) => position_planner::contact_step(&object, target, &points[i]),
                     None => Vector3::zeros(),
                 };
-                let force_error = plan.magnitudes_n[i] - state.fingertips[i].force_n;
+                let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
                 let direction = plan.directions[i];
                 composite_step(&self.config, &position_step, force_error, &direction, &mut self.integrators[i], dt_s)
             } else {
