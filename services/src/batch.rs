@@ -56,6 +56,17 @@ impl EpisodeResult {
     }
 }
 
+/// A run that failed as a run: the class the recorder wrote into its summary (it tells a dead
+/// peer from a silent one), else the launcher's view.
+fn failed_run(error: &LaunchError, out: &std::path::Path) -> EpisodeResult {
+    let recorded = Summary::read(&out.join("summary.json")).ok().and_then(|s| s.outcome.failure);
+    let failure = recorded.unwrap_or(match error {
+        LaunchError::ComponentFailed { .. } => Failure::ComponentDied,
+        _ => Failure::Timeout,
+    });
+    EpisodeResult::Failed { failure, message: error.to_string() }
+}
+
 /// Runs every launch, `jobs` at a time, and returns the results in the launches' order.
 /// Bad input or missing binaries stop the batch: every episode would fail the same way.
 pub fn run_all(launches: &[Launch], jobs: usize, label: &str) -> Result<Vec<EpisodeResult>, LaunchError> {
@@ -89,14 +100,12 @@ pub fn run_all(launches: &[Launch], jobs: usize, label: &str) -> Result<Vec<Epis
         let mut results: Vec<Option<EpisodeResult>> = (0..launches.len()).map(|_| None).collect();
         for (index, result) in rx {
             bar.inc(1);
+            let out = &launches[index].out;
             let result = match result {
                 Ok(summary) => EpisodeResult::Finished(summary),
-                Err(e @ LaunchError::ComponentFailed { .. }) => {
-                    EpisodeResult::Failed { failure: Failure::ComponentDied, message: e.to_string() }
-                }
-                Err(e @ LaunchError::Timeout(_)) => {
-                    EpisodeResult::Failed { failure: Failure::Timeout, message: e.to_string() }
-                }
+                Err(
+                    e @ (LaunchError::ComponentFailed { .. } | LaunchError::Stalled { .. } | LaunchError::Timeout(_)),
+                ) => failed_run(&e, out),
                 Err(e) => {
                     // Stop handing out work; the running episodes finish.
                     *next.lock().expect("not poisoned") = launches.len();

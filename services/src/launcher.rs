@@ -3,6 +3,7 @@
 //! process and no shared memory behind.
 
 use crate::recorder::summary::Summary;
+use iceoryx2::prelude::ipc::Service as Ipc;
 use inhand_shared::episode::EpisodeArgs;
 use inhand_shared::transport::{Component, remove_stale_nodes};
 use std::io::Read;
@@ -35,6 +36,8 @@ pub enum LaunchError {
     ComponentFailed { binary: String, status: String, message: String },
     #[error("the run did not finish within {0} s")]
     Timeout(f64),
+    #[error("{binary} stopped answering: still running, but silent for more than {peer_timeout_ms} ms; killed it")]
+    Stalled { binary: String, peer_timeout_ms: u64 },
     #[error("{0}")]
     Summary(String),
 }
@@ -105,6 +108,8 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     std::fs::create_dir_all(&launch.out)
         .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", launch.out.display())))?;
 
+    // What killed runs of earlier launches left behind (runs with no live process).
+    let _ = remove_stale_nodes::<Ipc>(None);
     let started = Instant::now();
     let args = component_args(launch);
     let (done_tx, done_rx) = mpsc::channel();
@@ -136,48 +141,48 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let timing = &episode.config.timing;
     let sim_s = timing.grasp_s + timing.stabilise_s + episode.task.manipulate_s(timing);
     let limit = Duration::from_secs_f64(60.0 + 20.0 * sim_s);
-    let mut first_failure: Option<LaunchError> = None;
-    let mut exited = Vec::new();
-    while exited.len() < binaries.len() {
-        let left = limit.saturating_sub(started.elapsed());
-        let (component, status, stderr) = match done_rx.recv_timeout(left) {
-            Ok(report) => report,
+    let mut exits: Vec<Exit> = Vec::new();
+    let mut deadline = started + limit;
+    let mut overran = false;
+    while exits.len() < binaries.len() {
+        match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+            Ok((component, status, stderr)) => {
+                for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
+                    tracing::info!(component = component.binary(), "{line}");
+                }
+                let exit = Exit { component, status, stderr };
+                // After the first failure the others notice the missing peer within their
+                // timeout and exit, writing what they have; whoever is left after that is stuck.
+                if !exit.ok() && exits.iter().all(Exit::ok) {
+                    let grace = Duration::from_millis(launch.peer_timeout_ms) + Duration::from_secs(2);
+                    deadline = deadline.min(Instant::now() + grace);
+                }
+                exits.push(exit);
+            }
             Err(_) => {
-                kill_all(&pids, &exited);
-                first_failure.get_or_insert(LaunchError::Timeout(limit.as_secs_f64()));
+                overran = exits.iter().all(Exit::ok);
                 break;
             }
-        };
-        exited.push(component);
-        for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
-            tracing::info!(component = component.binary(), "{line}");
         }
-        let ok = status.as_ref().is_ok_and(|s| s.success());
-        if !ok && first_failure.is_none() {
-            let status = match &status {
-                Ok(s) => s.to_string(),
-                Err(e) => e.to_string(),
-            };
-            let message = stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("no message").to_string();
-            first_failure = Some(LaunchError::ComponentFailed { binary: component.binary().into(), status, message });
-            // The others notice the dead peer within their timeout and exit, writing what they have.
-            let grace = Duration::from_millis(launch.peer_timeout_ms) + Duration::from_secs(2);
-            let deadline = Instant::now() + grace;
-            while exited.len() < binaries.len() {
-                match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
-                    Ok((c, _, _)) => exited.push(c),
-                    Err(_) => {
-                        kill_all(&pids, &exited);
-                        break;
-                    }
-                }
-            }
-            break;
+    }
+    let stuck: Vec<Component> =
+        binaries.iter().map(|(c, _)| *c).filter(|c| !exits.iter().any(|e| e.component == *c)).collect();
+    if !stuck.is_empty() {
+        kill_all(&pids, &stuck);
+        // Reap the killed ones: iceoryx2 counts an unreaped zombie's node as alive.
+        while exits.len() < binaries.len() {
+            let Ok((component, status, stderr)) = done_rx.recv_timeout(Duration::from_secs(5)) else { break };
+            exits.push(Exit { component, status, stderr });
         }
     }
     let wall_s = started.elapsed().as_secs_f64();
-    if let Some(failure) = first_failure {
-        let _ = remove_stale_nodes::<iceoryx2::prelude::ipc::Service>();
+    let failure = if overran {
+        Some(LaunchError::Timeout(limit.as_secs_f64()))
+    } else {
+        root_cause(&exits, &stuck, launch.peer_timeout_ms)
+    };
+    if let Some(failure) = failure {
+        let _ = remove_stale_nodes::<Ipc>(Some(&launch.run_id));
         return Err(failure);
     }
     let path = launch.out.join("summary.json");
@@ -187,9 +192,50 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     Ok(summary)
 }
 
-fn kill_all(pids: &[(Component, u32)], exited: &[Component]) {
+/// How one component process ended.
+struct Exit {
+    component: Component,
+    status: std::io::Result<std::process::ExitStatus>,
+    stderr: String,
+}
+
+impl Exit {
+    fn ok(&self) -> bool {
+        self.status.as_ref().is_ok_and(|s| s.success())
+    }
+
+    fn killed_by(&self) -> Option<i32> {
+        use std::os::unix::process::ExitStatusExt;
+        self.status.as_ref().ok().and_then(|s| s.signal())
+    }
+
+    fn failed(&self) -> LaunchError {
+        let status = match &self.status {
+            Ok(s) => s.to_string(),
+            Err(e) => e.to_string(),
+        };
+        let last_words = if self.killed_by().is_some() { "it died without a word" } else { "no message" };
+        let message = self.stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or(last_words).to_string();
+        LaunchError::ComponentFailed { binary: self.component.binary().into(), status, message }
+    }
+}
+
+/// The failure to report: a component that died of a signal we did not send, else one that
+/// was still running but silent when the others had given up, else the first that failed.
+/// The others' errors ("no state from …") are only the consequence.
+fn root_cause(exits: &[Exit], stuck: &[Component], peer_timeout_ms: u64) -> Option<LaunchError> {
+    if let Some(dead) = exits.iter().find(|e| !stuck.contains(&e.component) && e.killed_by().is_some()) {
+        return Some(dead.failed());
+    }
+    if let Some(component) = stuck.first() {
+        return Some(LaunchError::Stalled { binary: component.binary().into(), peer_timeout_ms });
+    }
+    exits.iter().find(|e| !e.ok()).map(Exit::failed)
+}
+
+fn kill_all(pids: &[(Component, u32)], which: &[Component]) {
     for (component, pid) in pids {
-        if !exited.contains(component) {
+        if which.contains(component) {
             // SAFETY: kill(2) on a child we spawned and have not reaped.
             unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) };
         }

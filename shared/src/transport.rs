@@ -11,6 +11,7 @@
 use crate::frames::{FrameHeader, JointCommand, SimState};
 use core::fmt::Debug;
 use core::time::Duration;
+use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -104,8 +105,16 @@ pub fn validate_run_id(run_id: &str) -> Result<(), TransportError> {
 }
 
 fn inhand_config() -> Result<iceoryx2::config::Config, TransportError> {
+    // iceoryx2 warns on stdout that no config file exists; errors still show.
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
     let mut config = iceoryx2::config::Config::global_config().clone();
     config.global.prefix = FileName::new(PREFIX.as_bytes()).map_err(iox("config prefix"))?;
+    // A dead peer's node is the evidence that tells a killed component from a silent one, so
+    // nothing removes it behind the run's back: each run cleans up its own dead nodes (and
+    // those of abandoned runs) with `remove_stale_nodes`, never another live run's.
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
     Ok(config)
 }
 
@@ -162,8 +171,6 @@ impl<S: Service> RunNode<S> {
     /// Creates the component's node under the run's config prefix.
     pub fn new(run_id: &str, component: Component) -> Result<Self, TransportError> {
         validate_run_id(run_id)?;
-        // iceoryx2 warns on stdout that no config file exists; errors still show.
-        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
         let config = inhand_config()?;
         let name = NodeName::new(&format!("{}/{run_id}", component.name())).map_err(iox("node name"))?;
         let node = NodeBuilder::new()
@@ -318,19 +325,60 @@ pub fn missing_components<S: Service>(node: &RunNode<S>) -> Result<Vec<Component
     Ok(missing)
 }
 
-/// Removes what dead inhand nodes left in shared memory (a killed process cannot clean up);
-/// returns how many it removed.
-pub fn remove_stale_nodes<S: Service>() -> Result<usize, TransportError> {
+/// The components of a run whose processes died without closing their node (killed, or
+/// crashed). A process that is alive but silent (stopped, or stuck) is not among them.
+pub fn dead_components<S: Service>(run_id: &str) -> Result<Vec<Component>, TransportError> {
     let config = inhand_config()?;
-    let mut removed = 0;
+    let mut dead = Vec::new();
     Node::<S>::list(&config, |state| {
-        if let NodeState::Dead(dead) = state
-            && dead.try_remove_stale_resources().is_ok()
+        if let NodeState::Dead(view) = &state
+            && let Some(details) = view.details()
         {
-            removed += 1;
+            let name = details.name().as_str();
+            dead.extend(Component::ALL.into_iter().filter(|c| name == format!("{}/{run_id}", c.name())));
         }
         CallbackProgression::Continue
     })
     .map_err(iox("node list"))?;
+    Ok(dead)
+}
+
+/// The run id in a node's name (`<component>/<run id>`).
+fn run_of(node_name: &str) -> Option<&str> {
+    node_name.split_once('/').map(|(_, run)| run)
+}
+
+/// Removes what dead inhand nodes left in shared memory (a killed process cannot clean up):
+/// those of run `run_id`, or with `None` those of runs that have no live node any more.
+/// Returns how many it removed.
+pub fn remove_stale_nodes<S: Service>(run_id: Option<&str>) -> Result<usize, TransportError> {
+    let config = inhand_config()?;
+    let mut alive_runs = Vec::new();
+    let mut dead = Vec::new();
+    Node::<S>::list(&config, |state| {
+        match state {
+            NodeState::Alive(view) => {
+                if let Some(run) = view.details().as_ref().and_then(|d| run_of(d.name().as_str()).map(String::from)) {
+                    alive_runs.push(run);
+                }
+            }
+            NodeState::Dead(view) => dead.push(view),
+            _ => {}
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(iox("node list"))?;
+    let mut removed = 0;
+    for view in dead {
+        let run = view.details().as_ref().and_then(|d| run_of(d.name().as_str()).map(String::from));
+        let ours = match (run_id, &run) {
+            (Some(wanted), Some(run)) => wanted == run,
+            (None, Some(run)) => !alive_runs.contains(run),
+            (_, None) => run_id.is_none(),
+        };
+        if ours && view.try_remove_stale_resources().is_ok() {
+            removed += 1;
+        }
+    }
     Ok(removed)
 }

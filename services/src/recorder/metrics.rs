@@ -21,8 +21,9 @@ pub enum Failure {
 
 /// Consecutive steps a condition must persist to count (filters one-step contact flicker).
 const PERSIST_STEPS: u32 = 50;
-/// A fingertip's contact normal turning this far in the object frame means another face.
-const SURFACE_CHANGE_RAD: f64 = 1.0;
+/// A fingertip's contact normal turning this far in the object frame means another face: past
+/// 45° the normal at a box's edge is nearer the neighbouring face's than its own.
+const SURFACE_CHANGE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// The object this far from its reference is lost.
 const LOST_DISTANCE_M: f64 = 0.02;
 

@@ -10,7 +10,7 @@ pub mod summary;
 use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase, SimState};
-use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
+use inhand_shared::transport::{Component, RunNode, TransportError, dead_components, monotonic_ns, topic};
 use log::{LogError, LogHeader, LogRecord, LogWriter};
 use metrics::{EpisodeMetrics, Failure};
 use std::collections::BTreeMap;
@@ -25,8 +25,8 @@ pub enum RecorderError {
     Log(#[from] LogError),
     #[error("inhand-recorder: {file}: {message}")]
     Output { file: String, message: String },
-    #[error("inhand-recorder: cycle {seq} incomplete after {seconds} s (missing {missing}): a peer stopped answering")]
-    PeerSilent { seq: u64, seconds: f64, missing: String },
+    #[error("inhand-recorder: cycle {seq} incomplete after {seconds} s (missing {missing}): {cause}")]
+    PeerSilent { seq: u64, seconds: f64, missing: String, cause: String },
 }
 
 /// The frames of one cycle as they arrive.
@@ -142,15 +142,24 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
             Some(false) => {}
             None => {
                 let missing = cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
-                break Some(RecorderError::PeerSilent { seq: next, seconds: timeout.as_secs_f64(), missing });
+                // A dead peer's node is left behind; a stopped or stuck one is still alive.
+                let dead = dead_components::<S>(&run.run_id).unwrap_or_default();
+                let (failure, cause) = if dead.is_empty() {
+                    (Failure::Timeout, "a peer is alive but stopped answering".to_string())
+                } else {
+                    let names: Vec<&str> = dead.iter().map(|c| c.binary()).collect();
+                    (Failure::ComponentDied, format!("{} died", names.join(", ")))
+                };
+                let error = RecorderError::PeerSilent { seq: next, seconds: timeout.as_secs_f64(), missing, cause };
+                break Some((failure, error));
             }
         }
     };
 
     // Written in every case: a run that lost a component still leaves its log and summary.
     let mut outcome = metrics.outcome();
-    if finished.is_some() {
-        outcome.failure = Some(Failure::ComponentDied);
+    if let Some((failure, _)) = &finished {
+        outcome.failure = Some(*failure);
         outcome.success = false;
     }
     let summary = Summary::new(&header, outcome, started.elapsed().as_secs_f64());
@@ -158,6 +167,6 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
     trajectory.write_svg(&run.out.join("trajectory.svg"), episode)?;
     match finished {
         None => Ok(summary),
-        Some(e) => Err(e),
+        Some((_, e)) => Err(e),
     }
 }

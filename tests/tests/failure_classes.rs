@@ -1,0 +1,177 @@
+//! Each failure class of DESIGN §4 is provoked for real and detected from the simulator's
+//! ground truth by the recorder's metrics: the physical ones on the rapier simulation with the
+//! real controller whose joint targets a script tampers with, `timeout` and `component_died`
+//! on real processes (a stopped and a killed peer). Untampered, the same episode succeeds.
+
+use inhand_services::controller::Controller;
+use inhand_services::recorder::metrics::{EpisodeMetrics, Failure, Outcome};
+use inhand_shared::config::InhandConfig;
+use inhand_shared::frames::{JOINTS, Phase};
+use inhand_shared::hand::{Finger, HandModel};
+use inhand_shared::object::ObjectSpec;
+use inhand_shared::task::Task;
+use inhand_sim_rapier::Simulation;
+use inhand_tests::{binary, fresh_dir};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+/// One episode with the real controller, its targets passed through `tamper`, which sees the
+/// phase, the time since it began, the first state's joint angles (the pre-grasp posture) and
+/// the controller's joint targets to change.
+fn episode(
+    object: &str,
+    task: Task,
+    mut tamper: impl FnMut(Phase, f64, &[f64; JOINTS], &mut [f64; JOINTS]),
+) -> Outcome {
+    let object = ObjectSpec::resolve(object).unwrap();
+    let config = InhandConfig::default();
+    let mut sim = Simulation::new(&object, task, &config.timing, 1).unwrap();
+    let mut controller = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
+    let mut metrics = EpisodeMetrics::new(task);
+    let pregrasp = sim.observe().0.joint_angles_rad;
+    let (mut phase, mut phase_start) = (Phase::Grasp, 0);
+    while sim.phase() != Phase::Done {
+        let (state, truth) = sim.observe();
+        if sim.phase() != phase {
+            (phase, phase_start) = (sim.phase(), sim.seq());
+        }
+        let mut command = controller.step(&state);
+        let t = (sim.seq() - phase_start) as f64 * config.timing.step_s;
+        tamper(phase, t, &pregrasp, &mut command.target_joint_angles_rad);
+        metrics.add(&truth, &command);
+        sim.advance(&command);
+    }
+    metrics.outcome()
+}
+
+fn assert_fails_with(outcome: &Outcome, failure: Failure) {
+    assert_eq!(outcome.failure, Some(failure), "{outcome:?}");
+    assert!(!outcome.success);
+}
+
+/// A box 2.2 cm deep across the fingers, as an object file in a fresh directory.
+fn narrow_box() -> (std::path::PathBuf, String) {
+    let dir = fresh_dir("narrow-box");
+    let file = dir.join("narrow-box.toml");
+    std::fs::write(&file, "shape = \"box\"\nsize_m = [0.022, 0.04, 0.21]\nmass_kg = 0.03\nfriction = 0.8\n").unwrap();
+    (dir, file.to_str().unwrap().to_string())
+}
+
+#[test]
+fn untampered_the_episodes_succeed() {
+    let (dir, narrow) = narrow_box();
+    for object in ["cylinder", narrow.as_str()] {
+        let outcome = episode(object, Task::TranslateY, |_, _, _, _| {});
+        assert!(outcome.success, "{object}: {outcome:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_finger_held_open_while_the_others_close_is_a_grasp_failure() {
+    let ring = Finger::Ring.joint_range();
+    let outcome = episode("cylinder", Task::TranslateY, |phase, _, pregrasp, targets| {
+        if phase == Phase::Grasp {
+            targets[ring.clone()].copy_from_slice(&pregrasp[ring.clone()]);
+        }
+    });
+    assert_fails_with(&outcome, Failure::Grasp);
+}
+
+#[test]
+fn two_fingers_pushed_into_each_other_are_a_finger_collision() {
+    // J4 abduction: positive turns the first finger towards the middle one (−x), negative
+    // turns the middle finger towards the first.
+    let (ff, mf) = (Finger::First.joint_range().start, Finger::Middle.joint_range().start);
+    let outcome = episode("cylinder", Task::TranslateY, |phase, t, _, targets| {
+        if phase == Phase::Manipulate && t > 0.2 {
+            targets[ff] = 0.349;
+            targets[mf] = -0.349;
+        }
+    });
+    assert_fails_with(&outcome, Failure::FingerCollision);
+}
+
+#[test]
+fn a_fingertip_driven_over_the_edge_of_a_box_is_a_surface_change() {
+    // On the narrow box the first finger's proximal joint opens (the
+    // controller keeps pressing with its other joints) and rolls the fingertip over the edge
+    // onto the neighbouring face.
+    let (dir, file) = narrow_box();
+    let ffj3 = Finger::First.joint_range().start + 1;
+    let mut from = None;
+    let outcome = episode(&file, Task::TranslateY, |phase, t, _, targets| {
+        if phase == Phase::Manipulate && t > 0.2 {
+            let start = *from.get_or_insert(targets[ffj3]);
+            targets[ffj3] = (start - 2.0 * (t - 0.2)).max(-0.262);
+        }
+    });
+    std::fs::remove_dir_all(&dir).ok();
+    assert_fails_with(&outcome, Failure::SurfaceChange);
+}
+
+#[test]
+fn a_released_grip_loses_the_object() {
+    let outcome = episode("cylinder", Task::TranslateY, |phase, t, pregrasp, targets| {
+        if phase == Phase::Manipulate && t > 0.2 {
+            *targets = *pregrasp;
+        }
+    });
+    assert_fails_with(&outcome, Failure::ObjectLost);
+}
+
+/// Starts `inhand run` and, once the episode runs, sends `signal` to the component `victim`.
+fn run_and_signal(victim: &str, signal: libc::c_int, name: &str) -> (std::process::Output, serde_json::Value) {
+    let out = fresh_dir(name);
+    let child = Command::new(binary("inhand"))
+        .args(["run", "--out", out.to_str().unwrap(), "--peer-timeout-ms", "1500"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The recorder creates the log when every component is up; then the episode runs for 3 s.
+    let log = out.join("episode.log");
+    let started = std::time::Instant::now();
+    while !log.exists() && started.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    let pid = find_child(child.id(), victim).expect("the victim runs");
+    // SAFETY: kill(2) on a process this test's child started.
+    assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
+    let output = child.wait_with_output().unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out).ok();
+    (output, summary)
+}
+
+/// The pid of the child of `parent` whose command is `name`.
+fn find_child(parent: u32, name: &str) -> Option<i32> {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|entry| {
+        let pid: i32 = entry.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(entry.path().join("stat")).ok()?;
+        // pid (comm) state ppid …: comm is cut to 15 characters.
+        let (comm, rest) = stat.split_once(") ")?;
+        let ppid: u32 = rest.split_whitespace().nth(1)?.parse().ok()?;
+        (ppid == parent && name.starts_with(comm.split_once('(')?.1)).then_some(pid)
+    })
+}
+
+#[test]
+fn a_stopped_peer_is_a_timeout_and_is_named() {
+    let (output, summary) = run_and_signal("inhand-controller", libc::SIGSTOP, "stopped");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("inhand-controller stopped answering"), "{stderr}");
+    assert_eq!(summary["failure"], "timeout", "{summary}");
+}
+
+#[test]
+fn a_killed_peer_is_a_dead_component_and_is_named() {
+    let (output, summary) = run_and_signal("inhand-noise", libc::SIGKILL, "killed");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("inhand-noise failed (signal: 9"), "{stderr}");
+    assert_eq!(summary["failure"], "component_died", "{summary}");
+}
