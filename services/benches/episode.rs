@@ -40,12 +40,7 @@ fn episode(c: &mut Criterion) {
     group.bench_function("threads_local", |b| {
         b.iter(|| {
             k += 1;
-            let run = RunArgs {
-                run_id: format!("bench{}x{k}", std::process::id()),
-                out: out.clone(),
-                peer_timeout_ms: 20_000,
-                startup_timeout_ms: 20_000,
-            };
+            let run = RunArgs::lockstep(format!("bench{}x{k}", std::process::id()), out.clone());
             inhand_services::local_run::run_local(&resolved, &run).expect("local episode");
         })
     });

@@ -16,7 +16,7 @@ pub fn default_jobs() -> usize {
 /// What became of one episode: its summary, or the failure the launcher saw.
 #[derive(Debug)]
 pub enum EpisodeResult {
-    Finished(Summary),
+    Finished(Box<Summary>),
     /// The run failed as a run (a component died, or it timed out): it counts as that class.
     Failed {
         failure: Failure,
@@ -102,7 +102,7 @@ pub fn run_all(launches: &[Launch], jobs: usize, label: &str) -> Result<Vec<Epis
             bar.inc(1);
             let out = &launches[index].out;
             let result = match result {
-                Ok(summary) => EpisodeResult::Finished(summary),
+                Ok(summary) => EpisodeResult::Finished(Box::new(summary)),
                 Err(
                     e @ (LaunchError::ComponentFailed { .. } | LaunchError::Stalled { .. } | LaunchError::Timeout(_)),
                 ) => failed_run(&e, out),

@@ -58,6 +58,16 @@ pub struct RunCommand {
     /// A component silent this long is taken for dead.
     #[arg(long, default_value_t = 2000)]
     pub peer_timeout_ms: u64,
+    /// Step at wall-clock rate with the latest command instead of in lockstep; the summary
+    /// adds deadline misses, late commands and the step jitter.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Steps per second with --realtime.
+    #[arg(long, default_value_t = 1000.0, requires = "realtime")]
+    pub rate: f64,
+    /// Busy-poll instead of blocking (latency measurements on machines with spare cores).
+    #[arg(long)]
+    pub spin: bool,
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -115,6 +125,9 @@ pub struct BadInput(pub String);
 fn run(args: RunCommand) -> anyhow::Result<()> {
     // Everything is checked before any process starts.
     let episode = args.episode.resolve().map_err(|e| BadInput(e.to_string()))?;
+    if !(args.rate.is_finite() && (1.0..=10_000.0).contains(&args.rate)) {
+        return Err(BadInput(format!("--rate {}: must be a number of steps per second in 1 … 10000", args.rate)).into());
+    }
     let run_id = args.run_id.clone().unwrap_or_else(fresh_run_id);
     inhand_shared::transport::validate_run_id(&run_id).map_err(|e| BadInput(e.to_string()))?;
     let out = args.out.clone().unwrap_or_else(|| {
@@ -127,6 +140,8 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
         out: out.clone(),
         run_id,
         peer_timeout_ms: args.peer_timeout_ms,
+        realtime_hz: args.realtime.then_some(args.rate),
+        spin: args.spin,
     };
     let summary = crate::launcher::launch(&launch).map_err(|e| match e {
         LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),

@@ -26,7 +26,7 @@ fn all_finite(state: &SimState) -> bool {
 
 /// Runs the controller until the episode's last state; returns the commands sent.
 pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, ControllerError> {
-    let node = RunNode::<S>::new(&run.run_id, Component::Controller)?;
+    let node = RunNode::<S>::for_run(run, Component::Controller)?;
     let wake = node.wake(Component::Controller)?;
     let sensed = node.inbox::<SimState>(topic::SENSED_STATE)?;
     let commands = node.outbox::<JointCommand>(topic::COMMAND, &[Component::Simulator, Component::Recorder])?;
@@ -43,6 +43,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, Controll
         let done = wake.wait_until(timeout, || -> Result<Option<bool>, ControllerError> {
             let mut done = None;
             while let Some(state) = sensed.take()? {
+                let received = monotonic_ns();
                 if state.header.run_tag != node.run_tag {
                     continue;
                 }
@@ -54,6 +55,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, Controll
                     return Err(ControllerError::NonFinite { seq: state.header.seq });
                 }
                 let mut command = controller.step(&state);
+                command.header.recv_time_ns = received;
                 command.header.send_time_ns = monotonic_ns();
                 commands.send(command)?;
                 sent += 1;

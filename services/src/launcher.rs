@@ -50,6 +50,17 @@ pub struct Launch {
     pub out: PathBuf,
     pub run_id: String,
     pub peer_timeout_ms: u64,
+    /// Real-time stepping at this many steps per second; `None` is lockstep.
+    pub realtime_hz: Option<f64>,
+    /// Busy-polling components (`--spin`).
+    pub spin: bool,
+}
+
+impl Launch {
+    /// A lockstep, blocking launch of `episode`.
+    pub fn lockstep(episode: EpisodeArgs, out: PathBuf, run_id: String, peer_timeout_ms: u64) -> Self {
+        Self { episode, sim: Simulator::Rapier, out, run_id, peer_timeout_ms, realtime_hz: None, spin: false }
+    }
 }
 
 /// A run id unique on this machine: process id and a clock reading.
@@ -93,6 +104,12 @@ pub fn component_args(launch: &Launch) -> Vec<String> {
     ];
     if let Some(config) = &e.config {
         args.extend(["--config".into(), config.display().to_string()]);
+    }
+    if let Some(rate) = launch.realtime_hz {
+        args.extend(["--realtime".into(), "--rate".into(), rate.to_string()]);
+    }
+    if launch.spin {
+        args.push("--spin".into());
     }
     args
 }

@@ -8,6 +8,7 @@ pub mod controller_process;
 pub mod launcher;
 pub mod local_run;
 pub mod noise;
+pub mod percentiles;
 pub mod recorder;
 pub mod report;
 pub mod sweep;

@@ -53,7 +53,7 @@ pub enum NoiseError {
 
 /// Forwards every state of a run with noise until the episode's last state.
 pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseError> {
-    let node = RunNode::<S>::new(&run.run_id, Component::Noise)?;
+    let node = RunNode::<S>::for_run(run, Component::Noise)?;
     let wake = node.wake(Component::Noise)?;
     let states = node.inbox::<SimState>(topic::SIM_STATE)?;
     let sensed = node.outbox::<SimState>(topic::SENSED_STATE, &[Component::Controller, Component::Recorder])?;
@@ -69,7 +69,9 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
                 if state.header.run_tag != node.run_tag {
                     continue;
                 }
+                let received = monotonic_ns();
                 let mut noisy = injector.apply(&state);
+                noisy.header.recv_time_ns = received;
                 noisy.header.send_time_ns = monotonic_ns();
                 sensed.send(noisy)?;
                 forwarded += 1;

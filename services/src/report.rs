@@ -4,7 +4,7 @@
 //! Nothing on the page is copied from an earlier run.
 
 use crate::batch::{EpisodeResult, run_all};
-use crate::launcher::{Launch, LaunchError, Simulator, fresh_run_id};
+use crate::launcher::{Launch, LaunchError, fresh_run_id};
 use crate::recorder::log::read_log;
 use crate::recorder::plot::{Line, Trajectory, overlay_svg};
 use crate::sweep::stats::{FailureCounts, overall_success_rate};
@@ -45,20 +45,16 @@ fn figure_launches(plan: &ReportPlan) -> Vec<Launch> {
         for object in OBJECTS {
             for (noisy, (pos_noise, force_noise)) in [(false, (0.0, 0.0)), (true, FIGURE_NOISE)] {
                 let name = format!("{object}-{}{}", task.name(), if noisy { "-noise" } else { "" });
-                launches.push(Launch {
-                    episode: EpisodeArgs {
-                        object: object.into(),
-                        motion: task.name().into(),
-                        pos_noise,
-                        force_noise,
-                        seed: 1,
-                        config: plan.config.clone(),
-                    },
-                    sim: Simulator::Rapier,
-                    out: plan.out.join("episodes").join(&name),
-                    run_id: format!("{tag}f{}", launches.len()),
-                    peer_timeout_ms: 20_000,
-                });
+                let episode = EpisodeArgs {
+                    object: object.into(),
+                    motion: task.name().into(),
+                    pos_noise,
+                    force_noise,
+                    seed: 1,
+                    config: plan.config.clone(),
+                };
+                let (out, run_id) = (plan.out.join("episodes").join(&name), format!("{tag}f{}", launches.len()));
+                launches.push(Launch::lockstep(episode, out, run_id, 20_000));
             }
         }
     }

@@ -47,6 +47,17 @@ pub struct RunArgs {
     /// How long to wait for every component to be up.
     #[arg(long, default_value_t = 20000)]
     pub startup_timeout_ms: u64,
+    /// Step at wall-clock rate (`--rate`) with the latest command, instead of in lockstep.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Steps per second of wall time with `--realtime` (the step's simulated length stays
+    /// `timing.step_s`: 1000 Hz with the default 1 ms is real time).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Busy-poll instead of blocking on events: for latency measurements on machines with a
+    /// core per process to spare; never the default.
+    #[arg(long)]
+    pub spin: bool,
 }
 
 /// Bad episode arguments: each names what is wrong.
@@ -65,6 +76,8 @@ pub enum EpisodeError {
     BadNoise { flag: &'static str, value: f64, max: f64 },
     #[error("--peer-timeout-ms and --startup-timeout-ms must be 1 … 600000")]
     BadTimeout,
+    #[error("--rate {0}: must be a number of steps per second in 1 … 10000")]
+    BadRate(f64),
 }
 
 /// The validated episode.
@@ -104,12 +117,28 @@ impl EpisodeArgs {
 }
 
 impl RunArgs {
+    /// A lockstep, blocking run with generous timeouts (tests and benches in one process).
+    pub fn lockstep(run_id: String, out: PathBuf) -> Self {
+        Self {
+            run_id,
+            out,
+            peer_timeout_ms: 20_000,
+            startup_timeout_ms: 20_000,
+            realtime: false,
+            rate: 1000.0,
+            spin: false,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), EpisodeError> {
         validate_run_id(&self.run_id)?;
         for ms in [self.peer_timeout_ms, self.startup_timeout_ms] {
             if !(1..=600_000).contains(&ms) {
                 return Err(EpisodeError::BadTimeout);
             }
+        }
+        if !(self.rate.is_finite() && (1.0..=10_000.0).contains(&self.rate)) {
+            return Err(EpisodeError::BadRate(self.rate));
         }
         Ok(())
     }
@@ -120,6 +149,11 @@ impl RunArgs {
 
     pub fn startup_timeout(&self) -> Duration {
         Duration::from_millis(self.startup_timeout_ms)
+    }
+
+    /// The wall-clock period of a real-time step.
+    pub fn period(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.rate)
     }
 }
 

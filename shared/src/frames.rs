@@ -16,7 +16,7 @@ pub const FINGERS: usize = 4;
 pub const JOINTS: usize = 17;
 
 /// Version of the frame layouts; part of every type name.
-pub const FRAME_VERSION: u32 = 1;
+pub const FRAME_VERSION: u32 = 2;
 
 /// The episode phase a frame belongs to (paper §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -48,7 +48,7 @@ impl Phase {
 
 /// Carried by every frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.FrameHeader.v1")]
+#[type_name("inhand.FrameHeader.v2")]
 #[repr(C)]
 pub struct FrameHeader {
     /// Control cycle this frame belongs to; a command answers the state of the same `seq`.
@@ -57,6 +57,9 @@ pub struct FrameHeader {
     pub sim_time_ns: u64,
     /// CLOCK_MONOTONIC when the frame was sent, for latency measurement only.
     pub send_time_ns: u64,
+    /// CLOCK_MONOTONIC when its sender took in the frame this one answers (the noise injector
+    /// the state, the controller the sensed state, the simulator the command); 0 for none.
+    pub recv_time_ns: u64,
     /// Hash of the run id: frames of another run are rejected.
     pub run_tag: u64,
     /// [`Phase`] as `u32`.
@@ -67,7 +70,7 @@ pub struct FrameHeader {
 
 /// A rigid pose: position and unit quaternion.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.Pose.v1")]
+#[type_name("inhand.Pose.v2")]
 #[repr(C)]
 pub struct Pose {
     pub position_m: [f64; 3],
@@ -81,7 +84,7 @@ impl Pose {
 
 /// What one tactile fingertip reports.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.FingertipContact.v1")]
+#[type_name("inhand.FingertipContact.v2")]
 #[repr(C)]
 pub struct FingertipContact {
     /// Contact location (force-weighted over the patch) in the palm frame.
@@ -104,7 +107,7 @@ impl FingertipContact {
 /// What the hand senses: published by the simulator, noised by the noise injector, read by
 /// the controller. Contains nothing about the object but its pose.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.SimState.v1")]
+#[type_name("inhand.SimState.v2")]
 #[repr(C)]
 pub struct SimState {
     pub header: FrameHeader,
@@ -117,7 +120,7 @@ pub struct SimState {
 
 /// One fingertip's true contact, as the simulator knows it.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.TrueContact.v1")]
+#[type_name("inhand.TrueContact.v2")]
 #[repr(C)]
 pub struct TrueContact {
     /// Force-weighted contact point in the world frame.
@@ -144,7 +147,7 @@ impl TrueContact {
 
 /// Simulator ground truth for the recorder only: never subscribed to on the control path.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.GroundTruth.v1")]
+#[type_name("inhand.GroundTruth.v2")]
 #[repr(C)]
 pub struct GroundTruth {
     pub header: FrameHeader,
@@ -158,7 +161,15 @@ pub struct GroundTruth {
     pub non_tip_object_contacts: u32,
     /// 1 while the object is held fixed in the world (grasp phase).
     pub object_fixed: u32,
-    pub _reserved: u32,
+    /// Real-time mode (all 0 in lockstep): commands that arrived after the step they answer
+    /// had been taken with an older one, so far.
+    pub late_commands: u32,
+    /// Steps that started a whole period or more after their tick, so far.
+    pub deadline_misses: u32,
+    /// Steps taken with no command answering the previous state (the latest one reused), so far.
+    pub stale_steps: u32,
+    /// How long after its wall-clock tick this step started.
+    pub step_lateness_ns: u64,
 }
 
 /// Set in a command's header flags when the force planner found no strictly positive solution
@@ -169,7 +180,7 @@ pub const COMMAND_FLAG_CLAMPED: u32 = 1 << 1;
 
 /// The controller's answer to one [`SimState`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.JointCommand.v1")]
+#[type_name("inhand.JointCommand.v2")]
 #[repr(C)]
 pub struct JointCommand {
     pub header: FrameHeader,
@@ -181,7 +192,8 @@ pub struct JointCommand {
 }
 
 impl FrameHeader {
-    pub const ZERO: Self = Self { seq: 0, sim_time_ns: 0, send_time_ns: 0, run_tag: 0, phase: 0, flags: 0 };
+    pub const ZERO: Self =
+        Self { seq: 0, sim_time_ns: 0, send_time_ns: 0, recv_time_ns: 0, run_tag: 0, phase: 0, flags: 0 };
 
     pub fn phase(&self) -> Option<Phase> {
         Phase::from_raw(self.phase)
@@ -191,15 +203,15 @@ impl FrameHeader {
 // Layouts are a protocol: pin them at compile time.
 const _: () = {
     use core::mem::{align_of, size_of};
-    assert!(size_of::<FrameHeader>() == 40 && align_of::<FrameHeader>() == 8);
+    assert!(size_of::<FrameHeader>() == 48 && align_of::<FrameHeader>() == 8);
     assert!(size_of::<Pose>() == 56 && align_of::<Pose>() == 8);
     assert!(size_of::<FingertipContact>() == 40);
     assert!(size_of::<TrueContact>() == 88);
-    assert!(size_of::<SimState>() == 40 + 8 * JOINTS + 40 * FINGERS + 56);
-    assert!(size_of::<SimState>() == 392 && align_of::<SimState>() == 8);
-    assert!(size_of::<GroundTruth>() == 40 + 56 + 48 + 88 * FINGERS + 16);
-    assert!(size_of::<JointCommand>() == 40 + 8 * JOINTS + 56 + 8 * FINGERS);
-    assert!(size_of::<JointCommand>() == 264 && align_of::<JointCommand>() == 8);
+    assert!(size_of::<SimState>() == 48 + 8 * JOINTS + 40 * FINGERS + 56);
+    assert!(size_of::<SimState>() == 400 && align_of::<SimState>() == 8);
+    assert!(size_of::<GroundTruth>() == 48 + 56 + 48 + 88 * FINGERS + 32);
+    assert!(size_of::<JointCommand>() == 48 + 8 * JOINTS + 56 + 8 * FINGERS);
+    assert!(size_of::<JointCommand>() == 272 && align_of::<JointCommand>() == 8);
 };
 
 impl Pose {

@@ -94,14 +94,15 @@ pub fn protocol_layout() -> ProtocolLayout {
         frame_version: crate::frames::FRAME_VERSION,
         iceoryx2_version: crate::ICEORYX2_VERSION,
         types: vec![
-            type_layout!(FrameHeader, is_frame: false, [seq, sim_time_ns, send_time_ns, run_tag, phase, flags]),
+            type_layout!(FrameHeader, is_frame: false, [seq, sim_time_ns, send_time_ns, recv_time_ns, run_tag, phase, flags]),
             type_layout!(Pose, is_frame: false, [position_m, orientation_xyzw]),
             type_layout!(FingertipContact, is_frame: false, [location_palm_m, force_n, in_contact, _reserved]),
             type_layout!(TrueContact, is_frame: false, [point_world_m, normal_world, normal_object, force_n, in_contact, _reserved]),
             type_layout!(SimState, is_frame: true, [header, joint_angles_rad, fingertips, object_pose_palm]),
             type_layout!(GroundTruth, is_frame: true, [
                 header, object_pose_world, object_linear_velocity_m_s, object_angular_velocity_rad_s,
-                contacts, finger_collisions, non_tip_object_contacts, object_fixed, _reserved
+                contacts, finger_collisions, non_tip_object_contacts, object_fixed, late_commands, deadline_misses,
+                stale_steps, step_lateness_ns
             ]),
             type_layout!(JointCommand, is_frame: true, [header, target_joint_angles_rad, reference_pose_palm, planned_force_n]),
         ],
@@ -145,6 +146,6 @@ mod tests {
         assert_eq!(types, ["FrameHeader", "[f64; 17]", "[FingertipContact; 4]", "Pose"]);
         let header = layout.types.iter().find(|t| t.name == "FrameHeader").unwrap();
         assert_eq!(header.fields[0].type_name, "u64");
-        assert_eq!(header.fields[4].type_name, "u32");
+        assert_eq!(header.fields[5].type_name, "u32");
     }
 }

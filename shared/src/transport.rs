@@ -131,6 +131,8 @@ pub struct RunNode<S: Service> {
     node: Node<S>,
     pub run_id: String,
     pub run_tag: u64,
+    /// Busy-poll in [`Wake`] instead of blocking.
+    spin: bool,
 }
 
 /// A publisher and the wake-up notifiers of the frame's consumers.
@@ -147,6 +149,7 @@ pub struct Inbox<S: Service, T: Debug + ZeroCopySend + 'static> {
 /// The component's own wake-up listener.
 pub struct Wake<S: Service> {
     listener: Listener<S>,
+    spin: bool,
 }
 
 /// Wakes one component without a frame.
@@ -179,7 +182,12 @@ impl<S: Service> RunNode<S> {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
             .map_err(iox(format!("node {} of run {run_id}", component.name())))?;
-        Ok(Self { node, run_id: run_id.to_string(), run_tag: run_tag(run_id) })
+        Ok(Self { node, run_id: run_id.to_string(), run_tag: run_tag(run_id), spin: false })
+    }
+
+    /// The component's node in the run `run` describes, waiting as it says (blocking or spinning).
+    pub fn for_run(run: &crate::episode::RunArgs, component: Component) -> Result<Self, TransportError> {
+        Ok(Self { spin: run.spin, ..Self::new(&run.run_id, component)? })
     }
 
     fn pubsub<T: Debug + ZeroCopySend + 'static>(
@@ -257,6 +265,7 @@ impl<S: Service> RunNode<S> {
         let event = self.event(component)?;
         Ok(Wake {
             listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?,
+            spin: self.spin,
         })
     }
 }
@@ -282,10 +291,21 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inbox<S, T> {
 }
 
 impl<S: Service> Wake<S> {
-    /// Blocks until a producer notifies this component or `timeout` passes.
+    /// Blocks until a producer notifies this component or `timeout` passes. Spinning, it only
+    /// drains what notifications there are and returns at once.
     pub fn wait(&self, timeout: Duration) -> Result<Woken, TransportError> {
-        let n = self.listener.timed_wait(|_| {}, timeout).map_err(iox("wait"))?;
+        let n = if self.spin {
+            std::hint::spin_loop();
+            self.listener.try_wait(|_| {}).map_err(iox("wait"))?
+        } else {
+            self.listener.timed_wait(|_| {}, timeout).map_err(iox("wait"))?
+        };
         Ok(if n > 0 { Woken::Notified } else { Woken::TimedOut })
+    }
+
+    /// Forgets the notifications that have come (a consumer that reads on its own schedule).
+    pub fn drain(&self) -> Result<(), TransportError> {
+        self.listener.try_wait(|_| {}).map(|_| ()).map_err(iox("wait"))
     }
 
     /// Calls `ready` after every wake-up until it yields a value; `None` once `timeout` has

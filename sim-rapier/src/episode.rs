@@ -71,6 +71,7 @@ impl Simulation {
             seq: self.seq,
             sim_time_ns: (self.seq as f64 * self.timing.step_s * 1e9).round() as u64,
             send_time_ns: 0,
+            recv_time_ns: 0,
             run_tag: self.run_tag,
             phase: self.phase as u32,
             flags: 0,

@@ -2,6 +2,7 @@
 
 pub mod episode;
 pub mod process;
+mod realtime;
 pub mod scene;
 
 pub use episode::Simulation;

@@ -7,7 +7,9 @@ use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
 use inhand_shared::hand::JOINT_NAMES;
-use inhand_shared::transport::{Component, RunNode, TransportError, missing_components, monotonic_ns, topic};
+use inhand_shared::transport::{
+    Component, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, topic,
+};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -37,35 +39,61 @@ pub struct SimReport {
     pub rejected_commands: u64,
 }
 
-/// Runs one lockstep episode.
+/// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate.
 pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, SimProcessError> {
-    let node = RunNode::<S>::new(&run.run_id, Component::Simulator)?;
-    let wake = node.wake(Component::Simulator)?;
-    let commands = node.inbox::<JointCommand>(topic::COMMAND)?;
-    let acks = node.inbox::<FrameHeader>(topic::RECORDER_ACK)?;
-    let truths = node.outbox::<GroundTruth>(topic::GROUND_TRUTH, &[Component::Recorder])?;
-    let states = node.outbox::<SimState>(topic::SIM_STATE, &[Component::Noise, Component::Recorder])?;
-    let mut sim = Simulation::new(&episode.object, episode.task, &episode.config.timing, node.run_tag)?;
+    let ports = Ports::<S>::open(episode, run)?;
+    if run.realtime { crate::realtime::run(ports, run) } else { lockstep(ports, run) }
+}
 
-    // Every peer rings once its ports exist; the timed wait only covers a ring sent before
-    // this listener existed.
-    let started = Instant::now();
-    loop {
-        let missing = missing_components(&node)?;
-        if missing.is_empty() {
-            break;
+/// The simulator's ports and its episode, once every peer is up.
+pub(crate) struct Ports<S: Service> {
+    pub node: RunNode<S>,
+    pub wake: Wake<S>,
+    pub commands: Inbox<S, JointCommand>,
+    pub acks: Inbox<S, FrameHeader>,
+    pub truths: Outbox<S, GroundTruth>,
+    pub states: Outbox<S, SimState>,
+    pub sim: Simulation,
+}
+
+impl<S: Service> Ports<S> {
+    fn open(episode: &Episode, run: &RunArgs) -> Result<Self, SimProcessError> {
+        let node = RunNode::<S>::for_run(run, Component::Simulator)?;
+        let wake = node.wake(Component::Simulator)?;
+        let commands = node.inbox::<JointCommand>(topic::COMMAND)?;
+        let acks = node.inbox::<FrameHeader>(topic::RECORDER_ACK)?;
+        let truths = node.outbox::<GroundTruth>(topic::GROUND_TRUTH, &[Component::Recorder])?;
+        let states = node.outbox::<SimState>(topic::SIM_STATE, &[Component::Noise, Component::Recorder])?;
+        let sim = Simulation::new(&episode.object, episode.task, &episode.config.timing, node.run_tag)?;
+
+        // Every peer rings once its ports exist; the timed wait only covers a ring sent before
+        // this listener existed.
+        let started = Instant::now();
+        loop {
+            let missing = missing_components(&node)?;
+            if missing.is_empty() {
+                break;
+            }
+            if started.elapsed() > run.startup_timeout() {
+                return Err(SimProcessError::StartupTimeout { missing, seconds: run.startup_timeout().as_secs_f64() });
+            }
+            wake.wait(std::time::Duration::from_millis(100))?;
         }
-        if started.elapsed() > run.startup_timeout() {
-            return Err(SimProcessError::StartupTimeout { missing, seconds: run.startup_timeout().as_secs_f64() });
-        }
-        wake.wait(std::time::Duration::from_millis(100))?;
+        Ok(Self { node, wake, commands, acks, truths, states, sim })
     }
+}
 
+/// Lockstep: publish state `k`, wait for the command answering it, step.
+fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, SimProcessError> {
+    let Ports { node, wake, commands, acks, truths, states, mut sim } = ports;
     let mut report = SimReport::default();
     let mut acked: Option<u64> = None;
+    let mut command_received_ns = 0;
     loop {
         let (mut state, mut truth) = sim.observe();
         let now = monotonic_ns();
+        state.header.recv_time_ns = command_received_ns;
+        truth.header.recv_time_ns = command_received_ns;
         state.header.send_time_ns = now;
         truth.header.send_time_ns = now;
         truths.send(truth)?;
@@ -88,6 +116,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, Si
             drain_acks(&acks, node.run_tag, &mut acked)?;
             while let Some(c) = commands.take()? {
                 if c.header.run_tag == node.run_tag && c.header.seq == seq {
+                    command_received_ns = monotonic_ns();
                     answer = Some(c);
                 } else {
                     report.rejected_commands += 1;
@@ -103,15 +132,21 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, Si
             None => silent("command", Component::Controller.binary()),
             Some(_) => silent("recorder acknowledgement", Component::Recorder.binary()),
         })?;
-        if let Some(k) = (0..JOINTS).find(|&k| !command.target_joint_angles_rad[k].is_finite()) {
-            return Err(SimProcessError::BadCommand { seq, joint: JOINT_NAMES[k] });
-        }
+        check_command(&command)?;
         sim.advance(&command);
     }
 }
 
-fn drain_acks<S: Service>(
-    acks: &inhand_shared::transport::Inbox<S, FrameHeader>,
+/// A command with a non-finite target is never applied.
+pub(crate) fn check_command(command: &JointCommand) -> Result<(), SimProcessError> {
+    match (0..JOINTS).find(|&k| !command.target_joint_angles_rad[k].is_finite()) {
+        Some(k) => Err(SimProcessError::BadCommand { seq: command.header.seq, joint: JOINT_NAMES[k] }),
+        None => Ok(()),
+    }
+}
+
+pub(crate) fn drain_acks<S: Service>(
+    acks: &Inbox<S, FrameHeader>,
     run_tag: u64,
     acked: &mut Option<u64>,
 ) -> Result<(), TransportError> {

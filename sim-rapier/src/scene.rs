@@ -394,7 +394,10 @@ impl Scene {
             finger_collisions,
             non_tip_object_contacts: non_tip,
             object_fixed: u32::from(body.body_type() == RigidBodyType::Fixed),
-            _reserved: 0,
+            late_commands: 0,
+            deadline_misses: 0,
+            stale_steps: 0,
+            step_lateness_ns: 0,
         };
         Sensed {
             joint_angles_rad: self.joint_angles(),

@@ -53,12 +53,7 @@ fn processes_and_threads_give_the_same_episode() {
         config: None,
     };
     let out = fresh_dir("local");
-    let run = RunArgs {
-        run_id: inhand_tests::run_id("local"),
-        out: out.clone(),
-        peer_timeout_ms: 20_000,
-        startup_timeout_ms: 20_000,
-    };
+    let run = RunArgs::lockstep(inhand_tests::run_id("local"), out.clone());
     let local = inhand_services::local_run::run_local(&args.resolve().unwrap(), &run).unwrap();
     let local = without_wall_time(serde_json::to_value(&local).unwrap());
 

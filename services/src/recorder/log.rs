@@ -9,7 +9,7 @@ use std::path::Path;
 
 pub const LOG_MAGIC: &[u8; 8] = b"INHNDLOG";
 /// Bump when [`LogHeader`] or [`LogRecord`] change.
-pub const LOG_VERSION: u32 = 1;
+pub const LOG_VERSION: u32 = 2;
 /// No record is this large; a larger length prefix is garbage.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
 
@@ -181,7 +181,10 @@ mod tests {
             finger_collisions: 0,
             non_tip_object_contacts: 0,
             object_fixed: 1,
-            _reserved: 0,
+            late_commands: 0,
+            deadline_misses: 0,
+            stale_steps: 0,
+            step_lateness_ns: 0,
         };
         LogRecord { truth, state, sensed: state, command: None }
     }

@@ -43,11 +43,13 @@ impl Cycle {
         self.state.is_some_and(|s| s.header.phase() == Some(Phase::Done))
     }
 
+    /// Everything but the command is in.
+    fn observed(&self) -> bool {
+        self.truth.is_some() && self.state.is_some() && self.sensed.is_some()
+    }
+
     fn complete(&self) -> bool {
-        self.truth.is_some()
-            && self.state.is_some()
-            && self.sensed.is_some()
-            && (self.command.is_some() || self.is_last())
+        self.observed() && (self.command.is_some() || self.is_last())
     }
 
     fn missing(&self) -> String {
@@ -63,7 +65,7 @@ impl Cycle {
 /// Records one episode; `sim` names the simulator for the summary.
 pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Summary, RecorderError> {
     let started = std::time::Instant::now();
-    let node = RunNode::<S>::new(&run.run_id, Component::Recorder)?;
+    let node = RunNode::<S>::for_run(run, Component::Recorder)?;
     let wake = node.wake(Component::Recorder)?;
     let truths = node.inbox::<GroundTruth>(topic::GROUND_TRUTH)?;
     let states = node.inbox::<SimState>(topic::SIM_STATE)?;
@@ -91,32 +93,40 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
     let mut next = 0u64;
     let mut metrics = EpisodeMetrics::new(episode.task);
     let mut trajectory = plot::Trajectory::default();
+    let mut realtime = summary::RealtimeTally::default();
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let progressed = wake.wait_until(timeout, || -> Result<Option<bool>, RecorderError> {
             while let Some(f) = truths.take()? {
-                if f.header.run_tag == tag {
+                if f.header.run_tag == tag && f.header.seq >= next {
                     cycles.entry(f.header.seq).or_default().truth = Some(f);
                 }
             }
             while let Some(f) = states.take()? {
-                if f.header.run_tag == tag {
+                if f.header.run_tag == tag && f.header.seq >= next {
                     cycles.entry(f.header.seq).or_default().state = Some(f);
                 }
             }
             while let Some(f) = sensed.take()? {
-                if f.header.run_tag == tag {
+                if f.header.run_tag == tag && f.header.seq >= next {
                     cycles.entry(f.header.seq).or_default().sensed = Some(f);
                 }
             }
             while let Some(f) = commands.take()? {
-                if f.header.run_tag == tag {
+                if f.header.run_tag == tag && f.header.seq >= next {
                     cycles.entry(f.header.seq).or_default().command = Some(f);
                 }
             }
             let mut progressed = None;
-            while cycles.get(&next).is_some_and(Cycle::complete) {
+            loop {
+                // In real time a command may never come for a state: once two later states
+                // are in, the cycle is written without it.
+                let give_up = run.realtime && cycles.range(next + 2..).any(|(_, c)| c.truth.is_some());
+                if !cycles.get(&next).is_some_and(|c| c.complete() || (give_up && c.observed())) {
+                    break;
+                }
                 let cycle = cycles.remove(&next).expect("checked");
+                let last = cycle.is_last();
                 let record = LogRecord {
                     truth: cycle.truth.expect("complete"),
                     state: cycle.state.expect("complete"),
@@ -128,10 +138,13 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
                     metrics.add(&record.truth, command);
                     trajectory.add(&record.truth, command);
                 }
+                if run.realtime {
+                    realtime.add(&record.truth);
+                }
                 acks.send(FrameHeader { send_time_ns: monotonic_ns(), ..record.state.header })?;
                 next += 1;
-                progressed = Some(record.command.is_none());
-                if record.command.is_none() {
+                progressed = Some(last);
+                if last {
                     break;
                 }
             }
@@ -162,7 +175,10 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
         outcome.failure = Some(*failure);
         outcome.success = false;
     }
-    let summary = Summary::new(&header, outcome, started.elapsed().as_secs_f64());
+    let mut summary = Summary::new(&header, outcome, started.elapsed().as_secs_f64());
+    if run.realtime {
+        summary.realtime = Some(realtime.summary(run.rate));
+    }
     summary.write(&run.out.join("summary.json"))?;
     trajectory.write_svg(&run.out.join("trajectory.svg"), episode)?;
     match finished {

@@ -3,6 +3,8 @@
 use super::RecorderError;
 use super::log::LogHeader;
 use super::metrics::Outcome;
+use crate::percentiles::Percentiles;
+use inhand_shared::frames::GroundTruth;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -18,6 +20,60 @@ pub struct Summary {
     pub outcome: Outcome,
     /// Wall time of the run (the launcher's, from the first spawn to the last exit).
     pub wall_s: f64,
+    /// With `--realtime` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime: Option<RealtimeSummary>,
+}
+
+/// How real-time stepping went: the simulator's counts and each step's start after its tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RealtimeSummary {
+    pub rate_hz: f64,
+    pub steps: u64,
+    /// Steps that started a whole period or more late, and their share of all steps.
+    pub deadline_misses: u64,
+    pub deadline_miss_rate: f64,
+    /// Commands that arrived after the step they answered had been taken without them.
+    pub late_commands: u64,
+    /// Steps taken with an older command than the one answering the previous state.
+    pub stale_steps: u64,
+    /// Lateness of each step's start after its wall-clock tick.
+    pub jitter_p50_us: f64,
+    pub jitter_p99_us: f64,
+    pub jitter_max_us: f64,
+}
+
+/// Collects [`RealtimeSummary`] from the ground truth of each recorded step.
+#[derive(Debug, Default)]
+pub struct RealtimeTally {
+    lateness_ns: Vec<u64>,
+    last: Option<GroundTruth>,
+}
+
+impl RealtimeTally {
+    pub fn add(&mut self, truth: &GroundTruth) {
+        self.lateness_ns.push(truth.step_lateness_ns);
+        self.last = Some(*truth);
+    }
+
+    pub fn summary(mut self, rate_hz: f64) -> RealtimeSummary {
+        let jitter = Percentiles::of_ns(&mut self.lateness_ns);
+        let steps = jitter.n as u64;
+        // The simulator's counts are running totals: the last step has them all.
+        let (misses, late, stale) =
+            self.last.map_or((0, 0, 0), |t| (t.deadline_misses, t.late_commands, t.stale_steps));
+        RealtimeSummary {
+            rate_hz,
+            steps,
+            deadline_misses: misses.into(),
+            deadline_miss_rate: if steps > 0 { misses as f64 / steps as f64 } else { 0.0 },
+            late_commands: late.into(),
+            stale_steps: stale.into(),
+            jitter_p50_us: jitter.p50_us,
+            jitter_p99_us: jitter.p99_us,
+            jitter_max_us: jitter.max_us,
+        }
+    }
 }
 
 impl Summary {
@@ -32,6 +88,7 @@ impl Summary {
             seed: header.seed,
             outcome,
             wall_s,
+            realtime: None,
         }
     }
 

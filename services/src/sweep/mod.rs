@@ -5,7 +5,7 @@ pub mod plot;
 pub mod stats;
 
 use crate::batch::run_all;
-use crate::launcher::{Launch, LaunchError, Simulator};
+use crate::launcher::{Launch, LaunchError};
 use inhand_shared::episode::EpisodeArgs;
 use serde::{Deserialize, Serialize};
 use stats::LevelStats;
@@ -99,13 +99,12 @@ pub fn launches(plan: &SweepPlan) -> Vec<Launch> {
                 seed: plan.first_seed + (l * plan.runs + r) as u64,
                 config: plan.config.clone(),
             };
-            launches.push(Launch {
+            launches.push(Launch::lockstep(
                 episode,
-                sim: Simulator::Rapier,
-                out: plan.out.join(format!("level-{:02}", l + 1)).join(format!("run-{:02}", r + 1)),
-                run_id: format!("{tag}{}l{l}r{r}", plan.exp.name()),
-                peer_timeout_ms: plan.peer_timeout_ms,
-            });
+                plan.out.join(format!("level-{:02}", l + 1)).join(format!("run-{:02}", r + 1)),
+                format!("{tag}{}l{l}r{r}", plan.exp.name()),
+                plan.peer_timeout_ms,
+            ));
         }
     }
     launches

@@ -128,7 +128,7 @@ mod tests {
     use crate::recorder::summary::Summary;
 
     fn finished(failure: Option<Failure>, final_error_ratio: f64) -> EpisodeResult {
-        EpisodeResult::Finished(Summary {
+        EpisodeResult::Finished(Box::new(Summary {
             sim: "rapier".into(),
             object: "cylinder".into(),
             motion: "translate-y".into(),
@@ -145,7 +145,8 @@ mod tests {
                 sim_time_s: 3.0,
             },
             wall_s: 1.0,
-        })
+            realtime: None,
+        }))
     }
 
     #[test]

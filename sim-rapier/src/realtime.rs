@@ -1,0 +1,138 @@
+//! Real-time stepping (`--realtime`): step `k` starts at wall-clock tick `t₀ + k·period`, with
+//! the command answering state `k − 1` if it came in time, else with the latest command there
+//! is — what a real hand would do. The simulator never waits for a peer between ticks; the
+//! ground truth carries the counts (late commands, stale steps, deadline misses) and each
+//! step's lateness, for the recorder's summary.
+
+use crate::process::{Ports, SimProcessError, SimReport, check_command, drain_acks};
+use iceoryx2::prelude::Service;
+use inhand_shared::episode::RunArgs;
+use inhand_shared::frames::{JointCommand, Phase, SimState};
+use inhand_shared::transport::{Component, TransportError, monotonic_ns};
+use std::time::Instant;
+
+/// What real-time stepping has counted so far.
+#[derive(Debug, Clone, Copy, Default)]
+struct Counts {
+    late_commands: u32,
+    stale_steps: u32,
+    deadline_misses: u32,
+}
+
+/// Holds the hand where it is: the command before any command arrived.
+fn hold(state: &SimState) -> JointCommand {
+    JointCommand {
+        header: state.header,
+        target_joint_angles_rad: state.joint_angles_rad,
+        reference_pose_palm: state.object_pose_palm,
+        planned_force_n: [0.0; 4],
+    }
+}
+
+pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, SimProcessError> {
+    let Ports { node, wake, commands, acks, truths, states, mut sim } = ports;
+    let period = run.period();
+    // Sleeps end up to 50 µs late by default ("timer slack"); a real-time loop wants them exact.
+    // SAFETY: prctl(PR_SET_TIMERSLACK) only changes this thread's timer slack.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
+    let fifo = real_time_priority();
+    tracing::info!(
+        "real-time stepping at {} Hz, {}",
+        run.rate,
+        if fifo { "SCHED_FIFO" } else { "normal scheduling (no permission for SCHED_FIFO)" }
+    );
+    let start = Instant::now();
+    let mut counts = Counts::default();
+    let mut report = SimReport::default();
+    let mut acked = None;
+    let mut latest: Option<JointCommand> = None;
+    let mut last_heard = Instant::now();
+    // How late after its tick the step that led to the current state started.
+    let mut lateness = std::time::Duration::ZERO;
+    loop {
+        let seq = sim.seq();
+        let tick = start + period.mul_f64(seq as f64);
+        let (mut state, mut truth) = sim.observe();
+        truth.late_commands = counts.late_commands;
+        truth.stale_steps = counts.stale_steps;
+        truth.deadline_misses = counts.deadline_misses;
+        truth.step_lateness_ns = lateness.as_nanos() as u64;
+        let now = monotonic_ns();
+        state.header.send_time_ns = now;
+        truth.header.send_time_ns = now;
+        truths.send(truth)?;
+        states.send(state)?;
+        if state.header.phase() == Some(Phase::Done) {
+            // The recorder's acknowledgement of the last cycle means the log is complete.
+            wake.wait_until(run.peer_timeout(), || -> Result<Option<()>, TransportError> {
+                drain_acks(&acks, node.run_tag, &mut acked)?;
+                Ok(acked.is_some_and(|a| a >= seq).then_some(()))
+            })?
+            .ok_or(SimProcessError::PeerSilent {
+                what: "recorder acknowledgement",
+                seq,
+                seconds: run.peer_timeout().as_secs_f64(),
+                who: Component::Recorder.binary(),
+            })?;
+            report.cycles = seq;
+            return Ok(report);
+        }
+
+        // Sleep to the next tick (commands wait in the subscriber's buffer meanwhile; a
+        // listener's timed wait overshot by milliseconds), then take every command: the one
+        // answering this state is on time.
+        let next_tick = tick + period;
+        let left = next_tick.saturating_duration_since(Instant::now());
+        if run.spin {
+            while Instant::now() < next_tick {
+                std::hint::spin_loop();
+            }
+        } else if !left.is_zero() {
+            std::thread::sleep(left);
+        }
+        lateness = Instant::now().saturating_duration_since(next_tick);
+        if lateness >= period {
+            counts.deadline_misses += 1;
+        }
+        wake.drain()?;
+        drain_acks(&acks, node.run_tag, &mut acked)?;
+        let mut answered = false;
+        while let Some(command) = commands.take()? {
+            if command.header.run_tag != node.run_tag {
+                report.rejected_commands += 1;
+                continue;
+            }
+            last_heard = Instant::now();
+            if command.header.seq < seq {
+                counts.late_commands += 1;
+            }
+            if latest.is_none_or(|l| command.header.seq > l.header.seq) {
+                latest = Some(command);
+            }
+            answered |= command.header.seq == seq;
+        }
+        if last_heard.elapsed() > run.peer_timeout() {
+            return Err(SimProcessError::PeerSilent {
+                what: "command",
+                seq,
+                seconds: run.peer_timeout().as_secs_f64(),
+                who: Component::Controller.binary(),
+            });
+        }
+        if !answered {
+            counts.stale_steps += 1;
+        }
+        let command = latest.unwrap_or_else(|| hold(&state));
+        check_command(&command)?;
+        sim.advance(&command);
+    }
+}
+
+/// Asks for the SCHED_FIFO real-time policy, as a real hand's control loop would run: the
+/// other three processes then cannot hold the simulator off its tick. Needs CAP_SYS_NICE (or
+/// an rtprio limit); without it the loop runs at normal priority. Returns whether it was granted.
+fn real_time_priority() -> bool {
+    let param = libc::sched_param { sched_priority: 10 };
+    // SAFETY: sched_setscheduler on this thread (pid 0) with a valid parameter.
+    unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) == 0 }
+}
