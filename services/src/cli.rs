@@ -34,6 +34,22 @@ pub enum Command {
     /// Rerun the paper's evaluation (Fig. 7–12) and write DIR/report.md with its figures,
     /// the measured figures beside the paper's.
     Report(ReportCommand),
+    /// Benchmarks: `inhand bench latency`.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+    /// The peer process of the latency benchmark's ping-pong baselines (started by it).
+    #[command(hide = true)]
+    BenchPeer {
+        #[arg(long, value_enum)]
+        transport: PeerTransport,
+        /// The iceoryx2 service root, or the socket's path.
+        #[arg(long)]
+        name: String,
+        #[arg(long)]
+        spin: bool,
+    },
     /// Print the default configuration as TOML (a valid `--config` file), or check a file.
     Config {
         /// Validate this file and print it with every default filled in.
@@ -71,6 +87,34 @@ pub struct RunCommand {
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// The loop's per-hop latency, cycle time, simulator and controller step from the frame
+    /// headers' CLOCK_MONOTONIC stamps, beside a raw iceoryx2 and a Unix-socket ping-pong
+    /// measured in the same run; writes DIR/latency.json and DIR/latency.svg.
+    Latency {
+        /// Control cycles of the loop (2500 … 120000: a figure eight of the cylinder), and round trips of
+        /// each baseline.
+        #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u32).range(2500..=120_000))]
+        cycles: u32,
+        /// Busy-poll instead of blocking (for machines with a core per process to spare).
+        #[arg(long)]
+        spin: bool,
+        /// Output directory.
+        #[arg(long, default_value = "runs/bench-latency")]
+        out: PathBuf,
+        /// Print the figures as JSON on the last line of standard output.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum PeerTransport {
+    Iceoryx2,
+    Uds,
 }
 
 #[derive(Debug, clap::Args)]
@@ -248,6 +292,22 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run(args),
         Command::Sweep(args) => sweep(args),
         Command::Report(args) => report(args),
+        Command::Bench { what: BenchCommand::Latency { cycles, spin, out, json } } => {
+            let report = crate::bench::latency(cycles as usize, spin, &out)?;
+            eprintln!("{}", crate::bench::table(&report));
+            eprintln!("-> {}", out.display());
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            }
+            Ok(())
+        }
+        Command::BenchPeer { transport, name, spin } => {
+            match transport {
+                PeerTransport::Iceoryx2 => crate::bench::pingpong::iceoryx2_peer(&name, spin)?,
+                PeerTransport::Uds => crate::bench::pingpong::uds_peer(std::path::Path::new(&name), spin)?,
+            }
+            Ok(())
+        }
         Command::Config { check } => {
             let config = match check {
                 Some(path) => InhandConfig::from_toml_file(&path)?,

@@ -73,7 +73,10 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
                 let mut noisy = injector.apply(&state);
                 noisy.header.recv_time_ns = received;
                 noisy.header.send_time_ns = monotonic_ns();
-                sensed.send(noisy)?;
+                // The recorder reads it when the cycle's command wakes it (or the last state).
+                let last = state.header.phase() == Some(Phase::Done);
+                let wake = if last { &Component::ALL[..] } else { &[Component::Controller] };
+                sensed.send_waking(noisy, wake)?;
                 forwarded += 1;
                 if state.header.phase() == Some(Phase::Done) {
                     done = Some(true);

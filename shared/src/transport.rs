@@ -104,7 +104,8 @@ pub fn validate_run_id(run_id: &str) -> Result<(), TransportError> {
     if ok { Ok(()) } else { Err(TransportError::BadRunId(run_id.to_string())) }
 }
 
-fn inhand_config() -> Result<iceoryx2::config::Config, TransportError> {
+/// The iceoryx2 configuration of every inhand process (the `inhand_` domain).
+pub fn inhand_config() -> Result<iceoryx2::config::Config, TransportError> {
     // iceoryx2 warns on stdout that no config file exists; errors still show.
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
     let mut config = iceoryx2::config::Config::global_config().clone();
@@ -138,7 +139,7 @@ pub struct RunNode<S: Service> {
 /// A publisher and the wake-up notifiers of the frame's consumers.
 pub struct Outbox<S: Service, T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, T, ()>,
-    wake: Vec<Notifier<S>>,
+    wake: Vec<(Component, Notifier<S>)>,
 }
 
 /// A subscriber; its owner waits on its own wake-up listener.
@@ -227,7 +228,7 @@ impl<S: Service> RunNode<S> {
         let mut wake = Vec::new();
         for &c in consumers {
             let event = self.event(c)?;
-            wake.push(event.notifier_builder().create().map_err(iox(format!("notifier of {}", c.name())))?);
+            wake.push((c, event.notifier_builder().create().map_err(iox(format!("notifier of {}", c.name())))?));
         }
         Ok(Outbox { publisher, wake })
     }
@@ -274,10 +275,19 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outbox<S, T> {
     /// Sends a frame zero-copy (loan, write, send) and wakes the consumers. iceoryx2's send
     /// connects subscribers that arrived since the last one.
     pub fn send(&self, frame: T) -> Result<(), TransportError> {
+        self.send_waking(frame, &Component::ALL)
+    }
+
+    /// Sends a frame and wakes only those of the consumers in `wake`: a consumer that reads
+    /// it later with another frame need not be woken (every wake-up costs the 2-core machine
+    /// a context switch on the control path).
+    pub fn send_waking(&self, frame: T, wake: &[Component]) -> Result<(), TransportError> {
         let sample = self.publisher.loan_uninit().map_err(iox("loan"))?;
         sample.write_payload(frame).send().map_err(iox("send"))?;
-        for n in &self.wake {
-            n.notify().map(|_| ()).map_err(iox("notify"))?;
+        for (c, n) in &self.wake {
+            if wake.contains(c) {
+                n.notify().map(|_| ()).map_err(iox("notify"))?;
+            }
         }
         Ok(())
     }

@@ -96,8 +96,11 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, Sim
         truth.header.recv_time_ns = command_received_ns;
         state.header.send_time_ns = now;
         truth.header.send_time_ns = now;
-        truths.send(truth)?;
-        states.send(state)?;
+        // The recorder is woken by each cycle's command, when the cycle is complete; only the
+        // last state, which no command answers, wakes it.
+        let recorder = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
+        truths.send_waking(truth, recorder)?;
+        states.send_waking(state, &[Component::Noise])?;
         let seq = state.header.seq;
         let silent =
             |what, who| SimProcessError::PeerSilent { what, seq, seconds: run.peer_timeout().as_secs_f64(), who };

@@ -60,8 +60,11 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimRepor
         let now = monotonic_ns();
         state.header.send_time_ns = now;
         truth.header.send_time_ns = now;
-        truths.send(truth)?;
-        states.send(state)?;
+        // The recorder is woken by each cycle's command, when the cycle is complete; only the
+        // last state, which no command answers, wakes it.
+        let recorder = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
+        truths.send_waking(truth, recorder)?;
+        states.send_waking(state, &[Component::Noise])?;
         if state.header.phase() == Some(Phase::Done) {
             // The recorder's acknowledgement of the last cycle means the log is complete.
             wake.wait_until(run.peer_timeout(), || -> Result<Option<()>, TransportError> {

@@ -181,6 +181,11 @@ impl Scene {
         }
 
         let (object_body, object_collider) = insert_object(&mut world, object);
+        // Nothing sleeps: a sleeping finger ignores its motor's new target, and a held object at
+        // rest would put the whole grasp to sleep while the controller keeps adjusting it.
+        for (_, body) in world.bodies.iter_mut() {
+            *body.activation_mut() = RigidBodyActivation::cannot_sleep();
+        }
         let mut scene = Self {
             world,
             joints,
