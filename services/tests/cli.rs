@@ -82,9 +82,9 @@ fn layout_json_lists_every_frame_with_its_fields() {
         .collect();
     assert_eq!(frames, ["inhand.SimState.v2", "inhand.GroundTruth.v2", "inhand.JointCommand.v2"]);
     let sim = layout["types"].as_array().unwrap().iter().find(|t| t["name"] == "SimState").unwrap();
-    assert_eq!(sim["size"], 392);
+    assert_eq!(sim["size"], 400);
     assert_eq!(sim["fields"][1]["name"], "joint_angles_rad");
-    assert_eq!(sim["fields"][1]["offset"], 40);
+    assert_eq!(sim["fields"][1]["offset"], 48);
 }
 
 #[test]

@@ -25,7 +25,7 @@ use crate::percentiles::Percentiles;
 use crate::recorder::log::read_log;
 use inhand_shared::episode::EpisodeArgs;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 /// The first cycles are left out: processes are still faulting in their pages.
@@ -146,7 +146,7 @@ pub fn latency(cycles: usize, spin: bool, out: &Path) -> Result<LatencyReport, B
     let peer = spawn_peer(&["--transport", "iceoryx2", "--name", &name], spin)?;
     let mut iceoryx2_rtt = pingpong::iceoryx2_ping(&name, cycles, spin)?;
     wait_peer(peer)?;
-    let socket = PathBuf::from(std::env::temp_dir()).join(format!("inhand-bench-{name}.sock"));
+    let socket = std::env::temp_dir().join(format!("inhand-bench-{name}.sock"));
     let listener = pingpong::uds_listen(&socket)?;
     let peer = spawn_peer(&["--transport", "uds", "--name", &socket.display().to_string()], spin)?;
     let uds = pingpong::uds_ping(&listener, &socket, cycles, spin);

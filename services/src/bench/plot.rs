@@ -39,8 +39,8 @@ pub fn histogram(
         let n = values.len().max(1) as f64;
         counts.iter().enumerate().map(|(k, &c)| (k as f64 * bin_us, c as f64 / n)).collect()
     };
-    let lines: Vec<(&str, Vec<(f64, f64)>, RGBColor)> =
-        series.iter().map(|(name, values, colour)| (*name, fractions(values), *colour)).collect();
+    let lines: Vec<crate::recorder::plot::Line> =
+        series.iter().map(|(name, values, colour)| (name.to_string(), fractions(values), *colour)).collect();
     let y_max = lines.iter().flat_map(|(_, p, _)| p.iter().map(|q| q.1)).fold(0.01, f64::max) * 1.1;
     let root = SVGBackend::new(path, (820, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -62,7 +62,7 @@ pub fn histogram(
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))
             .map_err(|e| e.to_string())?
-            .label(name)
+            .label(name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
     }
     chart

@@ -1,0 +1,87 @@
+//! `inhand bench latency`, `inhand run --realtime` and `--spin` on real processes: the bench's
+//! figures have the promised shape and come from every cycle; real-time stepping keeps wall
+//! time with simulated time and reports its counts; busy-polling changes nothing but speed
+//! (lockstep is deterministic whatever the waiting). Timings themselves are benchmark figures,
+//! never asserted here.
+
+use inhand_tests::{binary, fresh_dir, inhand_run, summary_of, without_wall_time};
+use std::process::Command;
+
+fn percentiles_are_ordered(p: &serde_json::Value, n: u64, what: &str) {
+    let get = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{what}.{k} in {p}"));
+    assert!(get("p50_us") > 0.0, "{what}: {p}");
+    assert!(
+        get("p50_us") <= get("p90_us") && get("p90_us") <= get("p99_us") && get("p99_us") <= get("max_us"),
+        "{what}: {p}"
+    );
+    assert_eq!(p["n"].as_u64().unwrap(), n, "{what}");
+}
+
+#[test]
+fn the_latency_bench_measures_every_hop_of_every_cycle_and_both_baselines() {
+    let out = fresh_dir("latency");
+    let output = Command::new(binary("inhand"))
+        .args(["bench", "latency", "--cycles", "2500", "--json", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let stdout = String::from_utf8(output.stdout).unwrap();
+    let report: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    // 2500 answered cycles (then the last state), the first 10 left out.
+    let cycles = 2500 - 10;
+    for hop in ["sim_to_noise", "noise_to_controller", "controller_to_sim"] {
+        percentiles_are_ordered(&report["hops"][hop], cycles, hop);
+    }
+    for key in ["cycle", "sim_step", "controller_step"] {
+        percentiles_are_ordered(&report[key], cycles, key);
+    }
+    for key in ["baseline_iceoryx2_rtt", "baseline_uds_rtt"] {
+        percentiles_are_ordered(&report[key], 2500, key);
+    }
+    // A cycle contains its three hops and both steps.
+    let p50 = |v: &serde_json::Value| v["p50_us"].as_f64().unwrap();
+    assert!(p50(&report["cycle"]) > p50(&report["sim_step"]));
+    assert!(report["hop_ratio_p50"].as_f64().unwrap() > 0.0);
+    assert!(std::fs::read_to_string(out.join("latency.svg")).unwrap().starts_with("<svg"));
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("latency.json")).unwrap()).unwrap();
+    assert_eq!(written, report);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_real_time_episode_keeps_wall_time_with_simulated_time_and_reports_its_counts() {
+    let out = fresh_dir("realtime");
+    let summary = summary_of(&inhand_run(&["--realtime"], &out));
+    assert_eq!(summary["success"], true, "{summary}");
+    let realtime = &summary["realtime"];
+    assert_eq!(realtime["rate_hz"], 1000.0);
+    let steps = realtime["steps"].as_u64().unwrap();
+    assert_eq!(steps, 3001, "every step of the 3 s episode and its last state");
+    for count in ["deadline_misses", "late_commands", "stale_steps"] {
+        assert!(realtime[count].as_u64().unwrap() <= steps, "{count}: {realtime}");
+    }
+    let jitter = |k: &str| realtime[k].as_f64().unwrap();
+    assert!(jitter("jitter_p50_us") <= jitter("jitter_p99_us") && jitter("jitter_p99_us") <= jitter("jitter_max_us"));
+    // Stepping at 1 kHz the episode cannot take less wall time than it simulates.
+    assert!(summary["wall_s"].as_f64().unwrap() >= 3.0, "{summary}");
+    // A lockstep run reports no real-time block.
+    let lockstep = summary_of(&inhand_run(&[], &out));
+    assert!(lockstep.get("realtime").is_none(), "{lockstep}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn busy_polling_gives_the_very_same_episode_as_blocking() {
+    // A short episode: four spinning processes share two cores.
+    let dir = fresh_dir("spin");
+    let config = dir.join("short.toml");
+    std::fs::write(&config, "[timing]\nstabilise_s = 0.1\nmotion_s = 0.2\nhold_s = 0.0\n").unwrap();
+    let args = ["--config", config.to_str().unwrap()];
+    let blocking = without_wall_time(summary_of(&inhand_run(&args, &dir.join("blocking"))));
+    let spinning =
+        without_wall_time(summary_of(&inhand_run(&[&args[..], &["--spin"]].concat(), &dir.join("spinning"))));
+    assert_eq!(blocking, spinning);
+    std::fs::remove_dir_all(&dir).ok();
+}
