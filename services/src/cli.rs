@@ -84,6 +84,10 @@ pub struct RunCommand {
     /// Busy-poll instead of blocking (latency measurements on machines with spare cores).
     #[arg(long)]
     pub spin: bool,
+    /// Run the control path (simulator, noise injector, controller) on one core and the
+    /// recorder on another.
+    #[arg(long)]
+    pub pin: bool,
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -102,6 +106,10 @@ pub enum BenchCommand {
         /// Busy-poll instead of blocking (for machines with a core per process to spare).
         #[arg(long)]
         spin: bool,
+        /// Pin the loop's control path to one core and its recorder to another, and both
+        /// ends of each baseline to the control path's core.
+        #[arg(long)]
+        pin: bool,
         /// Output directory.
         #[arg(long, default_value = "runs/bench-latency")]
         out: PathBuf,
@@ -186,6 +194,7 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
         peer_timeout_ms: args.peer_timeout_ms,
         realtime_hz: args.realtime.then_some(args.rate),
         spin: args.spin,
+        pin: args.pin,
     };
     let summary = crate::launcher::launch(&launch).map_err(|e| match e {
         LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
@@ -292,8 +301,8 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run(args),
         Command::Sweep(args) => sweep(args),
         Command::Report(args) => report(args),
-        Command::Bench { what: BenchCommand::Latency { cycles, spin, out, json } } => {
-            let report = crate::bench::latency(cycles as usize, spin, &out)?;
+        Command::Bench { what: BenchCommand::Latency { cycles, spin, pin, out, json } } => {
+            let report = crate::bench::latency(cycles as usize, spin, pin, &out)?;
             eprintln!("{}", crate::bench::table(&report));
             eprintln!("-> {}", out.display());
             if json {

@@ -57,7 +57,8 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, Controll
                 let mut command = controller.step(&state);
                 command.header.recv_time_ns = received;
                 command.header.send_time_ns = monotonic_ns();
-                commands.send(command)?;
+                // The simulator wakes the recorder when it takes the command.
+                commands.send_waking(command, &[Component::Simulator])?;
                 sent += 1;
                 done.get_or_insert(false);
             }

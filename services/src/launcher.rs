@@ -54,12 +54,23 @@ pub struct Launch {
     pub realtime_hz: Option<f64>,
     /// Busy-polling components (`--spin`).
     pub spin: bool,
+    /// The control path on one core, the recorder on another (`--pin`).
+    pub pin: bool,
 }
 
 impl Launch {
     /// A lockstep, blocking launch of `episode`.
     pub fn lockstep(episode: EpisodeArgs, out: PathBuf, run_id: String, peer_timeout_ms: u64) -> Self {
-        Self { episode, sim: Simulator::Rapier, out, run_id, peer_timeout_ms, realtime_hz: None, spin: false }
+        Self {
+            episode,
+            sim: Simulator::Rapier,
+            out,
+            run_id,
+            peer_timeout_ms,
+            realtime_hz: None,
+            spin: false,
+            pin: false,
+        }
     }
 }
 
@@ -132,11 +143,10 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let (done_tx, done_rx) = mpsc::channel();
     let mut pids = Vec::new();
     for (component, path) in &binaries {
-        let mut child = Command::new(path)
-            .args(&args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
+        let mut command = Command::new(path);
+        command.args(&args).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
+        crate::placement::place(&mut command, launch, *component);
+        let mut child = command
             .spawn()
             .map_err(|e| LaunchError::Spawn { binary: component.binary().into(), message: e.to_string() })?;
         pids.push((*component, child.id()));

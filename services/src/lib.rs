@@ -10,6 +10,7 @@ pub mod launcher;
 pub mod local_run;
 pub mod noise;
 pub mod percentiles;
+pub mod placement;
 pub mod recorder;
 pub mod report;
 pub mod sweep;

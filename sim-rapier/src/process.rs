@@ -8,7 +8,7 @@ use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
 use inhand_shared::hand::JOINT_NAMES;
 use inhand_shared::transport::{
-    Component, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, topic,
+    Component, Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, topic,
 };
 use std::time::Instant;
 
@@ -53,6 +53,9 @@ pub(crate) struct Ports<S: Service> {
     pub acks: Inbox<S, FrameHeader>,
     pub truths: Outbox<S, GroundTruth>,
     pub states: Outbox<S, SimState>,
+    /// Wakes the recorder once a cycle is complete (its command taken): it then reads the
+    /// cycle's four frames at once, off the control path's hops.
+    pub recorder: Doorbell<S>,
     pub sim: Simulation,
 }
 
@@ -79,27 +82,28 @@ impl<S: Service> Ports<S> {
             }
             wake.wait(std::time::Duration::from_millis(100))?;
         }
-        Ok(Self { node, wake, commands, acks, truths, states, sim })
+        let recorder = node.doorbell(Component::Recorder)?;
+        Ok(Self { node, wake, commands, acks, truths, states, recorder, sim })
     }
 }
 
 /// Lockstep: publish state `k`, wait for the command answering it, step.
 fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, SimProcessError> {
-    let Ports { node, wake, commands, acks, truths, states, mut sim } = ports;
+    let Ports { node, wake, commands, acks, truths, states, recorder, mut sim } = ports;
     let mut report = SimReport::default();
     let mut acked: Option<u64> = None;
     let mut command_received_ns = 0;
     loop {
         let (mut state, mut truth) = sim.observe();
-        let now = monotonic_ns();
         state.header.recv_time_ns = command_received_ns;
         truth.header.recv_time_ns = command_received_ns;
-        state.header.send_time_ns = now;
-        truth.header.send_time_ns = now;
-        // The recorder is woken by each cycle's command, when the cycle is complete; only the
-        // last state, which no command answers, wakes it.
-        let recorder = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
-        truths.send_waking(truth, recorder)?;
+        truth.header.send_time_ns = monotonic_ns();
+        // The recorder is woken once the cycle's command is in (below); only the last state,
+        // which no command answers, wakes it.
+        let last = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
+        truths.send_waking(truth, last)?;
+        // Stamped last, so the hop to the noise injector counts only that frame's delivery.
+        state.header.send_time_ns = monotonic_ns();
         states.send_waking(state, &[Component::Noise])?;
         let seq = state.header.seq;
         let silent =
@@ -136,6 +140,7 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, Sim
             Some(_) => silent("recorder acknowledgement", Component::Recorder.binary()),
         })?;
         check_command(&command)?;
+        recorder.ring()?;
         sim.advance(&command);
     }
 }

@@ -30,7 +30,7 @@ fn hold(state: &SimState) -> JointCommand {
 }
 
 pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, SimProcessError> {
-    let Ports { node, wake, commands, acks, truths, states, mut sim } = ports;
+    let Ports { node, wake, commands, acks, truths, states, recorder, mut sim } = ports;
     let period = run.period();
     // Sleeps end up to 50 µs late by default ("timer slack"); a real-time loop wants them exact.
     // SAFETY: prctl(PR_SET_TIMERSLACK) only changes this thread's timer slack.
@@ -57,13 +57,13 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimRepor
         truth.stale_steps = counts.stale_steps;
         truth.deadline_misses = counts.deadline_misses;
         truth.step_lateness_ns = lateness.as_nanos() as u64;
-        let now = monotonic_ns();
-        state.header.send_time_ns = now;
-        truth.header.send_time_ns = now;
-        // The recorder is woken by each cycle's command, when the cycle is complete; only the
-        // last state, which no command answers, wakes it.
-        let recorder = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
-        truths.send_waking(truth, recorder)?;
+        truth.header.send_time_ns = monotonic_ns();
+        // The recorder is woken once the cycle's command is in (below); only the last state,
+        // which no command answers, wakes it.
+        let last = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
+        truths.send_waking(truth, last)?;
+        // Stamped last, so the hop to the noise injector counts only that frame's delivery.
+        state.header.send_time_ns = monotonic_ns();
         states.send_waking(state, &[Component::Noise])?;
         if state.header.phase() == Some(Phase::Done) {
             // The recorder's acknowledgement of the last cycle means the log is complete.
@@ -127,6 +127,7 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimRepor
         }
         let command = latest.unwrap_or_else(|| hold(&state));
         check_command(&command)?;
+        recorder.ring()?;
         sim.advance(&command);
     }
 }

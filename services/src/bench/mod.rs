@@ -44,6 +44,7 @@ pub struct Hops {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LatencyReport {
     pub spin: bool,
+    pub pin: bool,
     pub hops: Hops,
     pub cycle: Percentiles,
     pub sim_step: Percentiles,
@@ -103,6 +104,7 @@ pub fn loop_samples(log: &Path) -> Result<LoopSamples, BenchError> {
 
 /// Starts `inhand bench-peer` (this very binary) for a baseline.
 fn spawn_peer(args: &[&str], spin: bool) -> Result<std::process::Child, BenchError> {
+    // A peer started by a pinned thread inherits its core.
     let exe = std::env::current_exe().map_err(|e| BenchError::Other(e.to_string()))?;
     let mut command = Command::new(exe);
     command.arg("bench-peer").args(args).stdin(Stdio::null()).stdout(Stdio::null());
@@ -119,7 +121,7 @@ fn wait_peer(mut child: std::process::Child) -> Result<(), BenchError> {
 
 /// Runs the loop and both baselines; writes the loop's run, `latency.json` and `latency.svg`
 /// into `out`.
-pub fn latency(cycles: usize, spin: bool, out: &Path) -> Result<LatencyReport, BenchError> {
+pub fn latency(cycles: usize, spin: bool, pin: bool, out: &Path) -> Result<LatencyReport, BenchError> {
     std::fs::create_dir_all(out).map_err(|e| BenchError::Other(format!("{}: {e}", out.display())))?;
     // The loop: the cylinder's figure eight, slowed to last `cycles` steps, so the physics
     // stays busy (a hand holding still lets rapier put the bodies to sleep).
@@ -138,10 +140,15 @@ pub fn latency(cycles: usize, spin: bool, out: &Path) -> Result<LatencyReport, B
     let run_dir = out.join("loop");
     let mut launch = Launch::lockstep(episode, run_dir.clone(), fresh_run_id(), 20_000);
     launch.spin = spin;
+    launch.pin = pin;
     crate::launcher::launch(&launch)?;
     let mut samples = loop_samples(&run_dir.join("episode.log"))?;
 
-    // The baselines, one after the other, with nothing else running.
+    // The baselines, one after the other, with nothing else running; pinned, both ends
+    // share the control path's core.
+    if pin {
+        crate::placement::pin(0, crate::placement::control_core()).map_err(|e| BenchError::Other(e.to_string()))?;
+    }
     let name = format!("{}pp", fresh_run_id());
     let peer = spawn_peer(&["--transport", "iceoryx2", "--name", &name], spin)?;
     let mut iceoryx2_rtt = pingpong::iceoryx2_ping(&name, cycles, spin)?;
@@ -164,6 +171,7 @@ pub fn latency(cycles: usize, spin: bool, out: &Path) -> Result<LatencyReport, B
     let worst = |f: fn(&Percentiles) -> f64| all.iter().map(|p| f(p)).fold(0.0, f64::max);
     let report = LatencyReport {
         spin,
+        pin,
         hop_ratio_p50: worst(|p| p.p50_us) / (baseline_iceoryx2_rtt.p50_us / 2.0),
         hop_ratio_p99: worst(|p| p.p99_us) / (baseline_iceoryx2_rtt.p99_us / 2.0),
         hops,
@@ -186,7 +194,12 @@ pub fn latency(cycles: usize, spin: bool, out: &Path) -> Result<LatencyReport, B
 pub fn table(report: &LatencyReport) -> String {
     let mut rows = vec![format!(
         "{:<34} {:>9} {:>9} {:>9} {:>10} {:>7}",
-        if report.spin { "µs (busy-polling)" } else { "µs (blocking waits)" },
+        match (report.spin, report.pin) {
+            (false, false) => "µs (blocking waits)",
+            (false, true) => "µs (blocking, pinned)",
+            (true, false) => "µs (busy-polling)",
+            (true, true) => "µs (busy-polling, pinned)",
+        },
         "p50",
         "p90",
         "p99",
