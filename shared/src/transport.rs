@@ -84,7 +84,16 @@ pub enum TransportError {
     BadRunId(String),
     #[error("inhand-shared: iceoryx2 {what}: {reason}")]
     Iceoryx { what: String, reason: String },
+    #[error("{} died (its iceoryx2 node is dead)", names(.0))]
+    PeerDied(Vec<Component>),
 }
+
+fn names(components: &[Component]) -> String {
+    components.iter().map(|c| c.binary()).collect::<Vec<_>>().join(", ")
+}
+
+/// How often a waiting component that hears nothing looks for dead peers.
+pub const DEAD_PEER_CHECK: Duration = Duration::from_millis(200);
 
 fn iox<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> TransportError {
     let what = what.into();
@@ -151,6 +160,7 @@ pub struct Inbox<S: Service, T: Debug + ZeroCopySend + 'static> {
 pub struct Wake<S: Service> {
     listener: Listener<S>,
     spin: bool,
+    run_id: String,
 }
 
 /// Wakes one component without a frame.
@@ -267,6 +277,7 @@ impl<S: Service> RunNode<S> {
         Ok(Wake {
             listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?,
             spin: self.spin,
+            run_id: self.run_id.clone(),
         })
     }
 }
@@ -319,23 +330,37 @@ impl<S: Service> Wake<S> {
     }
 
     /// Calls `ready` after every wake-up until it yields a value; `None` once `timeout` has
-    /// passed without one (the peer is dead or stuck).
+    /// passed without one (a peer is stuck). Every [`DEAD_PEER_CHECK`] of silence it looks
+    /// for dead peers of the run and fails with [`TransportError::PeerDied`] if there are any,
+    /// so that a killed peer is noticed long before the timeout.
     pub fn wait_until<T, E: From<TransportError>>(
         &self,
         timeout: Duration,
         mut ready: impl FnMut() -> Result<Option<T>, E>,
     ) -> Result<Option<T>, E> {
         let deadline = std::time::Instant::now() + timeout;
+        let mut next_check = std::time::Instant::now() + DEAD_PEER_CHECK;
         loop {
             if let Some(value) = ready()? {
                 return Ok(Some(value));
             }
-            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            let now = std::time::Instant::now();
+            if now >= next_check {
+                self.fail_if_a_peer_died()?;
+                next_check = now + DEAD_PEER_CHECK;
+            }
+            let left = deadline.saturating_duration_since(now);
             if left.is_zero() {
                 return Ok(None);
             }
-            self.wait(left)?;
+            self.wait(left.min(next_check.saturating_duration_since(now)))?;
         }
+    }
+
+    /// [`TransportError::PeerDied`] when a component of this run died.
+    pub fn fail_if_a_peer_died(&self) -> Result<(), TransportError> {
+        let dead = dead_components::<S>(&self.run_id)?;
+        if dead.is_empty() { Ok(()) } else { Err(TransportError::PeerDied(dead)) }
     }
 }
 

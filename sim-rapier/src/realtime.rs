@@ -9,6 +9,9 @@ use iceoryx2::prelude::Service;
 use inhand_shared::episode::RunArgs;
 use inhand_shared::frames::{JointCommand, Phase, SimState};
 use inhand_shared::transport::{Component, TransportError, monotonic_ns};
+
+/// Steps between two looks for dead peers (listing the nodes takes some 100 µs).
+const DEAD_PEER_CHECK_STEPS: u64 = 200;
 use std::time::Instant;
 
 /// What real-time stepping has counted so far.
@@ -113,6 +116,10 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimRepor
                 latest = Some(command);
             }
             answered |= command.header.seq == seq;
+        }
+        // Nothing here waits for a peer: look for dead ones every so many steps.
+        if seq.is_multiple_of(DEAD_PEER_CHECK_STEPS) {
+            wake.fail_if_a_peer_died()?;
         }
         if last_heard.elapsed() > run.peer_timeout() {
             return Err(SimProcessError::PeerSilent {

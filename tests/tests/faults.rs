@@ -22,39 +22,59 @@ fn children_named(parent: u32, name: &str) -> Vec<u32> {
     found
 }
 
-#[test]
-fn a_killed_controller_ends_the_run_naming_it() {
+/// Kills `victim` once its episode is under way and checks what the run leaves: an error
+/// naming it within 2 s (the peer timeout is 20 s: only dead-node detection is that quick), a
+/// readable log up to the fault, a `component_died` summary, and no dead node of the run.
+fn kill_mid_episode(victim: &str, realtime: bool) {
     let out = fresh_dir("kill");
+    let run_id = inhand_tests::run_id("kill");
     let started = Instant::now();
-    let run = Command::new(binary("inhand"))
-        .args(["run", "--out", out.to_str().unwrap(), "--peer-timeout-ms", "1000"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Wait until the episode is under way (the log grows), then kill the controller.
-    let log = out.join("episode.log");
-    while std::fs::metadata(&log).map_or(0, |m| m.len()) < 50_000 {
-        assert!(started.elapsed() < Duration::from_secs(60), "the episode never started");
-        std::thread::sleep(Duration::from_millis(20));
+    let mut args = vec!["run", "--out", out.to_str().unwrap(), "--run-id", &run_id, "--peer-timeout-ms", "20000"];
+    if realtime {
+        args.push("--realtime");
     }
-    let controllers = children_named(run.id(), "inhand-controller");
-    assert_eq!(controllers.len(), 1, "one controller process");
-    unsafe { libc::kill(controllers[0] as i32, libc::SIGKILL) };
+    let run = Command::new(binary("inhand")).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    // Wait until the episode is under way (the log grows), then kill.
+    let log = out.join("episode.log");
+    while std::fs::metadata(&log).map_or(0, |m| m.len()) < 200_000 {
+        assert!(started.elapsed() < Duration::from_secs(60), "the episode never started");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pids = children_named(run.id(), victim);
+    assert_eq!(pids.len(), 1, "one {victim} process");
+    // SAFETY: kill(2) on a process the launcher under test started.
+    unsafe { libc::kill(pids[0] as i32, libc::SIGKILL) };
     let killed = Instant::now();
     let output = run.wait_with_output().unwrap();
+    let took = killed.elapsed();
+    let what = format!("{victim}{}", if realtime { " in real time" } else { "" });
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(!output.status.success());
-    let error = stderr.lines().last().unwrap();
-    assert!(error.contains("inhand-controller"), "{stderr}");
-    assert!(killed.elapsed() < Duration::from_secs(10), "took {:?}", killed.elapsed());
-    // The log up to the fault reads back, and the summary says a component died.
+    assert!(!output.status.success(), "{what}");
+    assert!(stderr.lines().last().unwrap().contains(victim), "{what}: {stderr}");
+    assert!(took < Duration::from_secs(2), "{what}: the run took {took:?} to end");
     let contents = inhand_services::recorder::log::read_log(&log).unwrap();
-    assert!(contents.records.len() > 10);
+    assert!(contents.records.len() > 100, "{what}: {} records", contents.records.len());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["failure"], "component_died");
+    assert_eq!(summary["failure"], "component_died", "{what}");
+    assert!(summary["cycles"].as_u64().unwrap() > 100, "{what}: {summary}");
+    let dead = inhand_shared::transport::dead_components::<iceoryx2::prelude::ipc::Service>(&run_id).unwrap();
+    assert!(dead.is_empty(), "{what}: dead nodes left behind: {dead:?}");
     std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn any_component_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
+    for victim in ["inhand-sim-rapier", "inhand-noise", "inhand-controller", "inhand-recorder"] {
+        kill_mid_episode(victim, false);
+    }
+}
+
+#[test]
+fn any_component_killed_in_real_time_ends_the_run_within_two_seconds_naming_it() {
+    for victim in ["inhand-sim-rapier", "inhand-noise", "inhand-controller", "inhand-recorder"] {
+        kill_mid_episode(victim, true);
+    }
 }
 
 #[test]

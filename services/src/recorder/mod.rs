@@ -27,6 +27,8 @@ pub enum RecorderError {
     Output { file: String, message: String },
     #[error("inhand-recorder: cycle {seq} incomplete after {seconds} s (missing {missing}): {cause}")]
     PeerSilent { seq: u64, seconds: f64, missing: String, cause: String },
+    #[error("inhand-recorder: cycle {seq} incomplete (missing {missing}): {cause}")]
+    PeerDied { seq: u64, missing: String, cause: String },
 }
 
 /// The frames of one cycle as they arrive.
@@ -60,6 +62,22 @@ impl Cycle {
         ];
         parts.iter().filter(|(m, _)| *m).map(|(_, n)| *n).collect::<Vec<_>>().join(", ")
     }
+}
+
+/// The summary of a log whose recorder died: the metrics over every complete record, the
+/// failure `component_died`. Nothing recorded is lost with the recorder.
+pub fn summary_from_log(path: &std::path::Path, task: inhand_shared::task::Task) -> Result<Summary, RecorderError> {
+    let contents = log::read_log(path)?;
+    let mut metrics = EpisodeMetrics::new(task);
+    for record in &contents.records {
+        if let Some(command) = &record.command {
+            metrics.add(&record.truth, command);
+        }
+    }
+    let mut outcome = metrics.outcome();
+    outcome.failure = Some(Failure::ComponentDied);
+    outcome.success = false;
+    Ok(Summary::new(&contents.header, outcome, 0.0))
 }
 
 /// Records one episode; `sim` names the simulator for the summary.
@@ -96,7 +114,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
     let mut realtime = summary::RealtimeTally::default();
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
-        let progressed = wake.wait_until(timeout, || -> Result<Option<bool>, RecorderError> {
+        let waited = wake.wait_until(timeout, || -> Result<Option<bool>, RecorderError> {
             while let Some(f) = truths.take()? {
                 if f.header.run_tag == tag && f.header.seq >= next {
                     cycles.entry(f.header.seq).or_default().truth = Some(f);
@@ -149,7 +167,16 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
                 }
             }
             Ok(progressed)
-        })?;
+        });
+        let progressed = match waited {
+            Ok(progressed) => progressed,
+            Err(RecorderError::Transport(e @ TransportError::PeerDied(_))) => {
+                let missing = cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
+                let error = RecorderError::PeerDied { seq: next, missing, cause: e.to_string() };
+                break Some((Failure::ComponentDied, error));
+            }
+            Err(e) => return Err(e),
+        };
         match progressed {
             Some(true) => break None,
             Some(false) => {}
