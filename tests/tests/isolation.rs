@@ -1,11 +1,17 @@
-//! Runs are isolated: episodes started at the same time, each under its own run id, give the
-//! very summaries they give one at a time.
+//! Runs are isolated: eight episodes started at the same time, each under its own run id, give
+//! the very summaries they give one at a time; and a process of another user cannot reach a
+//! run's shared memory.
 
-use inhand_tests::{fresh_dir, inhand_run, summary_of, without_wall_time};
+use inhand_tests::{binary, fresh_dir, inhand_run, summary_of, without_wall_time};
+use std::os::unix::process::CommandExt;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const PARALLEL: usize = 8;
 
 fn episode_args(k: usize) -> Vec<String> {
-    let object = ["cylinder", "sphere", "box", "cylinder"][k];
-    let motion = ["translate-y", "rotate-y", "translate-y", "rotate-y"][k];
+    let object = ["cylinder", "sphere", "box"][k % 3];
+    let motion = ["translate-y", "rotate-y"][k % 2];
     ["--object", object, "--motion", motion, "--pos-noise", "0.003", "--force-noise", "0.2", "--seed"]
         .iter()
         .map(|s| s.to_string())
@@ -25,10 +31,45 @@ fn run(k: usize) -> serde_json::Value {
 #[test]
 fn parallel_runs_give_the_summaries_of_sequential_ones() {
     let parallel: Vec<serde_json::Value> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..4).map(|k| s.spawn(move || run(k))).collect();
+        let handles: Vec<_> = (0..PARALLEL).map(|k| s.spawn(move || run(k))).collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for (k, summary) in parallel.iter().enumerate() {
         assert_eq!(summary, &run(k), "episode {k} differs when run beside others");
     }
+}
+
+#[test]
+fn another_user_cannot_reach_a_runs_shared_memory() {
+    // SAFETY: geteuid(2) has no preconditions.
+    if unsafe { libc::geteuid() } != 0 {
+        panic!("this test starts a probe as user nobody and must run as root (CI does)");
+    }
+    let out = fresh_dir("probe");
+    let run_id = inhand_tests::run_id("probe");
+    let run = Command::new(binary("inhand"))
+        .args(["run", "--motion", "figure-eight", "--run-id", &run_id, "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while std::fs::metadata(out.join("episode.log")).map_or(0, |m| m.len()) < 100_000 {
+        assert!(started.elapsed() < Duration::from_secs(60), "the episode never started");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // The same probe as root reaches the run: it does test something.
+    let as_root = Command::new(binary("isolation_probe")).arg(&run_id).output().unwrap();
+    let as_nobody = Command::new(binary("isolation_probe")).arg(&run_id).uid(65534).gid(65534).output().unwrap();
+    let finished = run.wait_with_output().unwrap();
+    assert!(finished.status.success());
+    assert_eq!(as_root.status.code(), Some(3), "root reaches the run: {}", String::from_utf8_lossy(&as_root.stdout));
+    assert_eq!(
+        as_nobody.status.code(),
+        Some(0),
+        "nobody reached: {}{}",
+        String::from_utf8_lossy(&as_nobody.stdout),
+        String::from_utf8_lossy(&as_nobody.stderr)
+    );
+    std::fs::remove_dir_all(out).ok();
 }
