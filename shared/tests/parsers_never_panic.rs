@@ -1,0 +1,99 @@
+//! Property tests: the config and object-file parsers take any text without a panic; what they
+//! refuse gets a one-line error naming the file, and what they accept is within every range
+//! the validation promises.
+
+use inhand_shared::config::InhandConfig;
+use inhand_shared::object::ObjectSpec;
+use proptest::prelude::*;
+
+/// TOML values of every kind a user might write, sane and not.
+fn value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        any::<f64>().prop_map(|v| format!("{v:?}")),
+        (-1.0e3..1.0e3f64).prop_map(|v| format!("{v}")),
+        (0.0..0.2f64).prop_map(|v| format!("{v}")),
+        Just("nan".to_string()),
+        Just("-inf".to_string()),
+        any::<i64>().prop_map(|v| v.to_string()),
+        "[a-z ]{0,8}".prop_map(|s| format!("{s:?}")),
+        proptest::collection::vec(-1.0..1.0f64, 0..5).prop_map(|v| format!("{v:?}")),
+        Just("true".to_string()),
+        Just("{ x = 1 }".to_string()),
+    ]
+}
+
+const CONFIG_KEYS: [&str; 12] = [
+    "kp_position",
+    "k_stiff_m_per_n",
+    "kp_force",
+    "ki_force_per_s",
+    "grip_force_n",
+    "opposition_blend",
+    "contact_filter_s",
+    "step_s",
+    "grasp_s",
+    "motion_s",
+    "hold_s",
+    "unknown_key",
+];
+
+const OBJECT_KEYS: [&str; 7] = ["shape", "radius_m", "height_m", "size_m", "mass_kg", "friction", "colour"];
+
+fn one_line_naming(error: &str, file: &str) {
+    assert!(!error.contains('\n'), "{error}");
+    assert!(error.contains(file), "{error}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn any_text_is_a_config_or_a_one_line_error(text in "\\PC{0,200}") {
+        match InhandConfig::from_toml_str(&text, "fuzz.toml") {
+            Ok(config) => prop_assert!(config.validate().is_ok()),
+            Err(e) => one_line_naming(&e.to_string(), "fuzz.toml"),
+        }
+    }
+
+    #[test]
+    fn any_config_table_is_valid_or_refused(
+        entries in proptest::collection::vec((0..CONFIG_KEYS.len(), value(), any::<bool>()), 0..8)
+    ) {
+        let mut text = String::new();
+        for (key, value, timing) in &entries {
+            text += &format!("[{}]\n{} = {value}\n", if *timing { "timing" } else { "controller" }, CONFIG_KEYS[*key]);
+        }
+        match InhandConfig::from_toml_str(&text, "tables.toml") {
+            Ok(config) => prop_assert!(config.validate().is_ok(), "{text}"),
+            Err(e) => one_line_naming(&e.to_string(), "tables.toml"),
+        }
+    }
+
+    #[test]
+    fn any_text_is_an_object_or_a_one_line_error(text in "\\PC{0,200}") {
+        if let Err(e) = ObjectSpec::from_toml_str(&text, "fuzz-object.toml") {
+            one_line_naming(&e.to_string(), "fuzz-object.toml");
+        }
+    }
+
+    #[test]
+    fn any_object_file_is_holdable_or_refused(
+        shape in prop_oneof![Just("sphere"), Just("cylinder"), Just("box"), Just("capsule"), Just("torus")],
+        entries in proptest::collection::vec((1..OBJECT_KEYS.len(), value()), 0..7)
+    ) {
+        let mut text = format!("shape = {shape:?}\n");
+        let mut seen = std::collections::HashSet::new();
+        for (key, value) in &entries {
+            if seen.insert(*key) {
+                text += &format!("{} = {value}\n", OBJECT_KEYS[*key]);
+            }
+        }
+        match ObjectSpec::from_toml_str(&text, "object.toml") {
+            Ok(spec) => {
+                prop_assert!(spec.validate().is_ok(), "{text}");
+                prop_assert!(spec.half_width_y_m().is_finite() && spec.half_width_y_m() > 0.0, "{text}");
+            }
+            Err(e) => one_line_naming(&e.to_string(), "object.toml"),
+        }
+    }
+}
