@@ -213,11 +213,12 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
         // A dead recorder wrote no summary: make it from the log it flushed as it went.
         let summary = launch.out.join("summary.json");
         let log = launch.out.join("episode.log");
-        if !summary.exists() && log.exists() {
-            if let Ok(mut s) = crate::recorder::summary_from_log(&log, episode.task) {
-                s.wall_s = wall_s;
-                let _ = s.write(&summary);
-            }
+        if !summary.exists()
+            && log.exists()
+            && let Ok(mut s) = crate::recorder::summary_from_log(&log, episode.task)
+        {
+            s.wall_s = wall_s;
+            let _ = s.write(&summary);
         }
         return Err(failure);
     }
