@@ -88,6 +88,12 @@ pub struct RunCommand {
     /// recorder on another.
     #[arg(long)]
     pub pin: bool,
+    /// Fault injection for robustness tests (the summary's `rejected` counts what was refused).
+    #[arg(long, value_enum, default_value = "none")]
+    pub inject_fault: inhand_shared::episode::Fault,
+    /// Cycles between two injected faults.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub inject_every: u64,
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -195,6 +201,8 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
         realtime_hz: args.realtime.then_some(args.rate),
         spin: args.spin,
         pin: args.pin,
+        inject_fault: args.inject_fault,
+        inject_every: args.inject_every,
     };
     let summary = crate::launcher::launch(&launch).map_err(|e| match e {
         LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),

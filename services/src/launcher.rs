@@ -4,7 +4,7 @@
 
 use crate::recorder::summary::Summary;
 use iceoryx2::prelude::ipc::Service as Ipc;
-use inhand_shared::episode::EpisodeArgs;
+use inhand_shared::episode::{EpisodeArgs, Fault};
 use inhand_shared::transport::{Component, remove_stale_nodes};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -56,6 +56,9 @@ pub struct Launch {
     pub spin: bool,
     /// The control path on one core, the recorder on another (`--pin`).
     pub pin: bool,
+    /// Fault injection (`--inject-fault`, every `inject_every` cycles).
+    pub inject_fault: Fault,
+    pub inject_every: u64,
 }
 
 impl Launch {
@@ -70,6 +73,8 @@ impl Launch {
             realtime_hz: None,
             spin: false,
             pin: false,
+            inject_fault: Fault::None,
+            inject_every: 100,
         }
     }
 }
@@ -121,6 +126,10 @@ pub fn component_args(launch: &Launch) -> Vec<String> {
     }
     if launch.spin {
         args.push("--spin".into());
+    }
+    if launch.inject_fault != Fault::None {
+        args.extend(["--inject-fault".into(), launch.inject_fault.name(), "--inject-every".into()]);
+        args.push(launch.inject_every.to_string());
     }
     args
 }
@@ -225,6 +234,7 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let path = launch.out.join("summary.json");
     let mut summary = Summary::read(&path).map_err(|e| LaunchError::Summary(e.to_string()))?;
     summary.wall_s = wall_s;
+    summary.attach_component_counts(&launch.out);
     summary.write(&path).map_err(|e| LaunchError::Summary(e.to_string()))?;
     Ok(summary)
 }

@@ -20,6 +20,7 @@ pub fn run_local(episode: &Episode, run: &RunArgs) -> anyhow::Result<Summary> {
         controller.join().map_err(|_| joined("controller"))??;
         let mut summary = recorder.join().map_err(|_| joined("recorder"))??;
         summary.wall_s = started.elapsed().as_secs_f64();
+        summary.attach_component_counts(&run.out);
         Ok(summary)
     })
 }

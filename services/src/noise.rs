@@ -4,8 +4,8 @@
 //! and everything else are untouched.
 
 use iceoryx2::prelude::Service;
-use inhand_shared::episode::{Episode, RunArgs};
-use inhand_shared::frames::{Phase, SimState};
+use inhand_shared::episode::{Episode, Fault, RunArgs};
+use inhand_shared::frames::{FrameHeader, Phase, SimState};
 use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -72,11 +72,22 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
                 let received = monotonic_ns();
                 let mut noisy = injector.apply(&state);
                 noisy.header.recv_time_ns = received;
+                let seq = state.header.seq;
+                if run.inject(Fault::NanState, seq) {
+                    noisy.fingertips[0].force_n = f64::NAN;
+                }
+                if run.inject(Fault::ForeignState, seq) {
+                    let foreign = SimState { header: FrameHeader { run_tag: !node.run_tag, ..noisy.header }, ..noisy };
+                    sensed.send_waking(foreign, &[Component::Controller])?;
+                }
                 noisy.header.send_time_ns = monotonic_ns();
                 // The recorder reads it when the cycle's command wakes it (or the last state).
                 let last = state.header.phase() == Some(Phase::Done);
                 let wake = if last { &Component::ALL[..] } else { &[Component::Controller] };
                 sensed.send_waking(noisy, wake)?;
+                if run.inject(Fault::RepeatState, seq) {
+                    sensed.send_waking(noisy, &[Component::Controller])?;
+                }
                 forwarded += 1;
                 if state.header.phase() == Some(Phase::Done) {
                     done = Some(true);

@@ -53,6 +53,9 @@ pub struct ControllerConfig {
     pub contact_filter_s: f64,
     /// Time constant of the low-pass filter on each contact force magnitude; 0 = raw.
     pub force_filter_s: f64,
+    /// The command guard around the controller: no joint target moves further than this in
+    /// one cycle (the controller's own steps are a few milliradians).
+    pub max_target_step_rad: f64,
 }
 
 impl Default for ControllerConfig {
@@ -71,6 +74,7 @@ impl Default for ControllerConfig {
             min_fingertip_distance_m: 0.023,
             contact_filter_s: 0.1,
             force_filter_s: 0.005,
+            max_target_step_rad: 0.02,
         }
     }
 }
@@ -133,7 +137,7 @@ impl InhandConfig {
     pub fn validate(&self) -> Result<(), String> {
         let c = &self.controller;
         let t = &self.timing;
-        let checks: [(&str, f64, f64, f64); 19] = [
+        let checks: [(&str, f64, f64, f64); 20] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -147,6 +151,7 @@ impl InhandConfig {
             ("controller.min_fingertip_distance_m", c.min_fingertip_distance_m, 0.0, 0.05),
             ("controller.contact_filter_s", c.contact_filter_s, 0.0, 10.0),
             ("controller.force_filter_s", c.force_filter_s, 0.0, 10.0),
+            ("controller.max_target_step_rad", c.max_target_step_rad, 1e-4, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),

@@ -58,6 +58,36 @@ pub struct RunArgs {
     /// core per process to spare; never the default.
     #[arg(long)]
     pub spin: bool,
+    /// Fault injection for robustness tests: the noise injector corrupts sensed states, or the
+    /// controller its commands (after its guard), every `--inject-every` cycles.
+    #[arg(long, value_enum, default_value = "none")]
+    pub inject_fault: Fault,
+    /// Cycles between two injected faults.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub inject_every: u64,
+}
+
+/// A fault to inject (`--inject-fault`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Fault {
+    None,
+    /// A NaN force in a sensed state.
+    NanState,
+    /// An extra copy of a sensed state under another run's tag.
+    ForeignState,
+    /// A sensed state sent twice.
+    RepeatState,
+    /// A NaN joint target in a command.
+    NanCommand,
+    /// A joint target outside its limits in a command.
+    OutOfRangeCommand,
+}
+
+impl Fault {
+    pub fn name(self) -> String {
+        use clap::ValueEnum;
+        self.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
+    }
 }
 
 /// Bad episode arguments: each names what is wrong.
@@ -127,6 +157,8 @@ impl RunArgs {
             realtime: false,
             rate: 1000.0,
             spin: false,
+            inject_fault: Fault::None,
+            inject_every: 100,
         }
     }
 
@@ -149,6 +181,11 @@ impl RunArgs {
 
     pub fn startup_timeout(&self) -> Duration {
         Duration::from_millis(self.startup_timeout_ms)
+    }
+
+    /// Whether the fault `kind` is to be injected at cycle `seq`.
+    pub fn inject(&self, kind: Fault, seq: u64) -> bool {
+        self.inject_fault == kind && seq > 0 && seq.is_multiple_of(self.inject_every)
     }
 
     /// The wall-clock period of a real-time step.

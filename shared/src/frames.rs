@@ -177,6 +177,8 @@ pub struct GroundTruth {
 pub const COMMAND_FLAG_NO_POSITIVE_FORCES: u32 = 1 << 0;
 /// Set when the command was clamped to joint limits or the maximum step.
 pub const COMMAND_FLAG_CLAMPED: u32 = 1 << 1;
+/// Set when the controller rejected the sensed state this answers and held its last targets.
+pub const COMMAND_FLAG_HELD: u32 = 1 << 2;
 
 /// The controller's answer to one [`SimState`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]

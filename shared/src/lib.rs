@@ -10,6 +10,7 @@ pub mod logging;
 pub mod object;
 pub mod task;
 pub mod transport;
+pub mod validate;
 
 /// The iceoryx2 version every process (Rust or Python) must run.
 pub const ICEORYX2_VERSION: &str = "0.10.0";

@@ -1,6 +1,6 @@
-//! Property tests: the config and object-file parsers take any text without a panic; what they
-//! refuse gets a one-line error naming the file, and what they accept is within every range
-//! the validation promises.
+//! Property tests: the config and object-file parsers and the frame validator take any input
+//! without a panic; what the parsers refuse gets a one-line error naming the file, and what
+//! any of them accepts is within every range the validation promises.
 
 use inhand_shared::config::InhandConfig;
 use inhand_shared::object::ObjectSpec;
@@ -94,6 +94,60 @@ proptest! {
                 prop_assert!(spec.half_width_y_m().is_finite() && spec.half_width_y_m() > 0.0, "{text}");
             }
             Err(e) => one_line_naming(&e.to_string(), "object.toml"),
+        }
+    }
+}
+
+mod frames {
+    //! The frame validator takes any frame content without a panic and accepts only frames
+    //! whose every value is finite and in range.
+    use inhand_shared::frames::{FingertipContact, FrameHeader, JOINTS, JointCommand, Pose, SimState};
+    use inhand_shared::hand::HandModel;
+    use inhand_shared::validate::{check_command, check_state};
+    use proptest::prelude::*;
+
+    fn any_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![any::<f64>(), -2.0..2.0f64, Just(f64::NAN), Just(0.0)]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        #[test]
+        fn any_state_is_accepted_only_when_sane(
+            q in proptest::array::uniform17(any_f64()),
+            tip in proptest::array::uniform4((any_f64(), any_f64(), 0u32..3)),
+            quaternion in proptest::array::uniform4(any_f64()),
+            phase in 0u32..6,
+        ) {
+            let fingertips = tip.map(|(x, f, c)| FingertipContact { location_palm_m: [x, x, x], force_n: f, in_contact: c, _reserved: 0 });
+            let state = SimState {
+                header: FrameHeader { phase, ..FrameHeader::ZERO },
+                joint_angles_rad: q,
+                fingertips,
+                object_pose_palm: Pose { position_m: [0.0; 3], orientation_xyzw: quaternion },
+            };
+            if check_state(&state).is_ok() {
+                prop_assert!(q.iter().all(|v| v.is_finite()));
+                prop_assert!(fingertips.iter().all(|t| t.force_n.is_finite() && t.force_n >= 0.0 && t.in_contact <= 1));
+                prop_assert!((1..=4).contains(&phase));
+            }
+        }
+
+        #[test]
+        fn any_command_is_accepted_only_within_the_joint_limits(targets in proptest::array::uniform17(any_f64())) {
+            let limits = HandModel::shadow().joint_limits();
+            let command = JointCommand {
+                header: FrameHeader::ZERO,
+                target_joint_angles_rad: targets,
+                reference_pose_palm: Pose::IDENTITY,
+                planned_force_n: [1.0; 4],
+            };
+            if check_command(&command, &limits).is_ok() {
+                for k in 0..JOINTS {
+                    prop_assert!(targets[k] >= limits[k].0 - 1e-9 && targets[k] <= limits[k].1 + 1e-9);
+                }
+            }
         }
     }
 }

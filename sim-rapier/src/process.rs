@@ -6,10 +6,11 @@ use crate::scene::SceneError;
 use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
-use inhand_shared::hand::JOINT_NAMES;
+use inhand_shared::hand::HandModel;
 use inhand_shared::transport::{
     Component, Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, topic,
 };
+use inhand_shared::validate::{RejectCounts, Rejection, check_command};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -23,8 +24,6 @@ pub enum SimProcessError {
     StartupTimeout { missing: Vec<Component>, seconds: f64 },
     #[error("inhand-sim-rapier: no {what} for cycle {seq} within {seconds} s: {who} stopped answering")]
     PeerSilent { what: &'static str, seq: u64, seconds: f64, who: &'static str },
-    #[error("inhand-sim-rapier: command for cycle {seq} has a non-finite target for {joint}")]
-    BadCommand { seq: u64, joint: &'static str },
 }
 
 fn names(components: &[Component]) -> String {
@@ -39,10 +38,54 @@ pub struct SimReport {
     pub rejected_commands: u64,
 }
 
-/// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate.
+/// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate; writes the counts of
+/// rejected commands for the launcher however it ends.
 pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, SimProcessError> {
-    let ports = Ports::<S>::open(episode, run)?;
-    if run.realtime { crate::realtime::run(ports, run) } else { lockstep(ports, run) }
+    let mut filter = CommandFilter::new();
+    let result = Ports::<S>::open(episode, run).and_then(|ports| {
+        if run.realtime { crate::realtime::run(ports, run, &mut filter) } else { lockstep(ports, run, &mut filter) }
+    });
+    if let Err(e) = filter.counts.write(&run.out, "simulator") {
+        tracing::warn!("inhand-sim-rapier: could not write its rejection counts: {e}");
+    }
+    result
+}
+
+/// What the simulator lets through to the joints: commands of this run, for the cycle at
+/// hand, finite and within the joint limits. Others are counted and never applied.
+pub(crate) struct CommandFilter {
+    limits: [(f64, f64); JOINTS],
+    pub counts: RejectCounts,
+}
+
+impl CommandFilter {
+    fn new() -> Self {
+        Self { limits: HandModel::shadow().joint_limits(), counts: RejectCounts::default() }
+    }
+
+    /// `Some(Ok)` for a command to apply at cycle `seq`, `Some(Err)` for a corrupt one answering
+    /// it (the caller holds the last targets), `None` for one of another run or cycle.
+    pub fn admit(&mut self, command: &JointCommand, run_tag: u64, seq: Option<u64>) -> Option<Result<(), Rejection>> {
+        if command.header.run_tag != run_tag {
+            self.counts.add(Rejection::OtherRun);
+            return None;
+        }
+        if seq.is_some_and(|s| s != command.header.seq) {
+            self.counts.add(Rejection::Repeat);
+            return None;
+        }
+        Some(check_command(command, &self.limits).inspect_err(|r| self.counts.add(*r)))
+    }
+}
+
+/// A command that holds `targets`, answering `header`.
+pub(crate) fn holding(header: FrameHeader, targets: [f64; JOINTS], state: &SimState) -> JointCommand {
+    JointCommand {
+        header,
+        target_joint_angles_rad: targets,
+        reference_pose_palm: state.object_pose_palm,
+        planned_force_n: [0.0; 4],
+    }
 }
 
 /// The simulator's ports and its episode, once every peer is up.
@@ -88,11 +131,17 @@ impl<S: Service> Ports<S> {
 }
 
 /// Lockstep: publish state `k`, wait for the command answering it, step.
-fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, SimProcessError> {
+fn lockstep<S: Service>(
+    ports: Ports<S>,
+    run: &RunArgs,
+    filter: &mut CommandFilter,
+) -> Result<SimReport, SimProcessError> {
     let Ports { node, wake, commands, acks, truths, states, recorder, mut sim } = ports;
     let mut report = SimReport::default();
     let mut acked: Option<u64> = None;
     let mut command_received_ns = 0;
+    // The targets last applied: what a corrupt command is answered with.
+    let mut applied = sim.observe().0.joint_angles_rad;
     loop {
         let (mut state, mut truth) = sim.observe();
         state.header.recv_time_ns = command_received_ns;
@@ -122,11 +171,13 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, Sim
         let command = wake.wait_until(run.peer_timeout(), || -> Result<Option<JointCommand>, TransportError> {
             drain_acks(&acks, node.run_tag, &mut acked)?;
             while let Some(c) = commands.take()? {
-                if c.header.run_tag == node.run_tag && c.header.seq == seq {
-                    command_received_ns = monotonic_ns();
-                    answer = Some(c);
-                } else {
-                    report.rejected_commands += 1;
+                match filter.admit(&c, node.run_tag, Some(seq)) {
+                    None => report.rejected_commands += 1,
+                    Some(verdict) => {
+                        command_received_ns = monotonic_ns();
+                        // A corrupt answer holds the joints where they were last sent.
+                        answer = Some(if verdict.is_ok() { c } else { holding(c.header, applied, &state) });
+                    }
                 }
             }
             // Lockstep with the recorder too: it may trail by one cycle, never more.
@@ -139,17 +190,9 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, Sim
             None => silent("command", Component::Controller.binary()),
             Some(_) => silent("recorder acknowledgement", Component::Recorder.binary()),
         })?;
-        check_command(&command)?;
         recorder.ring()?;
+        applied = command.target_joint_angles_rad;
         sim.advance(&command);
-    }
-}
-
-/// A command with a non-finite target is never applied.
-pub(crate) fn check_command(command: &JointCommand) -> Result<(), SimProcessError> {
-    match (0..JOINTS).find(|&k| !command.target_joint_angles_rad[k].is_finite()) {
-        Some(k) => Err(SimProcessError::BadCommand { seq: command.header.seq, joint: JOINT_NAMES[k] }),
-        None => Ok(()),
     }
 }
 

@@ -4,7 +4,7 @@
 //! ground truth carries the counts (late commands, stale steps, deadline misses) and each
 //! step's lateness, for the recorder's summary.
 
-use crate::process::{Ports, SimProcessError, SimReport, check_command, drain_acks};
+use crate::process::{CommandFilter, Ports, SimProcessError, SimReport, drain_acks};
 use iceoryx2::prelude::Service;
 use inhand_shared::episode::RunArgs;
 use inhand_shared::frames::{JointCommand, Phase, SimState};
@@ -32,7 +32,11 @@ fn hold(state: &SimState) -> JointCommand {
     }
 }
 
-pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimReport, SimProcessError> {
+pub(crate) fn run<S: Service>(
+    ports: Ports<S>,
+    run: &RunArgs,
+    filter: &mut CommandFilter,
+) -> Result<SimReport, SimProcessError> {
     let Ports { node, wake, commands, acks, truths, states, recorder, mut sim } = ports;
     let period = run.period();
     // Sleeps end up to 50 µs late by default ("timer slack"); a real-time loop wants them exact.
@@ -104,9 +108,17 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimRepor
         drain_acks(&acks, node.run_tag, &mut acked)?;
         let mut answered = false;
         while let Some(command) = commands.take()? {
-            if command.header.run_tag != node.run_tag {
-                report.rejected_commands += 1;
-                continue;
+            // Another run's is dropped; a corrupt one is counted and never becomes the latest.
+            match filter.admit(&command, node.run_tag, None) {
+                None => {
+                    report.rejected_commands += 1;
+                    continue;
+                }
+                Some(Err(_)) => {
+                    last_heard = Instant::now();
+                    continue;
+                }
+                Some(Ok(())) => {}
             }
             last_heard = Instant::now();
             if command.header.seq < seq {
@@ -133,7 +145,6 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &RunArgs) -> Result<SimRepor
             counts.stale_steps += 1;
         }
         let command = latest.unwrap_or_else(|| hold(&state));
-        check_command(&command)?;
         recorder.ring()?;
         sim.advance(&command);
     }

@@ -9,6 +9,7 @@ pub mod composite;
 pub mod contact_filter;
 pub mod finger_spacing;
 pub mod force_planner;
+pub mod guard;
 pub mod position_planner;
 
 use composite::{ForceIntegrator, composite_step};

@@ -9,7 +9,9 @@ pub mod summary;
 
 use iceoryx2::prelude::Service;
 use inhand_shared::episode::{Episode, RunArgs};
-use inhand_shared::frames::{FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase, SimState};
+use inhand_shared::frames::{
+    COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase, SimState,
+};
 use inhand_shared::transport::{Component, RunNode, TransportError, dead_components, monotonic_ns, topic};
 use log::{LogError, LogHeader, LogRecord, LogWriter};
 use metrics::{EpisodeMetrics, Failure};
@@ -112,6 +114,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
     let mut metrics = EpisodeMetrics::new(episode.task);
     let mut trajectory = plot::Trajectory::default();
     let mut realtime = summary::RealtimeTally::default();
+    let mut rejected = summary::Rejected::default();
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let waited = wake.wait_until(timeout, || -> Result<Option<bool>, RecorderError> {
@@ -155,6 +158,8 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
                 if let Some(command) = &record.command {
                     metrics.add(&record.truth, command);
                     trajectory.add(&record.truth, command);
+                    rejected.held_commands += u64::from(command.header.flags & COMMAND_FLAG_HELD != 0);
+                    rejected.clamped_commands += u64::from(command.header.flags & COMMAND_FLAG_CLAMPED != 0);
                 }
                 if run.realtime {
                     realtime.add(&record.truth);
@@ -203,6 +208,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
         outcome.success = false;
     }
     let mut summary = Summary::new(&header, outcome, started.elapsed().as_secs_f64());
+    summary.rejected = rejected;
     if run.realtime {
         summary.realtime = Some(realtime.summary(run.rate));
     }

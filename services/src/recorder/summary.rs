@@ -5,6 +5,7 @@ use super::log::LogHeader;
 use super::metrics::Outcome;
 use crate::percentiles::Percentiles;
 use inhand_shared::frames::GroundTruth;
+use inhand_shared::validate::RejectCounts;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -23,6 +24,23 @@ pub struct Summary {
     /// With `--realtime` only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime: Option<RealtimeSummary>,
+    /// Bad frames rejected on the way, and commands the guard changed.
+    #[serde(default)]
+    pub rejected: Rejected,
+}
+
+/// What the components refused or changed (frames of another run, repeats, non-finite or
+/// out-of-range values), as each counted it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Rejected {
+    /// Commands the controller sent holding its last targets, its input having been rejected.
+    pub held_commands: u64,
+    /// Commands the guard clamped to the joint limits or the maximum step.
+    pub clamped_commands: u64,
+    /// The controller's count of rejected sensed states (`null`: it wrote none).
+    pub controller_inputs: Option<RejectCounts>,
+    /// The simulator's count of rejected commands.
+    pub simulator_commands: Option<RejectCounts>,
 }
 
 /// How real-time stepping went: the simulator's counts and each step's start after its tick.
@@ -89,7 +107,14 @@ impl Summary {
             outcome,
             wall_s,
             realtime: None,
+            rejected: Rejected::default(),
         }
+    }
+
+    /// Adds the counts the controller and the simulator wrote into the run's directory.
+    pub fn attach_component_counts(&mut self, out: &Path) {
+        self.rejected.controller_inputs = RejectCounts::read(out, "controller");
+        self.rejected.simulator_commands = RejectCounts::read(out, "simulator");
     }
 
     pub fn write(&self, path: &Path) -> Result<(), RecorderError> {

@@ -146,6 +146,7 @@ mod tests {
             },
             wall_s: 1.0,
             realtime: None,
+            rejected: Default::default(),
         }))
     }
 
