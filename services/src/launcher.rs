@@ -256,6 +256,12 @@ impl Exit {
         self.status.as_ref().ok().and_then(|s| s.signal())
     }
 
+    /// Whether its last words only say that a peer went missing.
+    fn blames_a_peer(&self) -> bool {
+        let last = self.stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+        ["stopped answering", "died", "not up after", "incomplete after"].iter().any(|p| last.contains(p))
+    }
+
     fn failed(&self) -> LaunchError {
         let status = match &self.status {
             Ok(s) => s.to_string(),
@@ -268,11 +274,15 @@ impl Exit {
 }
 
 /// The failure to report: a component that died of a signal we did not send, else one that
-/// was still running but silent when the others had given up, else the first that failed.
-/// The others' errors ("no state from …") are only the consequence.
+/// failed of its own accord (bad frames, a mismatched peer…), else one that was still running
+/// but silent when the others had given up, else the first that failed. Errors that only
+/// report a missing peer ("stopped answering", "died", "not up") are consequences.
 fn root_cause(exits: &[Exit], stuck: &[Component], peer_timeout_ms: u64) -> Option<LaunchError> {
     if let Some(dead) = exits.iter().find(|e| !stuck.contains(&e.component) && e.killed_by().is_some()) {
         return Some(dead.failed());
+    }
+    if let Some(own) = exits.iter().find(|e| !e.ok() && !stuck.contains(&e.component) && !e.blames_a_peer()) {
+        return Some(own.failed());
     }
     if let Some(component) = stuck.first() {
         return Some(LaunchError::Stalled { binary: component.binary().into(), peer_timeout_ms });

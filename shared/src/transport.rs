@@ -86,6 +86,32 @@ pub enum TransportError {
     Iceoryx { what: String, reason: String },
     #[error("{} died (its iceoryx2 node is dead)", names(.0))]
     PeerDied(Vec<Component>),
+    #[error(
+        "inhand-shared: frame layout mismatch on {service}: this process speaks {ours}, the run's peers speak {theirs}: every process of a run must be built from the same frames (rebuild them together)"
+    )]
+    LayoutMismatch { service: String, ours: String, theirs: String },
+}
+
+/// When a service exists with another frame type than `T` (a peer of another version or
+/// layout), the error naming both; `None` when that is not why it could not be opened.
+fn layout_mismatch<S: Service, T: Debug + ZeroCopySend + 'static>(
+    name: &ServiceName,
+    full: &str,
+) -> Option<TransportError> {
+    use iceoryx2::service::messaging_pattern::MessagingPattern;
+    let details = S::details(name, &inhand_config().ok()?, MessagingPattern::PublishSubscribe).ok()??;
+    let theirs = &details.static_details.publish_subscribe().message_type_details().payload;
+    let ours = iceoryx2::service::static_config::message_type_details::TypeDetail::new::<T>(
+        iceoryx2::service::static_config::message_type_details::TypeVariant::FixedSize,
+    );
+    let describe = |t: &iceoryx2::service::static_config::message_type_details::TypeDetail| {
+        format!("{} ({} bytes, align {})", t.type_name(), t.size(), t.alignment())
+    };
+    (ours.type_name() != theirs.type_name() || ours.size() != theirs.size()).then(|| TransportError::LayoutMismatch {
+        service: full.to_string(),
+        ours: describe(&ours),
+        theirs: describe(theirs),
+    })
 }
 
 fn names(components: &[Component]) -> String {
@@ -215,7 +241,10 @@ impl<S: Service> RunNode<S> {
             .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
             .history_size(0)
             .open_or_create()
-            .map_err(iox(format!("service {full}")))
+            .map_err(|e| match layout_mismatch::<S, T>(&name, &full) {
+                Some(mismatch) => mismatch,
+                None => iox(format!("service {full}"))(e),
+            })
     }
 
     fn event(
