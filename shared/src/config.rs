@@ -222,4 +222,26 @@ mod tests {
         assert!(error_of("[controller]\nkp_force = \n").contains("line 2"));
         assert!(error_of("[controller]\nkp_force = \"high\"\n").contains("line 2"));
     }
+
+    #[test]
+    fn every_key_has_its_range_checked() {
+        // Each key below its lower bound, above its upper bound, and not finite.
+        let defaults = InhandConfig::default().to_toml();
+        let mut table = "";
+        let mut checked = 0;
+        for line in defaults.lines() {
+            if line.starts_with('[') {
+                table = line.trim_matches(|c| c == '[' || c == ']');
+                continue;
+            }
+            let Some((key, _)) = line.split_once(" = ") else { continue };
+            for bad in ["-1.0", "1e9", "nan"] {
+                let text = defaults.replace(line, &format!("{key} = {bad}"));
+                let error = error_of(&text);
+                assert!(error.contains(&format!("{table}.{key}")), "{table}.{key} = {bad}: {error}");
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 20, "every key of the config was tried");
+    }
 }

@@ -91,8 +91,19 @@ impl ObjectSpec {
     /// Parses and validates an object file; `file` names it in errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ObjectError> {
         let invalid = |message: String| ObjectError::Invalid { file: file.to_string(), message };
-        let raw: ObjectFile =
-            toml::from_str(text).map_err(|e| invalid(e.message().split_whitespace().collect::<Vec<_>>().join(" ")))?;
+        let raw: ObjectFile = toml::from_str(text).map_err(|e| {
+            let message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+            // Name the line (and so the key) the parser stopped at.
+            match e.span() {
+                Some(span) => {
+                    let start = span.start.min(text.len());
+                    let number = text[..start].matches('\n').count() + 1;
+                    let line = text.lines().nth(number - 1).unwrap_or("").trim();
+                    invalid(format!("line {number} ({line}): {message}"))
+                }
+                None => invalid(message),
+            }
+        })?;
         let need =
             |key: &str, value: Option<f64>| value.ok_or_else(|| invalid(format!("shape {:?} needs {key}", raw.shape)));
         let forbid = |key: &str, present: bool| {
@@ -217,5 +228,32 @@ mod tests {
             error_of("shape = \"sphere\"\nradius_m = 0.02\nheight_m = 0.1\nmass_kg = 0.03\nfriction = 1\n")
                 .contains("height_m")
         );
+    }
+
+    #[test]
+    fn every_field_has_its_range_checked() {
+        // (field line to swap in, the key the error must name), one per rule.
+        let base = "shape = \"cylinder\"\nradius_m = 0.014\nheight_m = 0.09\nmass_kg = 0.03\nfriction = 0.8\n";
+        let cases = [
+            ("radius_m = 0.014", "radius_m = 0.001", "radius_m"),
+            ("radius_m = 0.014", "radius_m = 0.5", "radius_m"),
+            ("height_m = 0.09", "height_m = 0.0", "height_m"),
+            ("height_m = 0.09", "height_m = 2.0", "height_m"),
+            ("mass_kg = 0.03", "mass_kg = 0.0", "mass_kg"),
+            ("mass_kg = 0.03", "mass_kg = 5.0", "mass_kg"),
+            ("mass_kg = 0.03", "mass_kg = nan", "mass_kg"),
+            ("friction = 0.8", "friction = -0.1", "friction"),
+            ("friction = 0.8", "friction = inf", "friction"),
+            ("friction = 0.8", "friction = \"high\"", "friction"),
+        ];
+        for (from, to, key) in cases {
+            let text = base.replace(from, to);
+            assert!(error_of(&text).contains(key), "{to}: {}", error_of(&text));
+        }
+        let boxed = "shape = \"box\"\nsize_m = [0.06, 0.04, 0.21]\nmass_kg = 0.03\nfriction = 0.8\n";
+        for (axis, size) in [("x", "[0.001, 0.04, 0.21]"), ("y", "[0.06, 0.9, 0.21]"), ("z", "[0.06, 0.04, -1.0]")] {
+            let text = boxed.replace("[0.06, 0.04, 0.21]", size);
+            assert!(error_of(&text).contains(&format!("size_m[{axis}]")), "{size}");
+        }
     }
 }

@@ -87,11 +87,29 @@ fn bad_input_starts_no_process() {
         vec!["run", "--force-noise", "nan"],
         vec!["run", "--object", "/nonexistent.toml"],
         vec!["run", "--run-id", "has/slash"],
+        vec!["run", "--run-id", "a-run-id-far-longer-than-forty-characters-is-refused"],
+        vec!["run", "--seed", "-1"],
+        vec!["run", "--sim", "mujoco"],
+        vec!["run", "--peer-timeout-ms", "x"],
+        vec!["run", "--realtime", "--rate", "0"],
+        vec!["run", "--realtime", "--rate", "inf"],
+        vec!["run", "--rate", "500"],
+        vec!["run", "--inject-fault", "gremlins"],
+        vec!["run", "--inject-every", "0"],
+        vec!["run", "--config", "/nonexistent.toml"],
+        vec!["run", "--unknown-flag"],
+        vec!["sweep", "--exp", "exp3"],
+        vec!["sweep", "--exp", "exp1", "--runs", "0"],
+        vec!["sweep", "--exp", "exp1", "--jobs", "0"],
+        vec!["report", "--runs", "0"],
+        vec!["bench", "latency", "--cycles", "10"],
     ] {
         let output = Command::new(binary("inhand")).args(&args).arg("--out").arg(&out).output().unwrap();
-        assert_eq!(output.status.code(), Some(2), "{args:?}");
         let stderr = String::from_utf8(output.stderr).unwrap();
-        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        // clap adds a usage line and a help hint; the error itself is the first line.
+        let first = stderr.trim().lines().next().unwrap_or("");
+        assert!(first.starts_with("error:") || first.starts_with("inhand: error:"), "{args:?}: {stderr}");
     }
     // Nothing ran: no log was started.
     assert!(!out.join("episode.log").exists());
