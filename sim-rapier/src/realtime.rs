@@ -4,10 +4,10 @@
 //! ground truth carries the counts (late commands, stale steps, deadline misses) and each
 //! step's lateness, for the recorder's summary.
 
-use crate::process::{CommandFilter, Ports, SimProcessError, SimReport, drain_acks};
+use crate::process::{CommandFilter, Ports, SimProcessError, SimReport, drain_acks, holding};
 use iceoryx2::prelude::Service;
 use inhand_shared::episode::RunArgs;
-use inhand_shared::frames::{JointCommand, Phase, SimState};
+use inhand_shared::frames::{JointCommand, Phase};
 use inhand_shared::transport::{Component, TransportError, monotonic_ns};
 
 /// Steps between two looks for dead peers (listing the nodes takes some 100 µs).
@@ -20,16 +20,6 @@ struct Counts {
     late_commands: u32,
     stale_steps: u32,
     deadline_misses: u32,
-}
-
-/// Holds the hand where it is: the command before any command arrived.
-fn hold(state: &SimState) -> JointCommand {
-    JointCommand {
-        header: state.header,
-        target_joint_angles_rad: state.joint_angles_rad,
-        reference_pose_palm: state.object_pose_palm,
-        planned_force_n: [0.0; 4],
-    }
 }
 
 pub(crate) fn run<S: Service>(
@@ -144,7 +134,8 @@ pub(crate) fn run<S: Service>(
         if !answered {
             counts.stale_steps += 1;
         }
-        let command = latest.unwrap_or_else(|| hold(&state));
+        // Before any command arrived the hand holds where it is.
+        let command = latest.unwrap_or_else(|| holding(state.header, state.joint_angles_rad, &state));
         recorder.ring()?;
         sim.advance(&command);
     }
