@@ -6,6 +6,10 @@
 
 use inhand_tests::{binary, fresh_dir, inhand_run, summary_of, without_wall_time};
 use std::process::Command;
+use std::sync::Mutex;
+
+/// One at a time: four spinning processes would starve a real-time run beside them.
+static ALONE: Mutex<()> = Mutex::new(());
 
 fn percentiles_are_ordered(p: &serde_json::Value, n: u64, what: &str) {
     let get = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{what}.{k} in {p}"));
@@ -19,6 +23,7 @@ fn percentiles_are_ordered(p: &serde_json::Value, n: u64, what: &str) {
 
 #[test]
 fn the_latency_bench_measures_every_hop_of_every_cycle_and_both_baselines() {
+    let _alone = ALONE.lock().unwrap_or_else(|e| e.into_inner());
     let out = fresh_dir("latency");
     let output = Command::new(binary("inhand"))
         .args(["bench", "latency", "--cycles", "2500", "--json", "--out"])
@@ -52,13 +57,16 @@ fn the_latency_bench_measures_every_hop_of_every_cycle_and_both_baselines() {
 
 #[test]
 fn a_real_time_episode_keeps_wall_time_with_simulated_time_and_reports_its_counts() {
+    let _alone = ALONE.lock().unwrap_or_else(|e| e.into_inner());
     let out = fresh_dir("realtime");
     let summary = summary_of(&inhand_run(&["--realtime"], &out));
     assert_eq!(summary["success"], true, "{summary}");
     let realtime = &summary["realtime"];
     assert_eq!(realtime["rate_hz"], 1000.0);
     let steps = realtime["steps"].as_u64().unwrap();
-    assert_eq!(steps, 3001, "every step of the 3 s episode and its last state");
+    // Every step of the 3 s episode and its last state, recorded or (a starved recorder) lost.
+    let lost = realtime["lost_cycles"].as_u64().unwrap();
+    assert_eq!(steps + lost, 3001, "{realtime}");
     for count in ["deadline_misses", "late_commands", "stale_steps"] {
         assert!(realtime[count].as_u64().unwrap() <= steps, "{count}: {realtime}");
     }
@@ -74,6 +82,7 @@ fn a_real_time_episode_keeps_wall_time_with_simulated_time_and_reports_its_count
 
 #[test]
 fn busy_polling_gives_the_very_same_episode_as_blocking() {
+    let _alone = ALONE.lock().unwrap_or_else(|e| e.into_inner());
     // A short episode: four spinning processes share two cores.
     let dir = fresh_dir("spin");
     let config = dir.join("short.toml");

@@ -141,9 +141,17 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
             let mut progressed = None;
             loop {
                 // In real time a command may never come for a state: once two later states
-                // are in, the cycle is written without it.
+                // are in, the cycle is written without it — or, if a starved recorder's
+                // buffers overflowed and lost its frames, counted as lost.
                 let give_up = run.realtime && cycles.range(next + 2..).any(|(_, c)| c.truth.is_some());
-                if !cycles.get(&next).is_some_and(|c| c.complete() || (give_up && c.observed())) {
+                let ready = cycles.get(&next).is_some_and(|c| c.complete() || (give_up && c.observed()));
+                if !ready && give_up {
+                    cycles.remove(&next);
+                    realtime.lost_cycles += 1;
+                    next += 1;
+                    continue;
+                }
+                if !ready {
                     break;
                 }
                 let cycle = cycles.remove(&next).expect("checked");

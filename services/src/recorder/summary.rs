@@ -55,6 +55,9 @@ pub struct RealtimeSummary {
     pub late_commands: u64,
     /// Steps taken with an older command than the one answering the previous state.
     pub stale_steps: u64,
+    /// Cycles the recorder lost: starved, its subscriber buffers overflowed (the simulator
+    /// never waits for it in real time).
+    pub lost_cycles: u64,
     /// Lateness of each step's start after its wall-clock tick.
     pub jitter_p50_us: f64,
     pub jitter_p99_us: f64,
@@ -66,6 +69,7 @@ pub struct RealtimeSummary {
 pub struct RealtimeTally {
     lateness_ns: Vec<u64>,
     last: Option<GroundTruth>,
+    pub lost_cycles: u64,
 }
 
 impl RealtimeTally {
@@ -87,6 +91,7 @@ impl RealtimeTally {
             deadline_miss_rate: if steps > 0 { misses as f64 / steps as f64 } else { 0.0 },
             late_commands: late.into(),
             stale_steps: stale.into(),
+            lost_cycles: self.lost_cycles,
             jitter_p50_us: jitter.p50_us,
             jitter_p99_us: jitter.p99_us,
             jitter_max_us: jitter.max_us,
