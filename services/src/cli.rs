@@ -180,6 +180,15 @@ pub struct ReportCommand {
 #[error("{0}")]
 pub struct BadInput(pub String);
 
+/// A launch error as `main` reports it: the user's input (exit 2) or the run's failure (exit 1).
+fn user_or_run_error(e: LaunchError) -> anyhow::Error {
+    match e {
+        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
+        LaunchError::NoPybullet => anyhow::Error::new(BadInput(e.to_string())),
+        other => anyhow::Error::new(other),
+    }
+}
+
 fn run(args: RunCommand) -> anyhow::Result<()> {
     // Everything is checked before any process starts.
     let episode = args.episode.resolve().map_err(|e| BadInput(e.to_string()))?;
@@ -204,11 +213,7 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
         inject_fault: args.inject_fault,
         inject_every: args.inject_every,
     };
-    let summary = crate::launcher::launch(&launch).map_err(|e| match e {
-        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
-        LaunchError::NoPybullet => anyhow::Error::new(BadInput(e.to_string())),
-        other => anyhow::Error::new(other),
-    })?;
+    let summary = crate::launcher::launch(&launch).map_err(user_or_run_error)?;
     let o = &summary.outcome;
     eprintln!(
         "{} {}: success {} (failure {:?}), final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
@@ -243,10 +248,7 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
         peer_timeout_ms: 20_000,
         keep_logs: args.keep_logs,
     };
-    let report = crate::sweep::run(&plan).map_err(|e| match e {
-        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
-        other => anyhow::Error::new(other),
-    })?;
+    let report = crate::sweep::run(&plan).map_err(user_or_run_error)?;
     eprintln!(
         "{:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
         "σ_p (m)", "σ_f (N)", "runs", "success", "rate", "err mean", "err var"
@@ -294,10 +296,7 @@ fn report(args: ReportCommand) -> anyhow::Result<()> {
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
         config: args.config,
     };
-    let page = crate::report::run(&plan).map_err(|e| match e {
-        LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
-        other => anyhow::Error::new(other),
-    })?;
+    let page = crate::report::run(&plan).map_err(user_or_run_error)?;
     println!("{}", page.display());
     Ok(())
 }

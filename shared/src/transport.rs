@@ -99,14 +99,11 @@ fn layout_mismatch<S: Service, T: Debug + ZeroCopySend + 'static>(
     full: &str,
 ) -> Option<TransportError> {
     use iceoryx2::service::messaging_pattern::MessagingPattern;
+    use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVariant};
     let details = S::details(name, &inhand_config().ok()?, MessagingPattern::PublishSubscribe).ok()??;
     let theirs = &details.static_details.publish_subscribe().message_type_details().payload;
-    let ours = iceoryx2::service::static_config::message_type_details::TypeDetail::new::<T>(
-        iceoryx2::service::static_config::message_type_details::TypeVariant::FixedSize,
-    );
-    let describe = |t: &iceoryx2::service::static_config::message_type_details::TypeDetail| {
-        format!("{} ({} bytes, align {})", t.type_name(), t.size(), t.alignment())
-    };
+    let ours = TypeDetail::new::<T>(TypeVariant::FixedSize);
+    let describe = |t: &TypeDetail| format!("{} ({} bytes, align {})", t.type_name(), t.size(), t.alignment());
     (ours.type_name() != theirs.type_name() || ours.size() != theirs.size()).then(|| TransportError::LayoutMismatch {
         service: full.to_string(),
         ours: describe(&ours),
@@ -114,7 +111,8 @@ fn layout_mismatch<S: Service, T: Debug + ZeroCopySend + 'static>(
     })
 }
 
-fn names(components: &[Component]) -> String {
+/// The binaries of `components`, comma-separated, for messages.
+pub fn names(components: &[Component]) -> String {
     components.iter().map(|c| c.binary()).collect::<Vec<_>>().join(", ")
 }
 

@@ -6,7 +6,7 @@ fn main() -> std::process::ExitCode {
         "The rapier3d simulator process of an inhand run: publishes states, steps on each command",
         |episode, run| {
             let report = inhand_sim_rapier::process::run::<iceoryx2::prelude::ipc::Service>(episode, run)?;
-            tracing::info!(cycles = report.cycles, rejected = report.rejected_commands, "episode done");
+            tracing::info!(cycles = report.cycles, "episode done");
             Ok(())
         },
     )

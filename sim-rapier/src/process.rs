@@ -8,7 +8,7 @@ use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
 use inhand_shared::hand::HandModel;
 use inhand_shared::transport::{
-    Component, Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, topic,
+    Component, Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, names, topic,
 };
 use inhand_shared::validate::{RejectCounts, Rejection, check_command};
 use std::time::Instant;
@@ -26,16 +26,10 @@ pub enum SimProcessError {
     PeerSilent { what: &'static str, seq: u64, seconds: f64, who: &'static str },
 }
 
-fn names(components: &[Component]) -> String {
-    components.iter().map(|c| c.binary()).collect::<Vec<_>>().join(", ")
-}
-
 /// Counters the simulator reports when the episode ends.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SimReport {
     pub cycles: u64,
-    /// Commands dropped because they belonged to another run or an old cycle.
-    pub rejected_commands: u64,
 }
 
 /// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate; writes the counts of
@@ -171,13 +165,11 @@ fn lockstep<S: Service>(
         let command = wake.wait_until(run.peer_timeout(), || -> Result<Option<JointCommand>, TransportError> {
             drain_acks(&acks, node.run_tag, &mut acked)?;
             while let Some(c) = commands.take()? {
-                match filter.admit(&c, node.run_tag, Some(seq)) {
-                    None => report.rejected_commands += 1,
-                    Some(verdict) => {
-                        command_received_ns = monotonic_ns();
-                        // A corrupt answer holds the joints where they were last sent.
-                        answer = Some(if verdict.is_ok() { c } else { holding(c.header, applied, &state) });
-                    }
+                // Another run's or another cycle's command is counted by the filter and dropped.
+                if let Some(verdict) = filter.admit(&c, node.run_tag, Some(seq)) {
+                    command_received_ns = monotonic_ns();
+                    // A corrupt answer holds the joints where they were last sent.
+                    answer = Some(if verdict.is_ok() { c } else { holding(c.header, applied, &state) });
                 }
             }
             // Lockstep with the recorder too: it may trail by one cycle, never more.

@@ -99,18 +99,11 @@ pub(crate) fn run<S: Service>(
         let mut answered = false;
         while let Some(command) = commands.take()? {
             // Another run's is dropped; a corrupt one is counted and never becomes the latest.
-            match filter.admit(&command, node.run_tag, None) {
-                None => {
-                    report.rejected_commands += 1;
-                    continue;
-                }
-                Some(Err(_)) => {
-                    last_heard = Instant::now();
-                    continue;
-                }
-                Some(Ok(())) => {}
-            }
+            let Some(verdict) = filter.admit(&command, node.run_tag, None) else { continue };
             last_heard = Instant::now();
+            if verdict.is_err() {
+                continue;
+            }
             if command.header.seq < seq {
                 counts.late_commands += 1;
             }

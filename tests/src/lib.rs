@@ -45,11 +45,16 @@ pub fn inhand_run(args: &[&str], out: &Path) -> Output {
         .expect("inhand runs")
 }
 
+/// The JSON a successful `inhand … --json` printed on its last line.
+pub fn json_of(output: &Output) -> serde_json::Value {
+    assert!(output.status.success(), "inhand failed: {}", String::from_utf8_lossy(&output.stderr));
+    let stdout = String::from_utf8(output.stdout.clone()).unwrap();
+    serde_json::from_str(stdout.lines().last().expect("a JSON line")).unwrap()
+}
+
 /// The summary a successful `inhand run --json` printed last.
 pub fn summary_of(output: &Output) -> serde_json::Value {
-    assert!(output.status.success(), "inhand run failed: {}", String::from_utf8_lossy(&output.stderr));
-    let stdout = String::from_utf8(output.stdout.clone()).unwrap();
-    serde_json::from_str(stdout.lines().last().expect("a summary line")).unwrap()
+    json_of(output)
 }
 
 /// The summary without its wall time, for comparing runs.

@@ -4,7 +4,7 @@
 //! (lockstep is deterministic whatever the waiting). Timings themselves are benchmark figures,
 //! never asserted here.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, summary_of, without_wall_time};
+use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of, without_wall_time};
 use std::process::Command;
 use std::sync::Mutex;
 
@@ -30,9 +30,7 @@ fn the_latency_bench_measures_every_hop_of_every_cycle_and_both_baselines() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let stdout = String::from_utf8(output.stdout).unwrap();
-    let report: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let report = json_of(&output);
     // 2500 answered cycles (then the last state), the first 10 left out.
     let cycles = 2500 - 10;
     for hop in ["sim_to_noise", "noise_to_controller", "controller_to_sim"] {

@@ -2,7 +2,7 @@
 //! shape the issue fixes, the counts add up, the seeds are distinct, the figures exist, and
 //! the report's page states measured figures next to the paper's.
 
-use inhand_tests::{binary, fresh_dir};
+use inhand_tests::{binary, fresh_dir, json_of};
 use std::process::Command;
 
 #[test]
@@ -13,9 +13,7 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let stdout = String::from_utf8(output.stdout).unwrap();
-    let printed: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let printed = json_of(&output);
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(printed, written);

@@ -152,18 +152,15 @@ pub fn iceoryx2_ping(name: &str, cycles: usize, spin: bool) -> Result<Vec<u64>, 
     let started = Instant::now();
     let mut rtts = Vec::with_capacity(cycles);
     let mut seq = 0;
-    // Pings sent before the peer subscribed are lost: retry the first until one is answered.
+    // Pings sent before the peer subscribed are lost: repeat the first until one is answered.
     loop {
         side.send(ping_frame(seq))?;
-        match side.subscriber.receive().map_err(iox("receive"))? {
-            Some(_) => break,
-            None if started.elapsed() > SILENCE => return Err(PingPongError::Silent(SILENCE)),
-            None => {
-                side.listener.timed_wait(|_| {}, Duration::from_millis(10)).map_err(iox("wait"))?;
-                if side.subscriber.receive().map_err(iox("receive"))?.is_some() {
-                    break;
-                }
-            }
+        side.listener.timed_wait(|_| {}, Duration::from_millis(10)).map_err(iox("wait"))?;
+        if side.subscriber.receive().map_err(iox("receive"))?.is_some() {
+            break;
+        }
+        if started.elapsed() > SILENCE {
+            return Err(PingPongError::Silent(SILENCE));
         }
     }
     for k in 0..WARM_UP + cycles {

@@ -2,8 +2,8 @@
 //! each baseline's round trip (what one way costs there), on one axis.
 
 use super::LoopSamples;
-use crate::recorder::plot::use_embedded_font;
-use plotters::prelude::*;
+use crate::recorder::plot::{Line, overlay_svg};
+use plotters::style::RGBColor;
 use std::path::Path;
 
 /// Bins of 0.5 µs up to the 99th percentile of everything shown (the tail is in the table).
@@ -14,7 +14,6 @@ pub fn histogram(
     uds_rtt: &[u64],
     spin: bool,
 ) -> Result<(), String> {
-    use_embedded_font();
     let half = |rtts: &[u64]| rtts.iter().map(|r| r / 2).collect::<Vec<u64>>();
     let series: [(&str, Vec<u64>, RGBColor); 5] = [
         ("sim → noise", samples.sim_to_noise.clone(), RGBColor(31, 119, 180)),
@@ -39,38 +38,8 @@ pub fn histogram(
         let n = values.len().max(1) as f64;
         counts.iter().enumerate().map(|(k, &c)| (k as f64 * bin_us, c as f64 / n)).collect()
     };
-    let lines: Vec<crate::recorder::plot::Line> =
+    let lines: Vec<Line> =
         series.iter().map(|(name, values, colour)| (name.to_string(), fractions(values), *colour)).collect();
-    let y_max = lines.iter().flat_map(|(_, p, _)| p.iter().map(|q| q.1)).fold(0.01, f64::max) * 1.1;
-    let root = SVGBackend::new(path, (820, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
     let title = format!("one-way latency, {}", if spin { "busy-polling" } else { "blocking waits" });
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.0..top_us, 0.0..y_max)
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("µs (bins of 0.5 µs, up to the 99th percentile)")
-        .y_desc("fraction of samples")
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for (name, points, colour) in lines {
-        chart
-            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    overlay_svg(path, &title, "µs (bins of 0.5 µs, up to the 99th percentile)", "fraction of samples", &lines)
 }

@@ -12,7 +12,7 @@ use inhand_shared::episode::{Episode, RunArgs};
 use inhand_shared::frames::{
     COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase, SimState,
 };
-use inhand_shared::transport::{Component, RunNode, TransportError, dead_components, monotonic_ns, topic};
+use inhand_shared::transport::{Component, RunNode, TransportError, monotonic_ns, topic};
 use log::{LogError, LogHeader, LogRecord, LogWriter};
 use metrics::{EpisodeMetrics, Failure};
 use std::collections::BTreeMap;
@@ -181,31 +181,22 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
             }
             Ok(progressed)
         });
-        let progressed = match waited {
-            Ok(progressed) => progressed,
+        let missing = || cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
+        // The wait looks for dead peers whenever it is silent: what times out is alive but stuck.
+        match waited {
+            Ok(Some(true)) => break None,
+            Ok(Some(false)) => {}
+            Ok(None) => {
+                let cause = "a peer is alive but stopped answering".to_string();
+                let error =
+                    RecorderError::PeerSilent { seq: next, seconds: timeout.as_secs_f64(), missing: missing(), cause };
+                break Some((Failure::Timeout, error));
+            }
             Err(RecorderError::Transport(e @ TransportError::PeerDied(_))) => {
-                let missing = cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
-                let error = RecorderError::PeerDied { seq: next, missing, cause: e.to_string() };
+                let error = RecorderError::PeerDied { seq: next, missing: missing(), cause: e.to_string() };
                 break Some((Failure::ComponentDied, error));
             }
             Err(e) => return Err(e),
-        };
-        match progressed {
-            Some(true) => break None,
-            Some(false) => {}
-            None => {
-                let missing = cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
-                // A dead peer's node is left behind; a stopped or stuck one is still alive.
-                let dead = dead_components::<S>(&run.run_id).unwrap_or_default();
-                let (failure, cause) = if dead.is_empty() {
-                    (Failure::Timeout, "a peer is alive but stopped answering".to_string())
-                } else {
-                    let names: Vec<&str> = dead.iter().map(|c| c.binary()).collect();
-                    (Failure::ComponentDied, format!("{} died", names.join(", ")))
-                };
-                let error = RecorderError::PeerSilent { seq: next, seconds: timeout.as_secs_f64(), missing, cause };
-                break Some((failure, error));
-            }
         }
     };
 
