@@ -50,6 +50,17 @@ pub enum Command {
         #[arg(long)]
         spin: bool,
     },
+    /// Print one episode's setup as JSON (what a simulator process needs beyond the frames:
+    /// the hand's URDF and starting posture, the object and its pose, servos, phases). The
+    /// PyBullet bridge reads it, so that both engines start from the same numbers.
+    #[command(hide = true)]
+    Scene {
+        #[command(flatten)]
+        episode: EpisodeArgs,
+        /// Include the run's frame tag for this run id.
+        #[arg(long)]
+        run_id: Option<String>,
+    },
     /// Print the default configuration as TOML (a valid `--config` file), or check a file.
     Config {
         /// Validate this file and print it with every default filled in.
@@ -184,7 +195,7 @@ pub struct BadInput(pub String);
 fn user_or_run_error(e: LaunchError) -> anyhow::Error {
     match e {
         LaunchError::BadInput(m) => anyhow::Error::new(BadInput(m)),
-        LaunchError::NoPybullet => anyhow::Error::new(BadInput(e.to_string())),
+        LaunchError::NoBridgeEnv { .. } => anyhow::Error::new(BadInput(e.to_string())),
         other => anyhow::Error::new(other),
     }
 }
@@ -324,6 +335,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
         Command::Config { check } => {
             let config = match check {
                 Some(path) => InhandConfig::from_toml_file(&path)?,
@@ -333,6 +345,23 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+fn print_scene(args: &EpisodeArgs, run_id: Option<&str>) -> anyhow::Result<()> {
+    #[derive(serde::Serialize)]
+    struct SceneJson {
+        run_tag: u64,
+        #[serde(flatten)]
+        scenario: inhand_sim_rapier::scenario::Scenario,
+    }
+    let episode = args.resolve().map_err(|e| BadInput(e.to_string()))?;
+    if let Some(id) = run_id {
+        inhand_shared::transport::validate_run_id(id).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let scenario = inhand_sim_rapier::scenario::Scenario::for_episode(&episode)?;
+    let run_tag = run_id.map_or(0, inhand_shared::transport::run_tag);
+    println!("{}", serde_json::to_string(&SceneJson { run_tag, scenario })?);
+    Ok(())
 }
 
 fn print_layout(json: bool) -> anyhow::Result<()> {

@@ -28,8 +28,10 @@ pub enum LaunchError {
         "cannot find {binary} next to inhand in {dir}: build them first: cargo build --release --workspace --bins (or bash scripts/run.sh)"
     )]
     MissingBinary { binary: String, dir: String },
-    #[error("--sim pybullet: the PyBullet bridge is not built yet; use --sim rapier")]
-    NoPybullet,
+    #[error(
+        "--sim pybullet: the PyBullet bridge's Python environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
+    )]
+    NoBridgeEnv { python: String },
     #[error("could not start {binary}: {message}")]
     Spawn { binary: String, message: String },
     #[error("{binary} failed ({status}): {message}")]
@@ -137,11 +139,7 @@ pub fn component_args(launch: &Launch) -> Vec<String> {
 /// Runs one episode as four processes; returns its summary (with the launcher's wall time).
 pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let episode = launch.episode.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
-    if launch.sim == Simulator::Pybullet {
-        return Err(LaunchError::NoPybullet);
-    }
-    let binaries: Vec<(Component, PathBuf)> =
-        Component::ALL.iter().map(|&c| binary_path(c.binary()).map(|p| (c, p))).collect::<Result<_, _>>()?;
+    let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, launch.sim)).collect::<Result<_, _>>()?;
     std::fs::create_dir_all(&launch.out)
         .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", launch.out.display())))?;
 
@@ -151,16 +149,18 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let args = component_args(launch);
     let (done_tx, done_rx) = mpsc::channel();
     let mut pids = Vec::new();
-    for (component, path) in &binaries {
-        let mut command = Command::new(path);
-        command.args(&args).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
-        crate::placement::place(&mut command, launch, *component);
+    for program in &programs {
+        let mut command = Command::new(&program.path);
+        command.args(&program.args_before).args(&args).args(&program.args_after);
+        command.envs(program.env.iter().map(|(k, v)| (k, v)));
+        command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
+        crate::placement::place(&mut command, launch, program.component);
         let mut child = command
             .spawn()
-            .map_err(|e| LaunchError::Spawn { binary: component.binary().into(), message: e.to_string() })?;
-        pids.push((*component, child.id()));
+            .map_err(|e| LaunchError::Spawn { binary: program.name.clone(), message: e.to_string() })?;
+        pids.push((program.component, child.id()));
         let tx = done_tx.clone();
-        let component = *component;
+        let component = program.component;
         // One thread per child blocks on its stderr and exit: nothing polls.
         std::thread::spawn(move || {
             let mut stderr = String::new();
@@ -180,13 +180,14 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let mut exits: Vec<Exit> = Vec::new();
     let mut deadline = started + limit;
     let mut overran = false;
-    while exits.len() < binaries.len() {
+    while exits.len() < programs.len() {
         match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
             Ok((component, status, stderr)) => {
+                let name = name_of(&programs, component);
                 for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
-                    tracing::info!(component = component.binary(), "{line}");
+                    tracing::info!(component = name, "{line}");
                 }
-                let exit = Exit { component, status, stderr };
+                let exit = Exit { component, name: name.to_string(), status, stderr };
                 // After the first failure the others notice the missing peer within their
                 // timeout and exit, writing what they have; whoever is left after that is stuck.
                 if !exit.ok() && exits.iter().all(Exit::ok) {
@@ -202,20 +203,20 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
         }
     }
     let stuck: Vec<Component> =
-        binaries.iter().map(|(c, _)| *c).filter(|c| !exits.iter().any(|e| e.component == *c)).collect();
+        programs.iter().map(|p| p.component).filter(|c| !exits.iter().any(|e| e.component == *c)).collect();
     if !stuck.is_empty() {
         kill_all(&pids, &stuck);
         // Reap the killed ones: iceoryx2 counts an unreaped zombie's node as alive.
-        while exits.len() < binaries.len() {
+        while exits.len() < programs.len() {
             let Ok((component, status, stderr)) = done_rx.recv_timeout(Duration::from_secs(5)) else { break };
-            exits.push(Exit { component, status, stderr });
+            exits.push(Exit { component, name: name_of(&programs, component).to_string(), status, stderr });
         }
     }
     let wall_s = started.elapsed().as_secs_f64();
     let failure = if overran {
         Some(LaunchError::Timeout(limit.as_secs_f64()))
     } else {
-        root_cause(&exits, &stuck, launch.peer_timeout_ms)
+        root_cause(&exits, &stuck, &programs, launch.peer_timeout_ms)
     };
     if let Some(failure) = failure {
         let _ = remove_stale_nodes::<Ipc>(Some(&launch.run_id));
@@ -239,9 +240,52 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     Ok(summary)
 }
 
+/// What runs one component: a binary next to inhand, or the bridge's Python.
+struct Program {
+    component: Component,
+    /// For messages: the binary's name, or `bridge-pybullet`.
+    name: String,
+    path: PathBuf,
+    args_before: Vec<String>,
+    args_after: Vec<String>,
+    env: Vec<(String, String)>,
+}
+
+fn program(component: Component, sim: Simulator) -> Result<Program, LaunchError> {
+    if component == Component::Simulator && sim == Simulator::Pybullet {
+        let bridge = crate::bridge::locate();
+        if !bridge.python.is_file() {
+            return Err(LaunchError::NoBridgeEnv { python: bridge.python.display().to_string() });
+        }
+        return Ok(Program {
+            component,
+            name: crate::bridge::NAME.into(),
+            path: bridge.python,
+            args_before: vec!["-m".into(), "bridge_pybullet".into()],
+            // The bridge asks this very inhand for the layouts and the episode's setup.
+            args_after: vec!["--inhand".into(), binary_path("inhand")?.display().to_string()],
+            env: vec![("PYTHONPATH".into(), bridge.package_dir.display().to_string())],
+        });
+    }
+    let name = component.binary();
+    Ok(Program {
+        component,
+        name: name.into(),
+        path: binary_path(name)?,
+        args_before: Vec::new(),
+        args_after: Vec::new(),
+        env: Vec::new(),
+    })
+}
+
+fn name_of(programs: &[Program], component: Component) -> &str {
+    programs.iter().find(|p| p.component == component).map_or(component.binary(), |p| p.name.as_str())
+}
+
 /// How one component process ended.
 struct Exit {
     component: Component,
+    name: String,
     status: std::io::Result<std::process::ExitStatus>,
     stderr: String,
 }
@@ -269,7 +313,7 @@ impl Exit {
         };
         let last_words = if self.killed_by().is_some() { "it died without a word" } else { "no message" };
         let message = self.stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or(last_words).to_string();
-        LaunchError::ComponentFailed { binary: self.component.binary().into(), status, message }
+        LaunchError::ComponentFailed { binary: self.name.clone(), status, message }
     }
 }
 
@@ -277,7 +321,7 @@ impl Exit {
 /// failed of its own accord (bad frames, a mismatched peer…), else one that was still running
 /// but silent when the others had given up, else the first that failed. Errors that only
 /// report a missing peer ("stopped answering", "died", "not up") are consequences.
-fn root_cause(exits: &[Exit], stuck: &[Component], peer_timeout_ms: u64) -> Option<LaunchError> {
+fn root_cause(exits: &[Exit], stuck: &[Component], programs: &[Program], peer_timeout_ms: u64) -> Option<LaunchError> {
     if let Some(dead) = exits.iter().find(|e| !stuck.contains(&e.component) && e.killed_by().is_some()) {
         return Some(dead.failed());
     }
@@ -285,7 +329,7 @@ fn root_cause(exits: &[Exit], stuck: &[Component], peer_timeout_ms: u64) -> Opti
         return Some(own.failed());
     }
     if let Some(component) = stuck.first() {
-        return Some(LaunchError::Stalled { binary: component.binary().into(), peer_timeout_ms });
+        return Some(LaunchError::Stalled { binary: name_of(programs, *component).into(), peer_timeout_ms });
     }
     exits.iter().find(|e| !e.ok()).map(Exit::failed)
 }

@@ -2,6 +2,7 @@
 //! as libraries under thin process mains.
 
 pub mod batch;
+pub mod bridge;
 pub mod bench;
 pub mod cli;
 pub mod controller;

@@ -1,22 +1,18 @@
 //! The episode as the simulator runs it: it owns time and the phases (paper §4). The object is
 //! fixed while the fingers close, released for stabilisation, then manipulated.
 
+use crate::scenario::{PhaseSteps, Scenario};
 use crate::scene::{Scene, SceneError, SimSettings};
 use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
-use inhand_shared::hand::HandModel;
-use inhand_shared::hand::pregrasp_posture;
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
-
-/// Fingertip clearance of the pre-grasp posture.
-pub const PREGRASP_CLEARANCE_M: f64 = 0.008;
 
 /// One episode on rapier.
 pub struct Simulation {
     scene: Scene,
     timing: TimingConfig,
-    task: Task,
+    phases: PhaseSteps,
     seq: u64,
     run_tag: u64,
     phase: Phase,
@@ -24,36 +20,15 @@ pub struct Simulation {
 
 impl Simulation {
     pub fn new(object: &ObjectSpec, task: Task, timing: &TimingConfig, run_tag: u64) -> Result<Self, SceneError> {
-        let hand = HandModel::shadow();
-        let q0 = pregrasp_posture(
-            &hand,
-            object.half_width_y_m(),
-            object.half_length_z_m(),
-            PREGRASP_CLEARANCE_M,
-            &object.name,
-        )?;
+        let scenario = Scenario::new(object, task, timing)?;
         let settings = SimSettings { step_s: timing.step_s, ..SimSettings::default() };
-        let scene = Scene::new(object, &q0, settings)?;
-        Ok(Self { scene, timing: timing.clone(), task, seq: 0, run_tag, phase: Phase::Grasp })
+        let scene = Scene::new(object, &scenario.initial_joint_angles_rad, settings)?;
+        Ok(Self { scene, timing: timing.clone(), phases: scenario.phases, seq: 0, run_tag, phase: Phase::Grasp })
     }
 
     /// Number of steps in the whole episode.
     pub fn total_steps(&self) -> u64 {
-        let t = self.timing.grasp_s + self.timing.stabilise_s + self.task.manipulate_s(&self.timing);
-        (t / self.timing.step_s).round() as u64
-    }
-
-    fn phase_at(&self, seq: u64) -> Phase {
-        let t = seq as f64 * self.timing.step_s;
-        if seq >= self.total_steps() {
-            Phase::Done
-        } else if t < self.timing.grasp_s {
-            Phase::Grasp
-        } else if t < self.timing.grasp_s + self.timing.stabilise_s {
-            Phase::Stabilise
-        } else {
-            Phase::Manipulate
-        }
+        self.phases.total_steps
     }
 
     pub fn seq(&self) -> u64 {
@@ -90,7 +65,7 @@ impl Simulation {
         self.scene.command(&command.target_joint_angles_rad);
         self.scene.step();
         self.seq += 1;
-        let next = self.phase_at(self.seq);
+        let next = self.phases.phase_at(self.seq);
         if self.phase == Phase::Grasp && next != Phase::Grasp {
             self.scene.set_object_fixed(false);
         }

@@ -3,6 +3,7 @@
 pub mod episode;
 pub mod process;
 mod realtime;
+pub mod scenario;
 pub mod scene;
 
 pub use episode::Simulation;

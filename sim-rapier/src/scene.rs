@@ -9,6 +9,7 @@
 //! - dt 1 ms with 8 solver iterations: what matters is dt ÷ iterations.
 //! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
 
+use crate::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
@@ -37,9 +38,9 @@ impl Default for SimSettings {
             solver_iterations: 8,
             contact_natural_frequency_hz: 300.0,
             length_unit_m: 0.01,
-            servo_stiffness_nm_per_rad: 5.0,
-            servo_damping_nms_per_rad: 0.1,
-            servo_max_torque_nm: 1.0,
+            servo_stiffness_nm_per_rad: SERVO.stiffness_nm_per_rad,
+            servo_damping_nms_per_rad: SERVO.damping_nms_per_rad,
+            servo_max_torque_nm: SERVO.max_torque_nm,
         }
     }
 }
@@ -115,7 +116,7 @@ impl Scene {
     /// Builds the hand at `initial_q` and the object at the grasp centre, fixed.
     pub fn new(object: &ObjectSpec, initial_q: &[f64; JOINTS], settings: SimSettings) -> Result<Self, SceneError> {
         let mut world = PhysicsWorld::new();
-        world.gravity = RVec::new(0.0, 0.0, -9.81);
+        world.gravity = RVec::new(0.0, 0.0, GRAVITY_M_S2 as f32);
         let p = &mut world.integration_parameters;
         p.dt = settings.step_s as f32;
         p.num_solver_iterations = settings.solver_iterations;
@@ -165,7 +166,7 @@ impl Scene {
                     link_of_collider.insert(c.handle, name.clone());
                     let collider = world.colliders.get_mut(c.handle).expect("just inserted");
                     collider.set_collision_groups(InteractionGroups::new(member, filter, InteractionTestMode::And));
-                    collider.set_friction(2.0);
+                    collider.set_friction(FINGER_FRICTION as f32);
                     if let Some(g) = finger {
                         if name.ends_with("distal") {
                             tip_colliders[g].push(c.handle)

@@ -1,0 +1,211 @@
+"""The simulator's side of the lockstep protocol, as `sim-rapier/src/process.rs` speaks it:
+publish ground truth then state `k`, wait for the command answering `k` (and the recorder no
+more than one cycle behind), ring the recorder, step. At the last state, wait for the
+recorder's acknowledgement of it: the log is then complete."""
+
+import json
+import math
+import os
+import time
+
+from . import frames
+from .scene import Scene
+from .transport import (
+    COMMAND, GROUND_TRUTH, RECORDER_ACK, SENSED_STATE, SIM_STATE, Node, TransportError, monotonic_ns,
+)
+
+
+class SimulatorError(Exception):
+    pass
+
+
+class Episode:
+    """One episode in PyBullet: time, phases (from the scenario's step boundaries) and frames."""
+
+    def __init__(self, scenario, run_tag):
+        self.scene = Scene(scenario)
+        self.phases = scenario["phases"]
+        self.step_s = scenario["step_s"]
+        self.run_tag = run_tag
+        self.seq = 0
+        self.state = frames.SimState()
+        self.truth = frames.GroundTruth()
+
+    def phase_at(self, seq):
+        p = self.phases
+        if seq >= p["total_steps"]:
+            return frames.PHASE_DONE
+        if seq < p["grasp_end"]:
+            return frames.PHASE_GRASP
+        if seq < p["stabilise_end"]:
+            return frames.PHASE_STABILISE
+        return frames.PHASE_MANIPULATE
+
+    def observe(self):
+        """The sensed state and ground truth of the current step (reused frame objects)."""
+        header = frames.FrameHeader(
+            seq=self.seq,
+            sim_time_ns=round(self.seq * self.step_s * 1e9),
+            run_tag=self.run_tag,
+            phase=self.phase_at(self.seq),
+        )
+        self.scene.sense(self.state, self.truth)
+        self.state.header = header
+        self.truth.header = header
+        return self.state, self.truth
+
+    def advance(self, targets):
+        was = self.phase_at(self.seq)
+        self.scene.command(targets)
+        self.scene.step()
+        self.seq += 1
+        if was == frames.PHASE_GRASP and self.phase_at(self.seq) != frames.PHASE_GRASP:
+            self.scene.set_object_fixed(False)
+
+
+class CommandFilter:
+    """Commands of this run, for the cycle at hand, finite and within the joint limits; the
+    others are counted (as `validate::RejectCounts`) and never applied."""
+
+    def __init__(self, limits):
+        self.limits = limits
+        self.counts = {"other_run": 0, "repeats": 0, "non_finite": 0, "out_of_range": 0, "gaps": 0}
+
+    def admit(self, command, run_tag, seq):
+        """True to apply, False for a corrupt answer to `seq` (hold), None for another run's or cycle's."""
+        if command.header.run_tag != run_tag:
+            self.counts["other_run"] += 1
+            return None
+        if command.header.seq != seq:
+            self.counts["repeats"] += 1
+            return None
+        pose = command.reference_pose_palm
+        values = list(command.target_joint_angles_rad) + list(pose.position_m) + list(pose.orientation_xyzw)
+        if not all(math.isfinite(v) for v in values + list(command.planned_force_n)):
+            self.counts["non_finite"] += 1
+            return False
+        slack = 1e-9
+        if not all(lo - slack <= t <= hi + slack for t, (lo, hi) in zip(command.target_joint_angles_rad, self.limits)):
+            self.counts["out_of_range"] += 1
+            return False
+        return True
+
+    def write(self, out):
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "simulator-rejections.json"), "w") as f:
+            json.dump(self.counts, f)
+
+
+def run(scenario, args):
+    """Runs one episode in lockstep; returns the number of cycles. Writes the rejection counts
+    however it ends."""
+    node = Node(args.run_id)
+    filter_ = CommandFilter(scenario["joint_limits_rad"])
+    try:
+        return _lockstep(node, scenario, args, filter_)
+    finally:
+        filter_.write(args.out)
+        node.close()
+
+
+def _lockstep(node, scenario, args, filter_):
+    wake = node.wake("simulator")
+    commands = node.inbox(COMMAND, frames.JointCommand)
+    acks = node.inbox(RECORDER_ACK, frames.FrameHeader)
+    truths = node.outbox(GROUND_TRUTH, frames.GroundTruth, ["recorder"])
+    states = node.outbox(SIM_STATE, frames.SimState, ["noise", "recorder"])
+    episode = Episode(scenario, node.run_tag)
+    _wait_for_peers(node, wake, args.startup_timeout_ms / 1000)
+    recorder = node.notifier("recorder")
+    peer_timeout_s = args.peer_timeout_ms / 1000
+    acked = [None]
+
+    def drain_acks():
+        while (ack := acks.take()) is not None:
+            if ack.run_tag == node.run_tag:
+                acked[0] = ack.seq if acked[0] is None else max(acked[0], ack.seq)
+
+    command_received_ns = 0
+    applied = list(episode.scene.joint_angles())
+    # INHAND_BRIDGE_TRACE=FILE: every 100th step's object, contacts and collisions, for diagnosis.
+    trace_path = os.environ.get("INHAND_BRIDGE_TRACE")
+    trace = open(trace_path, "w") if trace_path else None
+    while True:
+        state, truth = episode.observe()
+        if trace and state.header.seq % int(os.environ.get("INHAND_BRIDGE_TRACE_EVERY", "100")) == 0:
+            trace.write(_trace_line(state, truth, episode.scene) + "\n")
+        state.header.recv_time_ns = truth.header.recv_time_ns = command_received_ns
+        seq, done = state.header.seq, state.header.phase == frames.PHASE_DONE
+        truth.header.send_time_ns = monotonic_ns()
+        truths.send(truth, wake=("recorder",) if done else ())
+        state.header.send_time_ns = monotonic_ns()
+        states.send(state, wake=("noise",))
+
+        def silent(what, who):
+            return SimulatorError(f"no {what} for cycle {seq} within {peer_timeout_s} s: {who} stopped answering")
+
+        if done:
+            def logged():
+                drain_acks()
+                return True if acked[0] is not None and acked[0] >= seq else None
+
+            if wake.wait_until(peer_timeout_s, logged) is None:
+                raise silent("recorder acknowledgement", "inhand-recorder")
+            return seq
+
+        answer = [None]
+
+        def answered():
+            nonlocal command_received_ns
+            drain_acks()
+            while (c := commands.take()) is not None:
+                verdict = filter_.admit(c, node.run_tag, seq)
+                if verdict is not None:
+                    command_received_ns = monotonic_ns()
+                    answer[0] = list(c.target_joint_angles_rad) if verdict else applied
+            recorder_close = seq == 0 or (acked[0] is not None and acked[0] + 1 >= seq)
+            return answer[0] if answer[0] is not None and recorder_close else None
+
+        targets = wake.wait_until(peer_timeout_s, answered)
+        if targets is None:
+            if answer[0] is None:
+                raise silent("command", "inhand-controller")
+            raise silent("recorder acknowledgement", "inhand-recorder")
+        recorder.notify()
+        if trace and os.environ.get("INHAND_BRIDGE_TRACE_EVERY") and seq % int(os.environ["INHAND_BRIDGE_TRACE_EVERY"]) == 0:
+            trace.write("   targets-q " + " ".join(f"{t - q:+.3f}" for t, q in zip(targets, state.joint_angles_rad)) + "\n")
+        applied = targets
+        episode.advance(targets)
+
+
+def _trace_line(state, truth, scene=None):
+    tips = " ".join(f"{'+' if t.in_contact else '-'}{t.force_n:.2f}" for t in state.fingertips)
+    p = truth.object_pose_world.position_m
+    return (
+        f"{state.header.seq:5} phase {state.header.phase} obj [{p[0]:+.4f} {p[1]:+.4f} {p[2]:+.4f}] f {tips} "
+        f"deep {getattr(scene, 'deepest_m', 0) * 1e3:.2f}mm coll {truth.finger_collisions} nontip {truth.non_tip_object_contacts} "
+        f"q {' '.join(f'{x:+.3f}' for x in truth.object_pose_world.orientation_xyzw)} "
+        f"w {' '.join(f'{x:+.2f}' for x in truth.object_angular_velocity_rad_s)}"
+    )
+
+
+def _wait_for_peers(node, wake, timeout_s):
+    """Until the noise injector, the controller and the recorder have their publishers (each
+    creates its subscribers first, so its publisher means it is ready)."""
+    started = time.monotonic()
+    while True:
+        missing = []
+        if node.publishers(SENSED_STATE, frames.SimState) == 0:
+            missing.append("inhand-noise")
+        if node.publishers(COMMAND, frames.JointCommand) == 0:
+            missing.append("inhand-controller")
+        if node.publishers(RECORDER_ACK, frames.FrameHeader) == 0:
+            missing.append("inhand-recorder")
+        if not missing:
+            return
+        if time.monotonic() - started > timeout_s:
+            raise SimulatorError(f"{', '.join(missing)} not up after {timeout_s} s")
+        wake.wait(0.1)
+
+
+__all__ = ["run", "Episode", "CommandFilter", "SimulatorError", "TransportError"]

@@ -1,0 +1,247 @@
+"""iceoryx2 plumbing, as `shared/src/transport.rs` has it: the `inhand_` domain, one node per
+process named `<component>/<run id>`, publish-subscribe services `inhand/<run>/<topic>` with
+the same attributes, and one wake-up event per consumer `inhand/<run>/wake/<component>`."""
+
+import re
+import time
+
+import iceoryx2 as iox2
+
+PREFIX = "inhand_"
+SUBSCRIBER_BUFFER = 16
+DEAD_PEER_CHECK_S = 0.2
+COMPONENTS = ("simulator", "noise", "controller", "recorder")
+BINARIES = {
+    "simulator": "bridge-pybullet",
+    "noise": "inhand-noise",
+    "controller": "inhand-controller",
+    "recorder": "inhand-recorder",
+}
+
+SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK = (
+    "sim_state", "ground_truth", "sensed_state", "command", "recorder_ack",
+)
+
+
+class TransportError(Exception):
+    pass
+
+
+class PeerDied(TransportError):
+    def __init__(self, components):
+        super().__init__(f"{', '.join(BINARIES[c] for c in components)} died (its iceoryx2 node is dead)")
+        self.components = components
+
+
+class LayoutMismatch(TransportError):
+    pass
+
+
+def run_tag(run_id):
+    """FNV-1a of the run id, as `transport::run_tag`."""
+    h = 0xCBF29CE484222325
+    for b in run_id.encode():
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def validate_run_id(run_id):
+    if not (1 <= len(run_id) <= 40 and re.fullmatch(r"[A-Za-z0-9_-]+", run_id)):
+        raise TransportError(f"run id {run_id!r} must be 1–40 characters of A–Z, a–z, 0–9, '-' or '_'")
+
+
+def inhand_config():
+    iox2.set_log_level(iox2.LogLevel.Error)
+    config = iox2.config.default()
+    g = config.global_cfg
+    g.prefix = iox2.FileName.new(PREFIX)
+    # A dead peer's node is the evidence that tells a killed component from a silent one:
+    # nothing removes it behind the run's back (as in the Rust processes).
+    g.node.cleanup_dead_nodes_on_creation = False
+    g.node.cleanup_dead_nodes_on_destruction = False
+    g.service.cleanup_dead_nodes_on_open = False
+    return config
+
+
+def monotonic_ns():
+    """CLOCK_MONOTONIC, the clock of every frame stamp (the Rust processes read the same)."""
+    return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
+
+
+def _node_name(state):
+    view = state[0]
+    details = view.details
+    return details.name.as_str() if details is not None else None
+
+
+def dead_components(run_id, config):
+    dead = []
+    for state in iox2.Node.list(iox2.ServiceType.Ipc, config):
+        if type(state).__name__ == "Dead":
+            name = _node_name(state)
+            dead.extend(c for c in COMPONENTS if name == f"{c}/{run_id}")
+    return dead
+
+
+def _describe_existing(name, config):
+    """`type (size bytes, align n)` of the payload of an existing service, from its details."""
+    try:
+        details = iox2.Service.details(
+            iox2.ServiceName.new(name), config, iox2.MessagingPattern.PublishSubscribe, iox2.ServiceType.Ipc
+        )
+    except Exception:  # noqa: BLE001 - any failure only means we cannot say more
+        return None
+    text = str(details)
+    payload = re.search(r"payload:\s*TypeDetail\s*\{(.*?)\}", text, re.S)
+    if payload is None:
+        return None
+    body = payload.group(1)
+    type_name = re.search(r'type_name:\s*(?:TypeName\s*\{\s*value:\s*)?[^"]*"([^"]*)"', body)
+    size = re.search(r"size:\s*(\d+)", body)
+    align = re.search(r"alignment:\s*(\d+)", body)
+    if not (type_name and size and align):
+        return None
+    return f"{type_name.group(1)} ({size.group(1)} bytes, align {align.group(1)})"
+
+
+class Node:
+    """The bridge's node in a run, and the ports it opens."""
+
+    def __init__(self, run_id, component="simulator"):
+        validate_run_id(run_id)
+        self.run_id = run_id
+        self.run_tag = run_tag(run_id)
+        self.config = inhand_config()
+        try:
+            self.node = (
+                iox2.NodeBuilder.new()
+                .name(iox2.NodeName.new(f"{component}/{run_id}"))
+                .config(self.config)
+                .signal_handling_mode(iox2.SignalHandlingMode.Disabled)
+                .create(iox2.ServiceType.Ipc)
+            )
+        except Exception as e:  # noqa: BLE001 - iceoryx2's own error types
+            raise TransportError(f"iceoryx2 node {component} of run {run_id}: {e!r}") from e
+        self._services = {}
+        self._ports = []
+
+    def _service_name(self, topic):
+        return f"inhand/{self.run_id}/{topic}"
+
+    def pubsub(self, topic, ctype):
+        if topic in self._services:
+            return self._services[topic]
+        full = self._service_name(topic)
+        try:
+            service = (
+                self.node.service_builder(iox2.ServiceName.new(full))
+                .publish_subscribe(ctype)
+                .max_publishers(1)
+                .max_subscribers(4)
+                .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+                .history_size(0)
+                .open_or_create()
+            )
+        except Exception as e:  # noqa: BLE001
+            if "IncompatibleTypes" in repr(e):
+                theirs = _describe_existing(full, self.config) or "another frame type"
+                ours = f"{ctype.type_name()} ({__import__('ctypes').sizeof(ctype)} bytes, align 8)"
+                raise LayoutMismatch(
+                    f"frame layout mismatch on {full}: this process speaks {ours}, the run's peers speak "
+                    f"{theirs}: every process of a run must be built from the same frames"
+                ) from e
+            raise TransportError(f"iceoryx2 service {full}: {e!r}") from e
+        self._services[topic] = service
+        return service
+
+    def _event(self, component):
+        full = self._service_name(f"wake/{component}")
+        try:
+            return self.node.service_builder(iox2.ServiceName.new(full)).event().open_or_create()
+        except Exception as e:  # noqa: BLE001
+            raise TransportError(f"iceoryx2 event {full}: {e!r}") from e
+
+    def outbox(self, topic, ctype, consumers):
+        return Outbox(self, topic, ctype, consumers)
+
+    def inbox(self, topic, ctype):
+        subscriber = self.pubsub(topic, ctype).subscriber_builder().buffer_size(SUBSCRIBER_BUFFER).create()
+        self._ports.append(subscriber)
+        return Inbox(subscriber)
+
+    def notifier(self, component):
+        notifier = self._event(component).notifier_builder().create()
+        self._ports.append(notifier)
+        return notifier
+
+    def wake(self, component="simulator"):
+        listener = self._event(component).listener_builder().create()
+        self._ports.append(listener)
+        return Wake(listener, self)
+
+    def publishers(self, topic, ctype):
+        return self.pubsub(topic, ctype).dynamic_config.number_of_publishers
+
+    def close(self):
+        """Drops every port and the node now (Python would leave it to the interpreter's exit)."""
+        for port in reversed(self._ports):
+            port.delete()
+        self._ports.clear()
+        self._services.clear()
+        self.node = None
+
+
+class Outbox:
+    def __init__(self, node, topic, ctype, consumers):
+        self.publisher = node.pubsub(topic, ctype).publisher_builder().create()
+        node._ports.append(self.publisher)
+        self.wake = [(c, node.notifier(c)) for c in consumers]
+
+    def send(self, frame, wake=()):
+        """Sends a copy of `frame` and wakes those consumers that are in `wake`."""
+        self.publisher.send_copy(frame)
+        for component, notifier in self.wake:
+            if component in wake:
+                notifier.notify()
+
+
+class Inbox:
+    def __init__(self, subscriber):
+        self.subscriber = subscriber
+
+    def take(self):
+        """The next frame (a copy), or None."""
+        sample = self.subscriber.receive()
+        if sample is None:
+            return None
+        frame = type(sample.payload().contents).from_buffer_copy(sample.payload().contents)
+        sample.delete()
+        return frame
+
+
+class Wake:
+    def __init__(self, listener, node):
+        self.listener = listener
+        self.node = node
+
+    def wait(self, timeout_s):
+        self.listener.timed_wait(iox2.Duration.from_secs_f64(max(timeout_s, 0.0)))
+
+    def wait_until(self, timeout_s, ready):
+        """Calls `ready` after every wake-up until it returns something other than None; None
+        once `timeout_s` passed. Every 200 ms of silence it raises PeerDied if a peer died."""
+        deadline = time.monotonic() + timeout_s
+        next_check = time.monotonic() + DEAD_PEER_CHECK_S
+        while True:
+            value = ready()
+            if value is not None:
+                return value
+            now = time.monotonic()
+            if now >= next_check:
+                dead = dead_components(self.node.run_id, self.node.config)
+                if dead:
+                    raise PeerDied(dead)
+                next_check = now + DEAD_PEER_CHECK_S
+            if now >= deadline:
+                return None
+            self.wait(min(deadline, next_check) - now)
