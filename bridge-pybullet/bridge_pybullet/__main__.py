@@ -26,6 +26,7 @@ def parse(argv):
     p.add_argument("--spin", action="store_true")
     p.add_argument("--inject-fault", default="none")
     p.add_argument("--inject-every", type=int, default=100)
+    p.add_argument("--sim", default="pybullet", choices=["pybullet"])
     p.add_argument("--object", default="cylinder")
     p.add_argument("--motion", default="translate-y")
     p.add_argument("--pos-noise", default="0")

@@ -34,6 +34,10 @@ pub enum Command {
     /// Rerun the paper's evaluation (Fig. 7–12) and write DIR/report.md with its figures,
     /// the measured figures beside the paper's.
     Report(ReportCommand),
+    /// The same episodes (default: sphere, cylinder, box × translate-y, rotate-y, one seed) on
+    /// rapier and on PyBullet; writes DIR/crossval.json (both summaries, the trajectories'
+    /// difference, contact forces, loop rates) and an overlaid trajectory plot per episode.
+    Crossval(CrossvalCommand),
     /// Benchmarks: `inhand bench latency`.
     Bench {
         #[command(subcommand)]
@@ -171,6 +175,31 @@ pub struct SweepCommand {
 }
 
 #[derive(Debug, clap::Args)]
+pub struct CrossvalCommand {
+    /// Output directory.
+    #[arg(long, default_value = "runs/crossval")]
+    pub out: PathBuf,
+    /// Objects (presets or FILE.toml), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_OBJECTS.map(String::from))]
+    pub objects: Vec<String>,
+    /// Motions, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
+    pub motions: Vec<String>,
+    /// The seed of every episode.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Episodes at once (1 keeps the engines' loop rates comparable).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: u32,
+    /// Print crossval.json on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
 pub struct ReportCommand {
     /// Output directory.
     #[arg(long, default_value = "runs/report")]
@@ -293,6 +322,39 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
+    // Every episode's input is checked before any process starts.
+    for object in &args.objects {
+        for motion in &args.motions {
+            let episode = EpisodeArgs {
+                object: object.clone(),
+                motion: motion.clone(),
+                pos_noise: 0.0,
+                force_noise: 0.0,
+                seed: args.seed,
+                config: args.config.clone(),
+            };
+            episode.resolve().map_err(|e| BadInput(e.to_string()))?;
+        }
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| BadInput(format!("--out {}: {e}", args.out.display())))?;
+    let plan = crate::crossval::CrossvalPlan {
+        out: args.out.clone(),
+        objects: args.objects,
+        motions: args.motions,
+        seed: args.seed,
+        config: args.config,
+        jobs: args.jobs as usize,
+    };
+    let report = crate::crossval::run(&plan).map_err(user_or_run_error)?;
+    eprintln!("{}", crate::crossval::table(&report));
+    eprintln!("-> {}", args.out.display());
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
 fn optional(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
 }
@@ -319,6 +381,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run(args),
         Command::Sweep(args) => sweep(args),
         Command::Report(args) => report(args),
+        Command::Crossval(args) => crossval(args),
         Command::Bench { what: BenchCommand::Latency { cycles, spin, pin, out, json } } => {
             let report = crate::bench::latency(cycles as usize, spin, pin, &out)?;
             eprintln!("{}", crate::bench::table(&report));

@@ -13,11 +13,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 /// Which simulator takes the simulator's place.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Simulator {
-    Rapier,
-    Pybullet,
-}
+pub use inhand_shared::episode::Engine as Simulator;
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -128,6 +124,9 @@ pub fn component_args(launch: &Launch) -> Vec<String> {
     }
     if launch.spin {
         args.push("--spin".into());
+    }
+    if launch.sim != Simulator::Rapier {
+        args.extend(["--sim".into(), launch.sim.name().into()]);
     }
     if launch.inject_fault != Fault::None {
         args.extend(["--inject-fault".into(), launch.inject_fault.name(), "--inject-every".into()]);

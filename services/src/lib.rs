@@ -7,6 +7,7 @@ pub mod bench;
 pub mod cli;
 pub mod controller;
 pub mod controller_process;
+pub mod crossval;
 pub mod launcher;
 pub mod local_run;
 pub mod noise;

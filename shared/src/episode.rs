@@ -65,6 +65,27 @@ pub struct RunArgs {
     /// Cycles between two injected faults.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     pub inject_every: u64,
+    /// The physics engine the run's simulator process runs (the recorder names it in the log
+    /// and the summary).
+    #[arg(long, value_enum, default_value = "rapier")]
+    pub sim: Engine,
+}
+
+/// The simulator processes: rapier3d (`inhand-sim-rapier`) or PyBullet (`bridge-pybullet`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    Rapier,
+    Pybullet,
+}
+
+impl Engine {
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Rapier => "rapier",
+            Engine::Pybullet => "pybullet",
+        }
+    }
 }
 
 /// A fault to inject (`--inject-fault`).
@@ -159,6 +180,7 @@ impl RunArgs {
             spin: false,
             inject_fault: Fault::None,
             inject_every: 100,
+            sim: Engine::Rapier,
         }
     }
 

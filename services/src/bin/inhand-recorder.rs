@@ -5,7 +5,7 @@ fn main() -> std::process::ExitCode {
         "inhand-recorder",
         "The recorder process of an inhand run: episode log, summary.json, trajectory plot",
         |episode, run| {
-            inhand_services::recorder::run::<iceoryx2::prelude::ipc::Service>(episode, run, "rapier")?;
+            inhand_services::recorder::run::<iceoryx2::prelude::ipc::Service>(episode, run, run.sim.name())?;
             Ok(())
         },
     )
