@@ -54,7 +54,10 @@ def find_inhand(given):
 
 
 def inhand_json(inhand, args):
-    result = subprocess.run([inhand, *args], capture_output=True, text=True)
+    try:
+        result = subprocess.run([inhand, *args], capture_output=True, text=True)
+    except OSError as e:
+        raise BadInput(f"cannot run the inhand binary {inhand}: {e.strerror}") from e
     if result.returncode != 0:
         last = (result.stderr.strip().splitlines() or ["no message"])[-1]
         raise BadInput(f"{inhand} {args[0]}: {last}")
@@ -84,7 +87,14 @@ def main(argv=None):
         scenario = scenario_of(args, find_inhand(args.inhand))
         from . import process  # PyBullet and iceoryx2 load only for a real run
 
-        cycles = process.run(scenario, args)
+        if os.environ.get("INHAND_BRIDGE_PROFILE"):
+            import cProfile
+
+            profiler = cProfile.Profile()
+            cycles = profiler.runcall(process.run, scenario, args)
+            profiler.dump_stats(os.environ["INHAND_BRIDGE_PROFILE"])
+        else:
+            cycles = process.run(scenario, args)
     except BadInput as e:
         print(f"{BINARY}: error: {e}", file=sys.stderr)
         return 2

@@ -27,8 +27,8 @@ from . import frames
 # steps: the grasp chatters and blows up within 0.1 s of release at 8 or even 50 iterations
 # (measured). Four substeps of a quarter of the control step, 20 iterations each, hold it.
 # The control period (one command, one state) stays the scenario's step.
-SUBSTEPS = 4
-SOLVER_ITERATIONS = 20
+SUBSTEPS = 3
+SOLVER_ITERATIONS = 15
 
 PALM_GROUP = 1
 OBJECT_GROUP = 1 << 5

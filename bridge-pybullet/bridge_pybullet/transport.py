@@ -2,6 +2,7 @@
 process named `<component>/<run id>`, publish-subscribe services `inhand/<run>/<topic>` with
 the same attributes, and one wake-up event per consumer `inhand/<run>/wake/<component>`."""
 
+import ctypes
 import re
 import time
 
@@ -91,17 +92,14 @@ def _describe_existing(name, config):
         )
     except Exception:  # noqa: BLE001 - any failure only means we cannot say more
         return None
-    text = str(details)
-    payload = re.search(r"payload:\s*TypeDetail\s*\{(.*?)\}", text, re.S)
-    if payload is None:
+    # The binding exposes the static config only in its debug text.
+    found = re.search(
+        r'payload:\s*TypeDetail\s*\{.*?data:\s*"([^"]*)".*?size:\s*(\d+),\s*alignment:\s*(\d+)', str(details), re.S
+    )
+    if found is None:
         return None
-    body = payload.group(1)
-    type_name = re.search(r'type_name:\s*(?:TypeName\s*\{\s*value:\s*)?[^"]*"([^"]*)"', body)
-    size = re.search(r"size:\s*(\d+)", body)
-    align = re.search(r"alignment:\s*(\d+)", body)
-    if not (type_name and size and align):
-        return None
-    return f"{type_name.group(1)} ({size.group(1)} bytes, align {align.group(1)})"
+    type_name, size, align = found.groups()
+    return f"{type_name} ({size} bytes, align {align})"
 
 
 class Node:
@@ -145,7 +143,7 @@ class Node:
         except Exception as e:  # noqa: BLE001
             if "IncompatibleTypes" in repr(e):
                 theirs = _describe_existing(full, self.config) or "another frame type"
-                ours = f"{ctype.type_name()} ({__import__('ctypes').sizeof(ctype)} bytes, align 8)"
+                ours = f"{ctype.type_name()} ({ctypes.sizeof(ctype)} bytes, align {ctypes.alignment(ctype)})"
                 raise LayoutMismatch(
                     f"frame layout mismatch on {full}: this process speaks {ours}, the run's peers speak "
                     f"{theirs}: every process of a run must be built from the same frames"

@@ -1,0 +1,130 @@
+"""Physical behaviour of the PyBullet scene against what rapier's does: servos as rapier's
+overdamped spring-damper, the object fixed in the grasp and free after it, touching contacts
+only, on the object's surface, and no contact between links the filter keeps apart."""
+
+import math
+
+import pybullet as pb
+import pytest
+
+from bridge_pybullet import frames
+from bridge_pybullet.scene import Scene
+
+FF_ABDUCTION = 5  # FFJ4
+FLEXION = (6, 7, 8, 10, 11, 12, 14, 15, 16)  # J3, J2, J1 of the first, middle and ring fingers
+
+
+@pytest.fixture
+def scene_of(scenario_of):
+    made = []
+
+    def make(obj="cylinder"):
+        made.append(Scene(scenario_of(obj)))
+        return made[-1]
+
+    yield make
+    for scene in made:
+        scene.close()
+
+
+def steps(scene, targets, n):
+    scene.command(targets)
+    for _ in range(n):
+        scene.step()
+
+
+def sensed(scene):
+    state, truth = frames.SimState(), frames.GroundTruth()
+    scene.sense(state, truth)
+    return state, truth
+
+
+def closed(scene, by):
+    targets = list(scene.scenario["initial_joint_angles_rad"])
+    for k in FLEXION:
+        targets[k] += by
+    targets[3] += by  # THJ2 bends the thumb towards the fingers
+    return targets
+
+
+def test_a_free_joint_follows_its_target_as_rapiers_overdamped_servo(scene_of):
+    scene = scene_of()
+    q0 = scene.joint_angles()[FF_ABDUCTION]
+    targets = list(scene.scenario["initial_joint_angles_rad"])
+    targets[FF_ABDUCTION] = q0 + 0.1
+    servo = scene.scenario["servo"]
+    tau_ms = round(1000 * servo["damping_nms_per_rad"] / servo["stiffness_nm_per_rad"])  # 20 ms
+    steps(scene, targets, tau_ms)
+    left = (targets[FF_ABDUCTION] - scene.joint_angles()[FF_ABDUCTION]) / 0.1
+    assert 0.2 < left < 0.6, f"after one time constant {left:.2f} of the step is left (e^-1 = 0.37)"
+    steps(scene, targets, 6 * tau_ms)
+    assert abs(targets[FF_ABDUCTION] - scene.joint_angles()[FF_ABDUCTION]) < 0.003
+
+
+def test_the_initial_posture_holds_and_nothing_touches(scene_of):
+    scene = scene_of()
+    steps(scene, scene.scenario["initial_joint_angles_rad"], 200)
+    state, truth = sensed(scene)
+    errors = [abs(a - b) for a, b in zip(state.joint_angles_rad, scene.scenario["initial_joint_angles_rad"])]
+    assert max(errors) < 0.01
+    assert not any(t.in_contact for t in state.fingertips)
+    # Links of one finger overlap at their joints by construction: the filter keeps them apart.
+    assert truth.finger_collisions == 0 and truth.non_tip_object_contacts == 0
+
+
+@pytest.mark.parametrize("obj", ["cylinder", "sphere", "box"])
+def test_fingertips_pressing_on_the_fixed_object_report_touches_on_its_surface(scene_of, obj):
+    scene = scene_of(obj)
+    start = pb.getBasePositionAndOrientation(scene.object, physicsClientId=scene.client)[0]
+    steps(scene, closed(scene, 0.25), 300)
+    state, truth = sensed(scene)
+    now = pb.getBasePositionAndOrientation(scene.object, physicsClientId=scene.client)[0]
+    assert math.dist(start, now) < 1e-4, "the object is fixed through the grasp"
+    assert truth.object_fixed == 1
+    touching = [f for f in range(frames.FINGERS) if state.fingertips[f].in_contact]
+    assert len(touching) >= 3, [t.force_n for t in state.fingertips]
+    shape = scene.scenario["object"]["shape"]
+    for f in touching:
+        contact = truth.contacts[f]
+        assert state.fingertips[f].force_n > 0 and contact.force_n == state.fingertips[f].force_n
+        p = contact.point_world_m
+        offset = [p[a] - now[a] for a in range(3)]
+        # On the surface (the point is midway between the bodies' points, under 1 mm apart),
+        # the normal pointing from the object out towards the fingertip.
+        if shape["shape"] == "cylinder":
+            assert abs(math.hypot(offset[0], offset[1]) - shape["radius_m"]) < 1e-3
+            outward = [offset[0], offset[1], 0.0]
+        elif shape["shape"] == "sphere":
+            assert abs(math.dist(p, now) - shape["radius_m"]) < 1e-3
+            outward = offset
+        else:
+            face = min(range(3), key=lambda a: abs(abs(offset[a]) - shape["size_m"][a] / 2))
+            assert abs(abs(offset[face]) - shape["size_m"][face] / 2) < 1e-3
+            outward = [math.copysign(1.0, offset[a]) if a == face else 0.0 for a in range(3)]
+        norm = math.sqrt(sum(x * x for x in outward))
+        alignment = sum(n * x / norm for n, x in zip(contact.normal_world, outward))
+        assert alignment > 0.9, (f, list(contact.normal_world), outward)
+        # The palm-frame location is the same point.
+        back = pb.multiplyTransforms(scene.palm_position, scene.palm_orientation, state.fingertips[f].location_palm_m, (0, 0, 0, 1))[0]
+        assert math.dist(back, p) < 1e-6
+
+
+def test_pressing_harder_gives_more_force(scene_of):
+    light, firm = scene_of(), scene_of()
+    steps(light, closed(light, 0.12), 300)
+    steps(firm, closed(firm, 0.3), 300)
+    total = lambda s: sum(t.force_n for t in sensed(s)[0].fingertips)  # noqa: E731
+    assert total(firm) > 1.3 * total(light) > 0
+
+
+def test_released_the_object_falls_freely(scene_of):
+    scene = scene_of()
+    scene.set_object_fixed(False)
+    opened = list(scene.scenario["initial_joint_angles_rad"])
+    steps(scene, opened, 100)
+    state, truth = sensed(scene)
+    g = scene.scenario["gravity_m_s2"]
+    fallen = truth.object_pose_world.position_m[2]
+    assert truth.object_fixed == 0
+    assert abs(fallen - 0.5 * g * 0.1**2) < 0.1 * abs(0.5 * g * 0.1**2), fallen
+    assert abs(truth.object_linear_velocity_m_s[2] - g * 0.1) < 0.05
