@@ -25,7 +25,8 @@ from . import frames
 
 # Bullet's multibody solver (PGS) is not stable for a 30 g object squeezed at 2 N in 1 ms
 # steps: the grasp chatters and blows up within 0.1 s of release at 8 or even 50 iterations
-# (measured). Four substeps of a quarter of the control step, 20 iterations each, hold it.
+# (measured). Three substeps of a third of the control step, 15 iterations each, hold it
+# (2 × 20 holds the default episodes too, with larger errors under noise; 4 × 20 is slower).
 # The control period (one command, one state) stays the scenario's step.
 SUBSTEPS = 3
 SOLVER_ITERATIONS = 15

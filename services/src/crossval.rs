@@ -126,16 +126,14 @@ pub fn run(plan: &CrossvalPlan) -> Result<CrossvalReport, LaunchError> {
                 })
                 .collect(),
         };
-        if let (Ok(a), Ok(b)) = (read_log(&rapier_out.join("episode.log")), read_log(&pybullet_out.join("episode.log"))) {
+        if let (Ok(a), Ok(b)) = (read_log(&rapier_out.join("episode.log")), read_log(&pybullet_out.join("episode.log")))
+        {
             let (max, rms) = trajectory_difference(&a.records, &b.records, task);
             episode.trajectory_diff_max_ratio = max;
             episode.trajectory_diff_rms_ratio = rms;
             let (fa, fb) = (force_stats(&a.records), force_stats(&b.records));
-            episode.force_stats = Some(EngineForces {
-                mean_total_ratio: fb.mean_total_n / fa.mean_total_n,
-                rapier: fa,
-                pybullet: fb,
-            });
+            episode.force_stats =
+                Some(EngineForces { mean_total_ratio: fb.mean_total_n / fa.mean_total_n, rapier: fa, pybullet: fb });
             episode.cycles_per_s = Some(LoopRates { rapier: loop_rate(&a.records), pybullet: loop_rate(&b.records) });
             let stem = rapier_out.file_name().map(|n| n.to_string_lossy().replace("-rapier", "")).unwrap_or_default();
             if let Err(e) = plot_pair(&plan.out.join(format!("{stem}.svg")), object, task, &a.records, &b.records) {
@@ -147,7 +145,8 @@ pub fn run(plan: &CrossvalPlan) -> Result<CrossvalReport, LaunchError> {
     let both_successful = episodes
         .iter()
         .filter(|e| {
-            e.rapier.as_ref().is_some_and(|s| s.outcome.success) && e.pybullet.as_ref().is_some_and(|s| s.outcome.success)
+            e.rapier.as_ref().is_some_and(|s| s.outcome.success)
+                && e.pybullet.as_ref().is_some_and(|s| s.outcome.success)
         })
         .count();
     let report = CrossvalReport { episodes, both_successful, wall_s: started.elapsed().as_secs_f64() };
@@ -250,9 +249,13 @@ pub fn table(report: &CrossvalReport) -> String {
     for e in &report.episodes {
         let outcome = |s: &Option<Summary>| {
             s.as_ref().map_or("failed".to_string(), |s| {
-                if s.outcome.success { "ok".into() } else { s.outcome.failure.map_or("inexact".into(), |f| {
-                    serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
-                }) }
+                if s.outcome.success {
+                    "ok".into()
+                } else {
+                    s.outcome.failure.map_or("inexact".into(), |f| {
+                        serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+                    })
+                }
             })
         };
         let max_err = |s: &Option<Summary>| s.as_ref().map(|s| s.outcome.max_tracking_error_ratio);
@@ -272,6 +275,11 @@ pub fn table(report: &CrossvalReport) -> String {
             opt(e.cycles_per_s.as_ref().map(|c| c.pybullet), 0),
         );
     }
-    out += &format!("both engines successful: {}/{} in {:.1} s", report.both_successful, report.episodes.len(), report.wall_s);
+    out += &format!(
+        "both engines successful: {}/{} in {:.1} s",
+        report.both_successful,
+        report.episodes.len(),
+        report.wall_s
+    );
     out
 }

@@ -154,9 +154,8 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
         command.envs(program.env.iter().map(|(k, v)| (k, v)));
         command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
         crate::placement::place(&mut command, launch, program.component);
-        let mut child = command
-            .spawn()
-            .map_err(|e| LaunchError::Spawn { binary: program.name.clone(), message: e.to_string() })?;
+        let mut child =
+            command.spawn().map_err(|e| LaunchError::Spawn { binary: program.name.clone(), message: e.to_string() })?;
         pids.push((program.component, child.id()));
         let tx = done_tx.clone();
         let component = program.component;

@@ -2,8 +2,8 @@
 //! as libraries under thin process mains.
 
 pub mod batch;
-pub mod bridge;
 pub mod bench;
+pub mod bridge;
 pub mod cli;
 pub mod controller;
 pub mod controller_process;

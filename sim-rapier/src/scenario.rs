@@ -79,7 +79,11 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    pub fn new(object: &ObjectSpec, task: inhand_shared::task::Task, timing: &inhand_shared::config::TimingConfig) -> Result<Self, Unreachable> {
+    pub fn new(
+        object: &ObjectSpec,
+        task: inhand_shared::task::Task,
+        timing: &inhand_shared::config::TimingConfig,
+    ) -> Result<Self, Unreachable> {
         let hand = HandModel::shadow();
         let initial = inhand_shared::hand::pregrasp_posture(
             &hand,

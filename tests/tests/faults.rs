@@ -15,7 +15,7 @@ fn children_named(parent: u32, name: &str) -> Vec<u32> {
         let (Some(open), Some(close)) = (stat.find('('), stat.rfind(')')) else { continue };
         let comm = &stat[open + 1..close];
         let ppid: u32 = stat[close + 2..].split_whitespace().nth(1).and_then(|p| p.parse().ok()).unwrap_or(0);
-        if ppid == parent && name.starts_with(comm) {
+        if ppid == parent && (name.starts_with(comm) || comm.starts_with(name)) {
             found.push(pid);
         }
     }
@@ -26,6 +26,11 @@ fn children_named(parent: u32, name: &str) -> Vec<u32> {
 /// naming it within 2 s (the peer timeout is 20 s: only dead-node detection is that quick), a
 /// readable log up to the fault, a `component_died` summary, and no dead node of the run.
 fn kill_mid_episode(victim: &str, realtime: bool) {
+    kill_mid_episode_on(victim, realtime, "rapier");
+}
+
+/// As [`kill_mid_episode`], on the simulator `sim` (the PyBullet bridge runs as `python`).
+fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
     let out = fresh_dir("kill");
     let run_id = inhand_tests::run_id("kill");
     let started = Instant::now();
@@ -33,6 +38,7 @@ fn kill_mid_episode(victim: &str, realtime: bool) {
     if realtime {
         args.push("--realtime");
     }
+    args.extend(["--sim", sim]);
     let run = Command::new(binary("inhand")).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     // Wait until the episode is under way (the log grows), then kill.
     let log = out.join("episode.log");
@@ -40,7 +46,7 @@ fn kill_mid_episode(victim: &str, realtime: bool) {
         assert!(started.elapsed() < Duration::from_secs(60), "the episode never started");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let pids = children_named(run.id(), victim);
+    let pids = children_named(run.id(), if victim == "bridge-pybullet" { "python" } else { victim });
     assert_eq!(pids.len(), 1, "one {victim} process");
     // SAFETY: kill(2) on a process the launcher under test started.
     unsafe { libc::kill(pids[0] as i32, libc::SIGKILL) };
@@ -74,6 +80,13 @@ fn any_component_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() 
 fn any_component_killed_in_real_time_ends_the_run_within_two_seconds_naming_it() {
     for victim in ["inhand-sim-rapier", "inhand-noise", "inhand-controller", "inhand-recorder"] {
         kill_mid_episode(victim, true);
+    }
+}
+
+#[test]
+fn any_component_of_a_pybullet_run_killed_mid_episode_ends_it_within_two_seconds_naming_it() {
+    for victim in ["bridge-pybullet", "inhand-noise", "inhand-controller", "inhand-recorder"] {
+        kill_mid_episode_on(victim, false, "pybullet");
     }
 }
 

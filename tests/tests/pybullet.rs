@@ -1,0 +1,107 @@
+//! The PyBullet bridge in the simulator's place: the same controller and noise injector, the
+//! same frames and lockstep protocol, a second physics engine. Needs the bridge's Python
+//! environment (`bash scripts/setup-bridge.sh`; `scripts/test.sh` runs it first).
+
+use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of};
+use std::process::Command;
+
+#[test]
+fn pybullet_translates_the_cylinder_within_the_papers_bound() {
+    let out = fresh_dir("pybullet");
+    let summary =
+        summary_of(&inhand_run(&["--sim", "pybullet", "--object", "cylinder", "--motion", "translate-y"], &out));
+    assert_eq!(summary["sim"], "pybullet", "{summary}");
+    assert!(summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2, "{summary}");
+    let log = inhand_services::recorder::log::read_log(&out.join("episode.log")).unwrap();
+    assert_eq!(log.header.sim, "pybullet");
+    assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
+    // The bridge's command filter counted nothing: every command was for its cycle and sound.
+    assert_eq!(summary["rejected"]["simulator_commands"]["repeats"], 0, "{summary}");
+    assert_eq!(summary["rejected"]["simulator_commands"]["non_finite"], 0, "{summary}");
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+/// Both engines succeed on the default episodes with the same blind controller (it never
+/// learns which object, engine or friction model it holds), their object trajectories agree
+/// within the paper's tracking bound, and crossval.json has the shape.
+#[test]
+fn crossval_runs_both_engines_on_the_default_episodes() {
+    let out = fresh_dir("crossval");
+    let output =
+        Command::new(binary("inhand")).args(["crossval", "--out", out.to_str().unwrap(), "--json"]).output().unwrap();
+    let report = json_of(&output);
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("crossval.json")).unwrap()).unwrap();
+    assert_eq!(written, report);
+    let episodes = report["episodes"].as_array().unwrap();
+    assert_eq!(episodes.len(), 6);
+    assert_eq!(report["both_successful"], 6, "{}", String::from_utf8_lossy(&output.stderr));
+    for e in episodes {
+        let what = format!("{} {}", e["object"], e["motion"]);
+        assert_eq!(e["rapier"]["sim"], "rapier", "{what}");
+        assert_eq!(e["pybullet"]["sim"], "pybullet", "{what}");
+        assert_eq!(e["rapier"]["object"], e["object"], "{what}");
+        let max = e["trajectory_diff_max_ratio"].as_f64().unwrap();
+        let rms = e["trajectory_diff_rms_ratio"].as_f64().unwrap();
+        assert!(0.0 < rms && rms <= max && max < 0.2, "{what}: {max} {rms}");
+        let forces = &e["force_stats"];
+        for engine in ["rapier", "pybullet"] {
+            let total = forces[engine]["mean_total_n"].as_f64().unwrap();
+            let per_finger: f64 =
+                forces[engine]["mean_per_finger_n"].as_array().unwrap().iter().map(|f| f.as_f64().unwrap()).sum();
+            assert!(total > 1.0 && (total - per_finger).abs() < 1e-6, "{what} {engine}: {forces}");
+            assert!(e["cycles_per_s"][engine].as_f64().unwrap() > 100.0, "{what}");
+        }
+        let stem = format!("{}-{}", e["object"].as_str().unwrap(), e["motion"].as_str().unwrap());
+        assert!(std::fs::metadata(out.join(format!("{stem}.svg"))).unwrap().len() > 1000, "{stem}.svg");
+    }
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn a_missing_bridge_environment_names_the_command_that_sets_it_up() {
+    let out = fresh_dir("nobridge");
+    let output = Command::new(binary("inhand"))
+        .args(["run", "--sim", "pybullet", "--out", out.to_str().unwrap()])
+        .env("INHAND_PYTHON", "/nonexistent/python")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    let error = stderr.lines().last().unwrap();
+    assert!(error.contains("/nonexistent/python") && error.contains("bash scripts/setup-bridge.sh"), "{error}");
+    assert!(!out.join("episode.log").exists(), "nothing started");
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
+    use std::io::BufRead;
+    use std::process::Stdio;
+    let run_id = inhand_tests::run_id("pyold");
+    let mut old =
+        Command::new(binary("old_peer")).arg(&run_id).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    let mut ready = String::new();
+    std::io::BufReader::new(old.stdout.take().unwrap()).read_line(&mut ready).unwrap();
+    assert_eq!(ready.trim(), "ready");
+    let bridge = inhand_services::bridge::locate();
+    let out = fresh_dir("pyold");
+    let output = Command::new(&bridge.python)
+        .args(["-m", "bridge_pybullet", "--run-id", &run_id, "--out", out.to_str().unwrap()])
+        .args(["--inhand", binary("inhand").to_str().unwrap(), "--startup-timeout-ms", "2000"])
+        .env("PYTHONPATH", &bridge.package_dir)
+        .output()
+        .unwrap();
+    drop(old.stdin.take());
+    old.wait().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    let error = stderr.lines().last().unwrap();
+    assert!(error.starts_with("bridge-pybullet: error: frame layout mismatch"), "{error}");
+    assert!(
+        error.contains("inhand.SimState.v2 (400 bytes, align 8)")
+            && error.contains("inhand.SimState.v1 (392 bytes, align 8)"),
+        "{error}"
+    );
+    std::fs::remove_dir_all(out).ok();
+}
