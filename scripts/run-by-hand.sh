@@ -11,20 +11,33 @@
 #   target/release/inhand-noise      --run-id demo
 #   target/release/inhand-sim-rapier --run-id demo
 # They wait for each other, in any order, for --startup-timeout-ms (20 s by default).
+# SIM=pybullet puts the PyBullet bridge in the simulator's place (after
+# `bash scripts/setup-bridge.sh`):
+#   bridge-pybullet/.venv/bin/python -m bridge_pybullet --run-id demo --inhand target/release/inhand
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${INHAND_BIN:-target/release}
 [ -x "$BIN/inhand-sim-rapier" ] || cargo build --release --workspace --bins
 RUN_ID=${RUN_ID:-hand$$}
 OUT=${OUT:-runs/$RUN_ID}
-COMMON=(--run-id "$RUN_ID" --out "$OUT" "$@")
+SIM=${SIM:-rapier}
+COMMON=(--run-id "$RUN_ID" --out "$OUT" --sim "$SIM" "$@")
 
 pids=()
-for component in inhand-recorder inhand-controller inhand-noise inhand-sim-rapier; do
+for component in inhand-recorder inhand-controller inhand-noise; do
   "$BIN/$component" "${COMMON[@]}" &
   pids+=("$!")
   echo "started $component (pid $!) in run $RUN_ID"
 done
+if [ "$SIM" = pybullet ]; then
+  [ -x bridge-pybullet/.venv/bin/python ] || bash scripts/setup-bridge.sh
+  bridge-pybullet/.venv/bin/python -m bridge_pybullet "${COMMON[@]}" --inhand "$BIN/inhand" &
+  echo "started bridge-pybullet (pid $!) in run $RUN_ID"
+else
+  "$BIN/inhand-sim-rapier" "${COMMON[@]}" &
+  echo "started inhand-sim-rapier (pid $!) in run $RUN_ID"
+fi
+pids+=("$!")
 
 status=0
 for pid in "${pids[@]}"; do

@@ -179,11 +179,11 @@ pub struct CrossvalCommand {
     /// Output directory.
     #[arg(long, default_value = "runs/crossval")]
     pub out: PathBuf,
-    /// Objects (presets or FILE.toml), comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_OBJECTS.map(String::from))]
+    /// Objects (presets or FILE.toml), comma-separated or repeated.
+    #[arg(long = "object", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_OBJECTS.map(String::from))]
     pub objects: Vec<String>,
-    /// Motions, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
+    /// Motions, comma-separated or repeated.
+    #[arg(long = "motion", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
     pub motions: Vec<String>,
     /// The seed of every episode.
     #[arg(long, default_value_t = 1)]

@@ -67,6 +67,9 @@ pub struct CrossvalEpisode {
     pub trajectory_diff_rms_ratio: Option<f64>,
     pub force_stats: Option<EngineForces>,
     pub cycles_per_s: Option<LoopRates>,
+    /// Median time from a command's arrival at the simulator to its next state's send: the
+    /// engine's step with its sensing and publishing, in microseconds.
+    pub sim_step_p50_us: Option<LoopRates>,
     /// What the launcher saw of an engine's run that failed as a run.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<String>,
@@ -118,6 +121,7 @@ pub fn run(plan: &CrossvalPlan) -> Result<CrossvalReport, LaunchError> {
             trajectory_diff_rms_ratio: None,
             force_stats: None,
             cycles_per_s: None,
+            sim_step_p50_us: None,
             errors: [rapier, pybullet]
                 .iter()
                 .filter_map(|r| match r {
@@ -135,6 +139,8 @@ pub fn run(plan: &CrossvalPlan) -> Result<CrossvalReport, LaunchError> {
             episode.force_stats =
                 Some(EngineForces { mean_total_ratio: fb.mean_total_n / fa.mean_total_n, rapier: fa, pybullet: fb });
             episode.cycles_per_s = Some(LoopRates { rapier: loop_rate(&a.records), pybullet: loop_rate(&b.records) });
+            episode.sim_step_p50_us =
+                Some(LoopRates { rapier: sim_step_p50_us(&a.records), pybullet: sim_step_p50_us(&b.records) });
             let stem = rapier_out.file_name().map(|n| n.to_string_lossy().replace("-rapier", "")).unwrap_or_default();
             if let Err(e) = plot_pair(&plan.out.join(format!("{stem}.svg")), object, task, &a.records, &b.records) {
                 tracing::warn!("crossval plot of {object} {motion}: {e}");
@@ -209,6 +215,17 @@ fn loop_rate(records: &[LogRecord]) -> f64 {
     }
 }
 
+fn sim_step_p50_us(records: &[LogRecord]) -> f64 {
+    // A state's receive stamp is when the command of the cycle before reached the simulator.
+    let mut steps: Vec<u64> = records
+        .iter()
+        .map(|r| r.state.header)
+        .filter(|h| h.recv_time_ns > 0 && h.send_time_ns > h.recv_time_ns)
+        .map(|h| h.send_time_ns - h.recv_time_ns)
+        .collect();
+    crate::percentiles::Percentiles::of_ns(&mut steps).p50_us
+}
+
 fn plot_pair(path: &Path, object: &str, task: Task, a: &[LogRecord], b: &[LogRecord]) -> Result<(), String> {
     let trajectory = |records: &[LogRecord]| {
         let mut t = Trajectory::default();
@@ -231,7 +248,7 @@ fn plot_pair(path: &Path, object: &str, task: Task, a: &[LogRecord], b: &[LogRec
 /// The table `inhand crossval` prints.
 pub fn table(report: &CrossvalReport) -> String {
     let mut out = format!(
-        "{:<10} {:<12} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8}\n",
+        "{:<10} {:<12} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7}\n",
         "object",
         "motion",
         "rapier",
@@ -243,7 +260,9 @@ pub fn table(report: &CrossvalReport) -> String {
         "force r",
         "force p",
         "cyc/s r",
-        "cyc/s p"
+        "cyc/s p",
+        "step r",
+        "step p"
     );
     let opt = |v: Option<f64>, d: usize| v.map_or_else(|| "-".to_string(), |v| format!("{v:.d$}"));
     for e in &report.episodes {
@@ -260,7 +279,7 @@ pub fn table(report: &CrossvalReport) -> String {
         };
         let max_err = |s: &Option<Summary>| s.as_ref().map(|s| s.outcome.max_tracking_error_ratio);
         out += &format!(
-            "{:<10} {:<12} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8}\n",
+            "{:<10} {:<12} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7}\n",
             e.object,
             e.motion,
             outcome(&e.rapier),
@@ -273,6 +292,8 @@ pub fn table(report: &CrossvalReport) -> String {
             opt(e.force_stats.as_ref().map(|f| f.pybullet.mean_total_n), 2),
             opt(e.cycles_per_s.as_ref().map(|c| c.rapier), 0),
             opt(e.cycles_per_s.as_ref().map(|c| c.pybullet), 0),
+            opt(e.sim_step_p50_us.as_ref().map(|c| c.rapier), 0),
+            opt(e.sim_step_p50_us.as_ref().map(|c| c.pybullet), 0),
         );
     }
     out += &format!(
