@@ -218,10 +218,8 @@ class Scene:
         inverse_rotation = pb.invertTransform((0, 0, 0), orientation)[1]
         tips = [[0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]] for _ in range(frames.FINGERS)]
         non_tip = 0
-        self.deepest_m = 0.0
         for contact in pb.getContactPoints(self.hand, self.object, physicsClientId=c):
             force = contact[9]
-            self.deepest_m = min(self.deepest_m, contact[8])
             if force <= 0.0:
                 continue  # a speculative contact: no touch
             link = contact[3]

@@ -127,8 +127,10 @@ impl EpisodeMetrics {
             (self.errors.iter().map(|e| e * e).sum::<f64>() / self.errors.len() as f64).sqrt()
         };
         let task = self.task.expect("constructed with a task");
-        // A motion that ends where it started (the figure eight) is judged against its scale.
-        let denominator = if self.last_commanded > 1e-9 { self.last_commanded } else { task.scale() };
+        // A motion that ends where it started (the figure eight) is judged against its scale,
+        // also when its reference ends microns off the start: the controller takes the start
+        // from the sensed pose, which a chattering engine (PyBullet) moves by that much.
+        let denominator = if self.last_commanded > 0.5 * task.scale() { self.last_commanded } else { task.scale() };
         let final_error_ratio = if self.errors.is_empty() { f64::NAN } else { self.last_error_vector / denominator };
         let failure = if self.errors.is_empty() { self.failure.or(Some(Failure::Timeout)) } else { self.failure };
         Outcome {
@@ -140,5 +142,70 @@ impl EpisodeMetrics {
             cycles: self.cycles,
             sim_time_s: self.sim_time_s,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Pose, TrueContact};
+    use nalgebra::{Isometry3, Translation3};
+
+    /// One manipulate step: the object at `object_y`, the reference at `reference_y` (world).
+    fn step(metrics: &mut EpisodeMetrics, seq: u64, object_y: f64, reference_y: f64) {
+        let header = FrameHeader { seq, phase: Phase::Manipulate as u32, ..FrameHeader::ZERO };
+        let at = |y: f64| Isometry3::from_parts(Translation3::new(0.0, y, 0.0), Default::default());
+        let touching = TrueContact { in_contact: 1, normal_object: [0.0, 1.0, 0.0], ..TrueContact::NONE };
+        let truth = GroundTruth {
+            header,
+            object_pose_world: Pose::from_isometry(&at(object_y)),
+            contacts: [touching; FINGERS],
+            ..zeroed_truth()
+        };
+        let command = JointCommand {
+            header,
+            target_joint_angles_rad: [0.0; inhand_shared::frames::JOINTS],
+            reference_pose_palm: Pose::from_isometry(&(palm_in_world().inverse() * at(reference_y))),
+            planned_force_n: [1.0; FINGERS],
+        };
+        metrics.add(&truth, &command);
+    }
+
+    fn zeroed_truth() -> GroundTruth {
+        GroundTruth {
+            header: FrameHeader::ZERO,
+            object_pose_world: Pose::IDENTITY,
+            object_linear_velocity_m_s: [0.0; 3],
+            object_angular_velocity_rad_s: [0.0; 3],
+            contacts: [TrueContact::NONE; FINGERS],
+            finger_collisions: 0,
+            non_tip_object_contacts: 0,
+            object_fixed: 0,
+            late_commands: 0,
+            deadline_misses: 0,
+            stale_steps: 0,
+            step_lateness_ns: 0,
+        }
+    }
+
+    #[test]
+    fn a_closed_motion_is_judged_against_its_scale_even_when_its_reference_ends_microns_off() {
+        let task = Task::FigureEight;
+        for reference_end in [0.0, 1e-5] {
+            let mut metrics = EpisodeMetrics::new(task);
+            step(&mut metrics, 0, 0.0, 0.0);
+            step(&mut metrics, 1, 0.0005, reference_end);
+            let expected = (0.0005 - reference_end) / task.scale();
+            let got = metrics.outcome().final_error_ratio;
+            assert!((got - expected).abs() < 1e-9, "reference ends {reference_end}: {got} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn an_open_motion_is_judged_against_what_it_commanded() {
+        let mut metrics = EpisodeMetrics::new(Task::TranslateY);
+        step(&mut metrics, 0, 0.0, 0.0);
+        step(&mut metrics, 1, 0.0045, 0.005);
+        assert!((metrics.outcome().final_error_ratio - 0.1).abs() < 1e-9);
     }
 }
