@@ -127,16 +127,10 @@ def _lockstep(node, scenario, args, filter_):
 
     command_received_ns = 0
     applied = list(episode.scene.joint_angles())
-    # INHAND_BRIDGE_TRACE=FILE: every INHAND_BRIDGE_TRACE_EVERY-th (100th) step's object,
-    # contacts, collisions and servo errors, for diagnosis.
-    trace_path = os.environ.get("INHAND_BRIDGE_TRACE")
-    trace = open(trace_path, "w") if trace_path else None
-    trace_every = int(os.environ.get("INHAND_BRIDGE_TRACE_EVERY", "100"))
+    trace = Trace.from_environment()
     while True:
         state, truth = episode.observe()
-        traced = trace is not None and state.header.seq % trace_every == 0
-        if traced:
-            trace.write(_trace_line(state, truth) + "\n")
+        trace.state(state, truth)
         state.header.recv_time_ns = truth.header.recv_time_ns = command_received_ns
         seq, done = state.header.seq, state.header.phase == frames.PHASE_DONE
         truth.header.send_time_ns = monotonic_ns()
@@ -175,21 +169,41 @@ def _lockstep(node, scenario, args, filter_):
                 raise silent("command", "inhand-controller")
             raise silent("recorder acknowledgement", "inhand-recorder")
         recorder.notify()
-        if traced:
-            trace.write("   targets-q " + " ".join(f"{t - q:+.3f}" for t, q in zip(targets, state.joint_angles_rad)) + "\n")
+        trace.targets(seq, targets, state.joint_angles_rad)
         applied = targets
         episode.advance(targets)
 
 
-def _trace_line(state, truth):
-    tips = " ".join(f"{'+' if t.in_contact else '-'}{t.force_n:.2f}" for t in state.fingertips)
-    p = truth.object_pose_world.position_m
-    return (
-        f"{state.header.seq:5} phase {state.header.phase} obj [{p[0]:+.4f} {p[1]:+.4f} {p[2]:+.4f}] f {tips} "
-        f"coll {truth.finger_collisions} nontip {truth.non_tip_object_contacts} "
-        f"q {' '.join(f'{x:+.3f}' for x in truth.object_pose_world.orientation_xyzw)} "
-        f"w {' '.join(f'{x:+.2f}' for x in truth.object_angular_velocity_rad_s)}"
-    )
+class Trace:
+    """`INHAND_BRIDGE_TRACE=FILE`: every `INHAND_BRIDGE_TRACE_EVERY`-th (100th) step's object,
+    contacts, collisions and servo errors, as text, for diagnosing the physics."""
+
+    def __init__(self, file, every):
+        self.file, self.every = file, every
+
+    @classmethod
+    def from_environment(cls):
+        path = os.environ.get("INHAND_BRIDGE_TRACE")
+        return cls(open(path, "w") if path else None, int(os.environ.get("INHAND_BRIDGE_TRACE_EVERY", "100")))
+
+    def _wanted(self, seq):
+        return self.file is not None and seq % self.every == 0
+
+    def state(self, state, truth):
+        if not self._wanted(state.header.seq):
+            return
+        tips = " ".join(f"{'+' if t.in_contact else '-'}{t.force_n:.2f}" for t in state.fingertips)
+        p = truth.object_pose_world.position_m
+        self.file.write(
+            f"{state.header.seq:5} phase {state.header.phase} obj [{p[0]:+.4f} {p[1]:+.4f} {p[2]:+.4f}] f {tips} "
+            f"coll {truth.finger_collisions} nontip {truth.non_tip_object_contacts} "
+            f"q {' '.join(f'{x:+.3f}' for x in truth.object_pose_world.orientation_xyzw)} "
+            f"w {' '.join(f'{x:+.2f}' for x in truth.object_angular_velocity_rad_s)}\n"
+        )
+
+    def targets(self, seq, targets, measured):
+        if self._wanted(seq):
+            self.file.write("   targets-q " + " ".join(f"{t - q:+.3f}" for t, q in zip(targets, measured)) + "\n")
 
 
 def _wait_for_peers(node, wake, timeout_s):

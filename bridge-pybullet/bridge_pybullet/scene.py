@@ -13,6 +13,7 @@ Equivalences with rapier, and where the engines differ:
   itself or the palm (their capsules overlap at the joints), as in rapier.
 - Tactile: the touching contacts (normal force > 0) of each distal link with the object, force
   summed, location force-weighted, in the palm frame.
+- Solver: Bullet's own, with substeps (SUBSTEPS below); rapier's settings are its own.
 """
 
 import math

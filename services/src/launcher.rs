@@ -138,6 +138,11 @@ pub fn component_args(launch: &Launch) -> Vec<String> {
 /// Runs one episode as four processes; returns its summary (with the launcher's wall time).
 pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     let episode = launch.episode.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+    if launch.sim == Simulator::Pybullet && launch.realtime_hz.is_some() {
+        return Err(LaunchError::BadInput(
+            "--realtime: the PyBullet bridge steps in lockstep only (use --sim rapier for real time)".into(),
+        ));
+    }
     let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, launch.sim)).collect::<Result<_, _>>()?;
     std::fs::create_dir_all(&launch.out)
         .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", launch.out.display())))?;

@@ -72,7 +72,8 @@ pub struct Scenario {
     pub object_pose_world: Pose,
     pub step_s: f64,
     pub phases: PhaseSteps,
-    pub solver_iterations: usize,
+    /// (Each engine's solver settings are its own: rapier's in `scene::SimSettings`, the
+    /// bridge's in `bridge_pybullet/scene.py`.)
     pub servo: Servo,
     pub finger_friction: f64,
     pub gravity_m_s2: f64,
@@ -113,7 +114,6 @@ impl Scenario {
                 stabilise_end: first_at(timing.grasp_s + timing.stabilise_s),
                 total_steps,
             },
-            solver_iterations: 8,
             servo: SERVO,
             finger_friction: FINGER_FRICTION,
             gravity_m_s2: GRAVITY_M_S2,

@@ -74,6 +74,38 @@ fn a_missing_bridge_environment_names_the_command_that_sets_it_up() {
     std::fs::remove_dir_all(out).unwrap();
 }
 
+/// The bridge's command filter in a real run: corrupt commands are counted, never applied (the
+/// joints hold their last targets), and the episode still succeeds.
+#[test]
+fn the_bridge_holds_through_corrupt_commands_and_counts_them() {
+    for (fault, counter) in [("nan-command", "non_finite"), ("out-of-range-command", "out_of_range")] {
+        let out = fresh_dir("pyfault");
+        let summary = summary_of(&inhand_run(&["--sim", "pybullet", "--inject-fault", fault], &out));
+        let counted = summary["rejected"]["simulator_commands"][counter].as_u64().unwrap();
+        // One every 100 cycles of 3000.
+        assert!((25..=30).contains(&counted), "{fault}: {summary}");
+        assert!(
+            summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2,
+            "{fault}: {summary}"
+        );
+        std::fs::remove_dir_all(out).unwrap();
+    }
+}
+
+#[test]
+fn real_time_on_pybullet_is_refused_before_anything_starts() {
+    let out = fresh_dir("pyrealtime");
+    let output = Command::new(binary("inhand"))
+        .args(["run", "--sim", "pybullet", "--realtime", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.lines().last().unwrap().contains("lockstep only"), "{stderr}");
+    assert!(!out.join("episode.log").exists(), "nothing started");
+    std::fs::remove_dir_all(out).unwrap();
+}
+
 #[test]
 fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
     use std::io::BufRead;
