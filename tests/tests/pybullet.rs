@@ -71,6 +71,15 @@ fn a_missing_bridge_environment_names_the_command_that_sets_it_up() {
     let error = stderr.lines().last().unwrap();
     assert!(error.contains("/nonexistent/python") && error.contains("bash scripts/setup-bridge.sh"), "{error}");
     assert!(!out.join("episode.log").exists(), "nothing started");
+    // crossval checks before its first (rapier) episode.
+    let output = Command::new(binary("inhand"))
+        .args(["crossval", "--out", out.to_str().unwrap()])
+        .env("INHAND_PYTHON", "/nonexistent/python")
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("bash scripts/setup-bridge.sh"));
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0, "nothing started");
     std::fs::remove_dir_all(out).unwrap();
 }
 
