@@ -2,7 +2,7 @@
 //! same frames and lockstep protocol, a second physics engine. Needs the bridge's Python
 //! environment (`bash scripts/setup-bridge.sh`; `scripts/test.sh` runs it first).
 
-use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of};
+use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of, without_wall_time};
 use std::process::Command;
 
 #[test]
@@ -19,6 +19,26 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
     assert_eq!(summary["rejected"]["simulator_commands"]["repeats"], 0, "{summary}");
     assert_eq!(summary["rejected"]["simulator_commands"]["non_finite"], 0, "{summary}");
     std::fs::remove_dir_all(out).unwrap();
+}
+
+/// Lockstep makes a PyBullet episode deterministic, and two at once never see each other:
+/// two parallel runs of the same noisy episode give the very same summary.
+#[test]
+fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
+    let args = ["--sim", "pybullet", "--object", "box", "--motion", "rotate-y", "--pos-noise", "0.002", "--seed", "3"];
+    let runs: Vec<_> = (0..2)
+        .map(|_| {
+            std::thread::spawn(move || {
+                let out = fresh_dir("pydet");
+                let summary = summary_of(&inhand_run(&args, &out));
+                std::fs::remove_dir_all(out).unwrap();
+                without_wall_time(summary)
+            })
+        })
+        .collect();
+    let summaries: Vec<serde_json::Value> = runs.into_iter().map(|r| r.join().unwrap()).collect();
+    assert_eq!(summaries[0], summaries[1]);
+    assert_eq!(summaries[0]["success"], true, "{}", summaries[0]);
 }
 
 /// Both engines succeed on the default episodes with the same blind controller (it never
