@@ -48,9 +48,9 @@ pub struct EngineForces {
     pub mean_total_ratio: f64,
 }
 
-/// Control cycles per second of wall time, from the first to the last state's send stamp.
+/// One figure of each engine.
 #[derive(Debug, Clone, Serialize)]
-pub struct LoopRates {
+pub struct PerEngine {
     pub rapier: f64,
     pub pybullet: f64,
 }
@@ -66,10 +66,11 @@ pub struct CrossvalEpisode {
     pub trajectory_diff_max_ratio: Option<f64>,
     pub trajectory_diff_rms_ratio: Option<f64>,
     pub force_stats: Option<EngineForces>,
-    pub cycles_per_s: Option<LoopRates>,
+    /// Control cycles per second of wall time, from the first to the last state's send stamp.
+    pub cycles_per_s: Option<PerEngine>,
     /// Median time from a command's arrival at the simulator to its next state's send: the
     /// engine's step with its sensing and publishing, in microseconds.
-    pub sim_step_p50_us: Option<LoopRates>,
+    pub sim_step_p50_us: Option<PerEngine>,
     /// What the launcher saw of an engine's run that failed as a run.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<String>,
@@ -82,6 +83,12 @@ pub struct CrossvalReport {
     pub wall_s: f64,
 }
 
+/// `OBJECT-MOTION`, with an object file's stem: names the runs' directories and the plots.
+pub fn episode_name(object: &str, motion: &str) -> String {
+    let stem = Path::new(object).file_stem().map_or_else(|| object.to_string(), |s| s.to_string_lossy().into_owned());
+    format!("{stem}-{motion}")
+}
+
 fn launch_of(plan: &CrossvalPlan, object: &str, motion: &str, sim: Simulator) -> Launch {
     let episode = EpisodeArgs {
         object: object.to_string(),
@@ -91,8 +98,7 @@ fn launch_of(plan: &CrossvalPlan, object: &str, motion: &str, sim: Simulator) ->
         seed: plan.seed,
         config: plan.config.clone(),
     };
-    let stem = Path::new(object).file_stem().map_or_else(|| object.to_string(), |s| s.to_string_lossy().into_owned());
-    let out = plan.out.join(format!("{stem}-{motion}-{}", sim.name()));
+    let out = plan.out.join(format!("{}-{}", episode_name(object, motion), sim.name()));
     Launch { sim, ..Launch::lockstep(episode, out, crate::launcher::fresh_run_id(), 20_000) }
 }
 
@@ -138,11 +144,11 @@ pub fn run(plan: &CrossvalPlan) -> Result<CrossvalReport, LaunchError> {
             let (fa, fb) = (force_stats(&a.records), force_stats(&b.records));
             episode.force_stats =
                 Some(EngineForces { mean_total_ratio: fb.mean_total_n / fa.mean_total_n, rapier: fa, pybullet: fb });
-            episode.cycles_per_s = Some(LoopRates { rapier: loop_rate(&a.records), pybullet: loop_rate(&b.records) });
+            episode.cycles_per_s = Some(PerEngine { rapier: loop_rate(&a.records), pybullet: loop_rate(&b.records) });
             episode.sim_step_p50_us =
-                Some(LoopRates { rapier: sim_step_p50_us(&a.records), pybullet: sim_step_p50_us(&b.records) });
-            let stem = rapier_out.file_name().map(|n| n.to_string_lossy().replace("-rapier", "")).unwrap_or_default();
-            if let Err(e) = plot_pair(&plan.out.join(format!("{stem}.svg")), object, task, &a.records, &b.records) {
+                Some(PerEngine { rapier: sim_step_p50_us(&a.records), pybullet: sim_step_p50_us(&b.records) });
+            let plot = plan.out.join(format!("{}.svg", episode_name(object, motion)));
+            if let Err(e) = plot_pair(&plot, object, task, &a.records, &b.records) {
                 tracing::warn!("crossval plot of {object} {motion}: {e}");
             }
         }
