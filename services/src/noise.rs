@@ -47,8 +47,8 @@ impl NoiseInjector {
 pub enum NoiseError {
     #[error(transparent)]
     Transport(#[from] TransportError),
-    #[error("inhand-noise: no state from inhand-sim-rapier within {0} s: the simulator stopped answering")]
-    SimulatorSilent(f64),
+    #[error("inhand-noise: no state from {simulator} within {seconds} s: the simulator stopped answering")]
+    SimulatorSilent { simulator: &'static str, seconds: f64 },
 }
 
 /// Forwards every state of a run with noise until the episode's last state.
@@ -100,7 +100,12 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
         match done {
             Some(true) => return Ok(forwarded),
             Some(false) => {}
-            None => return Err(NoiseError::SimulatorSilent(timeout.as_secs_f64())),
+            None => {
+                return Err(NoiseError::SimulatorSilent {
+                    simulator: run.sim.binary(),
+                    seconds: timeout.as_secs_f64(),
+                });
+            }
         }
     }
 }

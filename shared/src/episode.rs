@@ -86,6 +86,14 @@ impl Engine {
             Engine::Pybullet => "pybullet",
         }
     }
+
+    /// The simulator process of this engine, for messages.
+    pub fn binary(self) -> &'static str {
+        match self {
+            Engine::Rapier => "inhand-sim-rapier",
+            Engine::Pybullet => "bridge-pybullet",
+        }
+    }
 }
 
 /// A fault to inject (`--inject-fault`).

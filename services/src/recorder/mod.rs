@@ -56,13 +56,13 @@ impl Cycle {
         self.observed() && (self.command.is_some() || self.is_last())
     }
 
-    fn missing(&self) -> String {
+    fn missing(&self, simulator: &str) -> String {
         let parts = [
-            (self.state.is_none(), "state from inhand-sim-rapier"),
-            (self.sensed.is_none(), "sensed state from inhand-noise"),
-            (self.command.is_none(), "command from inhand-controller"),
+            (self.state.is_none(), format!("state from {simulator}")),
+            (self.sensed.is_none(), "sensed state from inhand-noise".to_string()),
+            (self.command.is_none(), "command from inhand-controller".to_string()),
         ];
-        parts.iter().filter(|(m, _)| *m).map(|(_, n)| *n).collect::<Vec<_>>().join(", ")
+        parts.iter().filter(|(m, _)| *m).map(|(_, n)| n.as_str()).collect::<Vec<_>>().join(", ")
     }
 }
 
@@ -181,7 +181,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
             }
             Ok(progressed)
         });
-        let missing = || cycles.get(&next).map_or_else(|| "every frame".to_string(), Cycle::missing);
+        let missing = || cycles.get(&next).map_or_else(|| "every frame".to_string(), |c| c.missing(run.sim.binary()));
         // The wait looks for dead peers whenever it is silent: what times out is alive but stuck.
         match waited {
             Ok(Some(true)) => break None,
