@@ -185,6 +185,11 @@ class Scene:
 
     def step(self):
         """Applies the servos for the current targets and advances one step."""
+        self.apply_servos()
+        pb.stepSimulation(physicsClientId=self.client)
+
+    def apply_servos(self):
+        """Sets every joint's servo for the current targets (see the module's notes)."""
         c = self.client
         states = pb.getJointStates(self.hand, self.joints, physicsClientId=c)
         # The torque rapier's spring-damper would apply here, as the velocity servo's limit.
@@ -203,7 +208,6 @@ class Scene:
             forces=forces,
             physicsClientId=c,
         )
-        pb.stepSimulation(physicsClientId=c)
 
     def joint_angles(self):
         return [s[0] for s in pb.getJointStates(self.hand, self.joints, physicsClientId=self.client)]
