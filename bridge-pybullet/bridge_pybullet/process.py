@@ -11,7 +11,7 @@ import time
 from . import frames
 from .scene import Scene
 from .transport import (
-    COMMAND, GROUND_TRUTH, RECORDER_ACK, SENSED_STATE, SIM_STATE, Node, TransportError, monotonic_ns,
+    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, SENSED_STATE, SIM_STATE, Node, TransportError, monotonic_ns,
 )
 
 
@@ -147,7 +147,7 @@ def _lockstep(node, scenario, args, filter_):
                 return True if acked[0] is not None and acked[0] >= seq else None
 
             if wake.wait_until(peer_timeout_s, logged) is None:
-                raise silent("recorder acknowledgement", "inhand-recorder")
+                raise silent("recorder acknowledgement", BINARIES["recorder"])
             return seq
 
         answer = [None]
@@ -166,8 +166,8 @@ def _lockstep(node, scenario, args, filter_):
         targets = wake.wait_until(peer_timeout_s, answered)
         if targets is None:
             if answer[0] is None:
-                raise silent("command", "inhand-controller")
-            raise silent("recorder acknowledgement", "inhand-recorder")
+                raise silent("command", BINARIES["controller"])
+            raise silent("recorder acknowledgement", BINARIES["recorder"])
         recorder.notify()
         trace.targets(seq, targets, state.joint_angles_rad)
         applied = targets
@@ -213,11 +213,11 @@ def _wait_for_peers(node, wake, timeout_s):
     while True:
         missing = []
         if node.publishers(SENSED_STATE, frames.SimState) == 0:
-            missing.append("inhand-noise")
+            missing.append(BINARIES["noise"])
         if node.publishers(COMMAND, frames.JointCommand) == 0:
-            missing.append("inhand-controller")
+            missing.append(BINARIES["controller"])
         if node.publishers(RECORDER_ACK, frames.FrameHeader) == 0:
-            missing.append("inhand-recorder")
+            missing.append(BINARIES["recorder"])
         if not missing:
             return
         if time.monotonic() - started > timeout_s:

@@ -212,7 +212,8 @@ class Inbox:
         sample = self.subscriber.receive()
         if sample is None:
             return None
-        frame = type(sample.payload().contents).from_buffer_copy(sample.payload().contents)
+        contents = sample.payload().contents
+        frame = type(contents).from_buffer_copy(contents)
         sample.delete()
         return frame
 

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-/// The bridge's name in messages (it takes the simulator's place).
-pub const NAME: &str = "bridge-pybullet";
+/// The bridge's directory in the repository.
+pub const DIR: &str = "bridge-pybullet";
 
 /// The bridge's package directory and the Python that runs it.
 #[derive(Debug, Clone)]
@@ -20,9 +20,9 @@ pub fn locate() -> Bridge {
     let package_dir = std::env::var_os("INHAND_BRIDGE_DIR").map(PathBuf::from).unwrap_or_else(|| {
         let exe = std::env::current_exe().unwrap_or_default();
         exe.ancestors()
-            .map(|dir| dir.join(NAME))
+            .map(|dir| dir.join(DIR))
             .find(|candidate| candidate.join("pyproject.toml").is_file())
-            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(NAME))
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DIR))
     });
     let python = std::env::var_os("INHAND_PYTHON")
         .map(PathBuf::from)

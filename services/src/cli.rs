@@ -337,10 +337,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
             episode.resolve().map_err(|e| BadInput(e.to_string()))?;
         }
     }
-    let python = crate::bridge::locate().python;
-    if !python.is_file() {
-        return Err(user_or_run_error(LaunchError::NoBridgeEnv { python: python.display().to_string() }));
-    }
+    crate::launcher::require_bridge().map_err(user_or_run_error)?;
     std::fs::create_dir_all(&args.out).map_err(|e| BadInput(format!("--out {}: {e}", args.out.display())))?;
     let plan = crate::crossval::CrossvalPlan {
         out: args.out.clone(),

@@ -144,6 +144,7 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
         ));
     }
     let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, launch.sim)).collect::<Result<_, _>>()?;
+    let name_of = |component: Component| component.process_name(launch.sim);
     std::fs::create_dir_all(&launch.out)
         .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", launch.out.display())))?;
 
@@ -159,8 +160,9 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
         command.envs(program.env.iter().map(|(k, v)| (k, v)));
         command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
         crate::placement::place(&mut command, launch, program.component);
-        let mut child =
-            command.spawn().map_err(|e| LaunchError::Spawn { binary: program.name.clone(), message: e.to_string() })?;
+        let mut child = command
+            .spawn()
+            .map_err(|e| LaunchError::Spawn { binary: name_of(program.component).into(), message: e.to_string() })?;
         pids.push((program.component, child.id()));
         let tx = done_tx.clone();
         let component = program.component;
@@ -186,11 +188,11 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
     while exits.len() < programs.len() {
         match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
             Ok((component, status, stderr)) => {
-                let name = name_of(&programs, component);
+                let name = name_of(component);
                 for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
                     tracing::info!(component = name, "{line}");
                 }
-                let exit = Exit { component, name: name.to_string(), status, stderr };
+                let exit = Exit { component, name, status, stderr };
                 // After the first failure the others notice the missing peer within their
                 // timeout and exit, writing what they have; whoever is left after that is stuck.
                 if !exit.ok() && exits.iter().all(Exit::ok) {
@@ -212,14 +214,14 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
         // Reap the killed ones: iceoryx2 counts an unreaped zombie's node as alive.
         while exits.len() < programs.len() {
             let Ok((component, status, stderr)) = done_rx.recv_timeout(Duration::from_secs(5)) else { break };
-            exits.push(Exit { component, name: name_of(&programs, component).to_string(), status, stderr });
+            exits.push(Exit { component, name: name_of(component), status, stderr });
         }
     }
     let wall_s = started.elapsed().as_secs_f64();
     let failure = if overran {
         Some(LaunchError::Timeout(limit.as_secs_f64()))
     } else {
-        root_cause(&exits, &stuck, &programs, launch.peer_timeout_ms)
+        root_cause(&exits, &stuck, launch.sim, launch.peer_timeout_ms)
     };
     if let Some(failure) = failure {
         let _ = remove_stale_nodes::<Ipc>(Some(&launch.run_id));
@@ -246,23 +248,27 @@ pub fn launch(launch: &Launch) -> Result<Summary, LaunchError> {
 /// What runs one component: a binary next to inhand, or the bridge's Python.
 struct Program {
     component: Component,
-    /// For messages: the binary's name, or `bridge-pybullet`.
-    name: String,
     path: PathBuf,
     args_before: Vec<String>,
     args_after: Vec<String>,
     env: Vec<(String, String)>,
 }
 
+/// The bridge's package and Python, or the error naming the command that sets them up.
+pub fn require_bridge() -> Result<crate::bridge::Bridge, LaunchError> {
+    let bridge = crate::bridge::locate();
+    if bridge.python.is_file() {
+        Ok(bridge)
+    } else {
+        Err(LaunchError::NoBridgeEnv { python: bridge.python.display().to_string() })
+    }
+}
+
 fn program(component: Component, sim: Simulator) -> Result<Program, LaunchError> {
     if component == Component::Simulator && sim == Simulator::Pybullet {
-        let bridge = crate::bridge::locate();
-        if !bridge.python.is_file() {
-            return Err(LaunchError::NoBridgeEnv { python: bridge.python.display().to_string() });
-        }
+        let bridge = require_bridge()?;
         return Ok(Program {
             component,
-            name: crate::bridge::NAME.into(),
             path: bridge.python,
             args_before: vec!["-m".into(), "bridge_pybullet".into()],
             // The bridge asks this very inhand for the layouts and the episode's setup.
@@ -270,25 +276,20 @@ fn program(component: Component, sim: Simulator) -> Result<Program, LaunchError>
             env: vec![("PYTHONPATH".into(), bridge.package_dir.display().to_string())],
         });
     }
-    let name = component.binary();
     Ok(Program {
         component,
-        name: name.into(),
-        path: binary_path(name)?,
+        path: binary_path(component.binary())?,
         args_before: Vec::new(),
         args_after: Vec::new(),
         env: Vec::new(),
     })
 }
 
-fn name_of(programs: &[Program], component: Component) -> &str {
-    programs.iter().find(|p| p.component == component).map_or(component.binary(), |p| p.name.as_str())
-}
-
 /// How one component process ended.
 struct Exit {
     component: Component,
-    name: String,
+    /// The process's name in messages.
+    name: &'static str,
     status: std::io::Result<std::process::ExitStatus>,
     stderr: String,
 }
@@ -316,7 +317,7 @@ impl Exit {
         };
         let last_words = if self.killed_by().is_some() { "it died without a word" } else { "no message" };
         let message = self.stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or(last_words).to_string();
-        LaunchError::ComponentFailed { binary: self.name.clone(), status, message }
+        LaunchError::ComponentFailed { binary: self.name.into(), status, message }
     }
 }
 
@@ -324,7 +325,7 @@ impl Exit {
 /// failed of its own accord (bad frames, a mismatched peer…), else one that was still running
 /// but silent when the others had given up, else the first that failed. Errors that only
 /// report a missing peer ("stopped answering", "died", "not up") are consequences.
-fn root_cause(exits: &[Exit], stuck: &[Component], programs: &[Program], peer_timeout_ms: u64) -> Option<LaunchError> {
+fn root_cause(exits: &[Exit], stuck: &[Component], sim: Simulator, peer_timeout_ms: u64) -> Option<LaunchError> {
     if let Some(dead) = exits.iter().find(|e| !stuck.contains(&e.component) && e.killed_by().is_some()) {
         return Some(dead.failed());
     }
@@ -332,7 +333,7 @@ fn root_cause(exits: &[Exit], stuck: &[Component], programs: &[Program], peer_ti
         return Some(own.failed());
     }
     if let Some(component) = stuck.first() {
-        return Some(LaunchError::Stalled { binary: name_of(programs, *component).into(), peer_timeout_ms });
+        return Some(LaunchError::Stalled { binary: component.process_name(sim).into(), peer_timeout_ms });
     }
     exits.iter().find(|e| !e.ok()).map(Exit::failed)
 }

@@ -102,7 +102,7 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<u64, NoiseErr
             Some(false) => {}
             None => {
                 return Err(NoiseError::SimulatorSilent {
-                    simulator: run.sim.binary(),
+                    simulator: Component::Simulator.process_name(run.sim),
                     seconds: timeout.as_secs_f64(),
                 });
             }

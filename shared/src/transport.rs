@@ -49,6 +49,11 @@ impl Component {
             Component::Recorder => "inhand-recorder",
         }
     }
+
+    /// The process that runs this component when the run's simulator is `sim`.
+    pub fn process_name(self, sim: crate::episode::Engine) -> &'static str {
+        if self == Component::Simulator { sim.binary() } else { self.binary() }
+    }
 }
 
 /// The frame streams of a run, below the run's service-name root.

@@ -62,3 +62,28 @@ pub fn without_wall_time(mut summary: serde_json::Value) -> serde_json::Value {
     summary.as_object_mut().unwrap().remove("wall_s");
     summary
 }
+
+/// A peer built from frame version 1 (`old_peer`) holding a run's state stream until dropped.
+pub struct OldPeer(std::process::Child);
+
+impl OldPeer {
+    /// Starts it for `run_id` and waits until it holds the stream.
+    pub fn hold(run_id: &str) -> Self {
+        use std::io::BufRead;
+        use std::process::Stdio;
+        let mut child =
+            Command::new(binary("old_peer")).arg(run_id).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+        let mut ready = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut ready).unwrap();
+        assert_eq!(ready.trim(), "ready");
+        Self(child)
+    }
+}
+
+impl Drop for OldPeer {
+    fn drop(&mut self) {
+        // It lets go once its standard input closes.
+        drop(self.0.stdin.take());
+        let _ = self.0.wait();
+    }
+}

@@ -76,20 +76,14 @@ fn another_user_cannot_reach_a_runs_shared_memory() {
 
 #[test]
 fn a_peer_of_another_frame_version_is_refused_with_both_versions_named() {
-    use std::io::BufRead;
     let run_id = inhand_tests::run_id("old");
-    let mut old =
-        Command::new(binary("old_peer")).arg(&run_id).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
-    let mut ready = String::new();
-    std::io::BufReader::new(old.stdout.take().unwrap()).read_line(&mut ready).unwrap();
-    assert_eq!(ready.trim(), "ready");
+    let old = inhand_tests::OldPeer::hold(&run_id);
     let out = fresh_dir("old");
     let output = Command::new(binary("inhand"))
         .args(["run", "--run-id", &run_id, "--out", out.to_str().unwrap()])
         .output()
         .unwrap();
-    drop(old.stdin.take());
-    old.wait().unwrap();
+    drop(old);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     let error = stderr.lines().last().unwrap();

@@ -137,14 +137,8 @@ fn real_time_on_pybullet_is_refused_before_anything_starts() {
 
 #[test]
 fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
-    use std::io::BufRead;
-    use std::process::Stdio;
     let run_id = inhand_tests::run_id("pyold");
-    let mut old =
-        Command::new(binary("old_peer")).arg(&run_id).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
-    let mut ready = String::new();
-    std::io::BufReader::new(old.stdout.take().unwrap()).read_line(&mut ready).unwrap();
-    assert_eq!(ready.trim(), "ready");
+    let old = inhand_tests::OldPeer::hold(&run_id);
     let bridge = inhand_services::bridge::locate();
     let out = fresh_dir("pyold");
     let output = Command::new(&bridge.python)
@@ -153,8 +147,7 @@ fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
         .env("PYTHONPATH", &bridge.package_dir)
         .output()
         .unwrap();
-    drop(old.stdin.take());
-    old.wait().unwrap();
+    drop(old);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     let error = stderr.lines().last().unwrap();

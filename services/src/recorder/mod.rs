@@ -181,7 +181,11 @@ pub fn run<S: Service>(episode: &Episode, run: &RunArgs, sim: &str) -> Result<Su
             }
             Ok(progressed)
         });
-        let missing = || cycles.get(&next).map_or_else(|| "every frame".to_string(), |c| c.missing(run.sim.binary()));
+        let missing = || {
+            cycles
+                .get(&next)
+                .map_or_else(|| "every frame".to_string(), |c| c.missing(Component::Simulator.process_name(run.sim)))
+        };
         // The wait looks for dead peers whenever it is silent: what times out is alive but stuck.
         match waited {
             Ok(Some(true)) => break None,
