@@ -15,26 +15,50 @@ class BadInput(Exception):
     pass
 
 
-def parse(argv):
+# Exit statuses by kind, as the Rust components' (checked against `inhand contract --json`).
+EXIT_CODES = {
+    "success": 0,
+    "internal": 1,
+    "bad_input": 2,
+    "peer_died": 3,
+    "peer_silent": 4,
+    "layout_mismatch": 5,
+    "peers_not_up": 6,
+}
+
+# The run options the bridge reads itself; the others it takes and passes on, or ignores.
+USED_OPTIONS = ("--run-id", "--out", "--peer-timeout-ms", "--startup-timeout-ms", "--realtime", "--sim",
+                "--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config")
+SCENE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config", "--run-id")
+
+
+def parser(contract):
+    """The command line of every component, built from the contract's run options, plus `--inhand`."""
     p = argparse.ArgumentParser(prog=BINARY, description=__doc__)
-    p.add_argument("--run-id", required=True)
-    p.add_argument("--out", default="runs/latest")
-    p.add_argument("--peer-timeout-ms", type=int, default=2000)
-    p.add_argument("--startup-timeout-ms", type=int, default=20000)
-    p.add_argument("--realtime", action="store_true")
-    p.add_argument("--rate", type=float, default=1000.0)
-    p.add_argument("--spin", action="store_true")
-    p.add_argument("--inject-fault", default="none")
-    p.add_argument("--inject-every", type=int, default=100)
-    p.add_argument("--sim", default="pybullet", choices=["pybullet"])
-    p.add_argument("--object", default="cylinder")
-    p.add_argument("--motion", default="translate-y")
-    p.add_argument("--pos-noise", default="0")
-    p.add_argument("--force-noise", default="0")
-    p.add_argument("--seed", default="1")
-    p.add_argument("--config")
+    for option in contract["run_options"]:
+        flag = option["flag"]
+        if option["takes_value"]:
+            default = "pybullet" if flag == "--sim" else option["default"]
+            p.add_argument(flag, default=default, choices=option["choices"] or None)
+        else:
+            p.add_argument(flag, action="store_true")
     p.add_argument("--inhand", help="the inhand binary (default: $INHAND_BIN, then the repository's target/)")
-    return p.parse_args(argv)
+    return p
+
+
+def parse(argv, contract):
+    args = parser(contract).parse_args(argv)
+    if args.run_id is None:
+        raise BadInput("--run-id is required: every component of one run must be given the same id")
+    if args.sim != "pybullet":
+        raise BadInput(f"--sim {args.sim}: this process is the pybullet engine")
+    try:
+        args.peer_timeout_ms, args.startup_timeout_ms = int(args.peer_timeout_ms), int(args.startup_timeout_ms)
+    except ValueError as e:
+        raise BadInput(f"--peer-timeout-ms and --startup-timeout-ms must be numbers of milliseconds: {e}") from e
+    if args.out is None:
+        args.out = os.path.join("runs", f"{os.path.splitext(os.path.basename(args.object))[0]}-{args.motion}-{args.seed}")
+    return args
 
 
 def find_inhand(given):
@@ -64,27 +88,42 @@ def inhand_json(inhand, args):
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-def scenario_of(args, inhand):
-    """The protocol's layout and the episode's setup, from the inhand binary of this run."""
+def scenario_of(args, inhand, contract):
+    """The episode's setup, from the inhand binary of this run, once its frame layouts are
+    known to match the mirrors."""
     from . import frames
 
-    problems = frames.check_layout(inhand_json(inhand, ["layout", "--json"]))
+    problems = frames.check_layout(contract["layout"])
     if problems:
         raise BadInput(f"frame layout mismatch with {inhand}: {problems[0]}")
-    episode = ["--object", args.object, "--motion", args.motion, "--pos-noise", args.pos_noise,
-               "--force-noise", args.force_noise, "--seed", args.seed, "--run-id", args.run_id]
-    if args.config:
-        episode += ["--config", args.config]
-    scenario = inhand_json(inhand, ["scene", *episode])
-    return scenario
+    flag_value = ((flag, getattr(args, flag[2:].replace("-", "_"))) for flag in SCENE_OPTIONS)
+    episode = [f"{flag}={value}" for flag, value in flag_value if value is not None]
+    return inhand_json(inhand, ["scene", *episode])
+
+
+def exit_code(error):
+    """The exit status of the kind of `error`, as the Rust components have them."""
+    if isinstance(error, BadInput):
+        return EXIT_CODES["bad_input"]
+    from .transport import LayoutMismatch, PeerDied, PeerSilent, PeersNotUp
+
+    kinds = [(PeerDied, "peer_died"), (PeerSilent, "peer_silent"),
+             (LayoutMismatch, "layout_mismatch"), (PeersNotUp, "peers_not_up")]
+    return next((EXIT_CODES[name] for kind, name in kinds if isinstance(error, kind)), EXIT_CODES["internal"])
 
 
 def main(argv=None):
-    args = parse(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
     try:
+        # Where the contract comes from is the one option read before the contract.
+        early = argparse.ArgumentParser(add_help=False)
+        early.add_argument("--inhand")
+        inhand = find_inhand(early.parse_known_args(argv)[0].inhand)
+        contract = inhand_json(inhand, ["contract", "--json"])
+        args = parse(argv, contract)
         if args.realtime:
             raise BadInput("--realtime: the PyBullet bridge steps in lockstep only (use --sim rapier)")
-        scenario = scenario_of(args, find_inhand(args.inhand))
+        scenario = scenario_of(args, inhand, contract)
         from . import process  # PyBullet and iceoryx2 load only for a real run
 
         if os.environ.get("INHAND_BRIDGE_PROFILE"):
@@ -95,12 +134,9 @@ def main(argv=None):
             profiler.dump_stats(os.environ["INHAND_BRIDGE_PROFILE"])
         else:
             cycles = process.run(scenario, args)
-    except BadInput as e:
-        print(f"{BINARY}: error: {e}", file=sys.stderr)
-        return 2
     except Exception as e:  # noqa: BLE001 - one line naming the cause, never a traceback
         print(f"{BINARY}: error: {e}", file=sys.stderr)
-        return 1
+        return exit_code(e)
     print(f"{BINARY}: episode done, {cycles} cycles", file=sys.stderr)
     return 0
 

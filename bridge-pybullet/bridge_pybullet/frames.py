@@ -8,11 +8,12 @@ when a service is opened.
 
 import ctypes
 
-FRAME_VERSION = 2
+FRAME_VERSION = 3
 FINGERS = 4
 JOINTS = 17
 
 PHASE_GRASP, PHASE_STABILISE, PHASE_MANIPULATE, PHASE_DONE = 1, 2, 3, 4
+PHASES = {"grasp": PHASE_GRASP, "stabilise": PHASE_STABILISE, "manipulate": PHASE_MANIPULATE, "done": PHASE_DONE}
 
 f64, u32, u64 = ctypes.c_double, ctypes.c_uint32, ctypes.c_uint64
 
@@ -98,7 +99,23 @@ class JointCommand(ctypes.Structure):
     type_name = _versioned("JointCommand")
 
 
-MIRRORS = [FrameHeader, Pose, FingertipContact, TrueContact, SimState, GroundTruth, JointCommand]
+class RejectionReport(ctypes.Structure):
+    """A component's rejection counts, sent once to the recorder at the episode's end."""
+
+    _fields_ = [
+        ("header", FrameHeader),
+        ("other_run", u64),
+        ("repeats", u64),
+        ("non_finite", u64),
+        ("out_of_range", u64),
+        ("gaps", u64),
+    ]
+    type_name = _versioned("RejectionReport")
+
+
+REJECTION_KEYS = ("other_run", "repeats", "non_finite", "out_of_range", "gaps")
+
+MIRRORS = [FrameHeader, Pose, FingertipContact, TrueContact, SimState, GroundTruth, JointCommand, RejectionReport]
 
 
 def rust_type_name(ctype):

@@ -3,7 +3,6 @@ publish ground truth then state `k`, wait for the command answering `k` (and the
 more than one cycle behind), ring the recorder, step. At the last state, wait for the
 recorder's acknowledgement of it: the log is then complete."""
 
-import json
 import math
 import os
 import time
@@ -11,7 +10,8 @@ import time
 from . import frames
 from .scene import Scene
 from .transport import (
-    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, SENSED_STATE, SIM_STATE, Node, TransportError, monotonic_ns,
+    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, SENSED_STATE, SIM_STATE, SIMULATOR_REJECTIONS, Node,
+    PeerSilent, PeersNotUp, TransportError, monotonic_ns,
 )
 
 
@@ -69,7 +69,7 @@ class CommandFilter:
 
     def __init__(self, limits):
         self.limits = limits
-        self.counts = {"other_run": 0, "repeats": 0, "non_finite": 0, "out_of_range": 0, "gaps": 0}
+        self.counts = {key: 0 for key in frames.REJECTION_KEYS}
 
     def admit(self, command, run_tag, seq):
         """True to apply, False for a corrupt answer to `seq` (hold), None for another run's or cycle's."""
@@ -90,21 +90,19 @@ class CommandFilter:
             return False
         return True
 
-    def write(self, out):
-        os.makedirs(out, exist_ok=True)
-        with open(os.path.join(out, "simulator-rejections.json"), "w") as f:
-            json.dump(self.counts, f)
+    def report(self, run_tag):
+        """The counts as the frame that carries them to the recorder."""
+        header = frames.FrameHeader(run_tag=run_tag, phase=frames.PHASE_DONE, send_time_ns=monotonic_ns())
+        return frames.RejectionReport(header=header, **self.counts)
 
 
 def run(scenario, args):
-    """Runs one episode in lockstep; returns the number of cycles. Writes the rejection counts
-    however it ends."""
+    """Runs one episode in lockstep; returns the number of cycles."""
     node = Node(args.run_id)
     filter_ = CommandFilter(scenario["joint_limits_rad"])
     try:
         return _lockstep(node, scenario, args, filter_)
     finally:
-        filter_.write(args.out)
         node.close()
 
 
@@ -113,6 +111,7 @@ def _lockstep(node, scenario, args, filter_):
     commands = node.inbox(COMMAND, frames.JointCommand)
     acks = node.inbox(RECORDER_ACK, frames.FrameHeader)
     truths = node.outbox(GROUND_TRUTH, frames.GroundTruth, ["recorder"])
+    rejections = node.outbox(SIMULATOR_REJECTIONS, frames.RejectionReport, ["recorder"])
     states = node.outbox(SIM_STATE, frames.SimState, ["noise", "recorder"])
     episode = Episode(scenario, node.run_tag)
     _wait_for_peers(node, wake, args.startup_timeout_ms / 1000)
@@ -133,13 +132,16 @@ def _lockstep(node, scenario, args, filter_):
         trace.state(state, truth)
         state.header.recv_time_ns = truth.header.recv_time_ns = command_received_ns
         seq, done = state.header.seq, state.header.phase == frames.PHASE_DONE
+        if done:
+            # Every command has been filtered: the counts are final.
+            rejections.send(filter_.report(node.run_tag), wake=("recorder",))
         truth.header.send_time_ns = monotonic_ns()
         truths.send(truth, wake=("recorder",) if done else ())
         state.header.send_time_ns = monotonic_ns()
         states.send(state, wake=("noise",))
 
         def silent(what, who):
-            return SimulatorError(f"no {what} for cycle {seq} within {peer_timeout_s} s: {who} stopped answering")
+            return PeerSilent(f"no {what} for cycle {seq} within {peer_timeout_s} s: {who} stopped answering")
 
         if done:
             def logged():
@@ -221,8 +223,8 @@ def _wait_for_peers(node, wake, timeout_s):
         if not missing:
             return
         if time.monotonic() - started > timeout_s:
-            raise SimulatorError(f"{', '.join(missing)} not up after {timeout_s} s")
+            raise PeersNotUp(f"{', '.join(missing)} not up after {timeout_s} s")
         wake.wait(0.1)
 
 
-__all__ = ["run", "Episode", "CommandFilter", "SimulatorError", "TransportError"]
+__all__ = ["run", "Episode", "CommandFilter", "SimulatorError", "PeerSilent", "PeersNotUp", "TransportError"]

@@ -5,8 +5,9 @@ Equivalences with rapier, and where the engines differ:
 - Servos: rapier's force-based motor is the spring-damper tau = K (q* - q) - D q', at most
   `max_torque`. PyBullet's POSITION_CONTROL is a velocity constraint, v = kp (q* - q) / dt
   + kd (0 - q'), solved with at most `force`. With kd = 1 and kp = dt K / D a free joint moves
-  as rapier's overdamped one (q' = K/D (q* - q)), and with force = min(max_torque, K |q* - q|)
-  a blocked joint presses as the spring does.
+  as rapier's overdamped one (q' = K/D (q* - q)), and with force = min(max_torque,
+  K |q* - q| + D |q'|), recomputed every step, a blocked joint presses as the spring does
+  and a moving one is braked as the damper does.
 - Friction: rapier takes the smaller coefficient of a contact's two colliders, Bullet their
   product; the hand's links get 1 and the object min(its own, the hand's).
 - Collision filtering: each finger collides with the object and the other fingers, never with

@@ -8,10 +8,15 @@ import time
 
 import iceoryx2 as iox2
 
+# Each of these is checked against `inhand contract --json` by tests/test_contract.py.
 PREFIX = "inhand_"
 SUBSCRIBER_BUFFER = 16
+MAX_PUBLISHERS = 1
+MAX_SUBSCRIBERS = 4
+HISTORY_SIZE = 0
 DEAD_PEER_CHECK_S = 0.2
 COMPONENTS = ("simulator", "noise", "controller", "recorder")
+ENGINE = "pybullet"
 BINARIES = {
     "simulator": "bridge-pybullet",
     "noise": "inhand-noise",
@@ -22,6 +27,20 @@ BINARIES = {
 SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK = (
     "sim_state", "ground_truth", "sensed_state", "command", "recorder_ack",
 )
+SIMULATOR_REJECTIONS = "rejections/simulator"
+TOPICS = (SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS)
+
+
+def service_name(run_id, topic):
+    return f"inhand/{run_id}/{topic}"
+
+
+def node_name(component, run_id):
+    return f"{component}/{run_id}"
+
+
+def wake_topic(component):
+    return f"wake/{component}"
 
 
 class TransportError(Exception):
@@ -36,6 +55,14 @@ class PeerDied(TransportError):
 
 class LayoutMismatch(TransportError):
     pass
+
+
+class PeerSilent(TransportError):
+    """A peer alive but silent past the timeout."""
+
+
+class PeersNotUp(TransportError):
+    """Peers that never came up within the start-up timeout."""
 
 
 def run_tag(run_id):
@@ -80,7 +107,7 @@ def dead_components(run_id, config):
     for state in iox2.Node.list(iox2.ServiceType.Ipc, config):
         if type(state).__name__ == "Dead":
             name = _node_name(state)
-            dead.extend(c for c in COMPONENTS if name == f"{c}/{run_id}")
+            dead.extend(c for c in COMPONENTS if name == node_name(c, run_id))
     return dead
 
 
@@ -113,7 +140,7 @@ class Node:
         try:
             self.node = (
                 iox2.NodeBuilder.new()
-                .name(iox2.NodeName.new(f"{component}/{run_id}"))
+                .name(iox2.NodeName.new(node_name(component, run_id)))
                 .config(self.config)
                 .signal_handling_mode(iox2.SignalHandlingMode.Disabled)
                 .create(iox2.ServiceType.Ipc)
@@ -124,7 +151,7 @@ class Node:
         self._ports = []
 
     def _service_name(self, topic):
-        return f"inhand/{self.run_id}/{topic}"
+        return service_name(self.run_id, topic)
 
     def pubsub(self, topic, ctype):
         if topic in self._services:
@@ -134,10 +161,10 @@ class Node:
             service = (
                 self.node.service_builder(iox2.ServiceName.new(full))
                 .publish_subscribe(ctype)
-                .max_publishers(1)
-                .max_subscribers(4)
+                .max_publishers(MAX_PUBLISHERS)
+                .max_subscribers(MAX_SUBSCRIBERS)
                 .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
-                .history_size(0)
+                .history_size(HISTORY_SIZE)
                 .open_or_create()
             )
         except Exception as e:  # noqa: BLE001
@@ -153,7 +180,7 @@ class Node:
         return service
 
     def _event(self, component):
-        full = self._service_name(f"wake/{component}")
+        full = self._service_name(wake_topic(component))
         try:
             return self.node.service_builder(iox2.ServiceName.new(full)).event().open_or_create()
         except Exception as e:  # noqa: BLE001

@@ -1,8 +1,6 @@
 """The bridge's side of the protocol: the command filter rejects what the Rust simulator's
 rejects, counted the same way; the phases follow the scenario's step boundaries."""
 
-import json
-
 from bridge_pybullet import frames
 from bridge_pybullet.process import CommandFilter, Episode
 
@@ -15,7 +13,7 @@ def command(seq, run_tag, targets):
     return c
 
 
-def test_the_command_filter_admits_only_sound_commands_of_this_cycle(scenario_of, tmp_path):
+def test_the_command_filter_admits_only_sound_commands_of_this_cycle(scenario_of):
     scenario = scenario_of()
     limits = scenario["joint_limits_rad"]
     good = list(scenario["initial_joint_angles_rad"])
@@ -33,9 +31,10 @@ def test_the_command_filter_admits_only_sound_commands_of_this_cycle(scenario_of
     at_limit[1] = limits[1][1]
     assert f.admit(command(5, 7, at_limit), run_tag=7, seq=5) is True
     assert f.counts == {"other_run": 1, "repeats": 1, "non_finite": 1, "out_of_range": 1, "gaps": 0}
-    f.write(tmp_path)
-    # The file the launcher merges into summary.json, as `validate::RejectCounts` writes it.
-    assert json.loads((tmp_path / "simulator-rejections.json").read_text()) == f.counts
+    # The frame that carries them to the recorder, field for field.
+    report = f.report(run_tag=7)
+    assert report.header.run_tag == 7 and report.header.phase == frames.PHASE_DONE
+    assert {key: getattr(report, key) for key in frames.REJECTION_KEYS} == f.counts
 
 
 def test_phases_follow_the_scenarios_step_boundaries(scenario_of):

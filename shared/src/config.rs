@@ -9,7 +9,7 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ConfigError {
-    #[error("inhand-shared: config {file}: {message}")]
+    #[error("config {file}: {message}")]
     Invalid { file: String, message: String },
 }
 

@@ -16,7 +16,7 @@ pub const FINGERS: usize = 4;
 pub const JOINTS: usize = 17;
 
 /// Version of the frame layouts; part of every type name.
-pub const FRAME_VERSION: u32 = 2;
+pub const FRAME_VERSION: u32 = 3;
 
 /// The episode phase a frame belongs to (paper §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -48,7 +48,7 @@ impl Phase {
 
 /// Carried by every frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.FrameHeader.v2")]
+#[type_name("inhand.FrameHeader.v3")]
 #[repr(C)]
 pub struct FrameHeader {
     /// Control cycle this frame belongs to; a command answers the state of the same `seq`.
@@ -70,7 +70,7 @@ pub struct FrameHeader {
 
 /// A rigid pose: position and unit quaternion.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.Pose.v2")]
+#[type_name("inhand.Pose.v3")]
 #[repr(C)]
 pub struct Pose {
     pub position_m: [f64; 3],
@@ -84,7 +84,7 @@ impl Pose {
 
 /// What one tactile fingertip reports.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.FingertipContact.v2")]
+#[type_name("inhand.FingertipContact.v3")]
 #[repr(C)]
 pub struct FingertipContact {
     /// Contact location (force-weighted over the patch) in the palm frame.
@@ -107,7 +107,7 @@ impl FingertipContact {
 /// What the hand senses: published by the simulator, noised by the noise injector, read by
 /// the controller. Contains nothing about the object but its pose.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.SimState.v2")]
+#[type_name("inhand.SimState.v3")]
 #[repr(C)]
 pub struct SimState {
     pub header: FrameHeader,
@@ -120,7 +120,7 @@ pub struct SimState {
 
 /// One fingertip's true contact, as the simulator knows it.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.TrueContact.v2")]
+#[type_name("inhand.TrueContact.v3")]
 #[repr(C)]
 pub struct TrueContact {
     /// Force-weighted contact point in the world frame.
@@ -147,7 +147,7 @@ impl TrueContact {
 
 /// Simulator ground truth for the recorder only: never subscribed to on the control path.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.GroundTruth.v2")]
+#[type_name("inhand.GroundTruth.v3")]
 #[repr(C)]
 pub struct GroundTruth {
     pub header: FrameHeader,
@@ -182,7 +182,7 @@ pub const COMMAND_FLAG_HELD: u32 = 1 << 2;
 
 /// The controller's answer to one [`SimState`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.JointCommand.v2")]
+#[type_name("inhand.JointCommand.v3")]
 #[repr(C)]
 pub struct JointCommand {
     pub header: FrameHeader,
@@ -191,6 +191,26 @@ pub struct JointCommand {
     pub reference_pose_palm: Pose,
     /// Planned contact force magnitudes (eq. 3–5), thumb, first, middle, ring.
     pub planned_force_n: [f64; FINGERS],
+}
+
+/// A component's count of the frames it rejected in one episode, sent once, at the episode's
+/// end, to the recorder, which writes it into `summary.json`. The simulator sends its own
+/// before the last state, the controller after it.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
+#[type_name("inhand.RejectionReport.v3")]
+#[repr(C)]
+pub struct RejectionReport {
+    pub header: FrameHeader,
+    /// Frames of another run.
+    pub other_run: u64,
+    /// Frames of a cycle already answered.
+    pub repeats: u64,
+    /// Frames with a NaN or infinite value.
+    pub non_finite: u64,
+    /// Frames with a value outside its range.
+    pub out_of_range: u64,
+    /// Sequence numbers skipped between two accepted frames.
+    pub gaps: u64,
 }
 
 impl FrameHeader {
@@ -214,6 +234,7 @@ const _: () = {
     assert!(size_of::<GroundTruth>() == 48 + 56 + 48 + 88 * FINGERS + 32);
     assert!(size_of::<JointCommand>() == 48 + 8 * JOINTS + 56 + 8 * FINGERS);
     assert!(size_of::<JointCommand>() == 272 && align_of::<JointCommand>() == 8);
+    assert!(size_of::<RejectionReport>() == 48 + 5 * 8 && align_of::<RejectionReport>() == 8);
 };
 
 impl Pose {

@@ -3,7 +3,7 @@
 //! The Python bridge checks its `ctypes` mirrors against this description; a test here checks
 //! the description against the compiler (every byte of every frame covered by a listed field).
 
-use crate::frames::{FingertipContact, FrameHeader, GroundTruth, JointCommand, Pose, SimState, TrueContact};
+use crate::frames::{FingertipContact, FrameHeader, GroundTruth, JointCommand, Pose, RejectionReport, SimState, TrueContact};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::Serialize;
 
@@ -105,6 +105,7 @@ pub fn protocol_layout() -> ProtocolLayout {
                 stale_steps, step_lateness_ns
             ]),
             type_layout!(JointCommand, is_frame: true, [header, target_joint_angles_rad, reference_pose_palm, planned_force_n]),
+            type_layout!(RejectionReport, is_frame: true, [header, other_run, repeats, non_finite, out_of_range, gaps]),
         ],
     }
 }

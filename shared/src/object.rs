@@ -43,9 +43,9 @@ pub struct ObjectSpec {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ObjectError {
-    #[error("inhand-shared: unknown object {0:?} (presets: sphere, cylinder, box; or a FILE.toml)")]
+    #[error("unknown object {0:?} (presets: sphere, cylinder, box; or a FILE.toml)")]
     UnknownPreset(String),
-    #[error("inhand-shared: object file {file}: {message}")]
+    #[error("object file {file}: {message}")]
     Invalid { file: String, message: String },
 }
 

@@ -8,7 +8,10 @@
 //! process. All runs share the iceoryx2 config prefix `inhand_` (one domain): a prefix per run
 //! would leave iceoryx2's persistent per-domain node counter behind in /dev/shm after every run.
 
+pub use crate::component::{Component, Engine, process_names};
 use crate::frames::{FrameHeader, JointCommand, SimState};
+use crate::run::{Run, RunIdError, validate_run_id};
+use crate::runtime::{Publish, Receive, Waiter};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::node::NodeView;
@@ -17,44 +20,6 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-
-/// The processes of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Component {
-    Simulator,
-    Noise,
-    Controller,
-    Recorder,
-}
-
-impl Component {
-    pub const ALL: [Component; 4] =
-        [Component::Simulator, Component::Noise, Component::Controller, Component::Recorder];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Component::Simulator => "simulator",
-            Component::Noise => "noise",
-            Component::Controller => "controller",
-            Component::Recorder => "recorder",
-        }
-    }
-
-    /// The binary that runs this component (the simulator's is rapier's by default).
-    pub fn binary(self) -> &'static str {
-        match self {
-            Component::Simulator => "inhand-sim-rapier",
-            Component::Noise => "inhand-noise",
-            Component::Controller => "inhand-controller",
-            Component::Recorder => "inhand-recorder",
-        }
-    }
-
-    /// The process that runs this component when the run's simulator is `sim`.
-    pub fn process_name(self, sim: crate::episode::Engine) -> &'static str {
-        if self == Component::Simulator { sim.binary() } else { self.binary() }
-    }
-}
 
 /// The frame streams of a run, below the run's service-name root.
 pub mod topic {
@@ -68,6 +33,23 @@ pub mod topic {
     pub const COMMAND: &str = "command";
     /// The recorder's acknowledgement of each recorded cycle (a bare header).
     pub const RECORDER_ACK: &str = "recorder_ack";
+    /// The simulator's count of the commands it rejected, once, before the last state.
+    pub const SIMULATOR_REJECTIONS: &str = "rejections/simulator";
+    /// The controller's count of the sensed states it rejected, once, after the last state.
+    pub const CONTROLLER_REJECTIONS: &str = "rejections/controller";
+    /// Every stream, for the contract other languages check.
+    pub const ALL: [&str; 7] =
+        [SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS, CONTROLLER_REJECTIONS];
+}
+
+/// The wake-up event of a component, below the run's service-name root.
+pub fn wake_topic(component: Component) -> String {
+    format!("wake/{}", component.name())
+}
+
+/// A component's iceoryx2 node name in a run.
+pub fn node_name(component: Component, run_id: &str) -> String {
+    format!("{}/{run_id}", component.name())
 }
 
 /// The iceoryx2 config prefix of every inhand run.
@@ -79,20 +61,26 @@ pub fn service_name(run_id: &str, topic: &str) -> String {
 }
 
 /// Frames a subscriber may hold unread: the recorder trails the loop by a cycle or two.
-const SUBSCRIBER_BUFFER: usize = 16;
+pub const SUBSCRIBER_BUFFER: usize = 16;
+/// Publishers per stream: each has one producer.
+pub const MAX_PUBLISHERS: usize = 1;
+/// Subscribers per stream.
+pub const MAX_SUBSCRIBERS: usize = 4;
+/// Frames a late subscriber is given: none (lockstep needs none).
+pub const HISTORY_SIZE: usize = 0;
 
 /// Errors of the transport; messages name the service and iceoryx2's reason.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum TransportError {
-    #[error("inhand-shared: run id {0:?} must be 1–40 characters of A–Z, a–z, 0–9, '-' or '_'")]
-    BadRunId(String),
-    #[error("inhand-shared: iceoryx2 {what}: {reason}")]
+    #[error(transparent)]
+    BadRunId(#[from] RunIdError),
+    #[error("iceoryx2 {what}: {reason}")]
     Iceoryx { what: String, reason: String },
-    #[error("{} died (its iceoryx2 node is dead)", names(.0))]
-    PeerDied(Vec<Component>),
+    #[error("{} died (its iceoryx2 node is dead)", process_names(.dead, *.sim))]
+    PeerDied { dead: Vec<Component>, sim: Engine },
     #[error(
-        "inhand-shared: frame layout mismatch on {service}: this process speaks {ours}, the run's peers speak {theirs}: every process of a run must be built from the same frames (rebuild them together)"
+        "frame layout mismatch on {service}: this process speaks {ours}, the run's peers speak {theirs}: every process of a run must be built from the same frames (rebuild them together)"
     )]
     LayoutMismatch { service: String, ours: String, theirs: String },
 }
@@ -116,30 +104,9 @@ fn layout_mismatch<S: Service, T: Debug + ZeroCopySend + 'static>(
     })
 }
 
-/// The binaries of `components`, comma-separated, for messages.
-pub fn names(components: &[Component]) -> String {
-    components.iter().map(|c| c.binary()).collect::<Vec<_>>().join(", ")
-}
-
-/// How often a waiting component that hears nothing looks for dead peers.
-pub const DEAD_PEER_CHECK: Duration = Duration::from_millis(200);
-
 fn iox<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> TransportError {
     let what = what.into();
     move |e| TransportError::Iceoryx { what, reason: format!("{e:?}") }
-}
-
-/// A stable 64-bit tag of the run id (FNV-1a), carried in every frame header.
-pub fn run_tag(run_id: &str) -> u64 {
-    run_id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
-}
-
-/// Checks a run id: it becomes part of file names in /dev/shm.
-pub fn validate_run_id(run_id: &str) -> Result<(), TransportError> {
-    let ok = !run_id.is_empty()
-        && run_id.len() <= 40
-        && run_id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
-    if ok { Ok(()) } else { Err(TransportError::BadRunId(run_id.to_string())) }
 }
 
 /// The iceoryx2 configuration of every inhand process (the `inhand_` domain).
@@ -172,6 +139,8 @@ pub struct RunNode<S: Service> {
     pub run_tag: u64,
     /// Busy-poll in [`Wake`] instead of blocking.
     spin: bool,
+    /// The run's simulator, for naming its process.
+    sim: Engine,
 }
 
 /// A publisher and the wake-up notifiers of the frame's consumers.
@@ -190,6 +159,7 @@ pub struct Wake<S: Service> {
     listener: Listener<S>,
     spin: bool,
     run_id: String,
+    sim: Engine,
 }
 
 /// Wakes one component without a frame.
@@ -215,19 +185,20 @@ impl<S: Service> RunNode<S> {
     pub fn new(run_id: &str, component: Component) -> Result<Self, TransportError> {
         validate_run_id(run_id)?;
         let config = inhand_config()?;
-        let name = NodeName::new(&format!("{}/{run_id}", component.name())).map_err(iox("node name"))?;
+        let name = NodeName::new(&node_name(component, run_id)).map_err(iox("node name"))?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
             .map_err(iox(format!("node {} of run {run_id}", component.name())))?;
-        Ok(Self { node, run_id: run_id.to_string(), run_tag: run_tag(run_id), spin: false })
+        let run_tag = crate::run::run_tag(run_id);
+        Ok(Self { node, run_id: run_id.to_string(), run_tag, spin: false, sim: Engine::Rapier })
     }
 
-    /// The component's node in the run `run` describes, waiting as it says (blocking or spinning).
-    pub fn for_run(run: &crate::episode::RunArgs, component: Component) -> Result<Self, TransportError> {
-        Ok(Self { spin: run.spin, ..Self::new(&run.run_id, component)? })
+    /// The component's node in `run`, waiting as it says (blocking or spinning).
+    pub fn for_run(run: &Run, component: Component) -> Result<Self, TransportError> {
+        Ok(Self { spin: run.options.spin, sim: run.sim(), ..Self::new(&run.run_id, component)? })
     }
 
     fn pubsub<T: Debug + ZeroCopySend + 'static>(
@@ -239,10 +210,10 @@ impl<S: Service> RunNode<S> {
         self.node
             .service_builder(&name)
             .publish_subscribe::<T>()
-            .max_publishers(1)
-            .max_subscribers(4)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
             .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
-            .history_size(0)
+            .history_size(HISTORY_SIZE)
             .open_or_create()
             .map_err(|e| match layout_mismatch::<S, T>(&name, &full) {
                 Some(mismatch) => mismatch,
@@ -254,7 +225,7 @@ impl<S: Service> RunNode<S> {
         &self,
         component: Component,
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
-        let topic = service_name(&self.run_id, &format!("wake/{}", component.name()));
+        let topic = service_name(&self.run_id, &wake_topic(component));
         let name = ServiceName::new(&topic).map_err(iox(format!("service name {topic}")))?;
         self.node.service_builder(&name).event().open_or_create().map_err(iox(format!("event {topic}")))
     }
@@ -310,6 +281,7 @@ impl<S: Service> RunNode<S> {
             listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?,
             spin: self.spin,
             run_id: self.run_id.clone(),
+            sim: self.sim,
         })
     }
 }
@@ -361,38 +333,40 @@ impl<S: Service> Wake<S> {
         self.listener.try_wait(|_| {}).map(|_| ()).map_err(iox("wait"))
     }
 
-    /// Calls `ready` after every wake-up until it yields a value; `None` once `timeout` has
-    /// passed without one (a peer is stuck). Every [`DEAD_PEER_CHECK`] of silence it looks
-    /// for dead peers of the run and fails with [`TransportError::PeerDied`] if there are any,
-    /// so that a killed peer is noticed long before the timeout.
-    pub fn wait_until<T, E: From<TransportError>>(
-        &self,
-        timeout: Duration,
-        mut ready: impl FnMut() -> Result<Option<T>, E>,
-    ) -> Result<Option<T>, E> {
-        let deadline = std::time::Instant::now() + timeout;
-        let mut next_check = std::time::Instant::now() + DEAD_PEER_CHECK;
-        loop {
-            if let Some(value) = ready()? {
-                return Ok(Some(value));
-            }
-            let now = std::time::Instant::now();
-            if now >= next_check {
-                self.fail_if_a_peer_died()?;
-                next_check = now + DEAD_PEER_CHECK;
-            }
-            let left = deadline.saturating_duration_since(now);
-            if left.is_zero() {
-                return Ok(None);
-            }
-            self.wait(left.min(next_check.saturating_duration_since(now)))?;
-        }
-    }
-
     /// [`TransportError::PeerDied`] when a component of this run died.
     pub fn fail_if_a_peer_died(&self) -> Result<(), TransportError> {
         let dead = dead_components::<S>(&self.run_id)?;
-        if dead.is_empty() { Ok(()) } else { Err(TransportError::PeerDied(dead)) }
+        if dead.is_empty() { Ok(()) } else { Err(TransportError::PeerDied { dead, sim: self.sim }) }
+    }
+}
+
+impl<S: Service> Waiter for Wake<S> {
+    fn now(&self) -> std::time::Instant {
+        std::time::Instant::now()
+    }
+
+    fn wait(&self, timeout: Duration) -> Result<(), TransportError> {
+        Wake::wait(self, timeout).map(|_| ())
+    }
+
+    fn check_peers(&self) -> Result<(), TransportError> {
+        self.fail_if_a_peer_died()
+    }
+
+    fn stamp_ns(&self) -> u64 {
+        monotonic_ns()
+    }
+}
+
+impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Receive<T> for Inbox<S, T> {
+    fn take(&self) -> Result<Option<T>, TransportError> {
+        Inbox::take(self)
+    }
+}
+
+impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Publish<T> for Outbox<S, T> {
+    fn publish(&self, frame: T, wake: &[Component]) -> Result<(), TransportError> {
+        self.send_waking(frame, wake)
     }
 }
 
@@ -422,7 +396,7 @@ pub fn dead_components<S: Service>(run_id: &str) -> Result<Vec<Component>, Trans
             && let Some(details) = view.details()
         {
             let name = details.name().as_str();
-            dead.extend(Component::ALL.into_iter().filter(|c| name == format!("{}/{run_id}", c.name())));
+            dead.extend(Component::ALL.into_iter().filter(|c| name == node_name(*c, run_id)));
         }
         CallbackProgression::Continue
     })

@@ -44,23 +44,31 @@ impl RejectCounts {
     }
 }
 
-/// The file a component writes its counts into, in the run's output directory; the launcher
-/// adds them to `summary.json`.
-pub fn counts_file(out: &std::path::Path, component: &str) -> std::path::PathBuf {
-    out.join(format!("{component}-rejections.json"))
-}
-
 impl RejectCounts {
-    /// Writes the counts for the launcher (errors are the caller's to report or ignore).
-    pub fn write(&self, out: &std::path::Path, component: &str) -> std::io::Result<()> {
-        std::fs::create_dir_all(out)?;
-        std::fs::write(counts_file(out, component), serde_json::to_string(self).expect("counts serialise"))
+    /// The counts as the frame that carries them to the recorder.
+    pub fn to_report(&self, header: crate::frames::FrameHeader) -> crate::frames::RejectionReport {
+        crate::frames::RejectionReport {
+            header,
+            other_run: self.other_run,
+            repeats: self.repeats,
+            non_finite: self.non_finite,
+            out_of_range: self.out_of_range,
+            gaps: self.gaps,
+        }
     }
 
-    /// The counts a component wrote, if it did.
-    pub fn read(out: &std::path::Path, component: &str) -> Option<Self> {
-        serde_json::from_str(&std::fs::read_to_string(counts_file(out, component)).ok()?).ok()
+    pub fn from_report(report: &crate::frames::RejectionReport) -> Self {
+        Self {
+            other_run: report.other_run,
+            repeats: report.repeats,
+            non_finite: report.non_finite,
+            out_of_range: report.out_of_range,
+            gaps: report.gaps,
+        }
     }
+
+    /// The JSON keys of the counts, in order (the contract other languages check).
+    pub const KEYS: [&'static str; 5] = ["other_run", "repeats", "non_finite", "out_of_range", "gaps"];
 }
 
 /// Sequence numbers must rise: a repeat is rejected, a jump is counted as a gap.

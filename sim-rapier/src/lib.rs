@@ -3,7 +3,6 @@
 pub mod episode;
 pub mod process;
 mod realtime;
-pub mod scenario;
 pub mod scene;
 
 pub use episode::Simulation;

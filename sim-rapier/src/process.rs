@@ -4,13 +4,16 @@
 use crate::episode::Simulation;
 use crate::scene::SceneError;
 use iceoryx2::prelude::Service;
-use inhand_shared::episode::{Episode, RunArgs};
-use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, SimState};
+use inhand_shared::exit::{Classify, ExitKind};
+use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, RejectionReport, SimState};
 use inhand_shared::hand::HandModel;
+use inhand_shared::runtime::ipc::send_rejections;
+use inhand_shared::runtime::wait_until;
 use inhand_shared::transport::{
-    Component, Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, names, topic,
+    Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, process_names, topic,
 };
 use inhand_shared::validate::{RejectCounts, Rejection, check_command};
+use inhand_shared::{Component, Engine, Run};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -20,10 +23,21 @@ pub enum SimProcessError {
     Transport(#[from] TransportError),
     #[error(transparent)]
     Scene(#[from] SceneError),
-    #[error("inhand-sim-rapier: {} not up after {seconds} s", names(.missing))]
-    StartupTimeout { missing: Vec<Component>, seconds: f64 },
-    #[error("inhand-sim-rapier: no {what} for cycle {seq} within {seconds} s: {who} stopped answering")]
+    #[error("{} not up after {seconds} s", process_names(.missing, *.sim))]
+    StartupTimeout { missing: Vec<Component>, sim: Engine, seconds: f64 },
+    #[error("no {what} for cycle {seq} within {seconds} s: {who} stopped answering")]
     PeerSilent { what: &'static str, seq: u64, seconds: f64, who: &'static str },
+}
+
+impl Classify for SimProcessError {
+    fn exit_kind(&self) -> ExitKind {
+        match self {
+            SimProcessError::Transport(e) => e.exit_kind(),
+            SimProcessError::Scene(_) => ExitKind::Internal,
+            SimProcessError::StartupTimeout { .. } => ExitKind::PeersNotUp,
+            SimProcessError::PeerSilent { .. } => ExitKind::PeerSilent,
+        }
+    }
 }
 
 /// Counters the simulator reports when the episode ends.
@@ -32,17 +46,11 @@ pub struct SimReport {
     pub cycles: u64,
 }
 
-/// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate; writes the counts of
-/// rejected commands for the launcher however it ends.
-pub fn run<S: Service>(episode: &Episode, run: &RunArgs) -> Result<SimReport, SimProcessError> {
+/// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate.
+pub fn run<S: Service>(run: &Run) -> Result<SimReport, SimProcessError> {
     let mut filter = CommandFilter::new();
-    let result = Ports::<S>::open(episode, run).and_then(|ports| {
-        if run.realtime { crate::realtime::run(ports, run, &mut filter) } else { lockstep(ports, run, &mut filter) }
-    });
-    if let Err(e) = filter.counts.write(&run.out, "simulator") {
-        tracing::warn!("inhand-sim-rapier: could not write its rejection counts: {e}");
-    }
-    result
+    let ports = Ports::<S>::open(run)?;
+    if run.options.realtime { crate::realtime::run(ports, run, &mut filter) } else { lockstep(ports, run, &mut filter) }
 }
 
 /// What the simulator lets through to the joints: commands of this run, for the cycle at
@@ -90,6 +98,8 @@ pub(crate) struct Ports<S: Service> {
     pub acks: Inbox<S, FrameHeader>,
     pub truths: Outbox<S, GroundTruth>,
     pub states: Outbox<S, SimState>,
+    /// The rejected commands' count, sent once before the last state.
+    pub rejections: Outbox<S, RejectionReport>,
     /// Wakes the recorder once a cycle is complete (its command taken): it then reads the
     /// cycle's four frames at once, off the control path's hops.
     pub recorder: Doorbell<S>,
@@ -97,12 +107,14 @@ pub(crate) struct Ports<S: Service> {
 }
 
 impl<S: Service> Ports<S> {
-    fn open(episode: &Episode, run: &RunArgs) -> Result<Self, SimProcessError> {
+    fn open(run: &Run) -> Result<Self, SimProcessError> {
+        let episode = &run.episode;
         let node = RunNode::<S>::for_run(run, Component::Simulator)?;
         let wake = node.wake(Component::Simulator)?;
         let commands = node.inbox::<JointCommand>(topic::COMMAND)?;
         let acks = node.inbox::<FrameHeader>(topic::RECORDER_ACK)?;
         let truths = node.outbox::<GroundTruth>(topic::GROUND_TRUTH, &[Component::Recorder])?;
+        let rejections = node.outbox::<RejectionReport>(topic::SIMULATOR_REJECTIONS, &[Component::Recorder])?;
         let states = node.outbox::<SimState>(topic::SIM_STATE, &[Component::Noise, Component::Recorder])?;
         let sim = Simulation::new(&episode.object, episode.task, &episode.config.timing, node.run_tag)?;
 
@@ -115,22 +127,19 @@ impl<S: Service> Ports<S> {
                 break;
             }
             if started.elapsed() > run.startup_timeout() {
-                return Err(SimProcessError::StartupTimeout { missing, seconds: run.startup_timeout().as_secs_f64() });
+                let seconds = run.startup_timeout().as_secs_f64();
+                return Err(SimProcessError::StartupTimeout { missing, sim: run.sim(), seconds });
             }
             wake.wait(std::time::Duration::from_millis(100))?;
         }
         let recorder = node.doorbell(Component::Recorder)?;
-        Ok(Self { node, wake, commands, acks, truths, states, recorder, sim })
+        Ok(Self { node, wake, commands, acks, truths, states, rejections, recorder, sim })
     }
 }
 
 /// Lockstep: publish state `k`, wait for the command answering it, step.
-fn lockstep<S: Service>(
-    ports: Ports<S>,
-    run: &RunArgs,
-    filter: &mut CommandFilter,
-) -> Result<SimReport, SimProcessError> {
-    let Ports { node, wake, commands, acks, truths, states, recorder, mut sim } = ports;
+fn lockstep<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) -> Result<SimReport, SimProcessError> {
+    let Ports { node, wake, commands, acks, truths, states, rejections, recorder, mut sim } = ports;
     let mut report = SimReport::default();
     let mut acked: Option<u64> = None;
     let mut command_received_ns = 0;
@@ -138,12 +147,17 @@ fn lockstep<S: Service>(
     let mut applied = sim.observe().0.joint_angles_rad;
     loop {
         let (mut state, mut truth) = sim.observe();
+        let done = state.header.phase() == Some(Phase::Done);
+        if done {
+            // Every command has been filtered: the counts are final.
+            send_rejections(&rejections, node.run_tag, &filter.counts)?;
+        }
         state.header.recv_time_ns = command_received_ns;
         truth.header.recv_time_ns = command_received_ns;
         truth.header.send_time_ns = monotonic_ns();
         // The recorder is woken once the cycle's command is in (below); only the last state,
         // which no command answers, wakes it.
-        let last = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
+        let last = if done { &[Component::Recorder][..] } else { &[] };
         truths.send_waking(truth, last)?;
         // Stamped last, so the hop to the noise injector counts only that frame's delivery.
         state.header.send_time_ns = monotonic_ns();
@@ -151,18 +165,15 @@ fn lockstep<S: Service>(
         let seq = state.header.seq;
         let silent =
             |what, who| SimProcessError::PeerSilent { what, seq, seconds: run.peer_timeout().as_secs_f64(), who };
-        if state.header.phase() == Some(Phase::Done) {
-            // The recorder's acknowledgement of the last cycle means the log is complete.
-            wake.wait_until(run.peer_timeout(), || -> Result<Option<()>, TransportError> {
-                drain_acks(&acks, node.run_tag, &mut acked)?;
-                Ok(acked.is_some_and(|a| a >= seq).then_some(()))
-            })?
-            .ok_or_else(|| silent("recorder acknowledgement", Component::Recorder.binary()))?;
+        let recorder_name = Component::Recorder.process_name(run.sim());
+        if done {
+            wait_for_last_ack(&wake, &acks, node.run_tag, &mut acked, seq, run)
+                .ok_or_else(|| silent("recorder acknowledgement", recorder_name))??;
             report.cycles = seq;
             return Ok(report);
         }
         let mut answer: Option<JointCommand> = None;
-        let command = wake.wait_until(run.peer_timeout(), || -> Result<Option<JointCommand>, TransportError> {
+        let command = wait_until(&wake, run.peer_timeout(), || -> Result<Option<JointCommand>, TransportError> {
             drain_acks(&acks, node.run_tag, &mut acked)?;
             while let Some(c) = commands.take()? {
                 // Another run's or another cycle's command is counted by the filter and dropped.
@@ -179,13 +190,30 @@ fn lockstep<S: Service>(
         // Without a command the controller (or the noise injector before it) stopped; with
         // one, the recorder fell behind.
         let command = command.ok_or_else(|| match answer {
-            None => silent("command", Component::Controller.binary()),
-            Some(_) => silent("recorder acknowledgement", Component::Recorder.binary()),
+            None => silent("command", Component::Controller.process_name(run.sim())),
+            Some(_) => silent("recorder acknowledgement", recorder_name),
         })?;
         recorder.ring()?;
         applied = command.target_joint_angles_rad;
         sim.advance(&command);
     }
+}
+
+/// Waits for the recorder's acknowledgement of the last cycle (the log is then complete):
+/// `None` when it did not come within the peer timeout.
+pub(crate) fn wait_for_last_ack<S: Service>(
+    wake: &Wake<S>,
+    acks: &Inbox<S, FrameHeader>,
+    run_tag: u64,
+    acked: &mut Option<u64>,
+    seq: u64,
+    run: &Run,
+) -> Option<Result<(), TransportError>> {
+    wait_until(wake, run.peer_timeout(), || -> Result<Option<()>, TransportError> {
+        drain_acks(acks, run_tag, acked)?;
+        Ok(acked.is_some_and(|a| a >= seq).then_some(()))
+    })
+    .transpose()
 }
 
 pub(crate) fn drain_acks<S: Service>(

@@ -4,11 +4,12 @@
 //! ground truth carries the counts (late commands, stale steps, deadline misses) and each
 //! step's lateness, for the recorder's summary.
 
-use crate::process::{CommandFilter, Ports, SimProcessError, SimReport, drain_acks, holding};
+use crate::process::{CommandFilter, Ports, SimProcessError, SimReport, drain_acks, holding, wait_for_last_ack};
 use iceoryx2::prelude::Service;
-use inhand_shared::episode::RunArgs;
 use inhand_shared::frames::{JointCommand, Phase};
-use inhand_shared::transport::{Component, TransportError, monotonic_ns};
+use inhand_shared::runtime::ipc::send_rejections;
+use inhand_shared::transport::monotonic_ns;
+use inhand_shared::{Component, Run};
 
 /// Steps between two looks for dead peers (listing the nodes takes some 100 µs).
 const DEAD_PEER_CHECK_STEPS: u64 = 200;
@@ -22,12 +23,8 @@ struct Counts {
     deadline_misses: u32,
 }
 
-pub(crate) fn run<S: Service>(
-    ports: Ports<S>,
-    run: &RunArgs,
-    filter: &mut CommandFilter,
-) -> Result<SimReport, SimProcessError> {
-    let Ports { node, wake, commands, acks, truths, states, recorder, mut sim } = ports;
+pub(crate) fn run<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) -> Result<SimReport, SimProcessError> {
+    let Ports { node, wake, commands, acks, truths, states, rejections, recorder, mut sim } = ports;
     let period = run.period();
     // Sleeps end up to 50 µs late by default ("timer slack"); a real-time loop wants them exact.
     // SAFETY: prctl(PR_SET_TIMERSLACK) only changes this thread's timer slack.
@@ -35,7 +32,7 @@ pub(crate) fn run<S: Service>(
     let fifo = real_time_priority();
     tracing::info!(
         "real-time stepping at {} Hz, {}",
-        run.rate,
+        run.options.rate,
         if fifo { "SCHED_FIFO" } else { "normal scheduling (no permission for SCHED_FIFO)" }
     );
     let start = Instant::now();
@@ -50,6 +47,10 @@ pub(crate) fn run<S: Service>(
         let seq = sim.seq();
         let tick = start + period.mul_f64(seq as f64);
         let (mut state, mut truth) = sim.observe();
+        let done = state.header.phase() == Some(Phase::Done);
+        if done {
+            send_rejections(&rejections, node.run_tag, &filter.counts)?;
+        }
         truth.late_commands = counts.late_commands;
         truth.stale_steps = counts.stale_steps;
         truth.deadline_misses = counts.deadline_misses;
@@ -57,23 +58,19 @@ pub(crate) fn run<S: Service>(
         truth.header.send_time_ns = monotonic_ns();
         // The recorder is woken once the cycle's command is in (below); only the last state,
         // which no command answers, wakes it.
-        let last = if state.header.phase() == Some(Phase::Done) { &[Component::Recorder][..] } else { &[] };
+        let last = if done { &[Component::Recorder][..] } else { &[] };
         truths.send_waking(truth, last)?;
         // Stamped last, so the hop to the noise injector counts only that frame's delivery.
         state.header.send_time_ns = monotonic_ns();
         states.send_waking(state, &[Component::Noise])?;
-        if state.header.phase() == Some(Phase::Done) {
+        if done {
             // The recorder's acknowledgement of the last cycle means the log is complete.
-            wake.wait_until(run.peer_timeout(), || -> Result<Option<()>, TransportError> {
-                drain_acks(&acks, node.run_tag, &mut acked)?;
-                Ok(acked.is_some_and(|a| a >= seq).then_some(()))
-            })?
-            .ok_or(SimProcessError::PeerSilent {
+            wait_for_last_ack(&wake, &acks, node.run_tag, &mut acked, seq, run).ok_or(SimProcessError::PeerSilent {
                 what: "recorder acknowledgement",
                 seq,
                 seconds: run.peer_timeout().as_secs_f64(),
-                who: Component::Recorder.binary(),
-            })?;
+                who: Component::Recorder.process_name(run.sim()),
+            })??;
             report.cycles = seq;
             return Ok(report);
         }
@@ -83,7 +80,7 @@ pub(crate) fn run<S: Service>(
         // answering this state is on time.
         let next_tick = tick + period;
         let left = next_tick.saturating_duration_since(Instant::now());
-        if run.spin {
+        if run.options.spin {
             while Instant::now() < next_tick {
                 std::hint::spin_loop();
             }
@@ -121,7 +118,7 @@ pub(crate) fn run<S: Service>(
                 what: "command",
                 seq,
                 seconds: run.peer_timeout().as_secs_f64(),
-                who: Component::Controller.binary(),
+                who: Component::Controller.process_name(run.sim()),
             });
         }
         if !answered {

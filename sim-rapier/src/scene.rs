@@ -9,7 +9,7 @@
 //! - dt 1 ms with 8 solver iterations: what matters is dt ÷ iterations.
 //! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
 
-use crate::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
+use inhand_shared::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
@@ -48,9 +48,9 @@ impl Default for SimSettings {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SceneError {
-    #[error("inhand-sim-rapier: hand URDF: {0}")]
+    #[error("hand URDF: {0}")]
     Urdf(String),
-    #[error("inhand-sim-rapier: {0}")]
+    #[error("{0}")]
     Unreachable(#[from] inhand_shared::hand::Unreachable),
 }
 

@@ -1,7 +1,7 @@
 //! Probe for the failure-class tests: ramps one joint's target during manipulation (rad/s)
 //! and prints one finger's true contact every 100 steps.
 //! `cargo run --release -p inhand-tests --example edge_probe -- OBJECT JOINT RATE FINGER`
-use inhand_services::controller::Controller;
+use inhand_controller::Controller;
 use inhand_shared::config::InhandConfig;
 use inhand_shared::frames::Phase;
 use inhand_shared::hand::HandModel;

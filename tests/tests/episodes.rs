@@ -11,7 +11,7 @@ fn assert_succeeds(args: &[&str]) -> serde_json::Value {
     let max = summary["max_tracking_error_ratio"].as_f64().unwrap();
     assert!(summary["success"] == true && max < 0.2, "{args:?}: {summary}");
     // The log holds every cycle and the plot exists.
-    let log = inhand_services::recorder::log::read_log(&out.join("episode.log")).unwrap();
+    let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert!(!log.truncated);
     assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
     assert!(std::fs::metadata(out.join("trajectory.svg")).unwrap().len() > 1000);
@@ -43,18 +43,11 @@ fn objects_from_files_run_with_the_same_controller() {
 
 #[test]
 fn processes_and_threads_give_the_same_episode() {
-    use inhand_shared::episode::{EpisodeArgs, RunArgs};
-    let args = EpisodeArgs {
-        object: "box".into(),
-        motion: "translate-y".into(),
-        pos_noise: 0.002,
-        force_noise: 0.1,
-        seed: 5,
-        config: None,
-    };
+    use inhand_shared::{EpisodeArgs, RunOptions};
+    let args = EpisodeArgs { object: "box".into(), pos_noise: 0.002, force_noise: 0.1, seed: 5, ..EpisodeArgs::default() };
     let out = fresh_dir("local");
-    let run = RunArgs::lockstep(inhand_tests::run_id("local"), out.clone());
-    let local = inhand_services::local_run::run_local(&args.resolve().unwrap(), &run).unwrap();
+    let run = RunOptions::lockstep(args, inhand_tests::run_id("local"), out.clone()).resolve().unwrap();
+    let local = inhand_cli::local_run::run_local(&run).unwrap();
     let local = without_wall_time(serde_json::to_value(&local).unwrap());
 
     let out2 = fresh_dir("ipc");

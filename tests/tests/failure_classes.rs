@@ -3,8 +3,8 @@
 //! real controller whose joint targets a script tampers with, `timeout` and `component_died`
 //! on real processes (a stopped and a killed peer). Untampered, the same episode succeeds.
 
-use inhand_services::controller::Controller;
-use inhand_services::recorder::metrics::{EpisodeMetrics, Failure, Outcome};
+use inhand_controller::Controller;
+use inhand_recorder::{EpisodeMetrics, Failure, Outcome};
 use inhand_shared::config::InhandConfig;
 use inhand_shared::frames::{JOINTS, Phase};
 use inhand_shared::hand::{Finger, HandModel};

@@ -58,7 +58,7 @@ fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
     assert!(!output.status.success(), "{what}");
     assert!(stderr.lines().last().unwrap().contains(victim), "{what}: {stderr}");
     assert!(took < Duration::from_secs(2), "{what}: the run took {took:?} to end");
-    let contents = inhand_services::recorder::log::read_log(&log).unwrap();
+    let contents = inhand_recorder::read_log(&log).unwrap();
     assert!(contents.records.len() > 100, "{what}: {} records", contents.records.len());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

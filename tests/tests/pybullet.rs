@@ -12,7 +12,7 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
         summary_of(&inhand_run(&["--sim", "pybullet", "--object", "cylinder", "--motion", "translate-y"], &out));
     assert_eq!(summary["sim"], "pybullet", "{summary}");
     assert!(summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2, "{summary}");
-    let log = inhand_services::recorder::log::read_log(&out.join("episode.log")).unwrap();
+    let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert_eq!(log.header.sim, "pybullet");
     assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
     // The bridge's command filter counted nothing: every command was for its cycle and sound.
@@ -139,7 +139,7 @@ fn real_time_on_pybullet_is_refused_before_anything_starts() {
 fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
     let run_id = inhand_tests::run_id("pyold");
     let old = inhand_tests::OldPeer::hold(&run_id);
-    let bridge = inhand_services::bridge::locate();
+    let bridge = inhand_cli::bridge::locate();
     let out = fresh_dir("pyold");
     let output = Command::new(&bridge.python)
         .args(["-m", "bridge_pybullet", "--run-id", &run_id, "--out", out.to_str().unwrap()])

@@ -49,7 +49,7 @@ pub const HAND_URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/model/sha
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModelError {
-    #[error("inhand-shared: hand model {file}: {message}")]
+    #[error("hand model {file}: {message}")]
     Invalid { file: String, message: String },
 }
 

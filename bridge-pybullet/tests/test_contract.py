@@ -1,0 +1,71 @@
+"""Every name and number the bridge uses is the Rust definitions' own, as `inhand contract
+--json` prints them: a rename on either side fails here."""
+
+import subprocess
+import sys
+
+from bridge_pybullet import __main__ as cli
+from bridge_pybullet import frames, transport
+
+from conftest import run_json
+
+
+def contract(inhand):
+    return run_json(inhand, "contract", "--json")
+
+
+def test_frames_phases_and_flags(inhand):
+    c = contract(inhand)
+    assert c["frame_version"] == frames.FRAME_VERSION
+    assert frames.check_layout(c["layout"]) == []
+    assert c["phases"] == frames.PHASES
+    assert c["iceoryx2_version"] == __import__("importlib.metadata").metadata.version("iceoryx2")
+
+
+def test_names_of_the_domain_streams_nodes_and_events(inhand):
+    c = contract(inhand)
+    assert c["domain_prefix"] == transport.PREFIX
+    assert set(transport.TOPICS) <= set(c["topics"])
+    for name in ("SIM_STATE", "GROUND_TRUTH", "SENSED_STATE", "COMMAND", "RECORDER_ACK", "SIMULATOR_REJECTIONS"):
+        assert getattr(transport, name) in c["topics"], name
+    run, topic, component = "RUN", "TOPIC", "noise"
+    assert transport.service_name(run, topic) == c["service_name"].format(run_id=run, topic=topic)
+    assert transport.node_name(component, run) == c["node_name"].format(component=component, run_id=run)
+    assert transport.wake_topic(component) == c["wake_topic"].format(component=component)
+    simulator = next(x for x in c["components"] if x["name"] == "simulator")
+    assert simulator["rejections_topic"] == transport.SIMULATOR_REJECTIONS
+
+
+def test_service_attributes_and_dead_peer_checks(inhand):
+    c = contract(inhand)
+    assert c["service"] == {
+        "max_publishers": transport.MAX_PUBLISHERS,
+        "max_subscribers": transport.MAX_SUBSCRIBERS,
+        "subscriber_buffer": transport.SUBSCRIBER_BUFFER,
+        "history_size": transport.HISTORY_SIZE,
+    }
+    assert c["dead_peer_check_ms"] == round(transport.DEAD_PEER_CHECK_S * 1000)
+
+
+def test_process_names_rejection_keys_and_exit_codes(inhand):
+    c = contract(inhand)
+    assert tuple(x["name"] for x in c["components"]) == transport.COMPONENTS
+    assert transport.ENGINE in c["engines"]
+    for component in c["components"]:
+        assert transport.BINARIES[component["name"]] == component["process"][transport.ENGINE]
+    assert tuple(c["rejection_keys"]) == frames.REJECTION_KEYS
+    assert c["exit_codes"] == cli.EXIT_CODES
+
+
+def test_the_bridge_takes_every_run_option_it_uses(inhand):
+    c = contract(inhand)
+    flags = {o["flag"] for o in c["run_options"]}
+    assert set(cli.USED_OPTIONS) <= flags and set(cli.SCENE_OPTIONS) <= flags
+    # Every option a launcher passes parses, in the launcher's `--flag=value` spelling.
+    argv = [f"{o['flag']}={o['default']}" if o["takes_value"] and o["default"] else o["flag"]
+            for o in c["run_options"] if o["flag"] != "--realtime"]
+    args = cli.parse(argv + ["--run-id=r1", "--sim=pybullet"], c)
+    assert (args.run_id, args.peer_timeout_ms, args.object) == ("r1", 2000, "cylinder")
+    help_text = subprocess.run([sys.executable, "-m", "bridge_pybullet", "--inhand", inhand, "--help"],
+                               capture_output=True, text=True, check=True).stdout
+    assert "--inject-every" in help_text

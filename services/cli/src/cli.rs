@@ -1,0 +1,400 @@
+//! The `inhand` command line: argument types and the subcommands' bodies.
+
+use crate::batch::default_jobs;
+use crate::launcher::LaunchError;
+use crate::sweep::{Experiment, SweepPlan};
+use clap::{Parser, Subcommand};
+use inhand_shared::config::InhandConfig;
+use inhand_shared::layout::protocol_layout;
+use inhand_shared::{EpisodeArgs, RunOptions};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(name = "inhand", version, about = "In-hand manipulation of unknown objects from tactile contacts")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print every frame's type name, size, alignment and fields (the Python bridge checks its
+    /// mirror against this).
+    Layout {
+        /// Machine-readable JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the protocol's whole contract as JSON for processes in other languages: frame
+    /// layouts, phases, command flags, stream, node and event names, the domain prefix,
+    /// service attributes, process names, rejection-count keys, exit codes, run options.
+    Contract {
+        /// JSON (the only format; the flag is there for scripts that say what they expect).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run one episode as four processes (simulator, noise injector, controller, recorder)
+    /// in lockstep over iceoryx2; writes DIR/summary.json, DIR/episode.log, DIR/trajectory.svg.
+    Run(RunCommand),
+    /// The paper's noise-sensitivity experiments (Fig. 10–12): 10 noise levels × --runs
+    /// episodes of the cylinder's 0.5 cm step along y; writes DIR/sweep.json and plots.
+    Sweep(SweepCommand),
+    /// Rerun the paper's evaluation (Fig. 7–12) and write DIR/report.md with its figures,
+    /// the measured figures beside the paper's.
+    Report(ReportCommand),
+    /// The same episodes (default: sphere, cylinder, box × translate-y, rotate-y, one seed) on
+    /// rapier and on PyBullet; writes DIR/crossval.json (both summaries, the trajectories'
+    /// difference, contact forces, loop rates) and an overlaid trajectory plot per episode.
+    Crossval(CrossvalCommand),
+    /// Benchmarks: `inhand bench latency`.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+    /// The peer process of the latency benchmark's ping-pong baselines (started by it).
+    #[command(hide = true)]
+    BenchPeer {
+        #[arg(long, value_enum)]
+        transport: PeerTransport,
+        /// The iceoryx2 service root, or the socket's path.
+        #[arg(long)]
+        name: String,
+        #[arg(long)]
+        spin: bool,
+    },
+    /// Print one episode's setup as JSON (what a simulator process needs beyond the frames:
+    /// the hand's URDF and starting posture, the object and its pose, servos, phases). The
+    /// PyBullet bridge reads it, so that both engines start from the same numbers.
+    #[command(hide = true)]
+    Scene {
+        #[command(flatten)]
+        episode: EpisodeArgs,
+        /// Include the run's frame tag for this run id.
+        #[arg(long)]
+        run_id: Option<String>,
+    },
+    /// Print the default configuration as TOML (a valid `--config` file), or check a file.
+    Config {
+        /// Validate this file and print it with every default filled in.
+        #[arg(long)]
+        check: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RunCommand {
+    #[command(flatten)]
+    pub options: RunOptions,
+    /// Print the summary as JSON on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// The loop's per-hop latency, cycle time, simulator and controller step from the frame
+    /// headers' CLOCK_MONOTONIC stamps, beside a raw iceoryx2 and a Unix-socket ping-pong
+    /// measured in the same run; writes DIR/latency.json and DIR/latency.svg.
+    Latency {
+        /// Control cycles of the loop (2500 … 120000: a figure eight of the cylinder), and round trips of
+        /// each baseline.
+        #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u32).range(2500..=120_000))]
+        cycles: u32,
+        /// Busy-poll instead of blocking (for machines with a core per process to spare).
+        #[arg(long)]
+        spin: bool,
+        /// Pin the loop's control path to one core and its recorder to another, and both
+        /// ends of each baseline to the control path's core.
+        #[arg(long)]
+        pin: bool,
+        /// Output directory.
+        #[arg(long, default_value = "runs/bench-latency")]
+        out: PathBuf,
+        /// Print the figures as JSON on the last line of standard output.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum PeerTransport {
+    Iceoryx2,
+    Uds,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SweepCommand {
+    /// Exp1: σ_f = 0, σ_p = 0.1 … 1.0 cm; Exp2: σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N.
+    #[arg(long, value_enum)]
+    pub exp: Experiment,
+    /// Episodes per noise level, each with its own seed.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// Output directory (default runs/sweep-EXP).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed of the first episode; the others count up from it.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Keep every episode's log (about 4 MB each), not only the failed episodes'.
+    #[arg(long)]
+    pub keep_logs: bool,
+    /// Print sweep.json on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct CrossvalCommand {
+    /// Output directory.
+    #[arg(long, default_value = "runs/crossval")]
+    pub out: PathBuf,
+    /// Objects (presets or FILE.toml), comma-separated or repeated.
+    #[arg(long = "object", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_OBJECTS.map(String::from))]
+    pub objects: Vec<String>,
+    /// Motions, comma-separated or repeated.
+    #[arg(long = "motion", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
+    pub motions: Vec<String>,
+    /// The seed of every episode.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Episodes at once (1 keeps the engines' loop rates comparable).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: u32,
+    /// Print crossval.json on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReportCommand {
+    /// Output directory.
+    #[arg(long, default_value = "runs/report")]
+    pub out: PathBuf,
+    /// Episodes per sweep level (the paper: 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+/// A failure of the user's input (exit code 2) rather than of the run (exit code 1).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// A launch error as `main` reports it: the user's input (exit 2) or the run's failure (exit 1).
+fn user_or_run_error(e: LaunchError) -> anyhow::Error {
+    if e.is_bad_input() { anyhow::Error::new(BadInput(e.to_string())) } else { anyhow::Error::new(e) }
+}
+
+fn run(args: RunCommand) -> anyhow::Result<()> {
+    // Everything is checked before any process starts.
+    let run = args.options.resolve().map_err(|e| BadInput(e.to_string()))?;
+    let out = run.out.clone();
+    let summary = crate::launcher::launch_run(&run).map_err(user_or_run_error)?;
+    let o = &summary.outcome;
+    eprintln!(
+        "{} {}: success {} (failure {:?}), final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
+        summary.object,
+        summary.motion,
+        o.success,
+        o.failure,
+        o.final_error_ratio,
+        o.max_tracking_error_ratio,
+        o.rms_tracking_error_ratio,
+        o.cycles,
+        summary.wall_s,
+        out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    }
+    Ok(())
+}
+
+fn sweep(args: SweepCommand) -> anyhow::Result<()> {
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let plan = SweepPlan {
+        exp: args.exp,
+        runs: args.runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
+        first_seed: args.seed,
+        config: args.config,
+        peer_timeout_ms: 20_000,
+        keep_logs: args.keep_logs,
+    };
+    let report = crate::sweep::run(&plan).map_err(user_or_run_error)?;
+    eprintln!(
+        "{:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
+        "σ_p (m)", "σ_f (N)", "runs", "success", "rate", "err mean", "err var"
+    );
+    for level in &report.levels {
+        let failures: Vec<String> =
+            level.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+        eprintln!(
+            "{:>10.3} {:>8.2} {:>5} {:>8} {:>6} {:>10} {:>10}  {}",
+            level.pos_noise_m,
+            level.force_noise,
+            level.runs,
+            level.successes,
+            optional(level.success_rate, 3),
+            optional(level.final_error_mean, 3),
+            optional(level.final_error_var, 5),
+            failures.join(", ")
+        );
+    }
+    eprintln!(
+        "{}: overall success rate {} (paper: 0.873) over {} episodes in {:.1} s -> {}",
+        report.exp.name(),
+        optional(report.overall_success_rate, 3),
+        report.episodes,
+        report.wall_s,
+        plan.out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
+fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
+    // Every episode's input is checked before any process starts.
+    for object in &args.objects {
+        for motion in &args.motions {
+            let episode = EpisodeArgs {
+                object: object.clone(),
+                motion: motion.clone(),
+                seed: args.seed,
+                config: args.config.clone(),
+                ..EpisodeArgs::default()
+            };
+            episode.resolve().map_err(|e| BadInput(e.to_string()))?;
+        }
+    }
+    crate::launcher::require_bridge().map_err(user_or_run_error)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| BadInput(format!("--out {}: {e}", args.out.display())))?;
+    let plan = crate::crossval::CrossvalPlan {
+        out: args.out.clone(),
+        objects: args.objects,
+        motions: args.motions,
+        seed: args.seed,
+        config: args.config,
+        jobs: args.jobs as usize,
+    };
+    let report = crate::crossval::run(&plan).map_err(user_or_run_error)?;
+    eprintln!("{}", crate::crossval::table(&report));
+    eprintln!("-> {}", args.out.display());
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
+fn optional(value: Option<f64>, decimals: usize) -> String {
+    value.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
+fn report(args: ReportCommand) -> anyhow::Result<()> {
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let plan = crate::report::ReportPlan {
+        out: args.out,
+        runs: args.runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        config: args.config,
+    };
+    let page = crate::report::run(&plan).map_err(user_or_run_error)?;
+    println!("{}", page.display());
+    Ok(())
+}
+
+/// Runs a parsed command; errors are one line for `main` to print.
+pub fn execute(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Layout { json } => print_layout(json),
+        Command::Contract { json: _ } => {
+            println!("{}", serde_json::to_string(&inhand_shared::contract::contract())?);
+            Ok(())
+        }
+        Command::Run(args) => run(args),
+        Command::Sweep(args) => sweep(args),
+        Command::Report(args) => report(args),
+        Command::Crossval(args) => crossval(args),
+        Command::Bench { what: BenchCommand::Latency { cycles, spin, pin, out, json } } => {
+            let report = crate::bench::latency(cycles as usize, spin, pin, &out)?;
+            eprintln!("{}", crate::bench::table(&report));
+            eprintln!("-> {}", out.display());
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            }
+            Ok(())
+        }
+        Command::BenchPeer { transport, name, spin } => {
+            match transport {
+                PeerTransport::Iceoryx2 => crate::bench::pingpong::iceoryx2_peer(&name, spin)?,
+                PeerTransport::Uds => crate::bench::pingpong::uds_peer(std::path::Path::new(&name), spin)?,
+            }
+            Ok(())
+        }
+        Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
+        Command::Config { check } => {
+            let config = match check {
+                Some(path) => InhandConfig::from_toml_file(&path)?,
+                None => InhandConfig::default(),
+            };
+            print!("{}", config.to_toml());
+            Ok(())
+        }
+    }
+}
+
+fn print_scene(args: &EpisodeArgs, run_id: Option<&str>) -> anyhow::Result<()> {
+    #[derive(serde::Serialize)]
+    struct SceneJson {
+        run_tag: u64,
+        #[serde(flatten)]
+        scenario: inhand_shared::scenario::Scenario,
+    }
+    let episode = args.resolve().map_err(|e| BadInput(e.to_string()))?;
+    if let Some(id) = run_id {
+        inhand_shared::run::validate_run_id(id).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let scenario = inhand_shared::scenario::Scenario::for_episode(&episode)?;
+    let run_tag = run_id.map_or(0, inhand_shared::run::run_tag);
+    println!("{}", serde_json::to_string(&SceneJson { run_tag, scenario })?);
+    Ok(())
+}
+
+fn print_layout(json: bool) -> anyhow::Result<()> {
+    let layout = protocol_layout();
+    if json {
+        println!("{}", serde_json::to_string(&layout)?);
+        return Ok(());
+    }
+    println!("frame version {}, iceoryx2 {}", layout.frame_version, layout.iceoryx2_version);
+    for ty in &layout.types {
+        println!("\n{} ({}): {} bytes, align {}", ty.name, ty.type_name, ty.size, ty.align);
+        for f in &ty.fields {
+            println!("  {:>4}  {:<32} {:<24} {:>4} bytes", f.offset, f.name, f.type_name, f.size);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,264 @@
+//! `inhand run`: starts the four component processes of one run with the run's arguments,
+//! waits for them, and names the one whose failure explains the run's (from exit statuses,
+//! see [`crate::root_cause`]). Inputs are validated before anything starts, so bad input
+//! leaves no process and no shared memory behind.
+
+use crate::root_cause::{Cause, Ending, root_cause};
+use iceoryx2::prelude::ipc::Service as Ipc;
+use inhand_recorder::Summary;
+use inhand_shared::exit::ExitKind;
+use inhand_shared::transport::remove_stale_nodes;
+use inhand_shared::{Component, Engine, EpisodeArgs, Run, RunOptions};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LaunchError {
+    #[error("{0}")]
+    BadInput(String),
+    #[error(
+        "cannot find {binary} next to inhand in {dir}: build them first: cargo build --release --workspace --bins (or bash scripts/run.sh)"
+    )]
+    MissingBinary { binary: String, dir: String },
+    #[error(
+        "--sim pybullet: the PyBullet bridge's Python environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
+    )]
+    NoBridgeEnv { python: String },
+    #[error("could not start {binary}: {message}")]
+    Spawn { binary: String, message: String },
+    #[error("{binary} failed ({status}): {message}")]
+    ComponentFailed { binary: String, status: String, message: String },
+    #[error("the run did not finish within {0} s")]
+    Timeout(f64),
+    #[error("{binary} stopped answering: still running, but silent for more than {peer_timeout_ms} ms; killed it")]
+    Stalled { binary: String, peer_timeout_ms: u64 },
+    #[error("{0}")]
+    Summary(String),
+}
+
+impl LaunchError {
+    /// Whether the user's input is at fault (exit code 2) rather than the run (exit code 1).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, LaunchError::BadInput(_) | LaunchError::NoBridgeEnv { .. })
+    }
+}
+
+/// The options of one episode of a batch (sweeps, the report, crossval, benchmarks): lockstep,
+/// with a peer timeout generous enough for a machine running many episodes at once.
+pub fn batch_run(episode: EpisodeArgs, out: PathBuf, run_id: String) -> RunOptions {
+    RunOptions { peer_timeout_ms: 20_000, ..RunOptions::lockstep(episode, run_id, out) }
+}
+
+fn binary_path(name: &str) -> Result<PathBuf, LaunchError> {
+    let exe = std::env::current_exe().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    // Test binaries live one level below the binaries, in deps/.
+    for candidate in [dir.join(name), dir.join("..").join(name)] {
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+    }
+    Err(LaunchError::MissingBinary { binary: name.to_string(), dir: dir.display().to_string() })
+}
+
+/// Runs one episode as four processes; returns the summary the recorder wrote.
+pub fn launch(options: &RunOptions) -> Result<Summary, LaunchError> {
+    let run = options.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+    launch_run(&run)
+}
+
+/// Runs a validated run as four processes.
+pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
+    let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, run.sim())).collect::<Result<_, _>>()?;
+    let name_of = |component: Component| component.process_name(run.sim());
+    std::fs::create_dir_all(&run.out).map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", run.out.display())))?;
+
+    // What killed runs of earlier launches left behind (runs with no live process).
+    let _ = remove_stale_nodes::<Ipc>(None);
+    let started = Instant::now();
+    let args = run.options.to_args();
+    let (done_tx, done_rx) = mpsc::channel();
+    let mut pids = Vec::new();
+    for program in &programs {
+        let mut command = Command::new(&program.path);
+        command.args(&program.args_before).args(&args).args(&program.args_after);
+        command.envs(program.env.iter().map(|(k, v)| (k, v)));
+        command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
+        crate::placement::place(&mut command, &run.options, program.component);
+        let mut child = command
+            .spawn()
+            .map_err(|e| LaunchError::Spawn { binary: name_of(program.component).into(), message: e.to_string() })?;
+        pids.push((program.component, child.id()));
+        let tx = done_tx.clone();
+        let component = program.component;
+        // One thread per child blocks on its stderr and exit: nothing polls.
+        std::thread::spawn(move || {
+            let mut stderr = String::new();
+            if let Some(mut pipe) = child.stderr.take() {
+                let _ = pipe.read_to_string(&mut stderr);
+            }
+            let status = child.wait();
+            let _ = tx.send((component, status, stderr));
+        });
+    }
+    drop(done_tx);
+
+    // A generous bound on the whole run: the simulated time at well under real time, plus start-up.
+    let limit = Duration::from_secs_f64(60.0 + 20.0 * run.sim_s());
+    let mut exits: Vec<Exit> = Vec::new();
+    let mut deadline = started + limit;
+    let mut overran = false;
+    while exits.len() < programs.len() {
+        match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+            Ok((component, status, stderr)) => {
+                for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
+                    tracing::info!(component = name_of(component), "{line}");
+                }
+                let exit = Exit::new(component, status, stderr);
+                // After the first failure the others notice the missing peer within their
+                // timeout and exit, writing what they have; whoever is left after that is stuck.
+                if !exit.ok() && exits.iter().all(Exit::ok) {
+                    let grace = run.peer_timeout() + Duration::from_secs(2);
+                    deadline = deadline.min(Instant::now() + grace);
+                }
+                exits.push(exit);
+            }
+            Err(_) => {
+                overran = exits.iter().all(Exit::ok);
+                break;
+            }
+        }
+    }
+    let stuck: Vec<Component> =
+        programs.iter().map(|p| p.component).filter(|c| !exits.iter().any(|e| e.component == *c)).collect();
+    if !stuck.is_empty() {
+        kill_all(&pids, &stuck);
+        // Reap the killed ones: iceoryx2 counts an unreaped zombie's node as alive.
+        while exits.len() < programs.len() {
+            let Ok((component, status, stderr)) = done_rx.recv_timeout(Duration::from_secs(5)) else { break };
+            let mut exit = Exit::new(component, status, stderr);
+            exit.ending = Ending::Stuck;
+            exits.push(exit);
+        }
+        for &component in &stuck {
+            if !exits.iter().any(|e| e.component == component) {
+                exits.push(Exit { component, ending: Ending::Stuck, status: String::new(), last_line: None });
+            }
+        }
+    }
+    let endings: Vec<(Component, Ending)> = exits.iter().map(|e| (e.component, e.ending)).collect();
+    let failure = if overran {
+        Some(LaunchError::Timeout(limit.as_secs_f64()))
+    } else {
+        root_cause(&endings).map(|cause| {
+            let exit = exits.iter().find(|e| e.component == cause.component()).expect("the cause ended");
+            exit.error(cause, name_of(cause.component()), run.options.peer_timeout_ms)
+        })
+    };
+    tracing::info!(wall_s = started.elapsed().as_secs_f64(), "run ended");
+    if let Some(failure) = failure {
+        let _ = remove_stale_nodes::<Ipc>(Some(&run.run_id));
+        // A dead recorder wrote no summary: the recorder's library makes it from the log it
+        // flushed as it went.
+        let summary = run.out.join("summary.json");
+        let log = run.out.join("episode.log");
+        if !summary.exists()
+            && log.exists()
+            && let Ok(s) = inhand_recorder::summary_from_log(&log, run.episode.task)
+        {
+            let _ = s.write(&summary);
+        }
+        return Err(failure);
+    }
+    Summary::read(&run.out.join("summary.json")).map_err(|e| LaunchError::Summary(e.to_string()))
+}
+
+/// What runs one component: a binary next to inhand, or the bridge's Python.
+struct Program {
+    component: Component,
+    path: PathBuf,
+    args_before: Vec<String>,
+    args_after: Vec<String>,
+    env: Vec<(String, String)>,
+}
+
+/// The bridge's package and Python, or the error naming the command that sets them up.
+pub fn require_bridge() -> Result<crate::bridge::Bridge, LaunchError> {
+    let bridge = crate::bridge::locate();
+    if bridge.python.is_file() {
+        Ok(bridge)
+    } else {
+        Err(LaunchError::NoBridgeEnv { python: bridge.python.display().to_string() })
+    }
+}
+
+fn program(component: Component, sim: Engine) -> Result<Program, LaunchError> {
+    if component == Component::Simulator && sim == Engine::Pybullet {
+        let bridge = require_bridge()?;
+        return Ok(Program {
+            component,
+            path: bridge.python,
+            args_before: vec!["-m".into(), "bridge_pybullet".into()],
+            // The bridge asks this very inhand for the contract and the episode's setup.
+            args_after: vec!["--inhand".into(), binary_path("inhand")?.display().to_string()],
+            env: vec![("PYTHONPATH".into(), bridge.package_dir.display().to_string())],
+        });
+    }
+    Ok(Program {
+        component,
+        path: binary_path(component.process_name(sim))?,
+        args_before: Vec::new(),
+        args_after: Vec::new(),
+        env: Vec::new(),
+    })
+}
+
+/// How one component process ended, and its last words for the message.
+struct Exit {
+    component: Component,
+    ending: Ending,
+    status: String,
+    last_line: Option<String>,
+}
+
+impl Exit {
+    fn new(component: Component, status: std::io::Result<std::process::ExitStatus>, stderr: String) -> Self {
+        use std::os::unix::process::ExitStatusExt;
+        let last_line = stderr.lines().rev().find(|l| !l.trim().is_empty()).map(String::from);
+        let (ending, status) = match status {
+            Ok(s) => match (s.code(), s.signal()) {
+                (Some(code), _) => (Ending::Exited(ExitKind::from_code(code)), s.to_string()),
+                (None, Some(signal)) => (Ending::Killed(signal), s.to_string()),
+                (None, None) => (Ending::Exited(None), s.to_string()),
+            },
+            Err(e) => (Ending::Exited(None), e.to_string()),
+        };
+        Self { component, ending, status, last_line }
+    }
+
+    fn ok(&self) -> bool {
+        self.ending == Ending::Exited(Some(ExitKind::Success))
+    }
+
+    fn error(&self, cause: Cause, binary: &str, peer_timeout_ms: u64) -> LaunchError {
+        if let Cause::Stalled(_) = cause {
+            return LaunchError::Stalled { binary: binary.into(), peer_timeout_ms };
+        }
+        let silent = if matches!(self.ending, Ending::Killed(_)) { "it died without a word" } else { "no message" };
+        let message = self.last_line.clone().unwrap_or_else(|| silent.to_string());
+        LaunchError::ComponentFailed { binary: binary.into(), status: self.status.clone(), message }
+    }
+}
+
+fn kill_all(pids: &[(Component, u32)], which: &[Component]) {
+    for (component, pid) in pids {
+        if which.contains(component) {
+            // SAFETY: kill(2) on a child we spawned and have not reaped.
+            unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) };
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! `inhand`: the user's command line. Logic lives in `inhand_cli::cli`.
+
+use clap::Parser;
+use inhand_cli::cli::{BadInput, Cli, execute};
+
+fn main() -> std::process::ExitCode {
+    inhand_shared::logging::init();
+    match execute(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("inhand: error: {e:#}");
+            let bad_input = e.downcast_ref::<BadInput>().is_some()
+                || e.downcast_ref::<inhand_shared::config::ConfigError>().is_some();
+            std::process::ExitCode::from(if bad_input { 2 } else { 1 })
+        }
+    }
+}

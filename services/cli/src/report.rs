@@ -1,0 +1,247 @@
+//! `inhand report`: reruns the paper's evaluation from scratch and writes a Markdown page that
+//! sets every measured figure beside the paper's. Fig. 7–9: translation, rotation and the
+//! figure eight of the three objects with and without noise; Fig. 10–12: both sweeps.
+//! Nothing on the page is copied from an earlier run.
+
+use crate::batch::{EpisodeResult, run_all};
+use crate::launcher::{LaunchError, batch_run};
+use inhand_shared::RunOptions;
+use inhand_shared::run::fresh_run_id;
+use inhand_recorder::read_log;
+use inhand_recorder::{Line, Trajectory, overlay_svg};
+use crate::sweep::stats::{FailureCounts, overall_success_rate};
+use crate::sweep::{Experiment, SweepPlan, SweepReport};
+use inhand_shared::EpisodeArgs;
+use inhand_shared::task::Task;
+use plotters::style::RGBColor;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The paper's figures (§4).
+pub const PAPER_MAX_TRACKING_ERROR: f64 = 0.2;
+pub const PAPER_SUCCESS_RATE: f64 = 0.873;
+pub const PAPER_GRASP_FAILURES: usize = 19;
+pub const PAPER_FINGER_COLLISIONS: usize = 22;
+pub const PAPER_SURFACE_CHANGES: usize = 1;
+
+/// The paper's noise for Fig. 7–9: σ_p = 0.5 cm, σ_f = 0.3 N.
+const FIGURE_NOISE: (f64, f64) = (0.005, 0.3);
+const OBJECTS: [&str; 3] = ["sphere", "cylinder", "box"];
+const COLOURS: [RGBColor; 3] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+const NOISY_COLOURS: [RGBColor; 3] = [RGBColor(140, 190, 230), RGBColor(150, 215, 150), RGBColor(200, 175, 225)];
+
+#[derive(Debug, Clone)]
+pub struct ReportPlan {
+    pub out: PathBuf,
+    /// Runs per sweep level (the paper: 10).
+    pub runs: usize,
+    pub jobs: usize,
+    pub config: Option<PathBuf>,
+}
+
+/// The figures' episodes: every object × task, without and with noise.
+fn figure_launches(plan: &ReportPlan) -> Vec<RunOptions> {
+    let tag = fresh_run_id();
+    let mut launches = Vec::new();
+    for task in Task::ALL {
+        for object in OBJECTS {
+            for (noisy, (pos_noise, force_noise)) in [(false, (0.0, 0.0)), (true, FIGURE_NOISE)] {
+                let name = format!("{object}-{}{}", task.name(), if noisy { "-noise" } else { "" });
+                let episode = EpisodeArgs {
+                    object: object.into(),
+                    motion: task.name().into(),
+                    pos_noise,
+                    force_noise,
+                    seed: 1,
+                    config: plan.config.clone(),
+                };
+                let (out, run_id) = (plan.out.join("episodes").join(&name), format!("{tag}f{}", launches.len()));
+                launches.push(batch_run(episode, out, run_id));
+            }
+        }
+    }
+    launches
+}
+
+/// Runs everything and writes `DIR/report.md` with its figures.
+pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
+    let started = std::time::Instant::now();
+    let fail = |file: &Path, e: &dyn std::fmt::Display| LaunchError::Summary(format!("{}: {e}", file.display()));
+    std::fs::create_dir_all(&plan.out).map_err(|e| fail(&plan.out, &e))?;
+    let launches = figure_launches(plan);
+    let results = run_all(&launches, plan.jobs, "figures")?;
+    for task in Task::ALL {
+        let file = plan.out.join(format!("{}.svg", task.name()));
+        figure(task, &launches, &results, &file).map_err(|e| fail(&file, &e))?;
+    }
+    let mut sweeps = Vec::new();
+    for exp in [Experiment::Exp1, Experiment::Exp2] {
+        let sweep = SweepPlan {
+            exp,
+            runs: plan.runs,
+            jobs: plan.jobs,
+            out: plan.out.join(exp.name()),
+            first_seed: 1,
+            config: plan.config.clone(),
+            peer_timeout_ms: 20_000,
+            keep_logs: false,
+        };
+        sweeps.push(crate::sweep::run(&sweep)?);
+    }
+    let page = plan.out.join("report.md");
+    let text = markdown(&launches, &results, &sweeps, started.elapsed().as_secs_f64());
+    std::fs::write(&page, text).map_err(|e| fail(&page, &e))?;
+    Ok(page)
+}
+
+/// One figure: the reference and every object's trajectory, without (dark) and with (light) noise.
+fn figure(task: Task, launches: &[RunOptions], results: &[EpisodeResult], file: &Path) -> Result<(), String> {
+    let mut series: Vec<Line> = Vec::new();
+    let mut reference = None;
+    for (launch, result) in launches.iter().zip(results) {
+        if launch.episode.motion != task.name() || result.summary().is_none() {
+            continue;
+        }
+        let log = read_log(&launch.out_dir().join("episode.log")).map_err(|e| e.to_string())?;
+        let mut trajectory = Trajectory::default();
+        for record in &log.records {
+            if let Some(command) = &record.command {
+                trajectory.add(&record.truth, command);
+            }
+        }
+        let lines = trajectory.lines(task);
+        let k = OBJECTS.iter().position(|o| *o == launch.episode.object).unwrap_or(0);
+        let noisy = launch.episode.pos_noise > 0.0;
+        let label = format!("{}{}", launch.episode.object, if noisy { " (noise)" } else { "" });
+        series.push((label, lines.achieved, if noisy { NOISY_COLOURS[k] } else { COLOURS[k] }));
+        reference.get_or_insert((lines.reference, lines.x_label, lines.y_label));
+    }
+    let Some((reference, x_label, y_label)) = reference else {
+        return Err("no episode of this task finished".into());
+    };
+    series.insert(0, ("reference".into(), reference, RGBColor(214, 39, 40)));
+    let title = format!("{}: objects against the reference", task.name());
+    overlay_svg(file, &title, x_label, y_label, &series)
+}
+
+fn markdown(launches: &[RunOptions], results: &[EpisodeResult], sweeps: &[SweepReport], wall_s: f64) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# inhand: the paper's evaluation, measured\n");
+    let _ = writeln!(
+        md,
+        "Every figure on this page was measured by the `inhand report` run that wrote it ({} episodes in {:.0} s \
+         of wall time on a machine with {} cores), on the rapier simulator. The paper's figures are from its §4 \
+         (Vortex physics engine).\n",
+        results.len() + sweeps.iter().map(|s| s.episodes).sum::<usize>(),
+        wall_s,
+        crate::batch::default_jobs()
+    );
+
+    let _ = writeln!(md, "## Tracking (Fig. 7–9)\n");
+    let _ = writeln!(
+        md,
+        "Noise, where marked: σ_p = {} cm on contact positions, σ_f = {} N on force magnitudes (the paper's). \
+         Paper: maximum tracking error below {:.0} %.\n",
+        FIGURE_NOISE.0 * 100.0,
+        FIGURE_NOISE.1,
+        PAPER_MAX_TRACKING_ERROR * 100.0
+    );
+    let _ = writeln!(md, "| motion | object | noise | success | failure | max tracking error | rms | final error |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let mut worst: f64 = 0.0;
+    for (launch, result) in launches.iter().zip(results) {
+        let noise = if launch.episode.pos_noise > 0.0 { "yes" } else { "no" };
+        let (e, o) = (&launch.episode, result.summary().map(|s| &s.outcome));
+        match o {
+            Some(o) => {
+                worst = worst.max(o.max_tracking_error_ratio);
+                let failure = o.failure.map_or("–".to_string(), |f| format!("{f:?}"));
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {noise} | {} | {failure} | {:.1} % | {:.1} % | {:.1} % |",
+                    e.motion,
+                    e.object,
+                    o.success,
+                    o.max_tracking_error_ratio * 100.0,
+                    o.rms_tracking_error_ratio * 100.0,
+                    o.final_error_ratio * 100.0
+                );
+            }
+            None => {
+                let failure = result.failure().map_or("–".to_string(), |f| format!("{f:?}"));
+                let _ = writeln!(md, "| {} | {} | {noise} | false | {failure} | – | – | – |", e.motion, e.object);
+            }
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nWorst maximum tracking error: **{:.1} %** (paper: below {:.0} %).\n",
+        worst * 100.0,
+        PAPER_MAX_TRACKING_ERROR * 100.0
+    );
+    for task in Task::ALL {
+        let _ = writeln!(md, "![{0}]({0}.svg)\n", task.name());
+    }
+
+    let _ = writeln!(md, "## Noise sensitivity (Fig. 10–12)\n");
+    let levels: Vec<_> = sweeps.iter().flat_map(|s| &s.levels).collect();
+    let runs = sweeps.first().and_then(|s| s.levels.first()).map_or(0, |l| l.runs);
+    let mut failures = FailureCounts::default();
+    for level in &levels {
+        failures.merge(&level.failures);
+    }
+    let combined = overall_success_rate(levels.iter().copied());
+    let _ = writeln!(
+        md,
+        "Cylinder, 0.5 cm step along y, {runs} runs per level with distinct seeds. Success rate as the paper counts \
+         it: successes / (runs − grasp failures).\n"
+    );
+    let _ = writeln!(md, "| | measured | paper |");
+    let _ = writeln!(md, "|---|---|---|");
+    let _ =
+        writeln!(md, "| success rate, Exp1 + Exp2 | **{}** | {:.1} % |", percent(combined), PAPER_SUCCESS_RATE * 100.0);
+    for sweep in sweeps {
+        let _ = writeln!(md, "| success rate, {} | {} | – |", sweep.exp.name(), percent(sweep.overall_success_rate));
+    }
+    let episodes: usize = levels.iter().map(|l| l.runs).sum();
+    let all_successes: usize = levels.iter().map(|l| l.successes).sum();
+    let _ = writeln!(
+        md,
+        "| successes over all runs, grasp failures included | {} | – |",
+        percent((episodes > 0).then(|| all_successes as f64 / episodes as f64))
+    );
+    let _ = writeln!(md, "| grasp failures | {} | {PAPER_GRASP_FAILURES} |", failures.grasp);
+    let _ = writeln!(md, "| finger collisions | {} | {PAPER_FINGER_COLLISIONS} |", failures.finger_collision);
+    let _ = writeln!(md, "| surface changes | {} | {PAPER_SURFACE_CHANGES} |", failures.surface_change);
+    let _ = writeln!(md, "| objects lost | {} | – |", failures.object_lost);
+    let _ = writeln!(md, "| timeouts, components died | {}, {} | – |", failures.timeout, failures.component_died);
+    for sweep in sweeps {
+        let _ = writeln!(md, "\n### {} ({:.0} s)\n", sweep.exp.name(), sweep.wall_s);
+        let _ = writeln!(md, "| σ_p (cm) | σ_f (N) | success rate | failures | final error mean | variance |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|");
+        for level in &sweep.levels {
+            let failures: Vec<String> =
+                level.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+            let _ = writeln!(
+                md,
+                "| {:.1} | {:.1} | {} ({}/{}) | {} | {} | {} |",
+                level.pos_noise_m * 100.0,
+                level.force_noise,
+                percent(level.success_rate),
+                level.successes,
+                level.runs - level.failures.grasp,
+                if failures.is_empty() { "–".to_string() } else { failures.join(", ") },
+                level.final_error_mean.map_or("–".into(), |m| format!("{:.1} %", m * 100.0)),
+                level.final_error_var.map_or("–".into(), |v| format!("{v:.2e}")),
+            );
+        }
+        for plot in ["outcomes", "error_mean", "error_variance"] {
+            let _ = writeln!(md, "\n![{0} {plot}]({0}/{plot}.svg)", sweep.exp.name());
+        }
+    }
+    md
+}
+
+fn percent(rate: Option<f64>) -> String {
+    rate.map_or("–".to_string(), |r| format!("{:.1} %", r * 100.0))
+}

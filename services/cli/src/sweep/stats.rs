@@ -1,0 +1,185 @@
+//! Per-level statistics of a sweep, counted as the paper counts them: the success rate is
+//! successes / (runs − grasp failures), since a failed grasp never reaches the manipulation
+//! the experiment is about.
+
+use crate::batch::EpisodeResult;
+use inhand_recorder::Failure;
+use serde::{Deserialize, Serialize};
+
+/// Failure counts by class (every class present, zeros included).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FailureCounts {
+    pub grasp: usize,
+    pub finger_collision: usize,
+    pub surface_change: usize,
+    pub object_lost: usize,
+    pub timeout: usize,
+    pub component_died: usize,
+}
+
+impl FailureCounts {
+    pub fn add(&mut self, failure: Failure) {
+        *match failure {
+            Failure::Grasp => &mut self.grasp,
+            Failure::FingerCollision => &mut self.finger_collision,
+            Failure::SurfaceChange => &mut self.surface_change,
+            Failure::ObjectLost => &mut self.object_lost,
+            Failure::Timeout => &mut self.timeout,
+            Failure::ComponentDied => &mut self.component_died,
+        } += 1;
+    }
+
+    pub fn merge(&mut self, other: &Self) {
+        self.grasp += other.grasp;
+        self.finger_collision += other.finger_collision;
+        self.surface_change += other.surface_change;
+        self.object_lost += other.object_lost;
+        self.timeout += other.timeout;
+        self.component_died += other.component_died;
+    }
+
+    pub fn total(&self) -> usize {
+        self.grasp + self.finger_collision + self.surface_change + self.object_lost + self.timeout + self.component_died
+    }
+
+    /// (class name, count) in DESIGN §4's order.
+    pub fn by_class(&self) -> [(&'static str, usize); 6] {
+        [
+            ("grasp", self.grasp),
+            ("finger_collision", self.finger_collision),
+            ("surface_change", self.surface_change),
+            ("object_lost", self.object_lost),
+            ("timeout", self.timeout),
+            ("component_died", self.component_died),
+        ]
+    }
+}
+
+/// One noise level of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LevelStats {
+    pub pos_noise_m: f64,
+    pub force_noise: f64,
+    pub runs: usize,
+    pub seeds: Vec<u64>,
+    pub successes: usize,
+    /// successes / (runs − grasp failures); `null` when every grasp failed.
+    pub success_rate: Option<f64>,
+    pub failures: FailureCounts,
+    /// Runs that failed without a failure class: they ended with a final error above 0.2.
+    pub inaccurate: usize,
+    /// Mean and sample variance of the final error ratio over the runs past the grasp
+    /// (failed ones included), `null` with fewer than one (two) such runs.
+    pub final_error_mean: Option<f64>,
+    pub final_error_var: Option<f64>,
+}
+
+impl LevelStats {
+    pub fn new(pos_noise_m: f64, force_noise: f64, seeds: &[u64], results: &[EpisodeResult]) -> Self {
+        let mut failures = FailureCounts::default();
+        for failure in results.iter().filter_map(EpisodeResult::failure) {
+            failures.add(failure);
+        }
+        let successes = results.iter().filter(|r| r.success()).count();
+        let errors: Vec<f64> = results.iter().filter_map(EpisodeResult::final_error).collect();
+        let (mean, var) = mean_and_variance(&errors);
+        Self {
+            pos_noise_m,
+            force_noise,
+            runs: results.len(),
+            seeds: seeds.to_vec(),
+            successes,
+            success_rate: rate(successes, results.len() - failures.grasp),
+            inaccurate: results.len() - successes - failures.total(),
+            failures,
+            final_error_mean: mean,
+            final_error_var: var,
+        }
+    }
+}
+
+fn rate(successes: usize, counted: usize) -> Option<f64> {
+    (counted > 0).then(|| successes as f64 / counted as f64)
+}
+
+/// Mean and sample variance (n − 1).
+pub fn mean_and_variance(values: &[f64]) -> (Option<f64>, Option<f64>) {
+    let n = values.len();
+    if n == 0 {
+        return (None, None);
+    }
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let var = (n > 1).then(|| values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64);
+    (Some(mean), var)
+}
+
+/// The paper's success rate over several levels (or sweeps): all successes over all runs
+/// that got past the grasp.
+pub fn overall_success_rate<'a>(levels: impl IntoIterator<Item = &'a LevelStats>) -> Option<f64> {
+    let (successes, counted) =
+        levels.into_iter().fold((0, 0), |(s, c), level| (s + level.successes, c + level.runs - level.failures.grasp));
+    rate(successes, counted)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inhand_recorder::Outcome;
+    use inhand_recorder::Summary;
+
+    fn finished(failure: Option<Failure>, final_error_ratio: f64) -> EpisodeResult {
+        EpisodeResult::Finished(Box::new(Summary {
+            sim: "rapier".into(),
+            object: "cylinder".into(),
+            motion: "translate-y".into(),
+            pos_noise_m: 0.005,
+            force_noise: 0.0,
+            seed: 1,
+            outcome: Outcome {
+                success: failure.is_none() && final_error_ratio <= 0.2,
+                failure,
+                final_error_ratio,
+                max_tracking_error_ratio: final_error_ratio,
+                rms_tracking_error_ratio: final_error_ratio,
+                cycles: 3000,
+                sim_time_s: 3.0,
+            },
+            wall_s: 1.0,
+            realtime: None,
+            rejected: Default::default(),
+        }))
+    }
+
+    #[test]
+    fn grasp_failures_leave_the_denominator_and_the_error_statistics() {
+        let results = [
+            finished(None, 0.1),
+            finished(None, 0.3),
+            finished(Some(Failure::Grasp), f64::NAN),
+            finished(Some(Failure::FingerCollision), 0.5),
+            EpisodeResult::Failed { failure: Failure::ComponentDied, message: "killed".into() },
+        ];
+        let level = LevelStats::new(0.005, 0.0, &[1, 2, 3, 4, 5], &results);
+        assert_eq!(level.successes, 1);
+        assert_eq!(level.success_rate, Some(0.25));
+        assert_eq!(level.failures.grasp, 1);
+        assert_eq!(level.failures.finger_collision, 1);
+        assert_eq!(level.failures.component_died, 1);
+        assert_eq!(level.inaccurate, 1);
+        let mean = level.final_error_mean.unwrap();
+        assert!((mean - 0.3).abs() < 1e-12, "{mean}");
+        let var = level.final_error_var.unwrap();
+        assert!((var - 0.04).abs() < 1e-12, "{var}");
+    }
+
+    #[test]
+    fn a_level_of_grasp_failures_has_no_rate_and_the_overall_rate_pools_runs() {
+        let all_grasp = LevelStats::new(0.01, 0.0, &[1], &[finished(Some(Failure::Grasp), f64::NAN)]);
+        assert_eq!(all_grasp.success_rate, None);
+        assert_eq!(all_grasp.final_error_mean, None);
+        let good = LevelStats::new(0.001, 0.0, &[2, 3], &[finished(None, 0.1), finished(None, 0.1)]);
+        let one_bad =
+            LevelStats::new(0.002, 0.0, &[4, 5], &[finished(None, 0.1), finished(Some(Failure::ObjectLost), 9.0)]);
+        assert_eq!(overall_success_rate([&all_grasp, &good, &one_bad]), Some(0.75));
+    }
+}

@@ -1,0 +1,119 @@
+//! The command guard: a wrapper around the controller (not inside its maths) that keeps every
+//! joint target within its limits and within `max_target_step_rad` of the last command, and
+//! that answers a rejected input by holding the last targets.
+
+use crate::Controller;
+use inhand_shared::frames::{
+    COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FINGERS, FrameHeader, JOINTS, JointCommand, Pose, SimState,
+};
+use inhand_shared::hand::HandModel;
+
+#[derive(Debug, Clone)]
+pub struct GuardedController {
+    controller: Controller,
+    limits: [(f64, f64); JOINTS],
+    max_step_rad: f64,
+    last: Option<JointCommand>,
+}
+
+impl GuardedController {
+    pub fn new(controller: Controller, hand: &HandModel, max_step_rad: f64) -> Self {
+        Self { controller, limits: hand.joint_limits(), max_step_rad, last: None }
+    }
+
+    /// The controller's answer to a checked state, clamped; flagged when clamping changed it.
+    pub fn step(&mut self, state: &SimState) -> JointCommand {
+        let mut command = self.controller.step(state);
+        let previous = self.last.map(|c| c.target_joint_angles_rad);
+        let mut clamped = false;
+        for k in 0..JOINTS {
+            let (lo, hi) = self.limits[k];
+            let mut target = command.target_joint_angles_rad[k].clamp(lo, hi);
+            if let Some(previous) = previous {
+                target = target.clamp(previous[k] - self.max_step_rad, previous[k] + self.max_step_rad);
+            }
+            clamped |= target != command.target_joint_angles_rad[k];
+            command.target_joint_angles_rad[k] = target;
+        }
+        if clamped {
+            command.header.flags |= COMMAND_FLAG_CLAMPED;
+        }
+        self.last = Some(command);
+        command
+    }
+
+    /// Holds the joints for a state that was rejected: the last command again; before the
+    /// first command, the measured angles where they are finite (clamped into the limits),
+    /// else the limit nearest zero. Flagged as held.
+    pub fn hold(&self, state: &SimState) -> JointCommand {
+        let header = FrameHeader { flags: COMMAND_FLAG_HELD, send_time_ns: 0, recv_time_ns: 0, ..state.header };
+        match self.last {
+            Some(last) => JointCommand { header, ..last },
+            None => {
+                let mut targets = [0.0; JOINTS];
+                for (k, target) in targets.iter_mut().enumerate() {
+                    let (lo, hi) = self.limits[k];
+                    let measured = state.joint_angles_rad[k];
+                    *target = if measured.is_finite() { measured } else { 0.0 }.clamp(lo, hi);
+                }
+                let pose = state.object_pose_palm;
+                let finite = pose.position_m.iter().chain(&pose.orientation_xyzw).all(|v| v.is_finite());
+                JointCommand {
+                    header,
+                    target_joint_angles_rad: targets,
+                    reference_pose_palm: if finite { pose } else { Pose::IDENTITY },
+                    planned_force_n: [0.0; FINGERS],
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inhand_shared::config::InhandConfig;
+    use inhand_shared::frames::{FingertipContact, Phase};
+    use inhand_shared::task::Task;
+
+    fn guarded(max_step_rad: f64) -> GuardedController {
+        let config = InhandConfig::default();
+        let hand = HandModel::shadow();
+        let controller = Controller::new(hand.clone(), config.controller, config.timing, Task::TranslateY);
+        GuardedController::new(controller, &hand, max_step_rad)
+    }
+
+    fn state(q: [f64; JOINTS], seq: u64) -> SimState {
+        SimState {
+            header: FrameHeader { seq, phase: Phase::Grasp as u32, ..FrameHeader::ZERO },
+            joint_angles_rad: q,
+            fingertips: [FingertipContact::NONE; 4],
+            object_pose_palm: Pose::IDENTITY,
+        }
+    }
+
+    #[test]
+    fn targets_stay_within_limits_and_the_step_bound() {
+        let mut guard = guarded(0.001);
+        let limits = HandModel::shadow().joint_limits();
+        let first = guard.step(&state([0.3; JOINTS], 0));
+        // A measured posture far away: the controller's targets would jump; the guard allows 1 mrad.
+        let second = guard.step(&state([1.2; JOINTS], 1));
+        for k in 0..JOINTS {
+            let (lo, hi) = limits[k];
+            assert!((lo..=hi).contains(&first.target_joint_angles_rad[k]), "joint {k}");
+            assert!((second.target_joint_angles_rad[k] - first.target_joint_angles_rad[k]).abs() <= 0.001 + 1e-12);
+        }
+        assert_ne!(second.header.flags & COMMAND_FLAG_CLAMPED, 0);
+    }
+
+    #[test]
+    fn a_held_command_repeats_the_last_targets_for_the_rejected_state() {
+        let mut guard = guarded(0.02);
+        let last = guard.step(&state([0.3; JOINTS], 4));
+        let held = guard.hold(&state([0.5; JOINTS], 5));
+        assert_eq!(held.target_joint_angles_rad, last.target_joint_angles_rad);
+        assert_eq!(held.header.seq, 5);
+        assert_eq!(held.header.flags, COMMAND_FLAG_HELD);
+    }
+}

@@ -1,0 +1,157 @@
+//! The paper's controller (§3) as a pure function of the sensed state, its own state
+//! (force integrals, accumulated joint targets) and its gains: no IPC, no clock, no I/O.
+//!
+//! It reads only what a real hand would sense — joint angles, each fingertip's contact
+//! location and force magnitude, and the object pose — and the user's task. Nothing about the
+//! object's shape, size, mass or friction, and no contact normals, is an input.
+
+pub mod composite;
+pub mod contact_filter;
+pub mod finger_spacing;
+pub mod force_planner;
+pub mod guard;
+pub mod position_planner;
+pub mod process;
+
+use composite::{ForceIntegrator, composite_step};
+use contact_filter::ContactFilter;
+use force_planner::{ForcePlan, directions, plan_forces};
+use inhand_shared::config::{ControllerConfig, TimingConfig};
+use inhand_shared::frames::{
+    COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
+};
+use inhand_shared::hand::{HandModel, palm_in_world};
+use inhand_shared::task::Task;
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// The controller of one episode.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    hand: HandModel,
+    config: ControllerConfig,
+    timing: TimingConfig,
+    task: Task,
+    integrators: [ForceIntegrator; FINGERS],
+    filter: ContactFilter,
+    /// Object pose (palm frame) when it was released: held during stabilisation.
+    hold_pose: Option<Isometry3<f64>>,
+    /// Sim time and world pose at the start of the manipulate phase.
+    manipulate_start: Option<(u64, Isometry3<f64>)>,
+    /// The joint targets of the last command: each cycle moves them by the IK's step.
+    targets: Option<[f64; JOINTS]>,
+}
+
+impl Controller {
+    pub fn new(hand: HandModel, config: ControllerConfig, timing: TimingConfig, task: Task) -> Self {
+        Self {
+            hand,
+            config,
+            timing,
+            task,
+            integrators: [ForceIntegrator::default(); FINGERS],
+            filter: ContactFilter::default(),
+            hold_pose: None,
+            manipulate_start: None,
+            targets: None,
+        }
+    }
+
+    /// The reference object pose (palm frame) for a state, or `None` while grasping.
+    fn reference(&mut self, phase: Phase, sim_time_ns: u64, object: &Isometry3<f64>) -> Option<Isometry3<f64>> {
+        match phase {
+            Phase::Grasp | Phase::Done => None,
+            Phase::Stabilise => Some(*self.hold_pose.get_or_insert(*object)),
+            Phase::Manipulate => {
+                let mount = palm_in_world();
+                let (start_ns, start_world) = *self.manipulate_start.get_or_insert((sim_time_ns, mount * object));
+                let t = sim_time_ns.saturating_sub(start_ns) as f64 * 1e-9;
+                Some(mount.inverse() * self.task.reference_world(&start_world, t, &self.timing))
+            }
+        }
+    }
+
+    /// One control cycle: the joint targets answering `state`.
+    pub fn step(&mut self, state: &SimState) -> JointCommand {
+        let q = state.joint_angles_rad;
+        let phase = state.header.phase().unwrap_or(Phase::Grasp);
+        let object = state.object_pose_palm.to_isometry();
+        let reference = self.reference(phase, state.header.sim_time_ns, &object);
+        let dt_s = self.timing.step_s;
+        let (location_tau, force_tau) = (self.config.contact_filter_s, self.config.force_filter_s);
+        let sensed = self.filter.update(&state.fingertips, &object, dt_s, location_tau, force_tau);
+
+        // Each finger acts at its contact or, without one, at its fingertip's centre.
+        let touching: [bool; FINGERS] = std::array::from_fn(|i| sensed[i].touching());
+        let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
+        let points: [Point3<f64>; FINGERS] =
+            std::array::from_fn(|i| if touching[i] { Point3::from(sensed[i].location_palm_m) } else { tips[i] });
+        let mut flags = 0;
+        let blend = self.config.opposition_blend;
+        let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n, blend).unwrap_or_else(|_| {
+            flags |= COMMAND_FLAG_NO_POSITIVE_FORCES;
+            equal_forces(&points, self.config.grip_force_n, blend)
+        });
+
+        // Eq. 6 per finger: this cycle's fingertip motion.
+        let mut steps = [Vector3::zeros(); FINGERS];
+        for i in 0..FINGERS {
+            steps[i] = if touching[i] {
+                let position_step = match &reference {
+                    Some(target) => position_planner::contact_step(&object, target, &points[i]),
+                    None => Vector3::zeros(),
+                };
+                let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
+                let direction = plan.directions[i];
+                composite_step(&self.config, &position_step, force_error, &direction, &mut self.integrators[i], dt_s)
+            } else {
+                // No contact: close along the opposition axis; the force integral waits.
+                approach_direction(i, &points) * (self.config.approach_speed_m_s * dt_s)
+            };
+        }
+        if self.config.min_fingertip_distance_m > 0.0 {
+            finger_spacing::keep_fingertips_apart(&mut steps, &tips, self.config.min_fingertip_distance_m);
+        }
+
+        // IK at the measured posture; the joint steps move the previous targets.
+        let previous = *self.targets.get_or_insert(q);
+        let mut targets = previous;
+        for (i, chain) in self.hand.chains.iter().enumerate() {
+            let now = chain.dof_values(&q);
+            let step = chain.ik_step(&q, &points[i], &steps[i], self.config.ik_damping_m);
+            for (index, value) in step.targets {
+                let k = index - chain.joints[0].index;
+                let dof = chain.dofs.iter().position(|d| d.joints.contains(&k)).expect("every joint has a DoF");
+                let lead = self.config.max_target_lead_rad;
+                let joint = &chain.joints[k];
+                targets[index] = (previous[index] + (value - now[dof]))
+                    .clamp(q[index] - lead, q[index] + lead)
+                    .clamp(joint.lower_rad, joint.upper_rad);
+            }
+        }
+        self.targets = Some(targets);
+
+        JointCommand {
+            header: FrameHeader { flags, send_time_ns: 0, ..state.header },
+            target_joint_angles_rad: targets,
+            reference_pose_palm: Pose::from_isometry(&reference.unwrap_or(object)),
+            planned_force_n: plan.magnitudes_n,
+        }
+    }
+}
+
+/// The direction a fingertip without contact closes in: the thumb towards the fingers' mean,
+/// each finger parallel to that axis the other way. Unlike the direction to the centroid it
+/// does not draw the fingers together sideways, so they close without colliding.
+fn approach_direction(finger: usize, points: &[Point3<f64>; FINGERS]) -> Vector3<f64> {
+    let fingers_mean = (points[1].coords + points[2].coords + points[3].coords) / 3.0;
+    let axis = (fingers_mean - points[0].coords).try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
+    if finger == 0 { axis } else { -axis }
+}
+
+/// Fallback when no plan can be made: the desired force on every finger, along the planned
+/// directions where there are any.
+fn equal_forces(points: &[Point3<f64>; FINGERS], grip_force_n: f64, blend: f64) -> ForcePlan {
+    let (centroid, dirs) =
+        directions(points, &[true; FINGERS], blend).unwrap_or((Point3::origin(), [Vector3::zeros(); FINGERS]));
+    ForcePlan { directions: dirs, magnitudes_n: [grip_force_n; FINGERS], centroid }
+}

@@ -1,0 +1,176 @@
+//! The controller as a stage of the control path: answers every sensed state of its run with
+//! a command. A corrupt state is never acted on: the guard holds the last targets for its cycle.
+
+use crate::Controller;
+use crate::guard::GuardedController;
+use inhand_shared::frames::{JointCommand, Phase, SimState};
+use inhand_shared::hand::HandModel;
+use inhand_shared::runtime::{Clock, Outputs, Stage};
+use inhand_shared::transport::topic;
+use inhand_shared::validate::{Rejection, check_state};
+use inhand_shared::{Component, Fault, Run};
+
+pub struct ControllerStage {
+    controller: GuardedController,
+    fault: Fault,
+    inject_every: u64,
+}
+
+impl ControllerStage {
+    pub fn new(run: &Run) -> Self {
+        let e = &run.episode;
+        let hand = HandModel::shadow();
+        let controller = Controller::new(hand.clone(), e.config.controller.clone(), e.config.timing.clone(), e.task);
+        Self {
+            controller: GuardedController::new(controller, &hand, e.config.controller.max_target_step_rad),
+            fault: run.options.inject_fault,
+            inject_every: run.options.inject_every,
+        }
+    }
+
+    /// `--inject-fault nan-command | out-of-range-command`: a rogue controller, past the guard.
+    fn inject_fault(&self, command: &mut JointCommand) {
+        let seq = command.header.seq;
+        if !seq.is_multiple_of(self.inject_every) {
+            return;
+        }
+        match self.fault {
+            Fault::NanCommand => command.target_joint_angles_rad[7] = f64::NAN,
+            Fault::OutOfRangeCommand => command.target_joint_angles_rad[7] = 3.0,
+            _ => {}
+        }
+    }
+}
+
+impl Stage for ControllerStage {
+    type Input = SimState;
+    type Output = JointCommand;
+    const COMPONENT: Component = Component::Controller;
+    const UPSTREAM: Component = Component::Noise;
+    const INPUT: &'static str = topic::SENSED_STATE;
+    const OUTPUT: &'static str = topic::COMMAND;
+    const CONSUMERS: &'static [Component] = &[Component::Simulator, Component::Recorder];
+
+    fn process(&mut self, _clock: Clock, state: &SimState, out: &mut Outputs<JointCommand>) -> Result<(), Rejection> {
+        if state.header.phase() == Some(Phase::Done) {
+            return Ok(());
+        }
+        let checked = check_state(state);
+        let mut command = match checked {
+            Ok(()) => self.controller.step(state),
+            Err(_) => self.controller.hold(state),
+        };
+        self.inject_fault(&mut command);
+        // The simulator wakes the recorder when it takes the command.
+        out.send(command, &[Component::Simulator]);
+        checked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! What the controller answers, driven by the runtime's loop in memory: a command for every
+    //! state of its run, a held one for a corrupt state (the very first included), nothing for
+    //! another run's, a repeated or the last state; and the name of a silent noise injector.
+    use super::*;
+    use inhand_shared::frames::{COMMAND_FLAG_HELD, FingertipContact, FrameHeader, Pose};
+    use inhand_shared::run::run_tag;
+    use inhand_shared::runtime::memory::run_in_memory;
+    use inhand_shared::runtime::StageError;
+    use inhand_shared::validate::RejectCounts;
+    use inhand_shared::{EpisodeArgs, RunOptions};
+
+    const RUN: &str = "unit";
+
+    fn stage() -> ControllerStage {
+        let run = RunOptions::lockstep(EpisodeArgs::default(), RUN, "unused").resolve().expect("valid");
+        ControllerStage::new(&run)
+    }
+
+    fn state(seq: u64, phase: Phase) -> SimState {
+        let tip = FingertipContact { location_palm_m: [0.01, -0.05, 0.11], force_n: 0.5, in_contact: 1, _reserved: 0 };
+        let header = FrameHeader { seq, run_tag: run_tag(RUN), phase: phase as u32, ..FrameHeader::ZERO };
+        SimState {
+            header,
+            joint_angles_rad: HandModel::shadow().joint_limits().map(|(lo, hi)| (lo + hi) / 2.0),
+            fingertips: [tip; 4],
+            object_pose_palm: Pose { position_m: [0.011, -0.05, 0.115], ..Pose::IDENTITY },
+        }
+    }
+
+    #[test]
+    fn every_state_is_answered_once_and_the_last_ends_the_episode() {
+        let states = [state(0, Phase::Grasp), state(1, Phase::Grasp), state(2, Phase::Done), state(3, Phase::Grasp)];
+        let run = run_in_memory(&mut stage(), states, run_tag(RUN), &[]);
+        assert!(run.result.is_ok(), "{:?}", run.result);
+        let seqs: Vec<u64> = run.frames().iter().map(|c| c.header.seq).collect();
+        assert_eq!(seqs, [0, 1], "no command answers the last state, nothing after it is read");
+        assert!(run.sent.iter().all(|(_, wake)| wake == &[Component::Simulator]));
+        assert_eq!(run.report.rejected, RejectCounts::default());
+    }
+
+    #[test]
+    fn a_corrupt_first_state_is_answered_by_holding_the_measured_angles() {
+        let mut corrupt = state(0, Phase::Grasp);
+        corrupt.fingertips[1].force_n = f64::NAN;
+        corrupt.joint_angles_rad[4] = f64::INFINITY;
+        let run = run_in_memory(&mut stage(), [corrupt, state(1, Phase::Done)], run_tag(RUN), &[]);
+        let held = run.frames()[0];
+        assert_eq!(held.header.seq, 0);
+        assert_ne!(held.header.flags & COMMAND_FLAG_HELD, 0);
+        let limits = HandModel::shadow().joint_limits();
+        for (k, target) in held.target_joint_angles_rad.iter().enumerate() {
+            assert!(target.is_finite() && *target >= limits[k].0 && *target <= limits[k].1, "joint {k}: {target}");
+        }
+        assert_eq!(held.target_joint_angles_rad[0], corrupt.joint_angles_rad[0], "a measured angle is held");
+        assert_eq!(run.report.rejected.non_finite, 1);
+    }
+
+    #[test]
+    fn a_corrupt_later_state_holds_the_last_command() {
+        let mut corrupt = state(1, Phase::Grasp);
+        corrupt.object_pose_palm.orientation_xyzw = [0.0, 0.0, 0.0, 3.0];
+        let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp), corrupt, state(2, Phase::Done)], run_tag(RUN), &[]);
+        let commands = run.frames();
+        assert_eq!(commands.len(), 2);
+        assert_eq!(commands[1].target_joint_angles_rad, commands[0].target_joint_angles_rad);
+        assert_ne!(commands[1].header.flags & COMMAND_FLAG_HELD, 0);
+        assert_eq!(run.report.rejected.out_of_range, 1);
+    }
+
+    #[test]
+    fn foreign_and_repeated_states_are_counted_and_never_answered() {
+        let mut foreign = state(1, Phase::Grasp);
+        foreign.header.run_tag = run_tag("another");
+        let states = [state(0, Phase::Grasp), foreign, state(0, Phase::Grasp), state(3, Phase::Grasp), state(4, Phase::Done)];
+        let run = run_in_memory(&mut stage(), states, run_tag(RUN), &[]);
+        let seqs: Vec<u64> = run.frames().iter().map(|c| c.header.seq).collect();
+        assert_eq!(seqs, [0, 3]);
+        let counts = run.report.rejected;
+        assert_eq!((counts.other_run, counts.repeats, counts.gaps), (1, 1, 2));
+    }
+
+    #[test]
+    fn a_silent_noise_injector_is_named_after_the_peer_timeout() {
+        let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp)], run_tag(RUN), &[]);
+        let Err(StageError::UpstreamSilent { upstream, seconds }) = run.result else { panic!("{:?}", run.result) };
+        assert_eq!((upstream, seconds), ("inhand-noise", 2.0));
+        assert_eq!(run.frames().len(), 1);
+    }
+
+    #[test]
+    fn a_dead_peer_is_named_within_the_dead_peer_check() {
+        let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp)], run_tag(RUN), &[Component::Simulator]);
+        let error = run.result.expect_err("a dead peer ends the stage").to_string();
+        assert_eq!(error, "inhand-sim-rapier died (its iceoryx2 node is dead)");
+        assert!(run.waited <= inhand_shared::runtime::DEAD_PEER_CHECK);
+    }
+
+    #[test]
+    fn injected_command_faults_come_after_the_guard() {
+        let mut stage = stage();
+        stage.fault = Fault::NanCommand;
+        let run = run_in_memory(&mut stage, [state(0, Phase::Grasp), state(1, Phase::Done)], run_tag(RUN), &[]);
+        assert!(run.frames()[0].target_joint_angles_rad[7].is_nan(), "cycle 0 is injected too");
+    }
+}

@@ -1,0 +1,174 @@
+//! The assembled controller: it reads nothing about the object but its pose, holds still when
+//! the grasp is balanced, moves every contact by the same step under a translation, and
+//! closes fingers that have lost their contact.
+
+use inhand_controller::Controller;
+use inhand_shared::config::{ControllerConfig, TimingConfig};
+use inhand_shared::frames::{FINGERS, FingertipContact, FrameHeader, JOINTS, Phase, Pose, SimState};
+use inhand_shared::hand::{Finger, HandModel, grasp_contacts, palm_in_world, pregrasp_posture};
+use inhand_shared::layout::protocol_layout;
+use inhand_shared::task::Task;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+/// The pre-grasp posture for a 2.8 cm cylinder closed to contact, and its contact points.
+fn grasp_posture(hand: &HandModel) -> ([f64; JOINTS], [Point3<f64>; FINGERS]) {
+    let q = pregrasp_posture(hand, 0.014, 0.045, 0.0, "cylinder").unwrap();
+    (q, grasp_contacts(hand, &q))
+}
+
+fn state(
+    q: [f64; JOINTS],
+    contacts: &[Point3<f64>; FINGERS],
+    forces: [f64; FINGERS],
+    phase: Phase,
+    t_ns: u64,
+) -> SimState {
+    let mount = palm_in_world();
+    SimState {
+        header: FrameHeader { seq: t_ns / 1_000_000, sim_time_ns: t_ns, phase: phase as u32, ..FrameHeader::ZERO },
+        joint_angles_rad: q,
+        fingertips: std::array::from_fn(|i| FingertipContact {
+            location_palm_m: contacts[i].coords.into(),
+            force_n: forces[i],
+            in_contact: 1,
+            _reserved: 0,
+        }),
+        object_pose_palm: Pose::from_isometry(&(mount.inverse() * Isometry3::identity())),
+    }
+}
+
+fn controller(task: Task) -> Controller {
+    Controller::new(HandModel::shadow(), ControllerConfig::default(), TimingConfig::default(), task)
+}
+
+/// Where each fingertip would go if the joints reached the command, relative to where the
+/// contact is.
+fn commanded_steps(
+    hand: &HandModel,
+    q: &[f64; JOINTS],
+    targets: &[f64; JOINTS],
+    contacts: &[Point3<f64>; FINGERS],
+) -> Vec<Vector3<f64>> {
+    hand.chains
+        .iter()
+        .enumerate()
+        .map(|(i, chain)| {
+            let local = chain.forward(q).tip().inverse() * contacts[i];
+            chain.forward(targets).tip() * local - contacts[i]
+        })
+        .collect()
+}
+
+#[test]
+fn a_balanced_grasp_without_motion_holds_still() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let mut c = controller(Task::TranslateY);
+    let planned = c.step(&state(q, &contacts, [1.0; 4], Phase::Stabilise, 0)).planned_force_n;
+    let mut c = controller(Task::TranslateY);
+    let command = c.step(&state(q, &contacts, planned, Phase::Stabilise, 0));
+    for (i, (target, now)) in command.target_joint_angles_rad.iter().zip(q).enumerate() {
+        assert!((target - now).abs() < 1e-9, "joint {i} moves {}", target - now);
+    }
+    let mean = planned.iter().sum::<f64>() / 4.0;
+    assert!((mean - 1.0).abs() < 1e-9, "mean planned force {mean}");
+}
+
+#[test]
+fn a_translation_moves_every_contact_by_the_same_step() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let planned =
+        controller(Task::TranslateY).step(&state(q, &contacts, [1.0; 4], Phase::Manipulate, 0)).planned_force_n;
+    // At the planned forces and the motion's start nothing moves ...
+    let mut c = controller(Task::TranslateY);
+    let first = c.step(&state(q, &contacts, planned, Phase::Manipulate, 0));
+    for (target, now) in first.target_joint_angles_rad.iter().zip(q) {
+        assert!((target - now).abs() < 1e-9);
+    }
+    // ... half-way through the ramp the reference is well ahead of the (unmoved) object.
+    let t = (TimingConfig::default().motion_s * 0.5 * 1e9) as u64;
+    let command = c.step(&state(q, &contacts, planned, Phase::Manipulate, t));
+    let steps = commanded_steps(&hand, &q, &command.target_joint_angles_rad, &contacts);
+    let world_y = palm_in_world().inverse() * Vector3::y();
+    for (i, step) in steps.iter().enumerate() {
+        // The reference is 2.5 mm along world y, of which k_P^p is taken this cycle; the IK's
+        // damping and linearisation lose a little.
+        let wanted = 0.0025 * ControllerConfig::default().kp_position;
+        let along = step.dot(&world_y);
+        assert!((along - wanted).abs() < 0.1 * wanted, "finger {i} steps {along} m along y, not {wanted}");
+        assert!((step - world_y * along).norm() < 0.1 * wanted, "finger {i} strays: {step}");
+    }
+    let reference = command.reference_pose_palm.to_isometry();
+    let reference_world = palm_in_world() * reference;
+    assert!((reference_world.translation.vector - Vector3::new(0.0, 0.0025, 0.0)).norm() < 1e-12);
+}
+
+#[test]
+fn a_finger_without_contact_closes_towards_the_others() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let mut s = state(q, &contacts, [1.0; 4], Phase::Grasp, 0);
+    s.fingertips[0] = FingertipContact::NONE;
+    let command = controller(Task::TranslateY).step(&s);
+    let thumb = hand.chain(Finger::Thumb);
+    let before = thumb.tip_centre(&q);
+    let after = thumb.tip_centre(&command.target_joint_angles_rad);
+    let towards_fingers = (contacts[2] - before).normalize();
+    let step = ControllerConfig::default().approach_speed_m_s * TimingConfig::default().step_s;
+    assert!((after - before).dot(&towards_fingers) > 0.5 * step, "the thumb did not close");
+    // The other fingers, in contact and at their planned forces' neighbourhood, stay put sideways.
+    for finger in [Finger::First, Finger::Ring] {
+        let chain = hand.chain(finger);
+        let sideways = (chain.tip_centre(&command.target_joint_angles_rad) - chain.tip_centre(&q)).x.abs();
+        assert!(sideways < step, "{finger:?} moves {sideways} m sideways");
+    }
+}
+
+#[test]
+fn the_same_sensed_state_gives_the_same_command() {
+    // The controller has no other input: two episodes of any objects that sense the same
+    // state get the same command (Controller::new takes no object description at all).
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let s = state(q, &contacts, [0.7, 1.2, 0.4, 0.9], Phase::Stabilise, 5_000_000);
+    assert_eq!(controller(Task::RotateY).step(&s), controller(Task::RotateY).step(&s));
+}
+
+#[test]
+fn the_controllers_input_holds_no_object_geometry_mass_friction_or_normals() {
+    let layout = protocol_layout();
+    let mut pending = vec!["SimState".to_string()];
+    let mut seen = Vec::new();
+    while let Some(name) = pending.pop() {
+        let ty = layout.types.iter().find(|t| t.name == name).unwrap();
+        for field in &ty.fields {
+            let lowered = field.name.to_lowercase();
+            for forbidden in ["normal", "mass", "friction", "radius", "size", "shape", "extent", "inertia", "velocity"]
+            {
+                assert!(!lowered.contains(forbidden), "SimState reaches {}.{}", ty.name, field.name);
+            }
+            let inner = field.type_name.trim_start_matches('[').split(';').next().unwrap().to_string();
+            if layout.types.iter().any(|t| t.name == inner) && !seen.contains(&inner) {
+                pending.push(inner.clone());
+                seen.push(inner);
+            }
+        }
+    }
+    assert!(seen.contains(&"FingertipContact".to_string()) && seen.contains(&"Pose".to_string()));
+}
+
+#[test]
+fn rotation_reference_turns_about_world_y() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let mut c = controller(Task::RotateY);
+    c.step(&state(q, &contacts, [1.0; 4], Phase::Manipulate, 0));
+    let end = (TimingConfig::default().motion_s * 1e9) as u64;
+    let command = c.step(&state(q, &contacts, [1.0; 4], Phase::Manipulate, end));
+    let reference_world = palm_in_world() * command.reference_pose_palm.to_isometry();
+    let start_world = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::identity());
+    let turn = reference_world.rotation * start_world.rotation.inverse();
+    let (axis, angle) = turn.axis_angle().unwrap();
+    assert!((angle - 0.2).abs() < 1e-9 && (axis.into_inner() - Vector3::y()).norm() < 1e-9);
+}

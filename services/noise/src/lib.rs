@@ -1,0 +1,151 @@
+//! The tactile-noise injector: Gaussian noise on each contact location (σ_p per axis, metres)
+//! and force magnitude (σ_f, newtons), seeded and reproducible. σ = 0 passes frames through
+//! bit for bit. Forces stay non-negative (a tactile sensor reads pressure); the in-contact flag
+//! and everything else are untouched.
+
+use inhand_shared::frames::{FrameHeader, Phase, SimState};
+use inhand_shared::runtime::{Clock, Outputs, Stage};
+use inhand_shared::transport::topic;
+use inhand_shared::validate::Rejection;
+use inhand_shared::{Component, Fault, Run};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, Normal};
+
+/// Noise on sensed contacts.
+pub struct NoiseInjector {
+    rng: StdRng,
+    position: Option<Normal<f64>>,
+    force: Option<Normal<f64>>,
+}
+
+impl NoiseInjector {
+    /// `None` for a σ that is zero; σ must be finite and ≥ 0 (checked by the episode arguments).
+    pub fn new(pos_sigma_m: f64, force_sigma_n: f64, seed: u64) -> Self {
+        let normal = |sigma: f64| (sigma > 0.0).then(|| Normal::new(0.0, sigma).expect("σ is finite and positive"));
+        Self { rng: StdRng::seed_from_u64(seed), position: normal(pos_sigma_m), force: normal(force_sigma_n) }
+    }
+
+    /// The noisy copy of a sensed state.
+    pub fn apply(&mut self, state: &SimState) -> SimState {
+        let mut noisy = *state;
+        for tip in noisy.fingertips.iter_mut().filter(|t| t.touching()) {
+            if let Some(n) = &self.position {
+                for v in &mut tip.location_palm_m {
+                    *v += n.sample(&mut self.rng);
+                }
+            }
+            if let Some(n) = &self.force {
+                tip.force_n = (tip.force_n + n.sample(&mut self.rng)).max(0.0);
+            }
+        }
+        noisy
+    }
+}
+
+/// The noise injector as a stage of the control path: each state of the simulator, noised,
+/// to the controller; faults injected on request (`--inject-fault`).
+pub struct NoiseStage {
+    injector: NoiseInjector,
+    fault: Fault,
+    inject_every: u64,
+}
+
+impl NoiseStage {
+    pub fn new(run: &Run) -> Self {
+        let e = &run.episode;
+        Self {
+            injector: NoiseInjector::new(e.pos_noise_m, e.force_noise_n, e.seed),
+            fault: run.options.inject_fault,
+            inject_every: run.options.inject_every,
+        }
+    }
+
+    fn inject(&self, kind: Fault, seq: u64) -> bool {
+        self.fault == kind && seq.is_multiple_of(self.inject_every)
+    }
+}
+
+impl Stage for NoiseStage {
+    type Input = SimState;
+    type Output = SimState;
+    const COMPONENT: Component = Component::Noise;
+    const UPSTREAM: Component = Component::Simulator;
+    const INPUT: &'static str = topic::SIM_STATE;
+    const OUTPUT: &'static str = topic::SENSED_STATE;
+    const CONSUMERS: &'static [Component] = &[Component::Controller, Component::Recorder];
+
+    fn process(&mut self, clock: Clock, state: &SimState, out: &mut Outputs<SimState>) -> Result<(), Rejection> {
+        let mut noisy = self.injector.apply(state);
+        if self.inject(Fault::NanState, clock.seq) {
+            noisy.fingertips[0].force_n = f64::NAN;
+        }
+        if self.inject(Fault::ForeignState, clock.seq) {
+            let foreign = SimState { header: FrameHeader { run_tag: !noisy.header.run_tag, ..noisy.header }, ..noisy };
+            out.send(foreign, &[Component::Controller]);
+        }
+        // The recorder reads it when the cycle's command wakes it; only the last state, which
+        // no command answers, wakes it here.
+        let last = state.header.phase() == Some(Phase::Done);
+        out.send(noisy, if last { &Component::ALL } else { &[Component::Controller] });
+        if self.inject(Fault::RepeatState, clock.seq) {
+            out.send(noisy, &[Component::Controller]);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! σ = 0 passes frames through unchanged; the same seed gives the same noise; the noise has
+    //! the requested spread; forces never go negative.
+    use super::*;
+    use inhand_shared::frames::{FingertipContact, Pose};
+
+    fn state() -> SimState {
+        let touching =
+            FingertipContact { location_palm_m: [0.01, -0.04, 0.12], force_n: 0.2, in_contact: 1, _reserved: 0 };
+        SimState {
+            header: FrameHeader::ZERO,
+            joint_angles_rad: [0.3; 17],
+            fingertips: [touching, touching, FingertipContact::NONE, touching],
+            object_pose_palm: Pose::IDENTITY,
+        }
+    }
+
+    #[test]
+    fn zero_sigma_passes_frames_through_unchanged() {
+        let mut injector = NoiseInjector::new(0.0, 0.0, 3);
+        assert_eq!(injector.apply(&state()), state());
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_noise_and_another_seed_other_noise() {
+        let run = |seed| {
+            let mut injector = NoiseInjector::new(0.005, 0.3, seed);
+            (0..50).map(|_| injector.apply(&state())).collect::<Vec<_>>()
+        };
+        assert_eq!(run(7), run(7));
+        assert_ne!(run(7), run(8));
+    }
+
+    #[test]
+    fn noise_has_the_requested_spread_and_spares_what_it_must() {
+        let mut injector = NoiseInjector::new(0.005, 0.3, 11);
+        let n = 20_000;
+        let (mut sum, mut sum_sq) = (0.0, 0.0);
+        for _ in 0..n {
+            let noisy = injector.apply(&state());
+            let dx = noisy.fingertips[0].location_palm_m[0] - 0.01;
+            sum += dx;
+            sum_sq += dx * dx;
+            assert!(noisy.fingertips.iter().all(|t| t.force_n >= 0.0));
+            assert_eq!(noisy.fingertips[2], FingertipContact::NONE, "no contact, no noise");
+            assert_eq!(noisy.joint_angles_rad, state().joint_angles_rad);
+            assert_eq!(noisy.object_pose_palm, state().object_pose_palm);
+        }
+        let mean = sum / n as f64;
+        let sd = (sum_sq / n as f64 - mean * mean).sqrt();
+        assert!(mean.abs() < 2e-4 && (sd - 0.005).abs() < 2e-4, "mean {mean}, σ {sd}");
+    }
+}

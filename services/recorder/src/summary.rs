@@ -1,0 +1,132 @@
+//! `summary.json`: what the episode was (sim, object, motion, noise, seed), its outcome and
+//! metrics, the wall time, and what the components rejected.
+
+use super::RecorderError;
+use super::log::LogHeader;
+use super::metrics::Outcome;
+use super::percentiles::Percentiles;
+use inhand_shared::frames::GroundTruth;
+use inhand_shared::validate::RejectCounts;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub sim: String,
+    pub object: String,
+    pub motion: String,
+    pub pos_noise_m: f64,
+    pub force_noise: f64,
+    pub seed: u64,
+    #[serde(flatten)]
+    pub outcome: Outcome,
+    /// Wall time of the run: the recorder's, from its start to its summary.
+    pub wall_s: f64,
+    /// With `--realtime` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime: Option<RealtimeSummary>,
+    /// Bad frames rejected on the way, and commands the guard changed.
+    #[serde(default)]
+    pub rejected: Rejected,
+}
+
+/// What the components refused or changed (frames of another run, repeats, non-finite or
+/// out-of-range values), as each counted it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Rejected {
+    /// Commands the controller sent holding its last targets, its input having been rejected.
+    pub held_commands: u64,
+    /// Commands the guard clamped to the joint limits or the maximum step.
+    pub clamped_commands: u64,
+    /// The controller's count of rejected sensed states (`null`: its report never came).
+    pub controller_inputs: Option<RejectCounts>,
+    /// The simulator's count of rejected commands.
+    pub simulator_commands: Option<RejectCounts>,
+}
+
+/// How real-time stepping went: the simulator's counts and each step's start after its tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RealtimeSummary {
+    pub rate_hz: f64,
+    pub steps: u64,
+    /// Steps that started a whole period or more late, and their share of all steps.
+    pub deadline_misses: u64,
+    pub deadline_miss_rate: f64,
+    /// Commands that arrived after the step they answered had been taken without them.
+    pub late_commands: u64,
+    /// Steps taken with an older command than the one answering the previous state.
+    pub stale_steps: u64,
+    /// Cycles the recorder lost: starved, its subscriber buffers overflowed (the simulator
+    /// never waits for it in real time).
+    pub lost_cycles: u64,
+    /// Lateness of each step's start after its wall-clock tick.
+    pub jitter_p50_us: f64,
+    pub jitter_p99_us: f64,
+    pub jitter_max_us: f64,
+}
+
+/// Collects [`RealtimeSummary`] from the ground truth of each recorded step.
+#[derive(Debug, Default)]
+pub struct RealtimeTally {
+    lateness_ns: Vec<u64>,
+    last: Option<GroundTruth>,
+    pub lost_cycles: u64,
+}
+
+impl RealtimeTally {
+    pub fn add(&mut self, truth: &GroundTruth) {
+        self.lateness_ns.push(truth.step_lateness_ns);
+        self.last = Some(*truth);
+    }
+
+    pub fn summary(mut self, rate_hz: f64) -> RealtimeSummary {
+        let jitter = Percentiles::of_ns(&mut self.lateness_ns);
+        let steps = jitter.n as u64;
+        // The simulator's counts are running totals: the last step has them all.
+        let (misses, late, stale) =
+            self.last.map_or((0, 0, 0), |t| (t.deadline_misses, t.late_commands, t.stale_steps));
+        RealtimeSummary {
+            rate_hz,
+            steps,
+            deadline_misses: misses.into(),
+            deadline_miss_rate: if steps > 0 { misses as f64 / steps as f64 } else { 0.0 },
+            late_commands: late.into(),
+            stale_steps: stale.into(),
+            lost_cycles: self.lost_cycles,
+            jitter_p50_us: jitter.p50_us,
+            jitter_p99_us: jitter.p99_us,
+            jitter_max_us: jitter.max_us,
+        }
+    }
+}
+
+impl Summary {
+    /// The summary of the episode the log `header` describes.
+    pub fn new(header: &LogHeader, outcome: Outcome, wall_s: f64) -> Self {
+        Self {
+            sim: header.sim.clone(),
+            object: header.object.clone(),
+            motion: header.motion.clone(),
+            pos_noise_m: header.pos_noise_m,
+            force_noise: header.force_noise,
+            seed: header.seed,
+            outcome,
+            wall_s,
+            realtime: None,
+            rejected: Rejected::default(),
+        }
+    }
+
+    pub fn write(&self, path: &Path) -> Result<(), RecorderError> {
+        let text = serde_json::to_string_pretty(self).expect("summary serialises");
+        std::fs::write(path, text + "\n")
+            .map_err(|e| RecorderError::Output { file: path.display().to_string(), message: e.to_string() })
+    }
+
+    pub fn read(path: &Path) -> Result<Self, RecorderError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| RecorderError::Output { file: file.clone(), message: e.to_string() })?;
+        serde_json::from_str(&text).map_err(|e| RecorderError::Output { file, message: e.to_string() })
+    }
+}

@@ -1,0 +1,466 @@
+//! A run, defined once: [`RunOptions`] holds every option of one episode and of the run that
+//! executes it. `inhand run` and every component binary flatten it into their command line,
+//! [`RunOptions::to_args`] turns it back into a child's arguments, and [`RunOptions::resolve`]
+//! is the one place that validates it, so that processes started one by one agree.
+
+use crate::component::Engine;
+use crate::config::{ConfigError, InhandConfig};
+use crate::object::{ObjectError, ObjectSpec};
+use crate::task::Task;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// What an episode computes: object, motion, noise, seed and the controller's config.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct EpisodeArgs {
+    /// Object preset (sphere, cylinder, box) or an object FILE.toml.
+    #[arg(long, default_value = "cylinder")]
+    pub object: String,
+    /// Task: translate-y, rotate-y or figure-eight.
+    #[arg(long, default_value = "translate-y")]
+    pub motion: String,
+    /// Contact position noise σ_p, metres per axis.
+    #[arg(long, default_value_t = 0.0)]
+    pub pos_noise: f64,
+    /// Contact force noise σ_f, newtons.
+    #[arg(long, default_value_t = 0.0)]
+    pub force_noise: f64,
+    /// Seed of the noise injector.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+impl Default for EpisodeArgs {
+    fn default() -> Self {
+        Self {
+            object: "cylinder".into(),
+            motion: "translate-y".into(),
+            pos_noise: 0.0,
+            force_noise: 0.0,
+            seed: 1,
+            config: None,
+        }
+    }
+}
+
+/// Every option of one run: the episode and how the run executes it.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RunOptions {
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
+    /// The physics engine of the run's simulator process.
+    #[arg(long, value_enum, default_value = "rapier")]
+    pub sim: Engine,
+    /// The run id every process of one run shares (isolates its shared memory); `inhand run`
+    /// makes a fresh one, a component started by hand must be given it.
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// Where the recorder writes the log, the summary and the plots (default
+    /// runs/OBJECT-MOTION-SEED).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// A peer silent this long is taken for dead.
+    #[arg(long, default_value_t = 2000)]
+    pub peer_timeout_ms: u64,
+    /// How long to wait for every component to be up.
+    #[arg(long, default_value_t = 20000)]
+    pub startup_timeout_ms: u64,
+    /// Step at wall-clock rate (`--rate`) with the latest command, instead of in lockstep; the
+    /// summary adds deadline misses, late commands and the step jitter.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Steps per second of wall time with `--realtime` (the step's simulated length stays
+    /// `timing.step_s`: 1000 Hz with the default 1 ms is real time).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Busy-poll instead of blocking on events: for latency measurements on machines with a
+    /// core per process to spare; never the default.
+    #[arg(long)]
+    pub spin: bool,
+    /// Run the control path (simulator, noise injector, controller) on one core and the
+    /// recorder on another (the launcher places its children; components ignore it).
+    #[arg(long)]
+    pub pin: bool,
+    /// Fault injection for robustness tests: the noise injector corrupts sensed states, or the
+    /// controller its commands (after its guard), every `--inject-every` cycles.
+    #[arg(long, value_enum, default_value = "none")]
+    pub inject_fault: Fault,
+    /// Cycles between two injected faults.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub inject_every: u64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            episode: EpisodeArgs::default(),
+            sim: Engine::Rapier,
+            run_id: None,
+            out: None,
+            peer_timeout_ms: 2000,
+            startup_timeout_ms: 20000,
+            realtime: false,
+            rate: 1000.0,
+            spin: false,
+            pin: false,
+            inject_fault: Fault::None,
+            inject_every: 100,
+        }
+    }
+}
+
+/// A fault to inject (`--inject-fault`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Fault {
+    None,
+    /// A NaN force in a sensed state.
+    NanState,
+    /// An extra copy of a sensed state under another run's tag.
+    ForeignState,
+    /// A sensed state sent twice.
+    RepeatState,
+    /// A NaN joint target in a command.
+    NanCommand,
+    /// A joint target outside its limits in a command.
+    OutOfRangeCommand,
+}
+
+/// The command-line spelling of a value-enum variant.
+fn value_name(value: &impl clap::ValueEnum) -> String {
+    value.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
+}
+
+impl Fault {
+    pub fn name(self) -> String {
+        value_name(&self)
+    }
+}
+
+/// Bad run options: each names what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    #[error(transparent)]
+    Object(#[from] ObjectError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    RunId(#[from] RunIdError),
+    #[error("--run-id is required: every component of one run must be given the same id")]
+    NoRunId,
+    #[error("--motion {0:?} is not one of translate-y, rotate-y, figure-eight")]
+    UnknownTask(String),
+    #[error("{flag} {value}: must be a finite number ≥ 0 (and at most {max})")]
+    BadNoise { flag: &'static str, value: f64, max: f64 },
+    #[error("--peer-timeout-ms and --startup-timeout-ms must be 1 … 600000")]
+    BadTimeout,
+    #[error("--rate {0}: must be a number of steps per second in 1 … 10000")]
+    BadRate(f64),
+    #[error("--rate applies only with --realtime")]
+    RateWithoutRealtime,
+    #[error("--realtime: the PyBullet bridge steps in lockstep only (use --sim rapier for real time)")]
+    RealtimeOnPybullet,
+}
+
+/// A run id that cannot name files in /dev/shm.
+#[derive(Debug, thiserror::Error)]
+#[error("run id {0:?} must be 1–40 characters of A–Z, a–z, 0–9, '-' or '_'")]
+pub struct RunIdError(pub String);
+
+/// The validated episode: what every component computes from.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    pub object: ObjectSpec,
+    pub task: Task,
+    pub pos_noise_m: f64,
+    pub force_noise_n: f64,
+    pub seed: u64,
+    pub config: InhandConfig,
+}
+
+/// A validated run: its episode, its options (with the run id and output directory filled
+/// in), and the id and directory everything shares.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub episode: Episode,
+    pub options: RunOptions,
+    pub run_id: String,
+    pub out: PathBuf,
+}
+
+impl EpisodeArgs {
+    /// Checks every argument; the error names the first bad one.
+    pub fn resolve(&self) -> Result<Episode, RunError> {
+        let task = Task::from_name(&self.motion).ok_or_else(|| RunError::UnknownTask(self.motion.clone()))?;
+        for (flag, value, max) in [("--pos-noise", self.pos_noise, 0.05), ("--force-noise", self.force_noise, 10.0)] {
+            if !(value.is_finite() && (0.0..=max).contains(&value)) {
+                return Err(RunError::BadNoise { flag, value, max });
+            }
+        }
+        let object = ObjectSpec::resolve(&self.object)?;
+        let config = match &self.config {
+            Some(path) => InhandConfig::from_toml_file(path)?,
+            None => InhandConfig::default(),
+        };
+        Ok(Episode {
+            object,
+            task,
+            pos_noise_m: self.pos_noise,
+            force_noise_n: self.force_noise,
+            seed: self.seed,
+            config,
+        })
+    }
+
+    /// The default output directory of this episode: `runs/OBJECT-MOTION-SEED`.
+    pub fn default_out(&self) -> PathBuf {
+        let stem = std::path::Path::new(&self.object).file_stem().map(|s| s.to_string_lossy().into_owned());
+        PathBuf::from("runs").join(format!("{}-{}-{}", stem.unwrap_or_default(), self.motion, self.seed))
+    }
+}
+
+impl RunOptions {
+    /// The options of a lockstep run of `episode` with the given id and output directory.
+    pub fn lockstep(episode: EpisodeArgs, run_id: impl Into<String>, out: impl Into<PathBuf>) -> Self {
+        Self { episode, run_id: Some(run_id.into()), out: Some(out.into()), ..Self::default() }
+    }
+
+    /// The output directory: `--out`, else `runs/OBJECT-MOTION-SEED`.
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| self.episode.default_out())
+    }
+
+    /// Checks every option (the error names the first bad one) and fills in the run id (a
+    /// fresh one when none is given) and the output directory.
+    pub fn resolve(&self) -> Result<Run, RunError> {
+        self.resolve_with(fresh_run_id)
+    }
+
+    /// As [`resolve`](Self::resolve), for a component: it cannot invent the run's id.
+    pub fn resolve_component(&self) -> Result<Run, RunError> {
+        self.resolve_with(|| String::new()).and_then(|run| if run.run_id.is_empty() { Err(RunError::NoRunId) } else { Ok(run) })
+    }
+
+    fn resolve_with(&self, fresh: impl FnOnce() -> String) -> Result<Run, RunError> {
+        let episode = self.episode.resolve()?;
+        for ms in [self.peer_timeout_ms, self.startup_timeout_ms] {
+            if !(1..=600_000).contains(&ms) {
+                return Err(RunError::BadTimeout);
+            }
+        }
+        if !(self.rate.is_finite() && (1.0..=10_000.0).contains(&self.rate)) {
+            return Err(RunError::BadRate(self.rate));
+        }
+        if !self.realtime && self.rate != RunOptions::default().rate {
+            return Err(RunError::RateWithoutRealtime);
+        }
+        if self.realtime && self.sim == Engine::Pybullet {
+            return Err(RunError::RealtimeOnPybullet);
+        }
+        let run_id = match &self.run_id {
+            Some(id) => {
+                validate_run_id(id)?;
+                id.clone()
+            }
+            None => fresh(),
+        };
+        let out = self.out_dir();
+        let options = RunOptions { run_id: Some(run_id.clone()), out: Some(out.clone()), ..self.clone() };
+        Ok(Run { episode, options, run_id, out })
+    }
+
+    /// The command-line arguments that parse back into these options: every option, spelled
+    /// `--name=value` so that no value is taken for a flag. What the launcher gives each child.
+    pub fn to_args(&self) -> Vec<String> {
+        let e = &self.episode;
+        let mut args = vec![
+            format!("--object={}", e.object),
+            format!("--motion={}", e.motion),
+            format!("--pos-noise={}", e.pos_noise),
+            format!("--force-noise={}", e.force_noise),
+            format!("--seed={}", e.seed),
+        ];
+        if let Some(config) = &e.config {
+            args.push(format!("--config={}", config.display()));
+        }
+        args.push(format!("--sim={}", self.sim.name()));
+        if let Some(id) = &self.run_id {
+            args.push(format!("--run-id={id}"));
+        }
+        if let Some(out) = &self.out {
+            args.push(format!("--out={}", out.display()));
+        }
+        args.push(format!("--peer-timeout-ms={}", self.peer_timeout_ms));
+        args.push(format!("--startup-timeout-ms={}", self.startup_timeout_ms));
+        args.push(format!("--rate={}", self.rate));
+        args.push(format!("--inject-fault={}", self.inject_fault.name()));
+        args.push(format!("--inject-every={}", self.inject_every));
+        for (on, flag) in [(self.realtime, "--realtime"), (self.spin, "--spin"), (self.pin, "--pin")] {
+            if on {
+                args.push(flag.into());
+            }
+        }
+        args
+    }
+}
+
+impl Run {
+    pub fn sim(&self) -> Engine {
+        self.options.sim
+    }
+
+    pub fn peer_timeout(&self) -> Duration {
+        Duration::from_millis(self.options.peer_timeout_ms)
+    }
+
+    pub fn startup_timeout(&self) -> Duration {
+        Duration::from_millis(self.options.startup_timeout_ms)
+    }
+
+    /// Whether the fault `kind` is to be injected at cycle `seq` (the first included).
+    pub fn inject(&self, kind: Fault, seq: u64) -> bool {
+        self.options.inject_fault == kind && seq.is_multiple_of(self.options.inject_every)
+    }
+
+    /// The wall-clock period of a real-time step.
+    pub fn period(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.options.rate)
+    }
+
+    /// The simulated time of the whole episode.
+    pub fn sim_s(&self) -> f64 {
+        let timing = &self.episode.config.timing;
+        timing.grasp_s + timing.stabilise_s + self.episode.task.manipulate_s(timing)
+    }
+}
+
+/// A run id unique on this machine: process id and a clock reading.
+pub fn fresh_run_id() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    format!("r{}x{:x}", std::process::id(), nanos % 0xffff_ffff)
+}
+
+/// A stable 64-bit tag of the run id (FNV-1a), carried in every frame header.
+pub fn run_tag(run_id: &str) -> u64 {
+    run_id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// Checks a run id: it becomes part of file names in /dev/shm.
+pub fn validate_run_id(run_id: &str) -> Result<(), RunIdError> {
+    let ok = !run_id.is_empty()
+        && run_id.len() <= 40
+        && run_id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    if ok { Ok(()) } else { Err(RunIdError(run_id.to_string())) }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Serialising run options and parsing them back gives the same options, for any values.
+    use super::*;
+    use clap::Parser;
+    use proptest::prelude::*;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        run: RunOptions,
+    }
+
+    fn parse(args: &[String]) -> RunOptions {
+        Cli::try_parse_from(std::iter::once("x".to_string()).chain(args.iter().cloned()))
+            .unwrap_or_else(|e| panic!("{args:?} does not parse: {e}"))
+            .run
+    }
+
+    fn text() -> impl Strategy<Value = String> {
+        "[^\u{0}]{0,24}"
+    }
+
+    fn options() -> impl Strategy<Value = RunOptions> {
+        let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()));
+        let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet)];
+        let fault = prop_oneof![
+            Just(Fault::None),
+            Just(Fault::NanState),
+            Just(Fault::ForeignState),
+            Just(Fault::RepeatState),
+            Just(Fault::NanCommand),
+            Just(Fault::OutOfRangeCommand)
+        ];
+        let run = (
+            engine,
+            proptest::option::of(text()),
+            proptest::option::of(text()),
+            any::<u64>(),
+            any::<u64>(),
+            any::<(bool, bool, bool)>(),
+            any::<f64>(),
+            fault,
+            1..u64::MAX,
+        );
+        (episode, run).prop_map(|((object, motion, pos, force, seed, config), run)| {
+            let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
+            // NaN is the one value unequal to itself; any other float must survive.
+            let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
+            RunOptions {
+                episode: EpisodeArgs {
+                    object,
+                    motion,
+                    pos_noise: finite(pos),
+                    force_noise: finite(force),
+                    seed,
+                    config: config.map(PathBuf::from),
+                },
+                sim,
+                run_id,
+                out: out.filter(|o| !o.is_empty()).map(PathBuf::from),
+                peer_timeout_ms: peer,
+                startup_timeout_ms: startup,
+                realtime,
+                rate: finite(rate),
+                spin,
+                pin,
+                inject_fault,
+                inject_every,
+            }
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn parse_of_to_args_gives_the_options_back(options in options()) {
+            prop_assert_eq!(parse(&options.to_args()), options);
+        }
+    }
+
+    #[test]
+    fn no_arguments_are_the_defaults() {
+        assert_eq!(parse(&[]), RunOptions::default());
+        assert_eq!(parse(&RunOptions::default().to_args()), RunOptions::default());
+    }
+
+    #[test]
+    fn each_rule_is_checked_once_and_names_the_option() {
+        let bad = |f: fn(&mut RunOptions)| {
+            let mut o = RunOptions::default();
+            f(&mut o);
+            o.resolve().err().map(|e| e.to_string()).unwrap_or_default()
+        };
+        assert!(bad(|o| o.rate = 0.5).starts_with("--rate 0.5"));
+        assert!(bad(|o| o.rate = 500.0).contains("only with --realtime"));
+        assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Pybullet)).contains("lockstep only"));
+        assert!(bad(|o| o.peer_timeout_ms = 0).contains("--peer-timeout-ms"));
+        assert!(bad(|o| o.run_id = Some("a/b".into())).contains("run id"));
+        assert!(bad(|o| o.episode.pos_noise = f64::NAN).contains("--pos-noise"));
+        assert!(bad(|o| o.episode.motion = "jump".into()).contains("--motion"));
+        assert!(RunOptions::default().resolve_component().err().is_some_and(|e| matches!(e, RunError::NoRunId)));
+        let run = RunOptions { realtime: true, rate: 500.0, ..RunOptions::default() }.resolve().expect("valid");
+        assert_eq!(run.out, PathBuf::from("runs/cylinder-translate-y-1"));
+        assert!(validate_run_id(&run.run_id).is_ok());
+    }
+}
