@@ -13,11 +13,11 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 def inhand_binary():
     if os.environ.get("INHAND_BIN"):
         return os.environ["INHAND_BIN"]
-    for profile in ("debug", "release"):
+    for profile in ("release", "debug"):
         candidate = REPO / "target" / profile / "inhand"
         if candidate.is_file():
             return str(candidate)
-    raise RuntimeError("build the binaries first: cargo build --workspace --bins (scripts/test.sh does)")
+    raise RuntimeError("build the binaries first: cargo build --release --workspace --bins (scripts/test.sh does)")
 
 
 @pytest.fixture(scope="session")

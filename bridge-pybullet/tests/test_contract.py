@@ -62,8 +62,9 @@ def test_the_bridge_takes_every_run_option_it_uses(inhand):
     flags = {o["flag"] for o in c["run_options"]}
     assert set(cli.USED_OPTIONS) <= flags and set(cli.SCENE_OPTIONS) <= flags
     # Every option a launcher passes parses, in the launcher's `--flag=value` spelling.
-    argv = [f"{o['flag']}={o['default']}" if o["takes_value"] and o["default"] else o["flag"]
-            for o in c["run_options"] if o["flag"] != "--realtime"]
+    argv = [f"{o['flag']}={o['default']}" if o["takes_value"] else o["flag"]
+            for o in c["run_options"] if o["default"] is not None or not o["takes_value"]]
+    argv = [a for a in argv if a != "--realtime"]
     args = cli.parse(argv + ["--run-id=r1", "--sim=pybullet"], c)
     assert (args.run_id, args.peer_timeout_ms, args.object) == ("r1", 2000, "cylinder")
     help_text = subprocess.run([sys.executable, "-m", "bridge_pybullet", "--inhand", inhand, "--help"],

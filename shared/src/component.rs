@@ -12,7 +12,8 @@ pub enum Component {
 }
 
 impl Component {
-    pub const ALL: [Component; 4] = [Component::Simulator, Component::Noise, Component::Controller, Component::Recorder];
+    pub const ALL: [Component; 4] =
+        [Component::Simulator, Component::Noise, Component::Controller, Component::Recorder];
 
     /// The component's name in its iceoryx2 node (`<name>/<run id>`) and wake-up event.
     pub fn name(self) -> &'static str {

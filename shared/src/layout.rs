@@ -3,7 +3,9 @@
 //! The Python bridge checks its `ctypes` mirrors against this description; a test here checks
 //! the description against the compiler (every byte of every frame covered by a listed field).
 
-use crate::frames::{FingertipContact, FrameHeader, GroundTruth, JointCommand, Pose, RejectionReport, SimState, TrueContact};
+use crate::frames::{
+    FingertipContact, FrameHeader, GroundTruth, JointCommand, Pose, RejectionReport, SimState, TrueContact,
+};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::Serialize;
 

@@ -243,7 +243,8 @@ impl RunOptions {
 
     /// As [`resolve`](Self::resolve), for a component: it cannot invent the run's id.
     pub fn resolve_component(&self) -> Result<Run, RunError> {
-        self.resolve_with(|| String::new()).and_then(|run| if run.run_id.is_empty() { Err(RunError::NoRunId) } else { Ok(run) })
+        self.resolve_with(String::new)
+            .and_then(|run| if run.run_id.is_empty() { Err(RunError::NoRunId) } else { Ok(run) })
     }
 
     fn resolve_with(&self, fresh: impl FnOnce() -> String) -> Result<Run, RunError> {
@@ -405,7 +406,8 @@ mod tests {
         );
         (episode, run).prop_map(|((object, motion, pos, force, seed, config), run)| {
             let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
-            // NaN is the one value unequal to itself; any other float must survive.
+            // NaN is the one value unequal to itself, and clap refuses an empty path: any other
+            // value must survive.
             let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
             RunOptions {
                 episode: EpisodeArgs {
@@ -414,7 +416,7 @@ mod tests {
                     pos_noise: finite(pos),
                     force_noise: finite(force),
                     seed,
-                    config: config.map(PathBuf::from),
+                    config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
                 },
                 sim,
                 run_id,

@@ -4,10 +4,10 @@
 //! simulators read it. `inhand scene --json` prints it for the PyBullet bridge, so that both
 //! engines start every episode from the same numbers.
 
-use crate::run::Episode;
 use crate::frames::{JOINTS, Phase, Pose};
 use crate::hand::{HAND_URDF, HandModel, JOINT_NAMES, Unreachable, object_placement_m, palm_in_world};
 use crate::object::ObjectSpec;
+use crate::run::Episode;
 use serde::Serialize;
 
 /// Fingertip clearance of the pre-grasp posture.

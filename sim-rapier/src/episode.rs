@@ -1,11 +1,11 @@
 //! The episode as the simulator runs it: it owns time and the phases (paper §4). The object is
 //! fixed while the fingers close, released for stabilisation, then manipulated.
 
-use inhand_shared::scenario::{PhaseSteps, Scenario};
 use crate::scene::{Scene, SceneError, SimSettings};
 use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
 use inhand_shared::object::ObjectSpec;
+use inhand_shared::scenario::{PhaseSteps, Scenario};
 use inhand_shared::task::Task;
 
 /// One episode on rapier.

@@ -23,7 +23,11 @@ struct Counts {
     deadline_misses: u32,
 }
 
-pub(crate) fn run<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) -> Result<SimReport, SimProcessError> {
+pub(crate) fn run<S: Service>(
+    ports: Ports<S>,
+    run: &Run,
+    filter: &mut CommandFilter,
+) -> Result<SimReport, SimProcessError> {
     let Ports { node, wake, commands, acks, truths, states, rejections, recorder, mut sim } = ports;
     let period = run.period();
     // Sleeps end up to 50 µs late by default ("timer slack"); a real-time loop wants them exact.
@@ -65,12 +69,14 @@ pub(crate) fn run<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFi
         states.send_waking(state, &[Component::Noise])?;
         if done {
             // The recorder's acknowledgement of the last cycle means the log is complete.
-            wait_for_last_ack(&wake, &acks, node.run_tag, &mut acked, seq, run).ok_or(SimProcessError::PeerSilent {
-                what: "recorder acknowledgement",
-                seq,
-                seconds: run.peer_timeout().as_secs_f64(),
-                who: Component::Recorder.process_name(run.sim()),
-            })??;
+            wait_for_last_ack(&wake, &acks, node.run_tag, &mut acked, seq, run).ok_or(
+                SimProcessError::PeerSilent {
+                    what: "recorder acknowledgement",
+                    seq,
+                    seconds: run.peer_timeout().as_secs_f64(),
+                    who: Component::Recorder.process_name(run.sim()),
+                },
+            )??;
             report.cycles = seq;
             return Ok(report);
         }

@@ -9,11 +9,11 @@
 //! - dt 1 ms with 8 solver iterations: what matters is dt ÷ iterations.
 //! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
 
-use inhand_shared::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
 use inhand_shared::object::{ObjectSpec, Shape};
+use inhand_shared::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};

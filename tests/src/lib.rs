@@ -11,7 +11,7 @@ pub fn bin_dir() -> PathBuf {
     let dir = deps.parent().expect("profile dir").to_path_buf();
     assert!(
         dir.join("inhand").is_file() && dir.join("inhand-sim-rapier").is_file(),
-        "build the binaries first: cargo build --workspace --bins (scripts/test.sh does)"
+        "build the binaries first: cargo build --release --workspace --bins (scripts/test.sh does)"
     );
     dir
 }
@@ -44,6 +44,26 @@ pub fn inhand_run(args: &[&str], out: &Path) -> Output {
         .output()
         .expect("inhand runs")
 }
+
+/// A timing config for tests whose point is not the paper's motion: the grasp as always,
+/// 0.1 s to stabilise and a 0.3 s motion held 0.1 s (1100 cycles instead of 3000).
+pub fn short_config() -> PathBuf {
+    static PATH: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    PATH.get_or_init(|| {
+        // Written whole before any run reads it: each process of a run reads the file itself,
+        // and a half-written one would give them different timings.
+        let path = std::env::temp_dir().join(format!("inhand-test-short-{}.toml", std::process::id()));
+        let partial = path.with_extension("partial");
+        std::fs::write(&partial, SHORT_TIMING).unwrap();
+        std::fs::rename(&partial, &path).unwrap();
+        path
+    })
+    .clone()
+}
+
+/// The cycles of an episode with [`short_config`].
+pub const SHORT_CYCLES: u64 = 1100;
+const SHORT_TIMING: &str = "[timing]\nstabilise_s = 0.1\nmotion_s = 0.3\nhold_s = 0.1\n";
 
 /// The JSON a successful `inhand … --json` printed on its last line.
 pub fn json_of(output: &Output) -> serde_json::Value {

@@ -38,13 +38,16 @@ fn objects_from_files_run_with_the_same_controller() {
     let a = assert_succeeds(&["--object", &heavy, "--motion", "translate-y"]);
     let b = assert_succeeds(&["--object", &capsule, "--motion", "translate-y"]);
     assert_succeeds(&["--object", &capsule, "--motion", "rotate-y", "--pos-noise", "0.005", "--force-noise", "0.3"]);
-    assert_ne!(a["object"], b["object"]);
+    // Each ran the object of its file (its physics differs: so do the trajectories).
+    assert_eq!((a["object"].as_str(), b["object"].as_str()), (Some(heavy.as_str()), Some(capsule.as_str())));
+    assert_ne!(a["rms_tracking_error_ratio"], b["rms_tracking_error_ratio"]);
 }
 
 #[test]
 fn processes_and_threads_give_the_same_episode() {
     use inhand_shared::{EpisodeArgs, RunOptions};
-    let args = EpisodeArgs { object: "box".into(), pos_noise: 0.002, force_noise: 0.1, seed: 5, ..EpisodeArgs::default() };
+    let args =
+        EpisodeArgs { object: "box".into(), pos_noise: 0.002, force_noise: 0.1, seed: 5, ..EpisodeArgs::default() };
     let out = fresh_dir("local");
     let run = RunOptions::lockstep(args, inhand_tests::run_id("local"), out.clone()).resolve().unwrap();
     let local = inhand_cli::local_run::run_local(&run).unwrap();

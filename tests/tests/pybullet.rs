@@ -149,11 +149,12 @@ fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
         .unwrap();
     drop(old);
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    // The exit status says what kind of failure it was, as every component's does.
+    assert_eq!(output.status.code(), Some(i32::from(inhand_shared::exit::ExitKind::LayoutMismatch.code())), "{stderr}");
     let error = stderr.lines().last().unwrap();
     assert!(error.starts_with("bridge-pybullet: error: frame layout mismatch"), "{error}");
     assert!(
-        error.contains("inhand.SimState.v2 (400 bytes, align 8)")
+        error.contains("inhand.SimState.v3 (400 bytes, align 8)")
             && error.contains("inhand.SimState.v1 (392 bytes, align 8)"),
         "{error}"
     );

@@ -2,7 +2,7 @@
 //! shape the issue fixes, the counts add up, the seeds are distinct, the figures exist, and
 //! the report's page states measured figures next to the paper's.
 
-use inhand_tests::{binary, fresh_dir, json_of};
+use inhand_tests::{binary, fresh_dir, json_of, short_config};
 use std::process::Command;
 
 #[test]
@@ -11,6 +11,8 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
     let output = Command::new(binary("inhand"))
         .args(["sweep", "--exp", "exp2", "--runs", "1", "--jobs", "2", "--seed", "7", "--json", "--out"])
         .arg(&out)
+        .arg("--config")
+        .arg(short_config())
         .output()
         .unwrap();
     let printed = json_of(&output);
@@ -26,12 +28,25 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
         assert_eq!(level["pos_noise_m"], 0.005);
         assert!((level["force_noise"].as_f64().unwrap() - 0.1 * (k + 1) as f64).abs() < 1e-9);
         assert_eq!(level["runs"], 1);
+        // Every episode wrote its summary, under its own directory; the level counts it once,
+        // in the one column its outcome belongs to.
+        let summary = out.join(format!("level-{:02}", k + 1)).join("run-01").join("summary.json");
+        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+        assert_eq!(summary["seed"], level["seeds"][0]);
+        assert_eq!(summary["force_noise"], level["force_noise"]);
         let failures = level["failures"].as_object().unwrap();
         let classes = ["grasp", "finger_collision", "surface_change", "object_lost", "timeout", "component_died"];
         assert_eq!(failures.len(), classes.len());
-        let failed: u64 = classes.iter().map(|c| failures[*c].as_u64().unwrap()).sum();
+        for class in classes {
+            assert_eq!(failures[class].as_u64().unwrap(), u64::from(summary["failure"] == class), "{class}: {summary}");
+        }
         let ok = level["successes"].as_u64().unwrap();
-        assert_eq!(ok + failed + level["inaccurate"].as_u64().unwrap(), 1);
+        assert_eq!(ok, u64::from(summary["success"] == true), "{summary}");
+        let inaccurate = summary["success"] == false && summary["failure"].is_null();
+        assert_eq!(level["inaccurate"].as_u64().unwrap(), u64::from(inaccurate), "{summary}");
+        if inaccurate {
+            assert!(summary["final_error_ratio"].as_f64().unwrap() > 0.2, "{summary}");
+        }
         let grasp = failures["grasp"].as_u64().unwrap();
         match level["success_rate"].as_f64() {
             Some(rate) => assert_eq!(rate, ok as f64 / (1 - grasp) as f64),
@@ -40,11 +55,6 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
         successes += ok;
         counted += 1 - grasp;
         seeds.extend(level["seeds"].as_array().unwrap().iter().map(|s| s.as_u64().unwrap()));
-        // Every episode wrote its summary, under its own directory.
-        let summary = out.join(format!("level-{:02}", k + 1)).join("run-01").join("summary.json");
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-        assert_eq!(summary["seed"], level["seeds"][0]);
-        assert_eq!(summary["force_noise"], level["force_noise"]);
     }
     assert_eq!(seeds, (7..17).collect::<Vec<u64>>());
     if counted > 0 {
@@ -60,7 +70,13 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
 #[test]
 fn the_report_is_made_from_scratch_with_the_papers_figures_beside_the_measured_ones() {
     let out = fresh_dir("report");
-    let output = Command::new(binary("inhand")).args(["report", "--runs", "1", "--out"]).arg(&out).output().unwrap();
+    let output = Command::new(binary("inhand"))
+        .args(["report", "--runs", "1", "--config"])
+        .arg(short_config())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let page = std::fs::read_to_string(out.join("report.md")).unwrap();
     for needle in [

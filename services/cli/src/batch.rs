@@ -2,9 +2,9 @@
 //! `jobs` of them in parallel, under a progress bar. Sweeps, the report and crossval use it.
 
 use crate::launcher::{LaunchError, launch};
+use indicatif::{ProgressBar, ProgressStyle};
 use inhand_recorder::{Failure, Summary};
 use inhand_shared::RunOptions;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::Mutex;
 use std::sync::mpsc;
 

@@ -5,12 +5,12 @@
 
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
-use inhand_shared::Engine as Simulator;
-use inhand_shared::RunOptions;
+use inhand_recorder::Summary;
 use inhand_recorder::{LogRecord, read_log};
 use inhand_recorder::{Trajectory, overlay_svg};
-use inhand_recorder::Summary;
+use inhand_shared::Engine as Simulator;
 use inhand_shared::EpisodeArgs;
+use inhand_shared::RunOptions;
 use inhand_shared::frames::{FINGERS, Phase};
 use inhand_shared::task::Task;
 use plotters::style::{BLUE, GREEN, RED};

@@ -75,7 +75,8 @@ pub fn launch(options: &RunOptions) -> Result<Summary, LaunchError> {
 pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, run.sim())).collect::<Result<_, _>>()?;
     let name_of = |component: Component| component.process_name(run.sim());
-    std::fs::create_dir_all(&run.out).map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", run.out.display())))?;
+    std::fs::create_dir_all(&run.out)
+        .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", run.out.display())))?;
 
     // What killed runs of earlier launches left behind (runs with no live process).
     let _ = remove_stale_nodes::<Ipc>(None);

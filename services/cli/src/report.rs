@@ -5,13 +5,13 @@
 
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
-use inhand_shared::RunOptions;
-use inhand_shared::run::fresh_run_id;
-use inhand_recorder::read_log;
-use inhand_recorder::{Line, Trajectory, overlay_svg};
 use crate::sweep::stats::{FailureCounts, overall_success_rate};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
+use inhand_recorder::read_log;
+use inhand_recorder::{Line, Trajectory, overlay_svg};
 use inhand_shared::EpisodeArgs;
+use inhand_shared::RunOptions;
+use inhand_shared::run::fresh_run_id;
 use inhand_shared::task::Task;
 use plotters::style::RGBColor;
 use std::fmt::Write as _;

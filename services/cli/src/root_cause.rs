@@ -44,7 +44,8 @@ pub fn root_cause(endings: &[(Component, Ending)]) -> Option<Cause> {
     if let Some(c) = find(&|e| matches!(e, Ending::Killed(_))) {
         return Some(Cause::Died(c));
     }
-    let own = |e: &Ending| matches!(e, Ending::Exited(k) if k.is_none_or(|k| k != ExitKind::Success && !k.blames_a_peer()));
+    let own =
+        |e: &Ending| matches!(e, Ending::Exited(k) if k.is_none_or(|k| k != ExitKind::Success && !k.blames_a_peer()));
     if let Some(c) = find(&own) {
         return Some(Cause::Failed(c));
     }

@@ -80,7 +80,10 @@ fn layout_json_lists_every_frame_with_its_fields() {
         .filter(|t| t["is_frame"] == true)
         .map(|t| t["type_name"].as_str().unwrap())
         .collect();
-    assert_eq!(frames, ["inhand.SimState.v2", "inhand.GroundTruth.v2", "inhand.JointCommand.v2"]);
+    assert_eq!(
+        frames,
+        ["inhand.SimState.v3", "inhand.GroundTruth.v3", "inhand.JointCommand.v3", "inhand.RejectionReport.v3"]
+    );
     let sim = layout["types"].as_array().unwrap().iter().find(|t| t["name"] == "SimState").unwrap();
     assert_eq!(sim["size"], 400);
     assert_eq!(sim["fields"][1]["name"], "joint_angles_rad");

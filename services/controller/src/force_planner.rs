@@ -138,8 +138,10 @@ pub fn plan_forces(
 
 #[cfg(test)]
 mod tests {
-    //! Planned forces sum to zero and have zero moment about the centroid, are strictly
-    //! positive with the desired mean, and impossible plans are reported, not made negative.
+    //! Planned forces sum to zero, are strictly positive with the desired mean, and impossible
+    //! plans are reported, not made negative. (At blend 0 every direction points at the
+    //! centroid, so their moment about it is zero for any magnitudes: what is tested is the
+    //! moment the default blend leaves.)
     use super::*;
 
     const ALL: [bool; FINGERS] = [true; FINGERS];
@@ -167,9 +169,8 @@ mod tests {
 
     fn check_balanced(points: &[Point3<f64>; FINGERS], used: &[bool; FINGERS], grip: f64) {
         let plan = plan_forces(points, used, grip, 0.0).expect("opposing contacts have a positive plan");
-        let (force, moment) = net_force_and_moment(&plan, points);
+        let (force, _) = net_force_and_moment(&plan, points);
         assert!(force.norm() < 1e-12 * grip.max(1.0), "net force {force}");
-        assert!(moment.norm() < 1e-12, "net moment {moment}");
         let n = used.iter().filter(|u| **u).count() as f64;
         let mean = plan.magnitudes_n.iter().sum::<f64>() / n;
         assert!((mean - grip).abs() < 1e-12);
@@ -254,6 +255,24 @@ mod tests {
         points[2].x = f64::INFINITY;
         assert_eq!(plan_forces(&points, &ALL, 1.0, 0.0), Err(NoForcePlan::NonFiniteInput));
     }
+
+    #[test]
+    fn the_default_blend_leaves_a_small_moment_about_the_centroid() {
+        let blend = inhand_shared::config::ControllerConfig::default().opposition_blend;
+        let plan = plan_forces(&grasp(), &ALL, 1.0, blend).expect("opposing contacts have a plan");
+        let (_, moment) = net_force_and_moment(&plan, &grasp());
+        // Against the grip times the grasp's size (the largest distance to the centroid):
+        // the moment a 1 N force at the rim would make.
+        let span = grasp().iter().map(|p| (p - plan.centroid).norm()).fold(0.0, f64::max);
+        let ratio = moment.norm() / (1.0 * span);
+        assert!(ratio < MOMENT_RATIO_BOUND, "moment {moment} is {ratio:.3} of grip × span {span:.4} m");
+        // The moment grows with the blend (it is the price of the opposition axis).
+        let lighter = plan_forces(&grasp(), &ALL, 1.0, blend / 2.0).unwrap();
+        assert!(net_force_and_moment(&lighter, &grasp()).1.norm() < moment.norm());
+    }
+
+    /// The moment the default blend may leave, as a share of grip × span (measured: 0.006).
+    const MOMENT_RATIO_BOUND: f64 = 0.02;
 
     #[test]
     fn blended_directions_still_sum_to_zero_force_and_stay_positive() {

@@ -75,8 +75,8 @@ mod tests {
     use super::*;
     use inhand_shared::frames::{COMMAND_FLAG_HELD, FingertipContact, FrameHeader, Pose};
     use inhand_shared::run::run_tag;
-    use inhand_shared::runtime::memory::run_in_memory;
     use inhand_shared::runtime::StageError;
+    use inhand_shared::runtime::memory::run_in_memory;
     use inhand_shared::validate::RejectCounts;
     use inhand_shared::{EpisodeArgs, RunOptions};
 
@@ -130,7 +130,8 @@ mod tests {
     fn a_corrupt_later_state_holds_the_last_command() {
         let mut corrupt = state(1, Phase::Grasp);
         corrupt.object_pose_palm.orientation_xyzw = [0.0, 0.0, 0.0, 3.0];
-        let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp), corrupt, state(2, Phase::Done)], run_tag(RUN), &[]);
+        let run =
+            run_in_memory(&mut stage(), [state(0, Phase::Grasp), corrupt, state(2, Phase::Done)], run_tag(RUN), &[]);
         let commands = run.frames();
         assert_eq!(commands.len(), 2);
         assert_eq!(commands[1].target_joint_angles_rad, commands[0].target_joint_angles_rad);
@@ -142,7 +143,8 @@ mod tests {
     fn foreign_and_repeated_states_are_counted_and_never_answered() {
         let mut foreign = state(1, Phase::Grasp);
         foreign.header.run_tag = run_tag("another");
-        let states = [state(0, Phase::Grasp), foreign, state(0, Phase::Grasp), state(3, Phase::Grasp), state(4, Phase::Done)];
+        let states =
+            [state(0, Phase::Grasp), foreign, state(0, Phase::Grasp), state(3, Phase::Grasp), state(4, Phase::Done)];
         let run = run_in_memory(&mut stage(), states, run_tag(RUN), &[]);
         let seqs: Vec<u64> = run.frames().iter().map(|c| c.header.seq).collect();
         assert_eq!(seqs, [0, 3]);

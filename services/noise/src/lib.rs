@@ -148,4 +148,58 @@ mod tests {
         let sd = (sum_sq / n as f64 - mean * mean).sqrt();
         assert!(mean.abs() < 2e-4 && (sd - 0.005).abs() < 2e-4, "mean {mean}, σ {sd}");
     }
+
+    mod stage {
+        //! The noise stage driven by the runtime's loop in memory.
+        use super::*;
+        use inhand_shared::run::run_tag;
+        use inhand_shared::runtime::memory::run_in_memory;
+        use inhand_shared::{EpisodeArgs, RunOptions};
+
+        fn stage(fault: Fault) -> NoiseStage {
+            let options = RunOptions::lockstep(EpisodeArgs::default(), "unit", "unused");
+            NoiseStage::new(&RunOptions { inject_fault: fault, ..options }.resolve().expect("valid"))
+        }
+
+        fn at(seq: u64, phase: Phase) -> SimState {
+            SimState {
+                header: FrameHeader { seq, run_tag: run_tag("unit"), phase: phase as u32, ..FrameHeader::ZERO },
+                ..state()
+            }
+        }
+
+        #[test]
+        fn states_pass_on_stamped_to_the_controller_and_the_last_wakes_everyone() {
+            let run =
+                run_in_memory(&mut stage(Fault::None), [at(0, Phase::Grasp), at(1, Phase::Done)], run_tag("unit"), &[]);
+            assert!(run.result.is_ok());
+            let (first, wake) = &run.sent[0];
+            assert_eq!(wake, &[Component::Controller]);
+            assert_eq!(first.fingertips, state().fingertips, "σ = 0 changes no reading");
+            assert!(first.header.recv_time_ns > 0 && first.header.send_time_ns > first.header.recv_time_ns);
+            assert_eq!(run.sent[1].1, Component::ALL.to_vec());
+        }
+
+        #[test]
+        fn injected_faults_start_at_the_first_state_and_only_wake_the_controller() {
+            let inputs = [at(0, Phase::Grasp), at(1, Phase::Done)];
+            let run = run_in_memory(&mut stage(Fault::ForeignState), inputs, run_tag("unit"), &[]);
+            let tags: Vec<u64> = run.frames().iter().map(|f| f.header.run_tag).collect();
+            assert_eq!(tags, [!run_tag("unit"), run_tag("unit"), run_tag("unit")]);
+            assert_eq!(run.sent[0].1, [Component::Controller]);
+            let run = run_in_memory(&mut stage(Fault::RepeatState), [at(0, Phase::Grasp)], run_tag("unit"), &[]);
+            assert_eq!(run.frames().len(), 2);
+            let run = run_in_memory(&mut stage(Fault::NanState), [at(0, Phase::Grasp)], run_tag("unit"), &[]);
+            assert!(run.frames()[0].fingertips[0].force_n.is_nan());
+        }
+
+        #[test]
+        fn a_silent_simulator_is_named() {
+            let run = run_in_memory(&mut stage(Fault::None), [at(0, Phase::Grasp)], run_tag("unit"), &[]);
+            assert_eq!(
+                run.result.expect_err("silent").to_string(),
+                "no frame from inhand-sim-rapier within 2 s: it stopped answering"
+            );
+        }
+    }
 }

@@ -201,6 +201,10 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
                     cycles.entry(f.header.seq).or_default().command = Some(f);
                 }
             }
+            // Taking the reports as the run goes connects this subscriber to their publishers
+            // early: a frame sent by a publisher that exits at once reaches only subscribers
+            // already connected to it (the controller reports and exits).
+            reports.take(tag)?;
             let mut progressed = None;
             loop {
                 // In real time a command may never come for a state: once two later states
@@ -244,11 +248,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
             }
             Ok(progressed)
         });
-        let missing = || {
-            cycles
-                .get(&next)
-                .map_or_else(|| "every frame".to_string(), |c| c.missing(run.sim()))
-        };
+        let missing = || cycles.get(&next).map_or_else(|| "every frame".to_string(), |c| c.missing(run.sim()));
         // The wait looks for dead peers whenever it is silent: what times out is alive but stuck.
         match waited {
             Ok(Some(true)) => break None,

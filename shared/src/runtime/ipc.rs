@@ -2,7 +2,7 @@
 //! report it sends the recorder. Generic over the service type: `ipc::Service` between
 //! processes, `local::Service` between the threads of one process.
 
-use super::{Patience, Stage, StageError, StageReport, drive};
+use super::{Patience, Stage, StageContext, StageError, StageReport, drive};
 use crate::component::Component;
 use crate::frames::{FrameHeader, Phase, RejectionReport};
 use crate::run::Run;
@@ -31,7 +31,8 @@ where
     let output = node.outbox::<St::Output>(St::OUTPUT, St::CONSUMERS)?;
     node.doorbell(Component::Simulator)?.ring()?;
     let mut report = StageReport::default();
-    let result = drive(stage, &input, &output, &wake, node.run_tag, patience(run), run.sim(), &mut report);
+    let context = StageContext { run_tag: node.run_tag, patience: patience(run), sim: run.sim() };
+    let result = drive(stage, &input, &output, &wake, context, &mut report);
     if let (Some(reports), Ok(())) = (&reports, &result) {
         send_rejections(reports, node.run_tag, &report.rejected)?;
     }
@@ -53,7 +54,6 @@ pub fn send_rejections<S: Service>(
     run_tag: u64,
     counts: &RejectCounts,
 ) -> Result<(), TransportError> {
-    let header =
-        FrameHeader { run_tag, phase: Phase::Done as u32, send_time_ns: monotonic_ns(), ..FrameHeader::ZERO };
+    let header = FrameHeader { run_tag, phase: Phase::Done as u32, send_time_ns: monotonic_ns(), ..FrameHeader::ZERO };
     reports.send_waking(counts.to_report(header), &[Component::Recorder])
 }

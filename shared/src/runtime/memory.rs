@@ -3,7 +3,7 @@
 //! repeated or foreign frame, and what it does at the episode's end or when its input stops,
 //! is unit-tested with it, without iceoryx2 or processes.
 
-use super::{Patience, Publish, Receive, Stage, StageError, StageReport, Waiter, drive};
+use super::{Patience, Publish, Receive, Stage, StageContext, StageError, StageReport, Waiter, drive};
 use crate::component::{Component, Engine};
 use crate::transport::TransportError;
 use std::cell::{Cell, RefCell};
@@ -93,10 +93,15 @@ pub fn run_in_memory<St: Stage>(
 ) -> MemoryRun<St::Output> {
     let inbox = MemoryInbox { frames: RefCell::new(inputs.into_iter().collect()) };
     let outbox = MemoryOutbox { sent: RefCell::new(Vec::new()) };
-    let waiter =
-        VirtualWaiter { start: Instant::now(), elapsed: Cell::new(Duration::ZERO), stamps: Cell::new(0), dead: dead.to_vec() };
+    let waiter = VirtualWaiter {
+        start: Instant::now(),
+        elapsed: Cell::new(Duration::ZERO),
+        stamps: Cell::new(0),
+        dead: dead.to_vec(),
+    };
     let patience = Patience { startup: Duration::from_secs(20), peer: Duration::from_secs(2) };
     let mut report = StageReport::default();
-    let result = drive(stage, &inbox, &outbox, &waiter, run_tag, patience, Engine::Rapier, &mut report);
+    let context = StageContext { run_tag, patience, sim: Engine::Rapier };
+    let result = drive(stage, &inbox, &outbox, &waiter, context, &mut report);
     MemoryRun { result, report, sent: outbox.sent.into_inner(), waited: waiter.elapsed.get() }
 }

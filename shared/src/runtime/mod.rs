@@ -173,6 +173,15 @@ pub struct Patience {
     pub peer: Duration,
 }
 
+/// What a stage needs to know of its run: its frames' tag, its timeouts, and the engine
+/// (to name the simulator's process).
+#[derive(Debug, Clone, Copy)]
+pub struct StageContext {
+    pub run_tag: u64,
+    pub patience: Patience,
+    pub sim: Engine,
+}
+
 /// Runs `stage` over its ports until the episode's last input, or the error that stopped it.
 /// The report is filled in either case.
 pub fn drive<St: Stage>(
@@ -180,11 +189,10 @@ pub fn drive<St: Stage>(
     input: &impl Receive<St::Input>,
     output: &impl Publish<St::Output>,
     waiter: &impl Waiter,
-    run_tag: u64,
-    patience: Patience,
-    sim: Engine,
+    context: StageContext,
     report: &mut StageReport,
 ) -> Result<(), StageError> {
+    let StageContext { run_tag, patience, sim } = context;
     let mut sequence = Sequence::default();
     let mut out = Outputs { frames: Vec::new() };
     loop {
@@ -215,8 +223,11 @@ pub fn drive<St: Stage>(
                     output.publish(frame, wake)?;
                 }
                 report.processed += 1;
-                let last = header.phase() == Some(Phase::Done);
-                done = Some(done.unwrap_or(false) || last);
+                // Nothing after the last state is read: the episode is over.
+                if header.phase() == Some(Phase::Done) {
+                    return Ok(Some(true));
+                }
+                done = Some(false);
             }
             Ok(done)
         })?;

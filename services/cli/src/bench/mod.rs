@@ -21,11 +21,11 @@ pub mod pingpong;
 pub mod plot;
 
 use crate::launcher::{LaunchError, batch_run};
-use inhand_shared::RunOptions;
-use inhand_shared::run::fresh_run_id;
 use inhand_recorder::Percentiles;
 use inhand_recorder::read_log;
 use inhand_shared::EpisodeArgs;
+use inhand_shared::RunOptions;
+use inhand_shared::run::fresh_run_id;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::process::{Command, Stdio};
