@@ -1,4 +1,5 @@
-//! Object descriptions: the three presets of the paper and object files (DESIGN §3).
+//! Object descriptions: the three presets (sphere r 2.5 cm, cylinder r 1.4 cm × 9 cm, box
+//! 6 × 4 × 21 cm) and object files (sphere, cylinder, box or capsule, SI units).
 //!
 //! Only simulators read these. The controller never sees an [`ObjectSpec`].
 

@@ -1,4 +1,4 @@
-//! The manipulation tasks of DESIGN §4 and their reference trajectories.
+//! The manipulation tasks (translate-y, rotate-y, figure-eight) and their reference trajectories.
 //!
 //! A reference is a displacement of the object relative to its pose when the manipulate phase
 //! starts, expressed in world axes: the user's instruction, not knowledge of the object.

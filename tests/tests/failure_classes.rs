@@ -1,4 +1,4 @@
-//! Each failure class of DESIGN §4 is provoked for real and detected from the simulator's
+//! Each failure class is provoked for real and detected from the simulator's
 //! ground truth by the recorder's metrics: the physical ones on the rapier simulation with the
 //! real controller whose joint targets a script tampers with, `timeout` and `component_died`
 //! on real processes (a stopped and a killed peer). Untampered, the same episode succeeds.

@@ -4,7 +4,7 @@
 //! (lockstep is deterministic whatever the waiting). Timings themselves are benchmark figures,
 //! never asserted here.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of, without_wall_time};
+use inhand_tests::{SHORT_CYCLES, binary, fresh_dir, inhand_run, json_of, short_config, summary_of, without_wall_time};
 use std::process::Command;
 use std::sync::Mutex;
 
@@ -57,23 +57,25 @@ fn the_latency_bench_measures_every_hop_of_every_cycle_and_both_baselines() {
 fn a_real_time_episode_keeps_wall_time_with_simulated_time_and_reports_its_counts() {
     let _alone = ALONE.lock().unwrap_or_else(|e| e.into_inner());
     let out = fresh_dir("realtime");
-    let summary = summary_of(&inhand_run(&["--realtime"], &out));
+    let config = short_config();
+    let short = ["--config", config.to_str().unwrap()];
+    let summary = summary_of(&inhand_run(&[&short[..], &["--realtime"]].concat(), &out));
     assert_eq!(summary["success"], true, "{summary}");
     let realtime = &summary["realtime"];
     assert_eq!(realtime["rate_hz"], 1000.0);
     let steps = realtime["steps"].as_u64().unwrap();
-    // Every step of the 3 s episode and its last state, recorded or (a starved recorder) lost.
+    // Every step of the 1.1 s episode and its last state, recorded or (a starved recorder) lost.
     let lost = realtime["lost_cycles"].as_u64().unwrap();
-    assert_eq!(steps + lost, 3001, "{realtime}");
+    assert_eq!(steps + lost, SHORT_CYCLES + 1, "{realtime}");
     for count in ["deadline_misses", "late_commands", "stale_steps"] {
         assert!(realtime[count].as_u64().unwrap() <= steps, "{count}: {realtime}");
     }
     let jitter = |k: &str| realtime[k].as_f64().unwrap();
     assert!(jitter("jitter_p50_us") <= jitter("jitter_p99_us") && jitter("jitter_p99_us") <= jitter("jitter_max_us"));
     // Stepping at 1 kHz the episode cannot take less wall time than it simulates.
-    assert!(summary["wall_s"].as_f64().unwrap() >= 3.0, "{summary}");
+    assert!(summary["wall_s"].as_f64().unwrap() >= SHORT_CYCLES as f64 / 1000.0, "{summary}");
     // A lockstep run reports no real-time block.
-    let lockstep = summary_of(&inhand_run(&[], &out));
+    let lockstep = summary_of(&inhand_run(&short, &out));
     assert!(lockstep.get("realtime").is_none(), "{lockstep}");
     std::fs::remove_dir_all(&out).ok();
 }
@@ -83,8 +85,7 @@ fn busy_polling_gives_the_very_same_episode_as_blocking() {
     let _alone = ALONE.lock().unwrap_or_else(|e| e.into_inner());
     // A short episode: four spinning processes share two cores.
     let dir = fresh_dir("spin");
-    let config = dir.join("short.toml");
-    std::fs::write(&config, "[timing]\nstabilise_s = 0.1\nmotion_s = 0.2\nhold_s = 0.0\n").unwrap();
+    let config = short_config();
     let args = ["--config", config.to_str().unwrap()];
     let blocking = without_wall_time(summary_of(&inhand_run(&args, &dir.join("blocking"))));
     let spinning =

@@ -2,7 +2,7 @@
 //! same frames and lockstep protocol, a second physics engine. Needs the bridge's Python
 //! environment (`bash scripts/setup-bridge.sh`; `scripts/test.sh` runs it first).
 
-use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of, without_wall_time};
+use inhand_tests::{SHORT_CYCLES, binary, fresh_dir, inhand_run, json_of, short_config, summary_of, without_wall_time};
 use std::process::Command;
 
 #[test]
@@ -25,11 +25,14 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
 /// two parallel runs of the same noisy episode give the very same summary.
 #[test]
 fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
-    let args = ["--sim", "pybullet", "--object", "box", "--motion", "rotate-y", "--pos-noise", "0.002", "--seed", "3"];
+    let config = short_config().display().to_string();
     let runs: Vec<_> = (0..2)
         .map(|_| {
+            let config = config.clone();
             std::thread::spawn(move || {
                 let out = fresh_dir("pydet");
+                let args = ["--sim", "pybullet", "--object", "box", "--motion", "rotate-y", "--pos-noise", "0.002"];
+                let args = [&args[..], &["--seed", "3", "--config", &config]].concat();
                 let summary = summary_of(&inhand_run(&args, &out));
                 std::fs::remove_dir_all(out).unwrap();
                 without_wall_time(summary)
@@ -109,10 +112,12 @@ fn a_missing_bridge_environment_names_the_command_that_sets_it_up() {
 fn the_bridge_holds_through_corrupt_commands_and_counts_them() {
     for (fault, counter) in [("nan-command", "non_finite"), ("out-of-range-command", "out_of_range")] {
         let out = fresh_dir("pyfault");
-        let summary = summary_of(&inhand_run(&["--sim", "pybullet", "--inject-fault", fault], &out));
+        let config = short_config();
+        let args = ["--sim", "pybullet", "--motion", "rotate-y", "--inject-fault", fault, "--config"];
+        let summary = summary_of(&inhand_run(&[&args[..], &[config.to_str().unwrap()]].concat(), &out));
         let counted = summary["rejected"]["simulator_commands"][counter].as_u64().unwrap();
-        // One every 100 cycles of 3000.
-        assert!((25..=30).contains(&counted), "{fault}: {summary}");
+        // One every 100 cycles from the first, as the Rust simulator counts them.
+        assert_eq!(counted, SHORT_CYCLES / 100, "{fault}: {summary}");
         assert!(
             summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2,
             "{fault}: {summary}"

@@ -1,4 +1,4 @@
-//! `inhand` as a user runs it: the episode writes a summary with the fields DESIGN §5 names,
+//! `inhand` as a user runs it: the episode writes a summary with the fields tools rely on,
 //! the same seed gives the same summary (lockstep determinism), and bad input is a one-line
 //! error with exit code 2.
 

@@ -1,5 +1,6 @@
-//! Episode metrics of DESIGN §4, computed from the true (noise-free) object pose and the
-//! simulator's ground truth, never from what the controller sensed.
+//! Episode metrics (final and tracking error ratios, success, the failure class), computed
+//! from the true (noise-free) object pose and the simulator's ground truth, never from what
+//! the controller sensed.
 
 use inhand_shared::frames::{FINGERS, GroundTruth, JointCommand, Phase};
 use inhand_shared::hand::palm_in_world;
@@ -7,7 +8,7 @@ use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
 
-/// Failure classes of DESIGN §4.
+/// Failure classes, in the order every report lists them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Failure {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 type PlotResult = Result<(), (PathBuf, String)>;
 
-/// Bar colours: success first, then the failure classes in DESIGN §4's order, then runs that
+/// Bar colours: success first, then the failure classes in their order, then runs that
 /// finished without a failure but above the 0.2 error bound.
 const SUCCESS: RGBColor = RGBColor(46, 139, 87);
 const CLASSES: [RGBColor; 6] = [

@@ -42,7 +42,7 @@ impl FailureCounts {
         self.grasp + self.finger_collision + self.surface_change + self.object_lost + self.timeout + self.component_died
     }
 
-    /// (class name, count) in DESIGN §4's order.
+    /// (class name, count) in the failure classes' order.
     pub fn by_class(&self) -> [(&'static str, usize); 6] {
         [
             ("grasp", self.grasp),
