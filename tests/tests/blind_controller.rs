@@ -3,7 +3,7 @@
 //! 60 g box, friction 0.4, from a file) answer with bit-identical commands. The states come
 //! from a real rapier episode of the cylinder, run through the controller's own loop in memory.
 
-use inhand_controller::process::ControllerStage;
+use inhand_controller::ControllerStage;
 use inhand_shared::frames::{Phase, SimState};
 use inhand_shared::run::run_tag;
 use inhand_shared::runtime::memory::run_in_memory;

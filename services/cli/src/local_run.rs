@@ -3,7 +3,7 @@
 //! benchmark sets it beside the processes, and a test checks that both give the same summary.
 
 use iceoryx2::prelude::local;
-use inhand_controller::process::ControllerStage;
+use inhand_controller::ControllerStage;
 use inhand_noise::NoiseStage;
 use inhand_recorder::Summary;
 use inhand_shared::Run;

@@ -22,10 +22,6 @@ impl ForceIntegrator {
         self.integral_n_s = (self.integral_n_s + error_n * dt_s).clamp(-limit, limit);
         self.integral_n_s
     }
-
-    pub fn reset(&mut self) {
-        self.integral_n_s = 0.0;
-    }
 }
 
 /// Eq. 6 for one finger. `position_step_m` is the planner's `Δp_i`, `force_error_n` is

@@ -5,17 +5,21 @@
 //! location and force magnitude, and the object pose — and the user's task. Nothing about the
 //! object's shape, size, mass or friction, and no contact normals, is an input.
 
-pub mod composite;
-pub mod contact_filter;
-pub mod finger_spacing;
-pub mod force_planner;
-pub mod guard;
-pub mod position_planner;
-pub mod process;
+mod composite;
+mod contact_filter;
+mod finger_spacing;
+mod force_planner;
+mod guard;
+mod position_planner;
+mod process;
+
+pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
+pub use guard::GuardedController;
+pub use process::ControllerStage;
 
 use composite::{ForceIntegrator, composite_step};
 use contact_filter::ContactFilter;
-use force_planner::{ForcePlan, directions, plan_forces};
+use force_planner::directions;
 use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{
     COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,

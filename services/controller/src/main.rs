@@ -1,6 +1,6 @@
 //! `inhand-controller`: the controller process of one run.
 
-use inhand_controller::process::ControllerStage;
+use inhand_controller::ControllerStage;
 use inhand_shared::runtime::ipc::run_stage;
 
 fn main() -> std::process::ExitCode {

@@ -20,7 +20,7 @@ use inhand_shared::frames::{
     COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase,
     RejectionReport, SimState,
 };
-use inhand_shared::runtime::wait_until;
+use inhand_shared::runtime::{Frame, Receive, wait_until};
 use inhand_shared::transport::{Inbox, RunNode, TransportError, monotonic_ns, topic};
 use inhand_shared::validate::RejectCounts;
 use inhand_shared::{Component, Run};
@@ -105,6 +105,24 @@ pub fn summary_from_log(path: &std::path::Path, task: inhand_shared::task::Task)
     Ok(Summary::new(&contents.header, outcome, 0.0))
 }
 
+/// Takes every waiting frame of one stream into its cycle: those of this run, from cycle
+/// `next` on (older ones are written already).
+fn sort_in<T: Frame>(
+    inbox: &impl Receive<T>,
+    tag: u64,
+    next: u64,
+    cycles: &mut BTreeMap<u64, Cycle>,
+    put: impl Fn(&mut Cycle, T),
+) -> Result<(), TransportError> {
+    while let Some(frame) = inbox.take()? {
+        let header = frame.header();
+        if header.run_tag == tag && header.seq >= next {
+            put(cycles.entry(header.seq).or_default(), frame);
+        }
+    }
+    Ok(())
+}
+
 /// The rejection reports of the controller and the simulator, as they come.
 struct Reports<S: Service> {
     controller: Inbox<S, RejectionReport>,
@@ -181,26 +199,10 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let waited = wait_until(&wake, timeout, || -> Result<Option<bool>, RecorderError> {
-            while let Some(f) = truths.take()? {
-                if f.header.run_tag == tag && f.header.seq >= next {
-                    cycles.entry(f.header.seq).or_default().truth = Some(f);
-                }
-            }
-            while let Some(f) = states.take()? {
-                if f.header.run_tag == tag && f.header.seq >= next {
-                    cycles.entry(f.header.seq).or_default().state = Some(f);
-                }
-            }
-            while let Some(f) = sensed.take()? {
-                if f.header.run_tag == tag && f.header.seq >= next {
-                    cycles.entry(f.header.seq).or_default().sensed = Some(f);
-                }
-            }
-            while let Some(f) = commands.take()? {
-                if f.header.run_tag == tag && f.header.seq >= next {
-                    cycles.entry(f.header.seq).or_default().command = Some(f);
-                }
-            }
+            sort_in(&truths, tag, next, &mut cycles, |c, f| c.truth = Some(f))?;
+            sort_in(&states, tag, next, &mut cycles, |c, f| c.state = Some(f))?;
+            sort_in(&sensed, tag, next, &mut cycles, |c, f| c.sensed = Some(f))?;
+            sort_in(&commands, tag, next, &mut cycles, |c, f| c.command = Some(f))?;
             // Taking the reports as the run goes connects this subscriber to their publishers
             // early: a frame sent by a publisher that exits at once reaches only subscribers
             // already connected to it (the controller reports and exits).
