@@ -67,3 +67,17 @@ impl Engine {
 pub fn process_names(components: &[Component], sim: Engine) -> String {
     components.iter().map(|c| c.process_name(sim)).collect::<Vec<_>>().join(", ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dead_bridge_is_named_as_the_bridge_not_as_rapiers_simulator() {
+        let died =
+            crate::transport::TransportError::PeerDied { dead: vec![Component::Simulator], sim: Engine::Pybullet };
+        assert_eq!(died.to_string(), "bridge-pybullet died (its iceoryx2 node is dead)");
+        let both = process_names(&[Component::Simulator, Component::Recorder], Engine::Rapier);
+        assert_eq!(both, "inhand-sim-rapier, inhand-recorder");
+    }
+}

@@ -141,6 +141,20 @@ impl Fault {
     }
 }
 
+/// Which fault to inject, and how often (`--inject-fault`, `--inject-every`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FaultPlan {
+    pub fault: Fault,
+    pub every: u64,
+}
+
+impl FaultPlan {
+    /// Whether the fault `kind` is to be injected at cycle `seq` (the first included).
+    pub fn at(&self, kind: Fault, seq: u64) -> bool {
+        self.fault == kind && seq.is_multiple_of(self.every)
+    }
+}
+
 /// Bad run options: each names what is wrong.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -323,9 +337,9 @@ impl Run {
         Duration::from_millis(self.options.startup_timeout_ms)
     }
 
-    /// Whether the fault `kind` is to be injected at cycle `seq` (the first included).
-    pub fn inject(&self, kind: Fault, seq: u64) -> bool {
-        self.options.inject_fault == kind && seq.is_multiple_of(self.options.inject_every)
+    /// The faults to inject in this run.
+    pub fn faults(&self) -> FaultPlan {
+        FaultPlan { fault: self.options.inject_fault, every: self.options.inject_every }
     }
 
     /// The wall-clock period of a real-time step.

@@ -5,6 +5,7 @@ use crate::Controller;
 use crate::guard::GuardedController;
 use inhand_shared::frames::{JointCommand, Phase, SimState};
 use inhand_shared::hand::HandModel;
+use inhand_shared::run::FaultPlan;
 use inhand_shared::runtime::{Clock, Outputs, Stage};
 use inhand_shared::transport::topic;
 use inhand_shared::validate::{Rejection, check_state};
@@ -12,8 +13,7 @@ use inhand_shared::{Component, Fault, Run};
 
 pub struct ControllerStage {
     controller: GuardedController,
-    fault: Fault,
-    inject_every: u64,
+    faults: FaultPlan,
 }
 
 impl ControllerStage {
@@ -23,21 +23,18 @@ impl ControllerStage {
         let controller = Controller::new(hand.clone(), e.config.controller.clone(), e.config.timing.clone(), e.task);
         Self {
             controller: GuardedController::new(controller, &hand, e.config.controller.max_target_step_rad),
-            fault: run.options.inject_fault,
-            inject_every: run.options.inject_every,
+            faults: run.faults(),
         }
     }
 
     /// `--inject-fault nan-command | out-of-range-command`: a rogue controller, past the guard.
     fn inject_fault(&self, command: &mut JointCommand) {
         let seq = command.header.seq;
-        if !seq.is_multiple_of(self.inject_every) {
-            return;
+        if self.faults.at(Fault::NanCommand, seq) {
+            command.target_joint_angles_rad[7] = f64::NAN;
         }
-        match self.fault {
-            Fault::NanCommand => command.target_joint_angles_rad[7] = f64::NAN,
-            Fault::OutOfRangeCommand => command.target_joint_angles_rad[7] = 3.0,
-            _ => {}
+        if self.faults.at(Fault::OutOfRangeCommand, seq) {
+            command.target_joint_angles_rad[7] = 3.0;
         }
     }
 }
@@ -171,7 +168,7 @@ mod tests {
     #[test]
     fn injected_command_faults_come_after_the_guard() {
         let mut stage = stage();
-        stage.fault = Fault::NanCommand;
+        stage.faults.fault = Fault::NanCommand;
         let run = run_in_memory(&mut stage, [state(0, Phase::Grasp), state(1, Phase::Done)], run_tag(RUN), &[]);
         assert!(run.frames()[0].target_joint_angles_rad[7].is_nan(), "cycle 0 is injected too");
     }

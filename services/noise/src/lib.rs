@@ -4,6 +4,7 @@
 //! and everything else are untouched.
 
 use inhand_shared::frames::{FrameHeader, Phase, SimState};
+use inhand_shared::run::FaultPlan;
 use inhand_shared::runtime::{Clock, Outputs, Stage};
 use inhand_shared::transport::topic;
 use inhand_shared::validate::Rejection;
@@ -47,22 +48,13 @@ impl NoiseInjector {
 /// to the controller; faults injected on request (`--inject-fault`).
 pub struct NoiseStage {
     injector: NoiseInjector,
-    fault: Fault,
-    inject_every: u64,
+    faults: FaultPlan,
 }
 
 impl NoiseStage {
     pub fn new(run: &Run) -> Self {
         let e = &run.episode;
-        Self {
-            injector: NoiseInjector::new(e.pos_noise_m, e.force_noise_n, e.seed),
-            fault: run.options.inject_fault,
-            inject_every: run.options.inject_every,
-        }
-    }
-
-    fn inject(&self, kind: Fault, seq: u64) -> bool {
-        self.fault == kind && seq.is_multiple_of(self.inject_every)
+        Self { injector: NoiseInjector::new(e.pos_noise_m, e.force_noise_n, e.seed), faults: run.faults() }
     }
 }
 
@@ -77,10 +69,10 @@ impl Stage for NoiseStage {
 
     fn process(&mut self, clock: Clock, state: &SimState, out: &mut Outputs<SimState>) -> Result<(), Rejection> {
         let mut noisy = self.injector.apply(state);
-        if self.inject(Fault::NanState, clock.seq) {
+        if self.faults.at(Fault::NanState, clock.seq) {
             noisy.fingertips[0].force_n = f64::NAN;
         }
-        if self.inject(Fault::ForeignState, clock.seq) {
+        if self.faults.at(Fault::ForeignState, clock.seq) {
             let foreign = SimState { header: FrameHeader { run_tag: !noisy.header.run_tag, ..noisy.header }, ..noisy };
             out.send(foreign, &[Component::Controller]);
         }
@@ -88,7 +80,7 @@ impl Stage for NoiseStage {
         // no command answers, wakes it here.
         let last = state.header.phase() == Some(Phase::Done);
         out.send(noisy, if last { &Component::ALL } else { &[Component::Controller] });
-        if self.inject(Fault::RepeatState, clock.seq) {
+        if self.faults.at(Fault::RepeatState, clock.seq) {
             out.send(noisy, &[Component::Controller]);
         }
         Ok(())
