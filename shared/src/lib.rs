@@ -11,6 +11,7 @@ pub mod hand;
 pub mod layout;
 pub mod logging;
 pub mod object;
+pub mod ports;
 pub mod run;
 pub mod runtime;
 pub mod scenario;

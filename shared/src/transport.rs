@@ -10,8 +10,9 @@
 
 pub use crate::component::{Component, Engine, process_names};
 use crate::frames::{FrameHeader, JointCommand, SimState};
-use crate::run::{Run, RunIdError, validate_run_id};
-use crate::runtime::{Publish, Receive, Waiter};
+pub use crate::ports::TransportError;
+use crate::ports::{Publish, Receive, Waiter};
+use crate::run::{Run, validate_run_id};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::node::NodeView;
@@ -68,22 +69,6 @@ pub const MAX_PUBLISHERS: usize = 1;
 pub const MAX_SUBSCRIBERS: usize = 4;
 /// Frames a late subscriber is given: none (lockstep needs none).
 pub const HISTORY_SIZE: usize = 0;
-
-/// Errors of the transport; messages name the service and iceoryx2's reason.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum TransportError {
-    #[error(transparent)]
-    BadRunId(#[from] RunIdError),
-    #[error("iceoryx2 {what}: {reason}")]
-    Iceoryx { what: String, reason: String },
-    #[error("{} died (its iceoryx2 node is dead)", process_names(.dead, *.sim))]
-    PeerDied { dead: Vec<Component>, sim: Engine },
-    #[error(
-        "frame layout mismatch on {service}: this process speaks {ours}, the run's peers speak {theirs}: every process of a run must be built from the same frames (rebuild them together)"
-    )]
-    LayoutMismatch { service: String, ours: String, theirs: String },
-}
 
 /// When a service exists with another frame type than `T` (a peer of another version or
 /// layout), the error naming both; `None` when that is not why it could not be opened.

@@ -15,9 +15,9 @@ pub mod memory;
 
 use crate::component::{Component, Engine};
 use crate::frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
-use crate::transport::TransportError;
+pub use crate::ports::{Publish, Receive, TransportError, Waiter};
 use crate::validate::{RejectCounts, Rejection, Sequence};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A frame with a header: what the runtime reads the run, sequence and phase from, and stamps.
 pub trait Frame: Copy + core::fmt::Debug + 'static {
@@ -46,30 +46,6 @@ impl Frame for FrameHeader {
     fn header_mut(&mut self) -> &mut FrameHeader {
         self
     }
-}
-
-/// Where frames of one stream arrive.
-pub trait Receive<T> {
-    /// The next frame, if one is waiting.
-    fn take(&self) -> Result<Option<T>, TransportError>;
-}
-
-/// Where frames of one stream go.
-pub trait Publish<T> {
-    /// Sends `frame` and wakes those of the stream's consumers that are in `wake`.
-    fn publish(&self, frame: T, wake: &[Component]) -> Result<(), TransportError>;
-}
-
-/// A component's wake-up: blocks until a producer notifies it, and looks for dead peers.
-pub trait Waiter {
-    /// The clock deadlines are measured on.
-    fn now(&self) -> Instant;
-    /// Blocks until woken or `timeout` has passed (spinning, returns at once).
-    fn wait(&self, timeout: Duration) -> Result<(), TransportError>;
-    /// [`TransportError::PeerDied`] when a component of the run died.
-    fn check_peers(&self) -> Result<(), TransportError>;
-    /// CLOCK_MONOTONIC for the frames' latency stamps.
-    fn stamp_ns(&self) -> u64;
 }
 
 /// How often a waiting component that hears nothing looks for dead peers.
