@@ -1,15 +1,18 @@
-"""iceoryx2 plumbing, as `shared/src/transport.rs` has it: the `inhand_` domain, one node per
+"""iceoryx2 plumbing, as `shared/src/transport.rs` has it: the per-user `inhand_<uid>_` domain, one node per
 process named `<component>/<run id>`, publish-subscribe services `inhand/<run>/<topic>` with
 the same attributes, and one wake-up event per consumer `inhand/<run>/wake/<component>`."""
 
 import ctypes
+import os
 import re
 import time
 
 import iceoryx2 as iox2
 
 # Each of these is checked against `inhand contract --json` by tests/test_contract.py.
-PREFIX = "inhand_"
+# The domain of a user's runs, per user as the Rust processes have it ({uid}: the effective uid).
+PREFIX_PATTERN = "inhand_{uid}_"
+ROOT_PATH_PATTERN = "/tmp/inhand-iceoryx2-{uid}/"
 SUBSCRIBER_BUFFER = 16
 MAX_PUBLISHERS = 1
 MAX_SUBSCRIBERS = 4
@@ -82,7 +85,8 @@ def inhand_config():
     iox2.set_log_level(iox2.LogLevel.Error)
     config = iox2.config.default()
     g = config.global_cfg
-    g.prefix = iox2.FileName.new(PREFIX)
+    g.prefix = iox2.FileName.new(PREFIX_PATTERN.format(uid=os.geteuid()))
+    g.root_path = iox2.Path.new(ROOT_PATH_PATTERN.format(uid=os.geteuid()))
     # A dead peer's node is the evidence that tells a killed component from a silent one:
     # nothing removes it behind the run's back (as in the Rust processes).
     g.node.cleanup_dead_nodes_on_creation = False

@@ -1,6 +1,7 @@
 """Every name and number the bridge uses is the Rust definitions' own, as `inhand contract
 --json` prints them: a rename on either side fails here."""
 
+import os
 import subprocess
 import sys
 
@@ -24,7 +25,10 @@ def test_frames_phases_and_flags(inhand):
 
 def test_names_of_the_domain_streams_nodes_and_events(inhand):
     c = contract(inhand)
-    assert c["domain_prefix"] == transport.PREFIX
+    assert c["domain_prefix"] == transport.PREFIX_PATTERN
+    assert c["root_path"] == transport.ROOT_PATH_PATTERN
+    config = transport.inhand_config().global_cfg
+    assert f'"{transport.ROOT_PATH_PATTERN.format(uid=os.geteuid())}"' in str(config.root_path)
     assert set(transport.TOPICS) <= set(c["topics"])
     for name in ("SIM_STATE", "GROUND_TRUTH", "SENSED_STATE", "COMMAND", "RECORDER_ACK", "SIMULATOR_REJECTIONS"):
         assert getattr(transport, name) in c["topics"], name

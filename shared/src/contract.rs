@@ -18,8 +18,10 @@ pub struct Contract {
     pub iceoryx2_version: &'static str,
     /// Every frame type's layout (as `inhand layout --json`).
     pub layout: ProtocolLayout,
-    /// The iceoryx2 config prefix of every run.
+    /// The iceoryx2 config prefix of a user's runs (`{uid}`: the effective user id).
     pub domain_prefix: &'static str,
+    /// The iceoryx2 root path of a user's runs.
+    pub root_path: &'static str,
     /// How names are made: `{run_id}`, `{topic}` and `{component}` are placeholders.
     pub service_name: &'static str,
     pub node_name: &'static str,
@@ -101,7 +103,8 @@ pub fn contract() -> Contract {
         frame_version: crate::frames::FRAME_VERSION,
         iceoryx2_version: crate::ICEORYX2_VERSION,
         layout: protocol_layout(),
-        domain_prefix: transport::PREFIX,
+        domain_prefix: transport::PREFIX_PATTERN,
+        root_path: transport::ROOT_PATH_PATTERN,
         service_name: "inhand/{run_id}/{topic}",
         node_name: "{component}/{run_id}",
         wake_topic: "wake/{component}",

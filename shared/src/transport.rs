@@ -5,8 +5,10 @@
 //! Every consumer owns one event service (`inhand/<run>/wake/<component>`); producers notify it
 //! after each send, so a waiting process blocks on a single listener instead of polling.
 //! Generic over the service type: `ipc::Service` between processes, `local::Service` in one
-//! process. All runs share the iceoryx2 config prefix `inhand_` (one domain): a prefix per run
-//! would leave iceoryx2's persistent per-domain node counter behind in /dev/shm after every run.
+//! process. All runs of one user share one iceoryx2 domain, `inhand_<uid>_` in /dev/shm and
+//! `/tmp/inhand-iceoryx2-<uid>/` for node and service records: a prefix per run would leave
+//! iceoryx2's persistent per-domain node counter behind in /dev/shm after every run, and one
+//! domain for all users would lock out all but the first (its directory is 0750).
 
 pub use crate::component::{Component, Engine, process_names};
 use crate::frames::{FrameHeader, JointCommand, SimState};
@@ -53,8 +55,18 @@ pub fn node_name(component: Component, run_id: &str) -> String {
     format!("{}/{run_id}", component.name())
 }
 
-/// The iceoryx2 config prefix of every inhand run.
-pub const PREFIX: &str = "inhand_";
+/// The iceoryx2 domain of a user's runs: the prefix of its files in /dev/shm and the
+/// directory of its node and service records, both per user (`{uid}`). iceoryx2's defaults
+/// (`iox2_`, `/tmp/iceoryx2/`) are shared by every user of a machine, and the first user's
+/// directory (0750) locks the others out.
+pub const PREFIX_PATTERN: &str = "inhand_{uid}_";
+pub const ROOT_PATH_PATTERN: &str = "/tmp/inhand-iceoryx2-{uid}/";
+
+/// The effective user id of this process.
+pub fn uid() -> u32 {
+    // SAFETY: geteuid(2) has no preconditions and cannot fail.
+    unsafe { libc::geteuid() }
+}
 
 /// The full iceoryx2 service name of a topic of a run.
 pub fn service_name(run_id: &str, topic: &str) -> String {
@@ -94,12 +106,21 @@ fn iox<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> TransportError {
     move |e| TransportError::Iceoryx { what, reason: format!("{e:?}") }
 }
 
-/// The iceoryx2 configuration of every inhand process (the `inhand_` domain).
+/// The iceoryx2 configuration of every inhand process of this user.
 pub fn inhand_config() -> Result<iceoryx2::config::Config, TransportError> {
+    inhand_config_of(uid())
+}
+
+/// The iceoryx2 configuration of the inhand processes of user `uid` (another user's, for the
+/// isolation probe).
+pub fn inhand_config_of(uid: u32) -> Result<iceoryx2::config::Config, TransportError> {
     // iceoryx2 warns on stdout that no config file exists; errors still show.
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
     let mut config = iceoryx2::config::Config::global_config().clone();
-    config.global.prefix = FileName::new(PREFIX.as_bytes()).map_err(iox("config prefix"))?;
+    let per_user = |pattern: &str| pattern.replace("{uid}", &uid.to_string());
+    config.global.prefix = FileName::new(per_user(PREFIX_PATTERN).as_bytes()).map_err(iox("config prefix"))?;
+    let root = iceoryx2::prelude::Path::new(per_user(ROOT_PATH_PATTERN).as_bytes()).map_err(iox("config root path"))?;
+    config.global.set_root_path(&root);
     // A dead peer's node is the evidence that tells a killed component from a silent one, so
     // nothing removes it behind the run's back: each run cleans up its own dead nodes (and
     // those of abandoned runs) with `remove_stale_nodes`, never another live run's.

@@ -1,9 +1,9 @@
 //! The rapier3d simulator of inhand: the hand and object scene and the episode's phases.
 
-pub mod episode;
+mod episode;
 pub mod process;
 mod realtime;
-pub mod scene;
+mod scene;
 
 pub use episode::Simulation;
 pub use inhand_shared::hand::pregrasp_posture;

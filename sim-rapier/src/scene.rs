@@ -17,7 +17,6 @@ use inhand_shared::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
-use urdf_rs;
 
 /// Physics and servo settings.
 #[derive(Debug, Clone, PartialEq)]

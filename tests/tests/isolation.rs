@@ -44,9 +44,11 @@ fn parallel_runs_give_the_summaries_of_sequential_ones() {
 fn another_user_cannot_reach_a_runs_shared_memory() {
     // SAFETY: geteuid(2) has no preconditions.
     if unsafe { libc::geteuid() } != 0 {
-        eprintln!(
-            "another_user_cannot_reach_a_runs_shared_memory: needs root to start a probe as user nobody; not checked here (CI runs it as root)"
-        );
+        // Written past the test harness's capture, so that the output says it.
+        use std::io::Write;
+        let note = "another_user_cannot_reach_a_runs_shared_memory: needs root to start a probe as user nobody; \
+                    not checked here (CI runs it as root)";
+        let _ = writeln!(std::io::stderr(), "{note}");
         return;
     }
     // The checkout may sit where nobody cannot go (a 0700 home, a mktemp -d folder): the probe
@@ -66,8 +68,8 @@ fn another_user_cannot_reach_a_runs_shared_memory() {
         std::thread::sleep(Duration::from_millis(10));
     }
     // The same probe as root reaches the run: it does test something.
-    let as_root = Command::new(&probe).arg(&run_id).output().unwrap();
-    let as_nobody = Command::new(&probe).arg(&run_id).uid(65534).gid(65534).output().unwrap();
+    let as_root = Command::new(&probe).args([&run_id, "0"]).output().unwrap();
+    let as_nobody = Command::new(&probe).args([&run_id, "0"]).uid(65534).gid(65534).output().unwrap();
     let finished = run.wait_with_output().unwrap();
     assert!(finished.status.success());
     assert_eq!(as_root.status.code(), Some(3), "root reaches the run: {}", String::from_utf8_lossy(&as_root.stdout));
