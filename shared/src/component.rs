@@ -2,8 +2,7 @@
 //! names in iceoryx2 (nodes, wake-up events) and in messages.
 
 /// The processes of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Component {
     Simulator,
     Noise,

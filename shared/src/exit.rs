@@ -7,8 +7,7 @@ use crate::runtime::StageError;
 use crate::transport::TransportError;
 
 /// A component's exit status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u8)]
 pub enum ExitKind {
     Success = 0,

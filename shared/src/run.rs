@@ -197,8 +197,8 @@ pub struct Episode {
     pub config: InhandConfig,
 }
 
-/// A validated run: its episode, its options (with the run id and output directory filled
-/// in), and the id and directory everything shares.
+/// A validated run: its episode, its options as given, and the run id and output directory
+/// every process of it shares.
 #[derive(Debug, Clone)]
 pub struct Run {
     pub episode: Episode,
@@ -249,19 +249,17 @@ impl RunOptions {
         self.out.clone().unwrap_or_else(|| self.episode.default_out())
     }
 
+    /// As [`resolve`](Self::resolve), for a component: it cannot invent the run's id.
+    pub fn resolve_component(&self) -> Result<Run, RunError> {
+        if self.run_id.is_none() {
+            return Err(RunError::NoRunId);
+        }
+        self.resolve()
+    }
+
     /// Checks every option (the error names the first bad one) and fills in the run id (a
     /// fresh one when none is given) and the output directory.
     pub fn resolve(&self) -> Result<Run, RunError> {
-        self.resolve_with(fresh_run_id)
-    }
-
-    /// As [`resolve`](Self::resolve), for a component: it cannot invent the run's id.
-    pub fn resolve_component(&self) -> Result<Run, RunError> {
-        self.resolve_with(String::new)
-            .and_then(|run| if run.run_id.is_empty() { Err(RunError::NoRunId) } else { Ok(run) })
-    }
-
-    fn resolve_with(&self, fresh: impl FnOnce() -> String) -> Result<Run, RunError> {
         let episode = self.episode.resolve()?;
         for ms in [self.peer_timeout_ms, self.startup_timeout_ms] {
             if !(1..=600_000).contains(&ms) {
@@ -282,11 +280,9 @@ impl RunOptions {
                 validate_run_id(id)?;
                 id.clone()
             }
-            None => fresh(),
+            None => fresh_run_id(),
         };
-        let out = self.out_dir();
-        let options = RunOptions { run_id: Some(run_id.clone()), out: Some(out.clone()), ..self.clone() };
-        Ok(Run { episode, options, run_id, out })
+        Ok(Run { episode, options: self.clone(), run_id, out: self.out_dir() })
     }
 
     /// The command-line arguments that parse back into these options: every option, spelled
@@ -347,10 +343,12 @@ impl Run {
         Duration::from_secs_f64(1.0 / self.options.rate)
     }
 
-    /// The simulated time of the whole episode.
-    pub fn sim_s(&self) -> f64 {
-        let timing = &self.episode.config.timing;
-        timing.grasp_s + timing.stabilise_s + self.episode.task.manipulate_s(timing)
+    /// The arguments every process of this run is started with: its options, with the run id
+    /// and output directory they share.
+    pub fn to_args(&self) -> Vec<String> {
+        let shared =
+            RunOptions { run_id: Some(self.run_id.clone()), out: Some(self.out.clone()), ..self.options.clone() };
+        shared.to_args()
     }
 }
 

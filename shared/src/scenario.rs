@@ -94,8 +94,7 @@ impl Scenario {
             &object.name,
         )?;
         let y = object_placement_m(object.half_width_y_m());
-        let total_s = timing.grasp_s + timing.stabilise_s + task.manipulate_s(timing);
-        let total_steps = (total_s / timing.step_s).round() as u64;
+        let total_steps = (task.episode_s(timing) / timing.step_s).round() as u64;
         // The first step whose start time is past each boundary (as the step's time is seq × dt).
         let first_at = |t: f64| (0..=total_steps).find(|&k| k as f64 * timing.step_s >= t).unwrap_or(total_steps);
         Ok(Self {

@@ -66,6 +66,11 @@ impl Task {
         self.motion_s(timing) + timing.hold_s
     }
 
+    /// The simulated length of a whole episode of this task: grasp, stabilise, manipulate.
+    pub fn episode_s(self, timing: &TimingConfig) -> f64 {
+        timing.grasp_s + timing.stabilise_s + self.manipulate_s(timing)
+    }
+
     /// The commanded displacement `t` seconds into the manipulate phase: a translation in world
     /// axes and a rotation about a world axis through the object's origin.
     pub fn displacement(self, t: f64, timing: &TimingConfig) -> (Vector3<f64>, UnitQuaternion<f64>) {

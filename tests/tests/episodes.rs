@@ -32,9 +32,10 @@ fn presets_succeed_with_the_papers_noise() {
 
 #[test]
 fn objects_from_files_run_with_the_same_controller() {
-    let root = env!("CARGO_MANIFEST_DIR");
-    let heavy = format!("{root}/../shared/objects/cylinder-heavy.toml");
-    let capsule = format!("{root}/../shared/objects/capsule.toml");
+    // The repository's own object files, beside this crate.
+    let objects = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().join("shared").join("objects");
+    let heavy = objects.join("cylinder-heavy.toml").display().to_string();
+    let capsule = objects.join("capsule.toml").display().to_string();
     let a = assert_succeeds(&["--object", &heavy, "--motion", "translate-y"]);
     let b = assert_succeeds(&["--object", &capsule, "--motion", "translate-y"]);
     assert_succeeds(&["--object", &capsule, "--motion", "rotate-y", "--pos-noise", "0.005", "--force-noise", "0.3"]);

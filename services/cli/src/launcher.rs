@@ -81,7 +81,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     // What killed runs of earlier launches left behind (runs with no live process).
     let _ = remove_stale_nodes::<Ipc>(None);
     let started = Instant::now();
-    let args = run.options.to_args();
+    let args = run.to_args();
     let (done_tx, done_rx) = mpsc::channel();
     let mut pids = Vec::new();
     for program in &programs {
@@ -109,7 +109,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     drop(done_tx);
 
     // A generous bound on the whole run: the simulated time at well under real time, plus start-up.
-    let limit = Duration::from_secs_f64(60.0 + 20.0 * run.sim_s());
+    let limit = Duration::from_secs_f64(60.0 + 20.0 * run.episode.task.episode_s(&run.episode.config.timing));
     let mut exits: Vec<Exit> = Vec::new();
     let mut deadline = started + limit;
     let mut overran = false;

@@ -203,10 +203,13 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
             sort_in(&states, tag, next, &mut cycles, |c, f| c.state = Some(f))?;
             sort_in(&sensed, tag, next, &mut cycles, |c, f| c.sensed = Some(f))?;
             sort_in(&commands, tag, next, &mut cycles, |c, f| c.command = Some(f))?;
-            // Taking the reports as the run goes connects this subscriber to their publishers
-            // early: a frame sent by a publisher that exits at once reaches only subscribers
-            // already connected to it (the controller reports and exits).
-            reports.take(tag)?;
+            // A frame sent by a publisher that exits at once reaches only subscribers already
+            // connected to it (the controller reports and exits): taking the report streams
+            // before the first cycle is written connects them (every peer's publishers exist
+            // by then: the simulator starts only once they do).
+            if next == 0 {
+                reports.take(tag)?;
+            }
             let mut progressed = None;
             loop {
                 // In real time a command may never come for a state: once two later states
