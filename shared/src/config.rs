@@ -1,6 +1,7 @@
-//! The configuration a user can set with `--config FILE.toml`: controller gains, the desired
-//! grip force and the episode timing. Every key is checked: unknown keys and out-of-range
-//! values are errors naming the key.
+//! The configuration a user can set with `--preset` and `--config FILE.toml`: controller
+//! gains, the desired grip force, the episode timing and the references' shape. A preset is a
+//! whole configuration; a file overrides the keys it names. Every key is checked: unknown
+//! keys and out-of-range values are errors naming the key.
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -56,6 +57,11 @@ pub struct ControllerConfig {
     /// The command guard around the controller: no joint target moves further than this in
     /// one cycle (the controller's own steps are a few milliradians).
     pub max_target_step_rad: f64,
+    /// Where each cycle's joint step starts: `true` adds it to the previous cycle's targets, so
+    /// that the fingertip motions `u` accumulate into the servos' lead (the contact force of
+    /// indirect force control); `false` adds it to the measured angles (the IK's literal
+    /// "joint angles realising p_i + u"), where the force must come from `u` alone.
+    pub accumulate_targets: bool,
 }
 
 impl Default for ControllerConfig {
@@ -75,6 +81,67 @@ impl Default for ControllerConfig {
             contact_filter_s: 0.1,
             force_filter_s: 0.005,
             max_target_step_rad: 0.02,
+            accumulate_targets: true,
+        }
+    }
+}
+
+/// The time course of the translate-y and rotate-y references.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Reference {
+    /// A minimum-jerk ramp over `timing.motion_s`, then hold.
+    #[default]
+    Ramp,
+    /// The whole displacement at once when the manipulate phase starts (the paper's "step
+    /// responding test"); its tracking errors count from `timing.step_settle_s` on.
+    Step,
+}
+
+impl Reference {
+    pub fn name(self) -> &'static str {
+        match self {
+            Reference::Ramp => "ramp",
+            Reference::Step => "step",
+        }
+    }
+}
+
+/// A whole configuration by name (`--preset`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// inhand's controller: directions blended towards the opposition axis, the fingertip
+    /// spacing guard, filtered readings; ramp references.
+    #[default]
+    Inhand,
+    /// The paper's controller exactly: eq. 3's centroid directions, raw readings, no spacing
+    /// guard; step references.
+    Paper,
+}
+
+impl Preset {
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Inhand => "inhand",
+            Preset::Paper => "paper",
+        }
+    }
+
+    /// The preset's configuration.
+    pub fn config(self) -> InhandConfig {
+        match self {
+            Preset::Inhand => InhandConfig::default(),
+            Preset::Paper => InhandConfig {
+                controller: ControllerConfig {
+                    opposition_blend: 0.0,
+                    min_fingertip_distance_m: 0.0,
+                    contact_filter_s: 0.0,
+                    force_filter_s: 0.0,
+                    ..ControllerConfig::default()
+                },
+                timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
+            },
         }
     }
 }
@@ -95,11 +162,26 @@ pub struct TimingConfig {
     pub figure_eight_s: f64,
     /// Hold time after the motion, before the final error is measured.
     pub hold_s: f64,
+    /// Shape of the translate-y and rotate-y references: "ramp" or "step" (the figure eight
+    /// is always a trajectory).
+    pub reference: Reference,
+    /// After a step, the time the object is given to settle before its tracking error
+    /// counts (the final error is measured at the same moment for both shapes).
+    pub step_settle_s: f64,
 }
 
 impl Default for TimingConfig {
     fn default() -> Self {
-        Self { step_s: 0.001, grasp_s: 0.6, stabilise_s: 0.4, motion_s: 1.5, figure_eight_s: 4.0, hold_s: 0.5 }
+        Self {
+            step_s: 0.001,
+            grasp_s: 0.6,
+            stabilise_s: 0.4,
+            motion_s: 1.5,
+            figure_eight_s: 4.0,
+            hold_s: 0.5,
+            reference: Reference::Ramp,
+            step_settle_s: 0.5,
+        }
     }
 }
 
@@ -112,18 +194,48 @@ pub struct InhandConfig {
 }
 
 impl InhandConfig {
-    /// Reads and validates a TOML file.
-    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Invalid { file: file.clone(), message: e.to_string() })?;
-        Self::from_toml_str(&text, &file)
+    /// The configuration of `preset` with the keys of `file` (if any) over it.
+    pub fn load(preset: Preset, file: Option<&Path>) -> Result<Self, ConfigError> {
+        match file {
+            None => Ok(preset.config()),
+            Some(path) => {
+                let name = path.display().to_string();
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| ConfigError::Invalid { file: name.clone(), message: e.to_string() })?;
+                Self::from_toml_str_over(preset, &text, &name)
+            }
+        }
     }
 
-    /// Parses and validates TOML text; `file` only names the source in errors.
+    /// Reads and validates a TOML file over the default preset.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        Self::load(Preset::Inhand, Some(path))
+    }
+
+    /// Parses and validates TOML text over the default preset; `file` only names the source
+    /// in errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ConfigError> {
+        Self::from_toml_str_over(Preset::Inhand, text, file)
+    }
+
+    /// Parses and validates TOML text; the keys it leaves out are `preset`'s.
+    pub fn from_toml_str_over(preset: Preset, text: &str, file: &str) -> Result<Self, ConfigError> {
         let invalid = |message: String| ConfigError::Invalid { file: file.to_string(), message };
-        let config: Self = toml::from_str(text).map_err(|e| invalid(one_line(e.message(), e.span(), text)))?;
+        // Parsed alone first, so that unknown keys and wrong types are named with their line.
+        let alone: Self = toml::from_str(text).map_err(|e| invalid(one_line(e.message(), e.span(), text)))?;
+        let config = if preset == Preset::Inhand {
+            alone
+        } else {
+            let mut merged = toml::Table::try_from(preset.config()).expect("a preset serialises");
+            let file_table: toml::Table = toml::from_str(text).map_err(|e| invalid(e.message().to_string()))?;
+            for (section, values) in file_table {
+                match (merged.get_mut(&section), values) {
+                    (Some(toml::Value::Table(base)), toml::Value::Table(keys)) => base.extend(keys),
+                    (_, values) => drop(merged.insert(section, values)),
+                }
+            }
+            merged.try_into().map_err(|e: toml::de::Error| invalid(e.message().to_string()))?
+        };
         config.validate().map_err(invalid)?;
         Ok(config)
     }
@@ -137,7 +249,7 @@ impl InhandConfig {
     pub fn validate(&self) -> Result<(), String> {
         let c = &self.controller;
         let t = &self.timing;
-        let checks: [(&str, f64, f64, f64); 20] = [
+        let checks: [(&str, f64, f64, f64); 21] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -158,11 +270,19 @@ impl InhandConfig {
             ("timing.motion_s", t.motion_s, 0.05, 60.0),
             ("timing.figure_eight_s", t.figure_eight_s, 0.1, 120.0),
             ("timing.hold_s", t.hold_s, 0.0, 60.0),
+            ("timing.step_settle_s", t.step_settle_s, 0.0, 60.0),
         ];
         for (key, value, lo, hi) in checks {
             if !(value.is_finite() && (lo..=hi).contains(&value)) {
                 return Err(format!("{key} = {value} is out of range {lo} … {hi}"));
             }
+        }
+        if t.step_settle_s > t.motion_s + t.hold_s {
+            return Err(format!(
+                "timing.step_settle_s = {} is longer than the manipulate phase (motion_s + hold_s = {} s)",
+                t.step_settle_s,
+                t.motion_s + t.hold_s
+            ));
         }
         Ok(())
     }
@@ -234,7 +354,10 @@ mod tests {
                 table = line.trim_matches(|c| c == '[' || c == ']');
                 continue;
             }
-            let Some((key, _)) = line.split_once(" = ") else { continue };
+            let Some((key, value)) = line.split_once(" = ") else { continue };
+            if value.parse::<f64>().is_err() {
+                continue; // a switch or a name: the type checks it (see below)
+            }
             for bad in ["-1.0", "1e9", "nan"] {
                 let text = defaults.replace(line, &format!("{key} = {bad}"));
                 let error = error_of(&text);
@@ -242,6 +365,46 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 20, "every key of the config was tried");
+        assert_eq!(checked, 21, "every numeric key of the config was tried");
+        assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
+        assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
+    }
+
+    #[test]
+    fn the_paper_preset_changes_only_inhands_additions() {
+        let (paper, inhand) = (Preset::Paper.config(), Preset::Inhand.config());
+        let c = &paper.controller;
+        assert_eq!((c.opposition_blend, c.min_fingertip_distance_m), (0.0, 0.0));
+        assert_eq!((c.contact_filter_s, c.force_filter_s), (0.0, 0.0));
+        assert_eq!(paper.timing.reference, Reference::Step);
+        // Gains, grip, timing and the helpers both keep are the same.
+        let same = ControllerConfig {
+            opposition_blend: inhand.controller.opposition_blend,
+            min_fingertip_distance_m: inhand.controller.min_fingertip_distance_m,
+            contact_filter_s: inhand.controller.contact_filter_s,
+            force_filter_s: inhand.controller.force_filter_s,
+            ..c.clone()
+        };
+        assert_eq!(same, inhand.controller);
+        assert_eq!(TimingConfig { reference: Reference::Ramp, ..paper.timing.clone() }, inhand.timing);
+    }
+
+    #[test]
+    fn a_file_overrides_only_the_keys_it_names_over_its_preset() {
+        let text = "[controller]\nopposition_blend = 0.9\n";
+        let config = InhandConfig::from_toml_str_over(Preset::Paper, text, "f.toml").unwrap();
+        assert_eq!(config.controller.opposition_blend, 0.9);
+        assert_eq!(config.controller.contact_filter_s, 0.0);
+        assert_eq!(config.timing.reference, Reference::Step);
+        // Every preset prints as a file that gives it back over either preset.
+        for preset in [Preset::Inhand, Preset::Paper] {
+            let text = preset.config().to_toml();
+            for base in [Preset::Inhand, Preset::Paper] {
+                assert_eq!(InhandConfig::from_toml_str_over(base, &text, "p.toml").unwrap(), preset.config());
+            }
+        }
+        // Unknown keys are still named, over any preset.
+        let err = InhandConfig::from_toml_str_over(Preset::Paper, "[controller]\nblend = 1\n", "f.toml").unwrap_err();
+        assert!(err.to_string().contains("blend"), "{err}");
     }
 }

@@ -4,7 +4,7 @@
 //! is the one place that validates it, so that processes started one by one agree.
 
 use crate::component::Engine;
-use crate::config::{ConfigError, InhandConfig};
+use crate::config::{ConfigError, InhandConfig, Preset, Reference};
 use crate::object::{ObjectError, ObjectSpec};
 use crate::task::Task;
 use std::path::PathBuf;
@@ -29,9 +29,17 @@ pub struct EpisodeArgs {
     /// Seed of the noise injector.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Controller gains and episode timing (see `inhand config`).
+    /// Controller gains and episode timing over the preset's (see `inhand config`).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The configuration the file's keys override: `inhand` (this project's controller) or
+    /// `paper` (the paper's controller exactly, with step references).
+    #[arg(long, value_enum, default_value = "inhand")]
+    pub preset: Preset,
+    /// Shape of the translate-y and rotate-y references (default: the configuration's,
+    /// `timing.reference`).
+    #[arg(long, value_enum)]
+    pub reference: Option<Reference>,
 }
 
 impl Default for EpisodeArgs {
@@ -43,6 +51,8 @@ impl Default for EpisodeArgs {
             force_noise: 0.0,
             seed: 1,
             config: None,
+            preset: Preset::Inhand,
+            reference: None,
         }
     }
 }
@@ -217,10 +227,10 @@ impl EpisodeArgs {
             }
         }
         let object = ObjectSpec::resolve(&self.object)?;
-        let config = match &self.config {
-            Some(path) => InhandConfig::from_toml_file(path)?,
-            None => InhandConfig::default(),
-        };
+        let mut config = InhandConfig::load(self.preset, self.config.as_deref())?;
+        if let Some(reference) = self.reference {
+            config.timing.reference = reference;
+        }
         Ok(Episode {
             object,
             task,
@@ -298,6 +308,10 @@ impl RunOptions {
         ];
         if let Some(config) = &e.config {
             args.push(format!("--config={}", config.display()));
+        }
+        args.push(format!("--preset={}", e.preset.name()));
+        if let Some(reference) = e.reference {
+            args.push(format!("--reference={}", reference.name()));
         }
         args.push(format!("--sim={}", self.sim.name()));
         if let Some(id) = &self.run_id {
@@ -395,7 +409,11 @@ mod tests {
     }
 
     fn options() -> impl Strategy<Value = RunOptions> {
-        let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()));
+        let shape = (
+            prop_oneof![Just(Preset::Inhand), Just(Preset::Paper)],
+            proptest::option::of(prop_oneof![Just(Reference::Ramp), Just(Reference::Step)]),
+        );
+        let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
         let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet)];
         let fault = prop_oneof![
             Just(Fault::None),
@@ -416,7 +434,7 @@ mod tests {
             fault,
             1..u64::MAX,
         );
-        (episode, run).prop_map(|((object, motion, pos, force, seed, config), run)| {
+        (episode, run).prop_map(|((object, motion, pos, force, seed, config, (preset, reference)), run)| {
             let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
             // NaN is the one value unequal to itself, and clap refuses an empty path: any other
             // value must survive.
@@ -429,6 +447,8 @@ mod tests {
                     force_noise: finite(force),
                     seed,
                     config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
+                    preset,
+                    reference,
                 },
                 sim,
                 run_id,

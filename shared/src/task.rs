@@ -3,7 +3,7 @@
 //! A reference is a displacement of the object relative to its pose when the manipulate phase
 //! starts, expressed in world axes: the user's instruction, not knowledge of the object.
 
-use crate::config::TimingConfig;
+use crate::config::{Reference, TimingConfig};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -71,10 +71,27 @@ impl Task {
         timing.grasp_s + timing.stabilise_s + self.manipulate_s(timing)
     }
 
+    /// The reference's shape for this task: the figure eight is always a trajectory.
+    pub fn reference(self, timing: &TimingConfig) -> Reference {
+        if self == Task::FigureEight { Reference::Ramp } else { timing.reference }
+    }
+
+    /// Time into the manipulate phase from which tracking errors count: after a step, the
+    /// settling time; a ramp or the figure eight is tracked throughout.
+    pub fn tracking_from_s(self, timing: &TimingConfig) -> f64 {
+        match self.reference(timing) {
+            Reference::Step => timing.step_settle_s,
+            Reference::Ramp => 0.0,
+        }
+    }
+
     /// The commanded displacement `t` seconds into the manipulate phase: a translation in world
     /// axes and a rotation about a world axis through the object's origin.
     pub fn displacement(self, t: f64, timing: &TimingConfig) -> (Vector3<f64>, UnitQuaternion<f64>) {
-        let s = smoothstep(t / self.motion_s(timing));
+        let s = match self.reference(timing) {
+            Reference::Step => 1.0,
+            Reference::Ramp => smoothstep(t / self.motion_s(timing)),
+        };
         match self {
             Task::TranslateY => (Vector3::new(0.0, TRANSLATE_Y_M * s, 0.0), UnitQuaternion::identity()),
             Task::RotateY => (Vector3::zeros(), UnitQuaternion::from_axis_angle(&Vector3::y_axis(), ROTATE_Y_RAD * s)),
@@ -125,5 +142,16 @@ mod tests {
         assert!((span(|p| p.z) - 0.01).abs() < 1e-6);
         assert!((span(|p| p.x) - 0.005).abs() < 1e-6);
         assert!(points.last().unwrap().norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_step_is_the_whole_displacement_from_the_first_cycle_and_the_eight_stays_a_trajectory() {
+        let timing = TimingConfig { reference: Reference::Step, ..TimingConfig::default() };
+        assert_eq!(Task::TranslateY.displacement(0.0, &timing).0.y, TRANSLATE_Y_M);
+        assert!((Task::RotateY.displacement(0.0, &timing).1.angle() - ROTATE_Y_RAD).abs() < 1e-12);
+        assert!(Task::FigureEight.displacement(0.0, &timing).0.norm() < 1e-12);
+        assert_eq!(Task::TranslateY.tracking_from_s(&timing), timing.step_settle_s);
+        assert_eq!(Task::FigureEight.tracking_from_s(&timing), 0.0);
+        assert_eq!(Task::TranslateY.tracking_from_s(&TimingConfig::default()), 0.0);
     }
 }

@@ -2,11 +2,13 @@
 //! ground truth by the recorder's metrics: the physical ones on the rapier simulation with the
 //! real controller whose joint targets a script tampers with, `timeout` and `component_died`
 //! on real processes (a stopped and a killed peer). Untampered, the same episode succeeds.
+//! The metrics beside the classes are provoked the same way: a fingertip that loses its
+//! contact for good, a rotation pushed sideways, a contact that flickers at the release.
 
 use inhand_controller::Controller;
 use inhand_recorder::{EpisodeMetrics, Failure, Outcome};
 use inhand_shared::config::InhandConfig;
-use inhand_shared::frames::{JOINTS, Phase};
+use inhand_shared::frames::{GroundTruth, JOINTS, Phase};
 use inhand_shared::hand::{Finger, HandModel};
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
@@ -18,16 +20,22 @@ use std::time::Duration;
 /// One episode with the real controller, its targets passed through `tamper`, which sees the
 /// phase, the time since it began, the first state's joint angles (the pre-grasp posture) and
 /// the controller's joint targets to change.
-fn episode(
+fn episode(object: &str, task: Task, tamper: impl FnMut(Phase, f64, &[f64; JOINTS], &mut [f64; JOINTS])) -> Outcome {
+    traced_episode(object, task, tamper).0
+}
+
+/// As [`episode`], with every step's ground truth.
+fn traced_episode(
     object: &str,
     task: Task,
     mut tamper: impl FnMut(Phase, f64, &[f64; JOINTS], &mut [f64; JOINTS]),
-) -> Outcome {
+) -> (Outcome, Vec<GroundTruth>) {
     let object = ObjectSpec::resolve(object).unwrap();
     let config = InhandConfig::default();
+    let mut trace = Vec::new();
     let mut sim = Simulation::new(&object, task, &config.timing, 1).unwrap();
     let mut controller = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
-    let mut metrics = EpisodeMetrics::new(task);
+    let mut metrics = EpisodeMetrics::new(task, &config.timing);
     let pregrasp = sim.observe().0.joint_angles_rad;
     let (mut phase, mut phase_start) = (Phase::Grasp, 0);
     while sim.phase() != Phase::Done {
@@ -39,9 +47,10 @@ fn episode(
         let t = (sim.seq() - phase_start) as f64 * config.timing.step_s;
         tamper(phase, t, &pregrasp, &mut command.target_joint_angles_rad);
         metrics.add(&truth, &command);
+        trace.push(truth);
         sim.advance(&command);
     }
-    metrics.outcome()
+    (metrics.outcome(), trace)
 }
 
 fn assert_fails_with(outcome: &Outcome, failure: Failure) {
@@ -119,6 +128,71 @@ fn a_released_grip_loses_the_object() {
     });
     assert_fails_with(&outcome, Failure::ObjectLost);
 }
+
+#[test]
+fn a_fingertip_that_leaves_for_good_is_counted_while_the_object_stays_held() {
+    let ring = Finger::Ring.joint_range();
+    let untampered = episode("cylinder", Task::TranslateY, |_, _, _, _| {});
+    assert_eq!(untampered.contacts_lost, 0, "{untampered:?}");
+    let outcome = episode("cylinder", Task::TranslateY, |phase, t, pregrasp, targets| {
+        if phase == Phase::Manipulate && t > 0.2 {
+            targets[ring.clone()].copy_from_slice(&pregrasp[ring.clone()]);
+        }
+    });
+    assert_eq!(outcome.contacts_lost, 1, "{outcome:?}");
+    assert_ne!(outcome.failure, Some(Failure::ObjectLost), "{outcome:?}");
+}
+
+#[test]
+fn a_rotation_pushed_sideways_reports_its_translation_drift() {
+    let untampered = episode("cylinder", Task::RotateY, |_, _, _, _| {});
+    let calm = untampered.translation_drift_m.expect("a rotation reports its translation drift");
+    assert_eq!(untampered.orientation_drift_rad, None);
+    // Every finger's abduction turned the same way: the grasp, and the object, shift along x.
+    let starts = [Finger::First, Finger::Middle, Finger::Ring].map(|f| f.joint_range().start);
+    let mut from = None;
+    let outcome = episode("cylinder", Task::RotateY, |phase, t, _, targets| {
+        if phase == Phase::Manipulate && t > 0.2 {
+            let start = *from.get_or_insert(starts.map(|j| targets[j]));
+            for (k, j) in starts.iter().enumerate() {
+                targets[*j] = start[k] + (0.3 * (t - 0.2)).min(0.12);
+            }
+        }
+    });
+    let drift = outcome.translation_drift_m.unwrap();
+    let max = outcome.max_translation_drift_m.unwrap();
+    assert!(drift > 0.0005 && drift > 10.0 * calm && max >= drift, "drift {drift} m (untampered {calm} m): {outcome:?}");
+    // A translation reports the other drift.
+    let translation = episode("cylinder", Task::TranslateY, |_, _, _, _| {});
+    assert!(translation.orientation_drift_rad.is_some() && translation.translation_drift_m.is_none());
+}
+
+#[test]
+fn a_contact_that_flickers_at_the_release_is_not_a_failed_grasp() {
+    // The ring finger is opened for a few milliseconds across the release: its contact drops
+    // out at the moment of release and comes back.
+    let ring = Finger::Ring.joint_range();
+    let config = InhandConfig::default();
+    let grasp_s = config.timing.grasp_s;
+    let (outcome, trace) = traced_episode("cylinder", Task::TranslateY, |phase, t, pregrasp, targets| {
+        let near_release =
+            (phase == Phase::Grasp && t > grasp_s - FLICKER_BEFORE_S) || (phase == Phase::Stabilise && t < 0.002);
+        if near_release {
+            targets[ring.clone()].copy_from_slice(&pregrasp[ring.clone()]);
+        }
+    });
+    let ring_touches = |truth: &GroundTruth| truth.contacts[Finger::Ring.index()].in_contact != 0;
+    let release = trace.iter().position(|t| t.header.phase() == Some(Phase::Stabilise)).unwrap();
+    assert!(!ring_touches(&trace[release]), "the ring finger touched at the release: no flicker provoked");
+    let back = trace[release..].iter().position(ring_touches).expect("the ring finger touches again");
+    // A single sample at the release would have failed this grasp.
+    assert!(trace[release + back..release + back + 500].iter().all(ring_touches), "it holds once back");
+    assert_ne!(outcome.failure, Some(Failure::Grasp), "{outcome:?}");
+    assert!(outcome.success, "{outcome:?}");
+}
+
+/// How long before the release the flickering finger is opened.
+const FLICKER_BEFORE_S: f64 = 0.003;
 
 /// Starts `inhand run` and, once the episode runs, sends `signal` to the component `victim`.
 fn run_and_signal(victim: &str, signal: libc::c_int, name: &str) -> (std::process::Output, serde_json::Value) {

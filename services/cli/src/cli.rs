@@ -4,7 +4,8 @@ use crate::batch::default_jobs;
 use crate::launcher::LaunchError;
 use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
-use inhand_shared::config::InhandConfig;
+use crate::settings::Settings;
+use inhand_shared::config::{InhandConfig, Preset};
 use inhand_shared::layout::protocol_layout;
 use inhand_shared::{EpisodeArgs, RunOptions};
 use std::path::PathBuf;
@@ -75,9 +76,12 @@ pub enum Command {
     },
     /// Print the default configuration as TOML (a valid `--config` file), or check a file.
     Config {
-        /// Validate this file and print it with every default filled in.
+        /// Validate this file and print it with every key of the preset filled in.
         #[arg(long)]
         check: Option<PathBuf>,
+        /// The configuration to print (or to fill the checked file's missing keys from).
+        #[arg(long, value_enum, default_value = "inhand")]
+        preset: Preset,
     },
 }
 
@@ -139,9 +143,9 @@ pub struct SweepCommand {
     /// Seed of the first episode; the others count up from it.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Controller gains and episode timing (see `inhand config`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    /// The controller (`--reference` defaults to the paper's step here).
+    #[command(flatten)]
+    pub settings: Settings,
     /// Keep every episode's log (about 4 MB each), not only the failed episodes'.
     #[arg(long)]
     pub keep_logs: bool,
@@ -164,9 +168,8 @@ pub struct CrossvalCommand {
     /// The seed of every episode.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Controller gains and episode timing (see `inhand config`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: Settings,
     /// Episodes at once (1 keeps the engines' loop rates comparable).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub jobs: u32,
@@ -186,9 +189,9 @@ pub struct ReportCommand {
     /// Episodes run in parallel (default: the number of cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub jobs: Option<u32>,
-    /// Controller gains and episode timing (see `inhand config`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    /// The controller (the sweeps' `--reference` defaults to the paper's step).
+    #[command(flatten)]
+    pub settings: Settings,
 }
 
 /// A failure of the user's input (exit code 2) rather than of the run (exit code 1).
@@ -227,16 +230,14 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
 }
 
 fn sweep(args: SweepCommand) -> anyhow::Result<()> {
-    if let Some(config) = &args.config {
-        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
-    }
+    args.settings.resolve().map_err(|e| BadInput(e.to_string()))?;
     let plan = SweepPlan {
         exp: args.exp,
         runs: args.runs as usize,
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
         out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
         first_seed: args.seed,
-        config: args.config,
+        settings: args.settings,
         peer_timeout_ms: 20_000,
         keep_logs: args.keep_logs,
     };
@@ -278,14 +279,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
     // Every episode's input is checked before any process starts.
     for object in &args.objects {
         for motion in &args.motions {
-            let episode = EpisodeArgs {
-                object: object.clone(),
-                motion: motion.clone(),
-                seed: args.seed,
-                config: args.config.clone(),
-                ..EpisodeArgs::default()
-            };
-            episode.resolve().map_err(|e| BadInput(e.to_string()))?;
+            args.settings.episode(object, motion, (0.0, 0.0), args.seed).resolve().map_err(|e| BadInput(e.to_string()))?;
         }
     }
     crate::launcher::require_bridge().map_err(user_or_run_error)?;
@@ -295,7 +289,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
         objects: args.objects,
         motions: args.motions,
         seed: args.seed,
-        config: args.config,
+        settings: args.settings,
         jobs: args.jobs as usize,
     };
     let report = crate::crossval::run(&plan).map_err(user_or_run_error)?;
@@ -312,14 +306,12 @@ fn optional(value: Option<f64>, decimals: usize) -> String {
 }
 
 fn report(args: ReportCommand) -> anyhow::Result<()> {
-    if let Some(config) = &args.config {
-        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
-    }
+    args.settings.resolve().map_err(|e| BadInput(e.to_string()))?;
     let plan = crate::report::ReportPlan {
         out: args.out,
         runs: args.runs as usize,
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
-        config: args.config,
+        settings: args.settings,
     };
     let page = crate::report::run(&plan).map_err(user_or_run_error)?;
     println!("{}", page.display());
@@ -355,11 +347,8 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
-        Command::Config { check } => {
-            let config = match check {
-                Some(path) => InhandConfig::from_toml_file(&path)?,
-                None => InhandConfig::default(),
-            };
+        Command::Config { check, preset } => {
+            let config = InhandConfig::load(preset, check.as_deref()).map_err(|e| BadInput(e.to_string()))?;
             print!("{}", config.to_toml());
             Ok(())
         }

@@ -3,13 +3,13 @@
 //! engine with the same scenario, seed and controller; their object trajectories, contact
 //! forces and loop rates are compared from the two episode logs.
 
+use crate::settings::Settings;
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
 use inhand_recorder::Summary;
 use inhand_recorder::{LogRecord, read_log};
 use inhand_recorder::{Trajectory, overlay_svg};
 use inhand_shared::Engine as Simulator;
-use inhand_shared::EpisodeArgs;
 use inhand_shared::RunOptions;
 use inhand_shared::frames::{FINGERS, Phase};
 use inhand_shared::task::Task;
@@ -26,7 +26,7 @@ pub struct CrossvalPlan {
     pub objects: Vec<String>,
     pub motions: Vec<String>,
     pub seed: u64,
-    pub config: Option<PathBuf>,
+    pub settings: Settings,
     /// Episodes at once; 1 (the default) keeps the loop rates comparable.
     pub jobs: usize,
 }
@@ -92,14 +92,7 @@ pub fn episode_name(object: &str, motion: &str) -> String {
 }
 
 fn launch_of(plan: &CrossvalPlan, object: &str, motion: &str, sim: Simulator) -> RunOptions {
-    let episode = EpisodeArgs {
-        object: object.to_string(),
-        motion: motion.to_string(),
-        pos_noise: 0.0,
-        force_noise: 0.0,
-        seed: plan.seed,
-        config: plan.config.clone(),
-    };
+    let episode = plan.settings.episode(object, motion, (0.0, 0.0), plan.seed);
     let out = plan.out.join(format!("{}-{}", episode_name(object, motion), sim.name()));
     RunOptions { sim, ..batch_run(episode, out, inhand_shared::run::fresh_run_id()) }
 }

@@ -169,7 +169,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         let log = run.out.join("episode.log");
         if !summary.exists()
             && log.exists()
-            && let Ok(s) = inhand_recorder::summary_from_log(&log, run.episode.task)
+            && let Ok(s) = inhand_recorder::summary_from_log(&log, run)
         {
             let _ = s.write(&summary);
         }

@@ -12,4 +12,5 @@ pub mod local_run;
 pub mod placement;
 pub mod report;
 pub mod root_cause;
+pub mod settings;
 pub mod sweep;

@@ -9,7 +9,7 @@ use crate::sweep::stats::{FailureCounts, overall_success_rate};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
 use inhand_recorder::read_log;
 use inhand_recorder::{Line, Trajectory, overlay_svg};
-use inhand_shared::EpisodeArgs;
+use crate::settings::Settings;
 use inhand_shared::RunOptions;
 use inhand_shared::run::fresh_run_id;
 use inhand_shared::task::Task;
@@ -36,7 +36,9 @@ pub struct ReportPlan {
     /// Runs per sweep level (the paper: 10).
     pub runs: usize,
     pub jobs: usize,
-    pub config: Option<PathBuf>,
+    /// The controller of every episode; the sweeps' reference is the paper's step unless it
+    /// names one.
+    pub settings: Settings,
 }
 
 /// The figures' episodes: every object × task, without and with noise.
@@ -45,16 +47,9 @@ fn figure_launches(plan: &ReportPlan) -> Vec<RunOptions> {
     let mut launches = Vec::new();
     for task in Task::ALL {
         for object in OBJECTS {
-            for (noisy, (pos_noise, force_noise)) in [(false, (0.0, 0.0)), (true, FIGURE_NOISE)] {
+            for (noisy, noise) in [(false, (0.0, 0.0)), (true, FIGURE_NOISE)] {
                 let name = format!("{object}-{}{}", task.name(), if noisy { "-noise" } else { "" });
-                let episode = EpisodeArgs {
-                    object: object.into(),
-                    motion: task.name().into(),
-                    pos_noise,
-                    force_noise,
-                    seed: 1,
-                    config: plan.config.clone(),
-                };
+                let episode = plan.settings.episode(object, task.name(), noise, 1);
                 let (out, run_id) = (plan.out.join("episodes").join(&name), format!("{tag}f{}", launches.len()));
                 launches.push(batch_run(episode, out, run_id));
             }
@@ -82,7 +77,7 @@ pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
             jobs: plan.jobs,
             out: plan.out.join(exp.name()),
             first_seed: 1,
-            config: plan.config.clone(),
+            settings: plan.settings.clone(),
             peer_timeout_ms: 20_000,
             keep_logs: false,
         };

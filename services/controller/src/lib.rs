@@ -117,7 +117,7 @@ impl Controller {
         }
 
         // IK at the measured posture; the joint steps move the previous targets.
-        let previous = *self.targets.get_or_insert(q);
+        let previous = if self.config.accumulate_targets { *self.targets.get_or_insert(q) } else { q };
         let mut targets = previous;
         for (i, chain) in self.hand.chains.iter().enumerate() {
             let now = chain.dof_values(&q);

@@ -91,9 +91,9 @@ impl Cycle {
 /// The summary of a log whose recorder died: the metrics over every complete record, the
 /// failure `component_died`. Nothing recorded is lost with the recorder: the launcher has
 /// this written in its place.
-pub fn summary_from_log(path: &std::path::Path, task: inhand_shared::task::Task) -> Result<Summary, RecorderError> {
+pub fn summary_from_log(path: &std::path::Path, run: &Run) -> Result<Summary, RecorderError> {
     let contents = log::read_log(path)?;
-    let mut metrics = EpisodeMetrics::new(task);
+    let mut metrics = EpisodeMetrics::new(run.episode.task, &run.episode.config.timing);
     for record in &contents.records {
         if let Some(command) = &record.command {
             metrics.add(&record.truth, command);
@@ -102,7 +102,7 @@ pub fn summary_from_log(path: &std::path::Path, task: inhand_shared::task::Task)
     let mut outcome = metrics.outcome();
     outcome.failure = Some(Failure::ComponentDied);
     outcome.success = false;
-    Ok(Summary::new(&contents.header, outcome, 0.0))
+    Ok(Summary::new(&contents.header, run, outcome, 0.0))
 }
 
 /// Takes every waiting frame of one stream into its cycle: those of this run, from cycle
@@ -191,7 +191,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let tag = node.run_tag;
     let mut cycles: BTreeMap<u64, Cycle> = BTreeMap::new();
     let mut next = 0u64;
-    let mut metrics = EpisodeMetrics::new(episode.task);
+    let mut metrics = EpisodeMetrics::new(episode.task, &episode.config.timing);
     let mut trajectory = plot::Trajectory::default();
     let mut realtime = summary::RealtimeTally::default();
     let mut rejected = summary::Rejected::default();
@@ -301,7 +301,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
         outcome.failure = Some(*failure);
         outcome.success = false;
     }
-    let mut summary = Summary::new(&header, outcome, started.elapsed().as_secs_f64());
+    let mut summary = Summary::new(&header, run, outcome, started.elapsed().as_secs_f64());
     summary.rejected = rejected;
     if realtime_run {
         summary.realtime = Some(realtime.summary(run.options.rate));

@@ -1,7 +1,12 @@
-//! Episode metrics (final and tracking error ratios, success, the failure class), computed
-//! from the true (noise-free) object pose and the simulator's ground truth, never from what
-//! the controller sensed.
+//! Episode metrics (final and tracking error ratios, success, the failure class, the drift off
+//! the task's axis, contacts lost), computed from the true (noise-free) object pose and the
+//! simulator's ground truth, never from what the controller sensed.
+//!
+//! The grasp is judged over a window around the release: every fingertip must touch for
+//! [`GRASP_HOLD_SHARE`] of the [`GRASP_WINDOW_S`] before and after it, so that one flickering
+//! sample neither fails a held grasp nor passes a contact that is not there.
 
+use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FINGERS, GroundTruth, JointCommand, Phase};
 use inhand_shared::hand::palm_in_world;
 use inhand_shared::task::Task;
@@ -27,16 +32,55 @@ const PERSIST_STEPS: u32 = 50;
 const SURFACE_CHANGE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// The object this far from its reference is lost.
 const LOST_DISTANCE_M: f64 = 0.02;
+/// The grasp window: this long before the release and this long after it.
+pub const GRASP_WINDOW_S: f64 = 0.05;
+/// The share of the grasp window each fingertip must touch in.
+pub const GRASP_HOLD_SHARE: f64 = 0.8;
+/// A fingertip that touched after the release and not in this last stretch of the episode
+/// has lost its contact for good.
+pub const CONTACT_LOST_FOR_S: f64 = 0.1;
 
+/// Each fingertip's touches over the grasp window.
+#[derive(Debug, Default)]
+struct GraspWindow {
+    /// The last grasp-phase samples, at most a half window of them.
+    before: std::collections::VecDeque<[bool; FINGERS]>,
+    /// Samples since the release, up to a half window.
+    after: usize,
+    touches: [usize; FINGERS],
+    decided: bool,
+}
+
+impl GraspWindow {
+    fn samples(&self) -> usize {
+        self.before.len() + self.after
+    }
+
+    /// Whether every fingertip touched for the required share of the samples so far.
+    fn held(&self) -> bool {
+        let need = GRASP_HOLD_SHARE * self.samples() as f64;
+        self.samples() > 0 && self.touches.iter().all(|&t| t as f64 >= need)
+    }
+}
 /// Accumulates one episode's truth and commands.
 #[derive(Debug, Default)]
 pub struct EpisodeMetrics {
     task: Option<Task>,
+    /// Cycles in a half grasp window, and the manipulate cycles before tracking errors count.
+    half_window: usize,
+    tracking_from: u64,
     start_world: Option<Isometry3<f64>>,
+    manipulate_cycles: u64,
     errors: Vec<f64>,
     last_error_vector: f64,
     last_commanded: f64,
-    contacts_at_release: Option<usize>,
+    /// Off-axis drift at the end and its largest value: radians for translation tasks,
+    /// metres for rotations.
+    drift: (f64, f64),
+    grasp: GraspWindow,
+    released: bool,
+    /// The last simulated time each fingertip touched after the release.
+    last_touch_s: [Option<f64>; FINGERS],
     collision_steps: u32,
     lost_steps: u32,
     normals_at_start: [Option<Vector3<f64>>; FINGERS],
@@ -55,11 +99,65 @@ pub struct Outcome {
     pub rms_tracking_error_ratio: f64,
     pub cycles: u64,
     pub sim_time_s: f64,
+    /// Translation tasks: the angle the object turned by, at the end and at most (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation_drift_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_orientation_drift_rad: Option<f64>,
+    /// Rotation tasks: how far the object's origin moved off its reference, at the end and at
+    /// most (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translation_drift_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_translation_drift_m: Option<f64>,
+    /// Fingertips that touched after the release and lost their contact for good (none in the
+    /// last [`CONTACT_LOST_FOR_S`]), also when the object stayed held.
+    #[serde(default)]
+    pub contacts_lost: u32,
 }
 
 impl EpisodeMetrics {
-    pub fn new(task: Task) -> Self {
-        Self { task: Some(task), ..Self::default() }
+    pub fn new(task: Task, timing: &TimingConfig) -> Self {
+        let cycles = |s: f64| (s / timing.step_s).round();
+        Self {
+            task: Some(task),
+            half_window: cycles(GRASP_WINDOW_S).max(1.0) as usize,
+            tracking_from: cycles(task.tracking_from_s(timing)) as u64,
+            ..Self::default()
+        }
+    }
+
+    /// Counts one sample into the grasp window; decides the grasp once the window is full.
+    fn grasp_sample(&mut self, phase: Option<Phase>, touching: [bool; FINGERS]) {
+        let w = &mut self.grasp;
+        if w.decided {
+            return;
+        }
+        if phase == Some(Phase::Grasp) {
+            if w.before.len() == self.half_window
+                && let Some(old) = w.before.pop_front()
+            {
+                (0..FINGERS).for_each(|i| w.touches[i] -= usize::from(old[i]));
+            }
+            w.before.push_back(touching);
+        } else {
+            w.after += 1;
+        }
+        (0..FINGERS).for_each(|i| w.touches[i] += usize::from(touching[i]));
+        if w.after >= self.half_window {
+            self.decide_grasp();
+        }
+    }
+
+    fn decide_grasp(&mut self) {
+        if self.grasp.decided || !self.released {
+            return;
+        }
+        self.grasp.decided = true;
+        if !self.grasp.held() {
+            // What fails after a failed grasp is its consequence.
+            self.failure = Some(Failure::Grasp);
+        }
     }
 
     fn fail(&mut self, failure: Failure) {
@@ -71,28 +169,45 @@ impl EpisodeMetrics {
         let task = self.task.expect("constructed with a task");
         self.cycles += 1;
         self.sim_time_s = truth.header.sim_time_ns as f64 * 1e-9;
-        let touching = truth.contacts.iter().filter(|c| c.in_contact != 0).count();
-        match truth.header.phase() {
-            Some(Phase::Stabilise) if self.contacts_at_release.is_none() => {
-                self.contacts_at_release = Some(touching);
-                if touching < FINGERS {
-                    self.fail(Failure::Grasp);
-                }
+        let touches: [bool; FINGERS] = std::array::from_fn(|i| truth.contacts[i].in_contact != 0);
+        let touching = touches.iter().filter(|t| **t).count();
+        let phase = truth.header.phase();
+        if matches!(phase, Some(Phase::Stabilise | Phase::Manipulate)) {
+            self.released = true;
+            for i in (0..FINGERS).filter(|&i| touches[i]) {
+                self.last_touch_s[i] = Some(self.sim_time_s);
             }
+            // A collision of the fingers counts from the release on.
+            self.collision_steps = if truth.finger_collisions != 0 { self.collision_steps + 1 } else { 0 };
+            if self.collision_steps >= PERSIST_STEPS {
+                self.fail(Failure::FingerCollision);
+            }
+        }
+        if matches!(phase, Some(Phase::Grasp | Phase::Stabilise | Phase::Manipulate)) {
+            self.grasp_sample(phase, touches);
+        }
+        match phase {
             Some(Phase::Manipulate) => {
                 let object = truth.object_pose_world.to_isometry();
                 let start = *self.start_world.get_or_insert(object);
                 let reference = palm_in_world() * command.reference_pose_palm.to_isometry();
-                let (error, commanded) = if task.is_rotation() {
+                let (error, commanded, drift) = if task.is_rotation() {
                     let achieved = object.rotation * start.rotation.inverse();
                     let wanted = reference.rotation * start.rotation.inverse();
-                    (achieved.angle_to(&wanted), wanted.angle())
+                    let off = (object.translation.vector - reference.translation.vector).norm();
+                    (achieved.angle_to(&wanted), wanted.angle(), off)
                 } else {
                     let achieved = object.translation.vector - start.translation.vector;
                     let wanted = reference.translation.vector - start.translation.vector;
-                    ((achieved - wanted).norm(), wanted.norm())
+                    let turned = object.rotation.angle_to(&reference.rotation);
+                    ((achieved - wanted).norm(), wanted.norm(), turned)
                 };
-                self.errors.push(error / task.scale());
+                // After a step, the settling time passes before the tracking error counts.
+                if self.manipulate_cycles >= self.tracking_from {
+                    self.errors.push(error / task.scale());
+                }
+                self.manipulate_cycles += 1;
+                self.drift = (drift, self.drift.1.max(drift));
                 self.last_error_vector = error;
                 self.last_commanded = commanded;
 
@@ -100,10 +215,6 @@ impl EpisodeMetrics {
                 self.lost_steps = if touching < 2 || far { self.lost_steps + 1 } else { 0 };
                 if self.lost_steps >= PERSIST_STEPS {
                     self.fail(Failure::ObjectLost);
-                }
-                self.collision_steps = if truth.finger_collisions != 0 { self.collision_steps + 1 } else { 0 };
-                if self.collision_steps >= PERSIST_STEPS {
-                    self.fail(Failure::FingerCollision);
                 }
                 for (i, contact) in truth.contacts.iter().enumerate() {
                     if contact.in_contact == 0 {
@@ -120,7 +231,10 @@ impl EpisodeMetrics {
         }
     }
 
-    pub fn outcome(&self) -> Outcome {
+    /// The episode's figures from what was added so far (a short episode's grasp is judged on
+    /// the part of the window it reached).
+    pub fn outcome(&mut self) -> Outcome {
+        self.decide_grasp();
         let max = self.errors.iter().copied().fold(0.0, f64::max);
         let rms = if self.errors.is_empty() {
             0.0
@@ -132,8 +246,17 @@ impl EpisodeMetrics {
         // also when its reference ends microns off the start: the controller takes the start
         // from the sensed pose, which a chattering engine (PyBullet) moves by that much.
         let denominator = if self.last_commanded > 0.5 * task.scale() { self.last_commanded } else { task.scale() };
-        let final_error_ratio = if self.errors.is_empty() { f64::NAN } else { self.last_error_vector / denominator };
-        let failure = if self.errors.is_empty() { self.failure.or(Some(Failure::Timeout)) } else { self.failure };
+        let final_error_ratio = self.last_error_vector / denominator;
+        let manipulated = self.manipulate_cycles > 0;
+        let failure = if manipulated { self.failure } else { self.failure.or(Some(Failure::Timeout)) };
+        let final_error_ratio = if manipulated { final_error_ratio } else { f64::NAN };
+        let lost_before = self.sim_time_s - CONTACT_LOST_FOR_S;
+        let contacts_lost = self.last_touch_s.iter().flatten().filter(|&&t| t < lost_before).count() as u32;
+        let (rotation, translation) = match (manipulated, task.is_rotation()) {
+            (false, _) => ((None, None), (None, None)),
+            (true, false) => ((Some(self.drift.0), Some(self.drift.1)), (None, None)),
+            (true, true) => ((None, None), (Some(self.drift.0), Some(self.drift.1))),
+        };
         Outcome {
             success: failure.is_none() && final_error_ratio <= 0.2,
             failure,
@@ -142,6 +265,11 @@ impl EpisodeMetrics {
             rms_tracking_error_ratio: rms,
             cycles: self.cycles,
             sim_time_s: self.sim_time_s,
+            orientation_drift_rad: rotation.0,
+            max_orientation_drift_rad: rotation.1,
+            translation_drift_m: translation.0,
+            max_translation_drift_m: translation.1,
+            contacts_lost,
         }
     }
 }
@@ -193,7 +321,7 @@ mod tests {
     fn a_closed_motion_is_judged_against_its_scale_even_when_its_reference_ends_microns_off() {
         let task = Task::FigureEight;
         for reference_end in [0.0, 1e-5] {
-            let mut metrics = EpisodeMetrics::new(task);
+            let mut metrics = EpisodeMetrics::new(task, &TimingConfig::default());
             step(&mut metrics, 0, 0.0, 0.0);
             step(&mut metrics, 1, 0.0005, reference_end);
             let expected = (0.0005 - reference_end) / task.scale();
@@ -204,7 +332,7 @@ mod tests {
 
     #[test]
     fn an_open_motion_is_judged_against_what_it_commanded() {
-        let mut metrics = EpisodeMetrics::new(Task::TranslateY);
+        let mut metrics = EpisodeMetrics::new(Task::TranslateY, &TimingConfig::default());
         step(&mut metrics, 0, 0.0, 0.0);
         step(&mut metrics, 1, 0.0045, 0.005);
         assert!((metrics.outcome().final_error_ratio - 0.1).abs() < 1e-9);

@@ -5,6 +5,8 @@ use super::RecorderError;
 use super::log::LogHeader;
 use super::metrics::Outcome;
 use super::percentiles::Percentiles;
+use inhand_shared::Run;
+use inhand_shared::config::{Preset, Reference};
 use inhand_shared::frames::GroundTruth;
 use inhand_shared::validate::RejectCounts;
 use serde::{Deserialize, Serialize};
@@ -18,6 +20,13 @@ pub struct Summary {
     pub pos_noise_m: f64,
     pub force_noise: f64,
     pub seed: u64,
+    /// The controller: its preset, the `--config` file over it, and the reference's shape.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config_file: Option<String>,
+    #[serde(default = "default_reference")]
+    pub reference: String,
     #[serde(flatten)]
     pub outcome: Outcome,
     /// Wall time of the run: the recorder's, from its start to its summary.
@@ -100,9 +109,18 @@ impl RealtimeTally {
     }
 }
 
+fn default_preset() -> String {
+    Preset::Inhand.name().into()
+}
+
+fn default_reference() -> String {
+    Reference::Ramp.name().into()
+}
+
 impl Summary {
-    /// The summary of the episode the log `header` describes.
-    pub fn new(header: &LogHeader, outcome: Outcome, wall_s: f64) -> Self {
+    /// The summary of the episode the log `header` describes, run as `run` says.
+    pub fn new(header: &LogHeader, run: &Run, outcome: Outcome, wall_s: f64) -> Self {
+        let episode = &run.options.episode;
         Self {
             sim: header.sim.clone(),
             object: header.object.clone(),
@@ -110,6 +128,9 @@ impl Summary {
             pos_noise_m: header.pos_noise_m,
             force_noise: header.force_noise,
             seed: header.seed,
+            preset: episode.preset.name().into(),
+            config_file: episode.config.as_ref().map(|c| c.display().to_string()),
+            reference: run.episode.task.reference(&run.episode.config.timing).name().into(),
             outcome,
             wall_s,
             realtime: None,

@@ -138,6 +138,7 @@ pub fn latency(cycles: usize, spin: bool, pin: bool, out: &Path) -> Result<Laten
         force_noise: 0.0,
         seed: 1,
         config: Some(config),
+        ..EpisodeArgs::default()
     };
     let run_dir = out.join("loop");
     let launch = RunOptions { spin, pin, ..batch_run(episode, run_dir.clone(), fresh_run_id()) };

@@ -1,14 +1,18 @@
 //! `inhand sweep`: the paper's noise-sensitivity experiments (§4, Fig. 10–12). Every level runs
-//! `runs` episodes of the cylinder's 0.5 cm step along y, with distinct recorded seeds.
+//! `runs` episodes of the cylinder's 0.5 cm step along y, with distinct recorded seeds. The
+//! reference is the paper's step unless the settings name another shape.
 
 pub mod plot;
 pub mod stats;
 
 use crate::batch::run_all;
+use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
-use inhand_shared::{EpisodeArgs, RunOptions};
+use crate::settings::Settings;
+use inhand_shared::RunOptions;
+use inhand_shared::config::Reference;
 use serde::{Deserialize, Serialize};
-use stats::LevelStats;
+use stats::{LevelStats, Rate};
 use std::path::{Path, PathBuf};
 
 /// The two experiments of the paper.
@@ -67,7 +71,8 @@ pub struct SweepPlan {
     pub out: PathBuf,
     /// The first seed; run `r` of level `l` gets `first_seed + l·runs + r`.
     pub first_seed: u64,
-    pub config: Option<PathBuf>,
+    /// The controller; its reference is made the paper's step unless it names one.
+    pub settings: Settings,
     pub peer_timeout_ms: u64,
     /// Keep every episode's log, not only those of failed episodes (4 MB each).
     pub keep_logs: bool,
@@ -79,26 +84,39 @@ pub struct SweepReport {
     pub exp: Experiment,
     pub object: String,
     pub motion: String,
+    /// The controller's preset, the `--config` file over it, and the reference's shape.
+    #[serde(default)]
+    pub preset: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config_file: Option<String>,
+    #[serde(default)]
+    pub reference: String,
     pub levels: Vec<LevelStats>,
+    /// The paper's rate over every level: successes / (runs − grasp failures).
     pub overall_success_rate: Option<f64>,
+    /// The same with its interval, and the rate over all runs.
+    pub paper_rate: Rate,
+    pub rate_all_runs: Rate,
     pub episodes: usize,
     pub wall_s: f64,
+}
+
+impl SweepPlan {
+    /// The settings the episodes run with: the paper's step unless a reference is named.
+    pub fn episode_settings(&self) -> Settings {
+        Settings { reference: Some(self.settings.reference.unwrap_or(Reference::Step)), ..self.settings.clone() }
+    }
 }
 
 /// The episodes of a plan, level by level.
 pub fn launches(plan: &SweepPlan) -> Vec<RunOptions> {
     let tag = inhand_shared::run::fresh_run_id();
+    let settings = plan.episode_settings();
     let mut launches = Vec::new();
-    for (l, (pos_noise, force_noise)) in plan.exp.levels().into_iter().enumerate() {
+    for (l, noise) in plan.exp.levels().into_iter().enumerate() {
         for r in 0..plan.runs {
-            let episode = EpisodeArgs {
-                object: "cylinder".into(),
-                motion: "translate-y".into(),
-                pos_noise,
-                force_noise,
-                seed: plan.first_seed + (l * plan.runs + r) as u64,
-                config: plan.config.clone(),
-            };
+            let seed = plan.first_seed + (l * plan.runs + r) as u64;
+            let episode = settings.episode("cylinder", "translate-y", noise, seed);
             let out = plan.out.join(format!("level-{:02}", l + 1)).join(format!("run-{:02}", r + 1));
             let run_id = format!("{tag}{}l{l}r{r}", plan.exp.name());
             launches.push(RunOptions { peer_timeout_ms: plan.peer_timeout_ms, ..batch_run(episode, out, run_id) });
@@ -112,8 +130,16 @@ pub fn run(plan: &SweepPlan) -> Result<SweepReport, LaunchError> {
     let started = std::time::Instant::now();
     let launches = launches(plan);
     let results = run_all(&launches, plan.jobs, plan.exp.name())?;
+    let report = report_of(plan, &launches, &results, started.elapsed().as_secs_f64());
+    write(&report, &plan.out)?;
+    Ok(report)
+}
+
+/// The report of a plan's finished episodes (`launches` as [`launches`] made them); removes
+/// the logs of successful episodes unless the plan keeps them.
+pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeResult], wall_s: f64) -> SweepReport {
     if !plan.keep_logs {
-        for (launch, result) in launches.iter().zip(&results) {
+        for (launch, result) in launches.iter().zip(results) {
             if result.success() {
                 let _ = std::fs::remove_file(launch.out_dir().join("episode.log"));
             }
@@ -129,17 +155,22 @@ pub fn run(plan: &SweepPlan) -> Result<SweepReport, LaunchError> {
             LevelStats::new(pos, force, &launches.iter().map(|l| l.episode.seed).collect::<Vec<_>>(), results)
         })
         .collect();
-    let report = SweepReport {
+    let (paper_rate, rate_all_runs) = stats::overall_rates(&levels);
+    let settings = plan.episode_settings();
+    SweepReport {
         exp: plan.exp,
         object: "cylinder".into(),
         motion: "translate-y".into(),
-        overall_success_rate: stats::overall_success_rate(&levels),
+        preset: settings.preset.name().into(),
+        config_file: settings.file.as_ref().map(|f| f.display().to_string()),
+        reference: settings.reference_used().map_or_else(|_| "?".into(), |r| r.name().into()),
+        overall_success_rate: paper_rate.rate,
+        paper_rate,
+        rate_all_runs,
         episodes: results.len(),
         levels,
-        wall_s: started.elapsed().as_secs_f64(),
-    };
-    write(&report, &plan.out)?;
-    Ok(report)
+        wall_s,
+    }
 }
 
 /// Writes `sweep.json` and the three plots.

@@ -1,6 +1,6 @@
-//! Per-level statistics of a sweep, counted as the paper counts them: the success rate is
-//! successes / (runs − grasp failures), since a failed grasp never reaches the manipulation
-//! the experiment is about.
+//! Per-level statistics of a sweep. Every success rate is given two ways, each with its 95 %
+//! Wilson interval: as the paper counts it, successes / (runs − grasp failures), since a
+//! failed grasp never reaches the manipulation the experiment is about; and over all runs.
 
 use crate::batch::EpisodeResult;
 use inhand_recorder::Failure;
@@ -55,6 +55,41 @@ impl FailureCounts {
     }
 }
 
+/// A success rate with its 95 % Wilson score interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Rate {
+    pub successes: usize,
+    /// The runs the rate is over.
+    pub runs: usize,
+    /// `null` without runs.
+    pub rate: Option<f64>,
+    pub ci95: Option<[f64; 2]>,
+}
+
+/// z of a two-sided 95 % interval.
+const Z95: f64 = 1.959_963_984_540_054;
+
+impl Rate {
+    pub fn new(successes: usize, runs: usize) -> Self {
+        let interval = (runs > 0).then(|| {
+            let (n, p) = (runs as f64, successes as f64 / runs as f64);
+            let z2 = Z95 * Z95;
+            let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+            let half = Z95 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+            [(centre - half).max(0.0), (centre + half).min(1.0)]
+        });
+        Self { successes, runs, rate: rate(successes, runs), ci95: interval }
+    }
+
+    /// `0.873 [0.81, 0.92] (158/181)`, or `-`.
+    pub fn display(&self) -> String {
+        match (self.rate, self.ci95) {
+            (Some(r), Some([lo, hi])) => format!("{r:.3} [{lo:.2}, {hi:.2}] ({}/{})", self.successes, self.runs),
+            _ => "-".into(),
+        }
+    }
+}
+
 /// One noise level of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LevelStats {
@@ -65,6 +100,13 @@ pub struct LevelStats {
     pub successes: usize,
     /// successes / (runs − grasp failures); `null` when every grasp failed.
     pub success_rate: Option<f64>,
+    /// The same (the paper's rate) with its interval.
+    pub paper_rate: Rate,
+    /// successes / runs, with its interval.
+    pub rate_all_runs: Rate,
+    /// Episodes in which a fingertip lost its contact for good (the object may still be held).
+    #[serde(default)]
+    pub episodes_with_contacts_lost: usize,
     pub failures: FailureCounts,
     /// Runs that failed without a failure class: they ended with a final error above 0.2.
     pub inaccurate: usize,
@@ -83,6 +125,7 @@ impl LevelStats {
         let successes = results.iter().filter(|r| r.success()).count();
         let errors: Vec<f64> = results.iter().filter_map(EpisodeResult::final_error).collect();
         let (mean, var) = mean_and_variance(&errors);
+        let contacts_lost = results.iter().filter(|r| r.summary().is_some_and(|s| s.outcome.contacts_lost > 0)).count();
         Self {
             pos_noise_m,
             force_noise,
@@ -90,6 +133,9 @@ impl LevelStats {
             seeds: seeds.to_vec(),
             successes,
             success_rate: rate(successes, results.len() - failures.grasp),
+            paper_rate: Rate::new(successes, results.len() - failures.grasp),
+            rate_all_runs: Rate::new(successes, results.len()),
+            episodes_with_contacts_lost: contacts_lost,
             inaccurate: results.len() - successes - failures.total(),
             failures,
             final_error_mean: mean,
@@ -116,9 +162,15 @@ pub fn mean_and_variance(values: &[f64]) -> (Option<f64>, Option<f64>) {
 /// The paper's success rate over several levels (or sweeps): all successes over all runs
 /// that got past the grasp.
 pub fn overall_success_rate<'a>(levels: impl IntoIterator<Item = &'a LevelStats>) -> Option<f64> {
-    let (successes, counted) =
-        levels.into_iter().fold((0, 0), |(s, c), level| (s + level.successes, c + level.runs - level.failures.grasp));
-    rate(successes, counted)
+    overall_rates(levels).0.rate
+}
+
+/// The paper's rate and the rate over all runs, pooled over several levels (or sweeps).
+pub fn overall_rates<'a>(levels: impl IntoIterator<Item = &'a LevelStats>) -> (Rate, Rate) {
+    let (successes, past_grasp, runs) = levels.into_iter().fold((0, 0, 0), |(s, c, n), level| {
+        (s + level.successes, c + level.runs - level.failures.grasp, n + level.runs)
+    });
+    (Rate::new(successes, past_grasp), Rate::new(successes, runs))
 }
 
 #[cfg(test)]
@@ -135,6 +187,9 @@ mod tests {
             pos_noise_m: 0.005,
             force_noise: 0.0,
             seed: 1,
+            preset: "paper".into(),
+            config_file: None,
+            reference: "step".into(),
             outcome: Outcome {
                 success: failure.is_none() && final_error_ratio <= 0.2,
                 failure,
@@ -143,6 +198,11 @@ mod tests {
                 rms_tracking_error_ratio: final_error_ratio,
                 cycles: 3000,
                 sim_time_s: 3.0,
+                orientation_drift_rad: Some(0.0),
+                max_orientation_drift_rad: Some(0.0),
+                translation_drift_m: None,
+                max_translation_drift_m: None,
+                contacts_lost: 0,
             },
             wall_s: 1.0,
             realtime: None,
@@ -181,5 +241,28 @@ mod tests {
         let one_bad =
             LevelStats::new(0.002, 0.0, &[4, 5], &[finished(None, 0.1), finished(Some(Failure::ObjectLost), 9.0)]);
         assert_eq!(overall_success_rate([&all_grasp, &good, &one_bad]), Some(0.75));
+        let (paper, all) = overall_rates([&all_grasp, &good, &one_bad]);
+        assert_eq!((paper.successes, paper.runs, all.runs), (3, 4, 5));
+        assert_eq!(all.rate, Some(0.6));
+        assert_eq!(level_rates(&all_grasp), (None, Some(0.0)));
+    }
+
+    fn level_rates(level: &LevelStats) -> (Option<f64>, Option<f64>) {
+        (level.paper_rate.rate, level.rate_all_runs.rate)
+    }
+
+    #[test]
+    fn wilson_intervals_match_published_values_and_stay_in_zero_to_one() {
+        // Wilson (1927) / Newcombe (1998), 95 %: 81/263 → 0.2553 … 0.3662; 0/10 → 0 … 0.2775;
+        // 10/10 → 0.7225 … 1.
+        let close = |r: Rate, lo: f64, hi: f64| {
+            let [a, b] = r.ci95.unwrap();
+            assert!((a - lo).abs() < 5e-4 && (b - hi).abs() < 5e-4, "{a} {b} vs {lo} {hi}");
+        };
+        close(Rate::new(81, 263), 0.2553, 0.3662);
+        close(Rate::new(0, 10), 0.0, 0.2775);
+        close(Rate::new(10, 10), 0.7225, 1.0);
+        assert_eq!(Rate::new(0, 0).ci95, None);
+        assert_eq!(Rate::new(158, 181).display(), "0.873 [0.82, 0.91] (158/181)");
     }
 }

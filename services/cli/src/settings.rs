@@ -1,0 +1,60 @@
+//! The configuration choice of the commands that run many episodes (`--preset`, `--config`,
+//! `--reference`): checked once before any episode starts, and handed to each episode as its
+//! own command-line options.
+
+use inhand_shared::EpisodeArgs;
+use inhand_shared::config::{ConfigError, InhandConfig, Preset, Reference};
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
+pub struct Settings {
+    /// The configuration the file's keys override: `inhand` (this project's controller) or
+    /// `paper` (the paper's controller exactly, with step references).
+    #[arg(long, value_enum, default_value = "inhand")]
+    pub preset: Preset,
+    /// Controller gains and episode timing over the preset's (see `inhand config`).
+    #[arg(long = "config")]
+    pub file: Option<PathBuf>,
+    /// Shape of the translate-y and rotate-y references (default: the command's or the
+    /// configuration's).
+    #[arg(long, value_enum)]
+    pub reference: Option<Reference>,
+}
+
+impl Settings {
+    /// The configuration every episode will run with, or the file's error.
+    pub fn resolve(&self) -> Result<InhandConfig, ConfigError> {
+        let mut config = InhandConfig::load(self.preset, self.file.as_deref())?;
+        if let Some(reference) = self.reference {
+            config.timing.reference = reference;
+        }
+        Ok(config)
+    }
+
+    /// The reference shape the episodes will use.
+    pub fn reference_used(&self) -> Result<Reference, ConfigError> {
+        Ok(self.resolve()?.timing.reference)
+    }
+
+    /// One episode of these settings.
+    pub fn episode(&self, object: &str, motion: &str, noise: (f64, f64), seed: u64) -> EpisodeArgs {
+        EpisodeArgs {
+            object: object.into(),
+            motion: motion.into(),
+            pos_noise: noise.0,
+            force_noise: noise.1,
+            seed,
+            config: self.file.clone(),
+            preset: self.preset,
+            reference: self.reference,
+        }
+    }
+
+    /// A short name of the controller these settings run, for tables and logs.
+    pub fn label(&self) -> String {
+        match &self.file {
+            Some(file) => format!("{} + {}", self.preset.name(), file.display()),
+            None => self.preset.name().to_string(),
+        }
+    }
+}
