@@ -194,6 +194,18 @@ pub struct InhandConfig {
 }
 
 impl InhandConfig {
+    /// The configuration of `preset` with the keys of `file` (if any) over it, and the
+    /// reference shape `reference` if one is given.
+    pub fn load_with(preset: Preset, file: Option<&Path>, reference: Option<Reference>) -> Result<Self, ConfigError> {
+        let mut config = Self::load(preset, file)?;
+        if let Some(reference) = reference {
+            config.timing.reference = reference;
+            let source = file.map_or_else(|| format!("preset {}", preset.name()), |f| f.display().to_string());
+            config.validate().map_err(|message| ConfigError::Invalid { file: source, message })?;
+        }
+        Ok(config)
+    }
+
     /// The configuration of `preset` with the keys of `file` (if any) over it.
     pub fn load(preset: Preset, file: Option<&Path>) -> Result<Self, ConfigError> {
         match file {
@@ -277,7 +289,7 @@ impl InhandConfig {
                 return Err(format!("{key} = {value} is out of range {lo} … {hi}"));
             }
         }
-        if t.step_settle_s > t.motion_s + t.hold_s {
+        if t.reference == Reference::Step && t.step_settle_s > t.motion_s + t.hold_s {
             return Err(format!(
                 "timing.step_settle_s = {} is longer than the manipulate phase (motion_s + hold_s = {} s)",
                 t.step_settle_s,

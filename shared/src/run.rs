@@ -227,10 +227,7 @@ impl EpisodeArgs {
             }
         }
         let object = ObjectSpec::resolve(&self.object)?;
-        let mut config = InhandConfig::load(self.preset, self.config.as_deref())?;
-        if let Some(reference) = self.reference {
-            config.timing.reference = reference;
-        }
+        let config = InhandConfig::load_with(self.preset, self.config.as_deref(), self.reference)?;
         Ok(Episode {
             object,
             task,

@@ -63,7 +63,7 @@ pub fn short_config() -> PathBuf {
 
 /// The cycles of an episode with [`short_config`].
 pub const SHORT_CYCLES: u64 = 1100;
-const SHORT_TIMING: &str = "[timing]\nstabilise_s = 0.1\nmotion_s = 0.3\nhold_s = 0.1\n";
+const SHORT_TIMING: &str = "[timing]\nstabilise_s = 0.1\nmotion_s = 0.3\nhold_s = 0.1\nstep_settle_s = 0.2\n";
 
 /// The JSON a successful `inhand … --json` printed on its last line.
 pub fn json_of(output: &Output) -> serde_json::Value {

@@ -5,7 +5,7 @@ use crate::launcher::LaunchError;
 use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
 use crate::settings::Settings;
-use inhand_shared::config::{InhandConfig, Preset};
+use inhand_shared::config::{InhandConfig, Preset, Reference};
 use inhand_shared::layout::protocol_layout;
 use inhand_shared::{EpisodeArgs, RunOptions};
 use std::path::PathBuf;
@@ -40,6 +40,10 @@ pub enum Command {
     /// The paper's noise-sensitivity experiments (Fig. 10–12): 10 noise levels × --runs
     /// episodes of the cylinder's 0.5 cm step along y; writes DIR/sweep.json and plots.
     Sweep(SweepCommand),
+    /// The paper's Exp1 and Exp2 for the paper's controller, for it with each of inhand's
+    /// changes alone, and for inhand's: both success rates with intervals, the failure
+    /// classes beside the paper's; writes DIR/ablation.md, .json and .svg.
+    Ablate(AblateCommand),
     /// Rerun the paper's evaluation (Fig. 7–12) and write DIR/report.md with its figures,
     /// the measured figures beside the paper's.
     Report(ReportCommand),
@@ -155,6 +159,29 @@ pub struct SweepCommand {
 }
 
 #[derive(Debug, clap::Args)]
+pub struct AblateCommand {
+    /// Output directory.
+    #[arg(long, default_value = "runs/ablation")]
+    pub out: PathBuf,
+    /// Episodes per noise level (the paper: 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// The rows to run, comma-separated (default: every one): paper, paper+opposition-blend,
+    /// paper+spacing-guard, paper+contact-filter, paper+force-filter, inhand.
+    #[arg(long, value_delimiter = ',')]
+    pub variants: Vec<String>,
+    /// A config file every row's key is set over (e.g. other timing).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print ablation.json on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
 pub struct CrossvalCommand {
     /// Output directory.
     #[arg(long, default_value = "runs/crossval")]
@@ -230,7 +257,6 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
 }
 
 fn sweep(args: SweepCommand) -> anyhow::Result<()> {
-    args.settings.resolve().map_err(|e| BadInput(e.to_string()))?;
     let plan = SweepPlan {
         exp: args.exp,
         runs: args.runs as usize,
@@ -241,6 +267,7 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
         peer_timeout_ms: 20_000,
         keep_logs: args.keep_logs,
     };
+    plan.episode_settings().resolve().map_err(|e| BadInput(e.to_string()))?;
     let report = crate::sweep::run(&plan).map_err(user_or_run_error)?;
     eprintln!(
         "{:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
@@ -301,12 +328,48 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn ablate(args: AblateCommand) -> anyhow::Result<()> {
+    let variants = if args.variants.is_empty() {
+        crate::ablate::VARIANTS.to_vec()
+    } else {
+        let names: Vec<&str> = crate::ablate::VARIANTS.iter().map(|v| v.name).collect();
+        args.variants
+            .iter()
+            .map(|name| {
+                crate::ablate::variant(name)
+                    .ok_or_else(|| BadInput(format!("--variants {name}: not one of {}", names.join(", "))))
+            })
+            .collect::<Result<_, _>>()?
+    };
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let plan = crate::ablate::AblationPlan {
+        out: args.out.clone(),
+        runs: args.runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        variants,
+        base_file: args.config,
+    };
+    let report = crate::ablate::run(&plan).map_err(user_or_run_error)?;
+    eprintln!("{}", crate::ablate::table(&report));
+    eprintln!("{} episodes in {:.0} s -> {}", report.rows.iter().map(|r| r.episodes).sum::<usize>(), report.wall_s, args.out.display());
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
 fn optional(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
 }
 
 fn report(args: ReportCommand) -> anyhow::Result<()> {
-    args.settings.resolve().map_err(|e| BadInput(e.to_string()))?;
+    // The figures run with the settings as given, the sweeps with the paper's step by default.
+    let step = Settings { reference: Some(args.settings.reference.unwrap_or(Reference::Step)), ..args.settings.clone() };
+    for settings in [&args.settings, &step] {
+        settings.resolve().map_err(|e| BadInput(e.to_string()))?;
+    }
     let plan = crate::report::ReportPlan {
         out: args.out,
         runs: args.runs as usize,
@@ -329,6 +392,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run(args),
         Command::Sweep(args) => sweep(args),
         Command::Report(args) => report(args),
+        Command::Ablate(args) => ablate(args),
         Command::Crossval(args) => crossval(args),
         Command::Bench { what: BenchCommand::Latency { cycles, spin, pin, out, json } } => {
             let report = crate::bench::latency(cycles as usize, spin, pin, &out)?;

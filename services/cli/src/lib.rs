@@ -2,6 +2,7 @@
 //! one that failed, batches of runs under a progress bar, the paper's sweeps and report, the
 //! engines' cross-validation and the benchmarks.
 
+pub mod ablate;
 pub mod batch;
 pub mod bench;
 pub mod bridge;

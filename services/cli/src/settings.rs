@@ -24,16 +24,7 @@ pub struct Settings {
 impl Settings {
     /// The configuration every episode will run with, or the file's error.
     pub fn resolve(&self) -> Result<InhandConfig, ConfigError> {
-        let mut config = InhandConfig::load(self.preset, self.file.as_deref())?;
-        if let Some(reference) = self.reference {
-            config.timing.reference = reference;
-        }
-        Ok(config)
-    }
-
-    /// The reference shape the episodes will use.
-    pub fn reference_used(&self) -> Result<Reference, ConfigError> {
-        Ok(self.resolve()?.timing.reference)
+        InhandConfig::load_with(self.preset, self.file.as_deref(), self.reference)
     }
 
     /// One episode of these settings.

@@ -2,9 +2,11 @@
 //! the task's axis, contacts lost), computed from the true (noise-free) object pose and the
 //! simulator's ground truth, never from what the controller sensed.
 //!
-//! The grasp is judged over a window around the release: every fingertip must touch for
-//! [`GRASP_HOLD_SHARE`] of the [`GRASP_WINDOW_S`] before and after it, so that one flickering
-//! sample neither fails a held grasp nor passes a contact that is not there.
+//! The grasp (the first stage, the object fixed) is judged over a window around the release:
+//! every fingertip must touch in [`GRASP_HOLD_SHARE`] of the cycles from
+//! [`GRASP_WINDOW_BEFORE_S`] before the release to [`GRASP_WINDOW_AFTER_S`] after it, so that
+//! one flickering sample neither fails a held grasp nor passes a contact that is not there.
+//! What goes wrong later in the stabilisation is the later stage's failure.
 
 use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FINGERS, GroundTruth, JointCommand, Phase};
@@ -33,7 +35,8 @@ const SURFACE_CHANGE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// The object this far from its reference is lost.
 const LOST_DISTANCE_M: f64 = 0.02;
 /// The grasp window: this long before the release and this long after it.
-pub const GRASP_WINDOW_S: f64 = 0.05;
+pub const GRASP_WINDOW_BEFORE_S: f64 = 0.1;
+pub const GRASP_WINDOW_AFTER_S: f64 = 0.01;
 /// The share of the grasp window each fingertip must touch in.
 pub const GRASP_HOLD_SHARE: f64 = 0.8;
 /// A fingertip that touched after the release and not in this last stretch of the episode
@@ -43,9 +46,9 @@ pub const CONTACT_LOST_FOR_S: f64 = 0.1;
 /// Each fingertip's touches over the grasp window.
 #[derive(Debug, Default)]
 struct GraspWindow {
-    /// The last grasp-phase samples, at most a half window of them.
+    /// The last grasp-phase samples, at most the window's part before the release.
     before: std::collections::VecDeque<[bool; FINGERS]>,
-    /// Samples since the release, up to a half window.
+    /// Samples since the release, up to the window's part after it.
     after: usize,
     touches: [usize; FINGERS],
     decided: bool,
@@ -66,8 +69,9 @@ impl GraspWindow {
 #[derive(Debug, Default)]
 pub struct EpisodeMetrics {
     task: Option<Task>,
-    /// Cycles in a half grasp window, and the manipulate cycles before tracking errors count.
-    half_window: usize,
+    /// Cycles of the grasp window before and after the release, and the manipulate cycles
+    /// before tracking errors count.
+    window: (usize, usize),
     tracking_from: u64,
     start_world: Option<Isometry3<f64>>,
     manipulate_cycles: u64,
@@ -121,7 +125,7 @@ impl EpisodeMetrics {
         let cycles = |s: f64| (s / timing.step_s).round();
         Self {
             task: Some(task),
-            half_window: cycles(GRASP_WINDOW_S).max(1.0) as usize,
+            window: (cycles(GRASP_WINDOW_BEFORE_S).max(1.0) as usize, cycles(GRASP_WINDOW_AFTER_S).max(1.0) as usize),
             tracking_from: cycles(task.tracking_from_s(timing)) as u64,
             ..Self::default()
         }
@@ -134,7 +138,7 @@ impl EpisodeMetrics {
             return;
         }
         if phase == Some(Phase::Grasp) {
-            if w.before.len() == self.half_window
+            if w.before.len() == self.window.0
                 && let Some(old) = w.before.pop_front()
             {
                 (0..FINGERS).for_each(|i| w.touches[i] -= usize::from(old[i]));
@@ -144,7 +148,7 @@ impl EpisodeMetrics {
             w.after += 1;
         }
         (0..FINGERS).for_each(|i| w.touches[i] += usize::from(touching[i]));
-        if w.after >= self.half_window {
+        if w.after >= self.window.1 {
             self.decide_grasp();
         }
     }

@@ -163,7 +163,7 @@ pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeRe
         motion: "translate-y".into(),
         preset: settings.preset.name().into(),
         config_file: settings.file.as_ref().map(|f| f.display().to_string()),
-        reference: settings.reference_used().map_or_else(|_| "?".into(), |r| r.name().into()),
+        reference: settings.reference.unwrap_or_default().name().into(),
         overall_success_rate: paper_rate.rate,
         paper_rate,
         rate_all_runs,

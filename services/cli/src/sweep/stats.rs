@@ -114,6 +114,12 @@ pub struct LevelStats {
     /// (failed ones included), `null` with fewer than one (two) such runs.
     pub final_error_mean: Option<f64>,
     pub final_error_var: Option<f64>,
+    /// The mean final error of the runs that ended without a failure class (the object held,
+    /// the error above the bound or not), and how many they were.
+    #[serde(default)]
+    pub held: usize,
+    #[serde(default)]
+    pub held_final_error_mean: Option<f64>,
 }
 
 impl LevelStats {
@@ -125,6 +131,12 @@ impl LevelStats {
         let successes = results.iter().filter(|r| r.success()).count();
         let errors: Vec<f64> = results.iter().filter_map(EpisodeResult::final_error).collect();
         let (mean, var) = mean_and_variance(&errors);
+        let held: Vec<f64> = results
+            .iter()
+            .filter_map(EpisodeResult::summary)
+            .filter(|s| s.outcome.failure.is_none())
+            .map(|s| s.outcome.final_error_ratio)
+            .collect();
         let contacts_lost = results.iter().filter(|r| r.summary().is_some_and(|s| s.outcome.contacts_lost > 0)).count();
         Self {
             pos_noise_m,
@@ -140,6 +152,8 @@ impl LevelStats {
             failures,
             final_error_mean: mean,
             final_error_var: var,
+            held: held.len(),
+            held_final_error_mean: mean_and_variance(&held).0,
         }
     }
 }

@@ -1,0 +1,298 @@
+//! `inhand ablate`: the paper's Exp1 and Exp2 for the paper's controller, for the paper's
+//! controller with each of inhand's changes alone, and for inhand's controller, all with the
+//! paper's step reference; a table of both success rates with intervals and the failure
+//! classes beside the paper's, and a forest plot of the rates.
+//!
+//! Each variant is the paper preset plus one key (or the inhand preset), written as a config
+//! file into `DIR/configs/`, so that any row can be rerun by hand with `inhand sweep`.
+
+mod plot;
+
+use crate::batch::run_all;
+use crate::launcher::LaunchError;
+use crate::report::{PAPER_FINGER_COLLISIONS, PAPER_GRASP_FAILURES, PAPER_SUCCESS_RATE, PAPER_SURFACE_CHANGES};
+use crate::settings::Settings;
+use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
+use crate::sweep::{Experiment, SweepPlan, SweepReport};
+use inhand_shared::config::{Preset, Reference};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One controller of the ablation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Variant {
+    /// The row's name, also its directory's.
+    pub name: &'static str,
+    pub preset: Preset,
+    /// The one key set over the preset (`table.key`, TOML value), if any.
+    pub key: Option<(&'static str, &'static str, &'static str)>,
+    pub what: &'static str,
+}
+
+/// Every variant, in the table's order.
+pub const VARIANTS: [Variant; 6] = [
+    Variant { name: "paper", preset: Preset::Paper, key: None, what: "the paper's controller (eq. 1–6, raw readings)" },
+    Variant {
+        name: "paper+opposition-blend",
+        preset: Preset::Paper,
+        key: Some(("controller", "opposition_blend", "0.9")),
+        what: "force directions blended 0.9 towards the opposition axis",
+    },
+    Variant {
+        name: "paper+spacing-guard",
+        preset: Preset::Paper,
+        key: Some(("controller", "min_fingertip_distance_m", "0.023")),
+        what: "no fingertip stepped towards a neighbour closer than 2.3 cm",
+    },
+    Variant {
+        name: "paper+contact-filter",
+        preset: Preset::Paper,
+        key: Some(("controller", "contact_filter_s", "0.1")),
+        what: "contact locations low-passed (0.1 s) in the object frame",
+    },
+    Variant {
+        name: "paper+force-filter",
+        preset: Preset::Paper,
+        key: Some(("controller", "force_filter_s", "0.005")),
+        what: "force readings low-passed (5 ms)",
+    },
+    Variant { name: "inhand", preset: Preset::Inhand, key: None, what: "inhand's controller: all four changes" },
+];
+
+pub fn variant(name: &str) -> Option<Variant> {
+    VARIANTS.into_iter().find(|v| v.name == name)
+}
+
+/// What `inhand ablate` is asked to do.
+#[derive(Debug, Clone)]
+pub struct AblationPlan {
+    pub out: PathBuf,
+    pub runs: usize,
+    pub jobs: usize,
+    pub variants: Vec<Variant>,
+    /// A file every variant's key is set over (e.g. other timing), if any.
+    pub base_file: Option<PathBuf>,
+}
+
+/// One row: a variant's two sweeps pooled.
+#[derive(Debug, Clone, Serialize)]
+pub struct AblationRow {
+    pub variant: String,
+    pub preset: String,
+    /// The key set over the preset, `table.key = value`.
+    pub change: Option<String>,
+    pub config_file: String,
+    pub episodes: usize,
+    pub successes: usize,
+    /// successes / (runs − grasp failures), the paper's rate.
+    pub paper_rate: Rate,
+    pub rate_all_runs: Rate,
+    pub failures: FailureCounts,
+    pub inaccurate: usize,
+    pub episodes_with_contacts_lost: usize,
+    /// Mean final error ratio of the runs that held the object (no failure class).
+    pub held_final_error_mean: Option<f64>,
+    pub exp1: SweepReport,
+    pub exp2: SweepReport,
+}
+
+/// `ablation.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct AblationReport {
+    pub reference: String,
+    pub runs_per_level: usize,
+    pub rows: Vec<AblationRow>,
+    /// The paper's own counts (200 runs): 19 grasp failures, 22 collisions, 1 surface change.
+    pub paper: Rate,
+    pub wall_s: f64,
+}
+
+/// Writes the variant's config file: the base file's keys, then the variant's one key.
+fn config_file(plan: &AblationPlan, variant: &Variant) -> Result<PathBuf, LaunchError> {
+    let fail = |file: &Path, e: String| LaunchError::BadInput(format!("{}: {e}", file.display()));
+    let mut table = match &plan.base_file {
+        Some(file) => {
+            let text = std::fs::read_to_string(file).map_err(|e| fail(file, e.to_string()))?;
+            text.parse::<toml::Table>().map_err(|e| fail(file, e.message().to_string()))?
+        }
+        None => toml::Table::new(),
+    };
+    if let Some((section, key, value)) = variant.key {
+        let value: toml::Value = value.parse().expect("the variants' values are TOML");
+        let entry = table.entry(section).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let toml::Value::Table(keys) = entry else {
+            return Err(LaunchError::BadInput(format!("[{section}] in the base config is not a table")));
+        };
+        keys.insert(key.to_string(), value);
+    }
+    let dir = plan.out.join("configs");
+    std::fs::create_dir_all(&dir).map_err(|e| fail(&dir, e.to_string()))?;
+    let file = dir.join(format!("{}.toml", variant.name));
+    let text = format!("# inhand ablate: {} over the {} preset\n{}", variant.what, variant.preset.name(), table);
+    std::fs::write(&file, text).map_err(|e| fail(&file, e.to_string()))?;
+    Ok(file)
+}
+
+/// The two sweeps of each variant, as plans.
+fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchError> {
+    let mut plans = Vec::new();
+    for variant in &plan.variants {
+        let settings =
+            Settings { preset: variant.preset, file: Some(config_file(plan, variant)?), reference: Some(Reference::Step) };
+        settings.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+        let sweep = |exp: Experiment| SweepPlan {
+            exp,
+            runs: plan.runs,
+            jobs: plan.jobs,
+            out: plan.out.join(variant.name).join(exp.name()),
+            first_seed: 1,
+            settings: settings.clone(),
+            peer_timeout_ms: 20_000,
+            keep_logs: false,
+        };
+        plans.push((*variant, [sweep(Experiment::Exp1), sweep(Experiment::Exp2)]));
+    }
+    Ok(plans)
+}
+
+/// Runs every variant's sweeps as one batch under one progress bar; writes `ablation.json`,
+/// `ablation.md`, `ablation.svg` and each sweep's own outputs.
+pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
+    let started = std::time::Instant::now();
+    let plans = plans(plan)?;
+    let mut launches = Vec::new();
+    for (_, sweeps) in &plans {
+        for sweep in sweeps {
+            launches.push(crate::sweep::launches(sweep));
+        }
+    }
+    let all: Vec<_> = launches.iter().flatten().cloned().collect();
+    let results = run_all(&all, plan.jobs, "ablation")?;
+    let mut rows = Vec::new();
+    let mut offset = 0;
+    let mut sweeps_done = launches.iter();
+    for (variant, sweeps) in &plans {
+        let mut reports = Vec::new();
+        for sweep in sweeps {
+            let these = sweeps_done.next().expect("one launch list per sweep");
+            let results = &results[offset..offset + these.len()];
+            offset += these.len();
+            let report = crate::sweep::report_of(sweep, these, results, started.elapsed().as_secs_f64());
+            crate::sweep::write(&report, &sweep.out)?;
+            reports.push(report);
+        }
+        let [exp1, exp2]: [SweepReport; 2] = reports.try_into().expect("two sweeps");
+        rows.push(row(variant, &sweeps[0].settings, exp1, exp2));
+    }
+    let report = AblationReport {
+        reference: Reference::Step.name().into(),
+        runs_per_level: plan.runs,
+        rows,
+        paper: paper_rate(),
+        wall_s: started.elapsed().as_secs_f64(),
+    };
+    write(&report, &plan.out)?;
+    Ok(report)
+}
+
+/// The paper's 200 runs: 19 grasp failures, 22 finger collisions, 1 surface change.
+pub fn paper_rate() -> Rate {
+    let runs = 200 - PAPER_GRASP_FAILURES;
+    let rate = Rate::new(runs - PAPER_FINGER_COLLISIONS - PAPER_SURFACE_CHANGES, runs);
+    debug_assert!((rate.rate.unwrap_or(0.0) - PAPER_SUCCESS_RATE).abs() < 5e-4);
+    rate
+}
+
+fn row(variant: &Variant, settings: &Settings, exp1: SweepReport, exp2: SweepReport) -> AblationRow {
+    let levels: Vec<&LevelStats> = exp1.levels.iter().chain(&exp2.levels).collect();
+    let (paper_rate, rate_all_runs) = overall_rates(levels.iter().copied());
+    let mut failures = FailureCounts::default();
+    levels.iter().for_each(|l| failures.merge(&l.failures));
+    // Each level's mean weighted by its runs.
+    let held: usize = levels.iter().map(|l| l.held).sum();
+    let weighted: f64 = levels.iter().filter_map(|l| l.held_final_error_mean.map(|m| m * l.held as f64)).sum();
+    AblationRow {
+        variant: variant.name.into(),
+        preset: variant.preset.name().into(),
+        change: variant.key.map(|(section, key, value)| format!("{section}.{key} = {value}")),
+        config_file: settings.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
+        episodes: exp1.episodes + exp2.episodes,
+        successes: paper_rate.successes,
+        paper_rate,
+        rate_all_runs,
+        inaccurate: levels.iter().map(|l| l.inaccurate).sum(),
+        episodes_with_contacts_lost: levels.iter().map(|l| l.episodes_with_contacts_lost).sum(),
+        failures,
+        held_final_error_mean: (held > 0).then(|| weighted / held as f64),
+        exp1,
+        exp2,
+    }
+}
+
+/// Writes `ablation.json`, `ablation.md` and `ablation.svg`.
+pub fn write(report: &AblationReport, dir: &Path) -> Result<(), LaunchError> {
+    let fail = |file: &Path, e: String| LaunchError::Summary(format!("{}: {e}", file.display()));
+    let json = dir.join("ablation.json");
+    let text = serde_json::to_string_pretty(report).expect("the report serialises");
+    std::fs::write(&json, text + "\n").map_err(|e| fail(&json, e.to_string()))?;
+    let page = dir.join("ablation.md");
+    std::fs::write(&page, markdown(report)).map_err(|e| fail(&page, e.to_string()))?;
+    let svg = dir.join("ablation.svg");
+    plot::forest(report, &svg).map_err(|e| fail(&svg, e))
+}
+
+/// The table, one row per variant and the paper's last.
+pub fn table(report: &AblationReport) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "| controller | change over the paper's | paper's rate [95 %] | rate over all runs [95 %] | grasp | collision | surface | lost | other | error > 0.2 | contacts lost | mean final error (held) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for row in &report.rows {
+        let f = &row.failures;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            row.variant,
+            row.change.as_deref().unwrap_or(if row.preset == "paper" { "none" } else { "all four" }),
+            row.paper_rate.display(),
+            row.rate_all_runs.display(),
+            f.grasp,
+            f.finger_collision,
+            f.surface_change,
+            f.object_lost,
+            f.timeout + f.component_died,
+            row.inaccurate,
+            row.episodes_with_contacts_lost,
+            row.held_final_error_mean.map_or_else(|| "-".into(), |e| format!("{e:.3}")),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| the paper (Vortex, its own runs) | | {} | {} | {} | {} | {} | – | – | – | – | below 0.2 |",
+        report.paper.display(),
+        Rate::new(report.paper.successes, 200).display(),
+        PAPER_GRASP_FAILURES,
+        PAPER_FINGER_COLLISIONS,
+        PAPER_SURFACE_CHANGES,
+    );
+    md
+}
+
+fn markdown(report: &AblationReport) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# inhand ablate: the paper's controller and each of inhand's changes alone\n");
+    let _ = writeln!(
+        md,
+        "Exp1 (σ_f = 0, σ_p = 0.1 … 1.0 cm) and Exp2 (σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N), {} runs per level, the cylinder's 0.5 cm {} along y; every row the same episodes (seeds 1 …) on rapier. Rates with 95 % Wilson intervals; \"other\" is timeouts and dead components; \"contacts lost\" counts the episodes in which a fingertip lost its contact for good. {:.0} s.\n",
+        report.runs_per_level, report.reference, report.wall_s
+    );
+    md.push_str(&table(report));
+    let _ = writeln!(
+        md,
+        "\nThe paper's row is its own: Vortex, its hand, its gains, its noise as it describes it; only the counts and the rate formula are the same.\n\n![success rates](ablation.svg)"
+    );
+    md
+}
