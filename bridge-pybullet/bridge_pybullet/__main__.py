@@ -29,7 +29,8 @@ EXIT_CODES = {
 # The run options the bridge reads itself; the others it takes and passes on, or ignores.
 USED_OPTIONS = ("--run-id", "--out", "--peer-timeout-ms", "--startup-timeout-ms", "--realtime", "--sim",
                 "--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config")
-SCENE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config", "--run-id")
+SCENE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config", "--preset",
+                 "--reference", "--run-id")
 
 
 def parser(contract):

@@ -161,7 +161,10 @@ fn a_rotation_pushed_sideways_reports_its_translation_drift() {
     });
     let drift = outcome.translation_drift_m.unwrap();
     let max = outcome.max_translation_drift_m.unwrap();
-    assert!(drift > 0.0005 && drift > 10.0 * calm && max >= drift, "drift {drift} m (untampered {calm} m): {outcome:?}");
+    assert!(
+        drift > 0.0005 && drift > 10.0 * calm && max >= drift,
+        "drift {drift} m (untampered {calm} m): {outcome:?}"
+    );
     // A translation reports the other drift.
     let translation = episode("cylinder", Task::TranslateY, |_, _, _, _| {});
     assert!(translation.orientation_drift_rad.is_some() && translation.translation_drift_m.is_none());

@@ -2,9 +2,9 @@
 
 use crate::batch::default_jobs;
 use crate::launcher::LaunchError;
+use crate::settings::Settings;
 use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
-use crate::settings::Settings;
 use inhand_shared::config::{InhandConfig, Preset, Reference};
 use inhand_shared::layout::protocol_layout;
 use inhand_shared::{EpisodeArgs, RunOptions};
@@ -169,13 +169,18 @@ pub struct AblateCommand {
     /// Episodes run in parallel (default: the number of cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub jobs: Option<u32>,
-    /// The rows to run, comma-separated (default: every one): paper, paper+opposition-blend,
-    /// paper+spacing-guard, paper+contact-filter, paper+force-filter, inhand.
+    /// The rows to run, comma-separated (default: paper, paper+opposition-blend,
+    /// paper+spacing-guard, paper+contact-filter, paper+force-filter, inhand); also
+    /// inhand-opposition-blend, inhand-spacing-guard, inhand-contact-filter,
+    /// inhand-force-filter (inhand's controller with that one change taken back).
     #[arg(long, value_delimiter = ',')]
     pub variants: Vec<String>,
     /// A config file every row's key is set over (e.g. other timing).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Skip the friction × spread map of where the paper's planner works.
+    #[arg(long)]
+    pub no_map: bool,
     /// Print ablation.json on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -270,6 +275,13 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
     plan.episode_settings().resolve().map_err(|e| BadInput(e.to_string()))?;
     let report = crate::sweep::run(&plan).map_err(user_or_run_error)?;
     eprintln!(
+        "{}, the {} preset{}, {} reference",
+        report.exp.name(),
+        report.preset,
+        report.config_file.as_ref().map_or(String::new(), |f| format!(" with {f}")),
+        report.reference
+    );
+    eprintln!(
         "{:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
         "σ_p (m)", "σ_f (N)", "runs", "success", "rate", "err mean", "err var"
     );
@@ -288,10 +300,19 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
             failures.join(", ")
         );
     }
+    let mut failures = crate::sweep::stats::FailureCounts::default();
+    report.levels.iter().for_each(|l| failures.merge(&l.failures));
     eprintln!(
-        "{}: overall success rate {} (paper: 0.873) over {} episodes in {:.1} s -> {}",
+        "{}: success rate {} as the paper counts it (successes / (runs − grasp failures); the paper, its own \
+         controller on Vortex, Exp1 + Exp2: 0.873), {} over all runs; {} grasp failures, {} finger collisions, \
+         {} surface changes, {} objects lost; {} episodes in {:.1} s -> {}",
         report.exp.name(),
-        optional(report.overall_success_rate, 3),
+        report.paper_rate.display(),
+        report.rate_all_runs.display(),
+        failures.grasp,
+        failures.finger_collision,
+        failures.surface_change,
+        failures.object_lost,
         report.episodes,
         report.wall_s,
         plan.out.display()
@@ -306,7 +327,10 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
     // Every episode's input is checked before any process starts.
     for object in &args.objects {
         for motion in &args.motions {
-            args.settings.episode(object, motion, (0.0, 0.0), args.seed).resolve().map_err(|e| BadInput(e.to_string()))?;
+            args.settings
+                .episode(object, motion, (0.0, 0.0), args.seed)
+                .resolve()
+                .map_err(|e| BadInput(e.to_string()))?;
         }
     }
     crate::launcher::require_bridge().map_err(user_or_run_error)?;
@@ -330,7 +354,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
 
 fn ablate(args: AblateCommand) -> anyhow::Result<()> {
     let variants = if args.variants.is_empty() {
-        crate::ablate::VARIANTS.to_vec()
+        crate::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
     } else {
         let names: Vec<&str> = crate::ablate::VARIANTS.iter().map(|v| v.name).collect();
         args.variants
@@ -350,10 +374,16 @@ fn ablate(args: AblateCommand) -> anyhow::Result<()> {
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
         variants,
         base_file: args.config,
+        map: !args.no_map,
     };
     let report = crate::ablate::run(&plan).map_err(user_or_run_error)?;
     eprintln!("{}", crate::ablate::table(&report));
-    eprintln!("{} episodes in {:.0} s -> {}", report.rows.iter().map(|r| r.episodes).sum::<usize>(), report.wall_s, args.out.display());
+    eprintln!(
+        "{} episodes in {:.0} s -> {}",
+        report.rows.iter().map(|r| r.episodes).sum::<usize>(),
+        report.wall_s,
+        args.out.display()
+    );
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     }
@@ -366,7 +396,8 @@ fn optional(value: Option<f64>, decimals: usize) -> String {
 
 fn report(args: ReportCommand) -> anyhow::Result<()> {
     // The figures run with the settings as given, the sweeps with the paper's step by default.
-    let step = Settings { reference: Some(args.settings.reference.unwrap_or(Reference::Step)), ..args.settings.clone() };
+    let step =
+        Settings { reference: Some(args.settings.reference.unwrap_or(Reference::Step)), ..args.settings.clone() };
     for settings in [&args.settings, &step] {
         settings.resolve().map_err(|e| BadInput(e.to_string()))?;
     }

@@ -3,9 +3,9 @@
 //! engine with the same scenario, seed and controller; their object trajectories, contact
 //! forces and loop rates are compared from the two episode logs.
 
-use crate::settings::Settings;
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
+use crate::settings::Settings;
 use inhand_recorder::Summary;
 use inhand_recorder::{LogRecord, read_log};
 use inhand_recorder::{Trajectory, overlay_svg};

@@ -5,12 +5,13 @@
 
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
-use crate::sweep::stats::{FailureCounts, overall_success_rate};
+use crate::settings::Settings;
+use crate::sweep::stats::{FailureCounts, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
 use inhand_recorder::read_log;
 use inhand_recorder::{Line, Trajectory, overlay_svg};
-use crate::settings::Settings;
 use inhand_shared::RunOptions;
+use inhand_shared::config::Preset;
 use inhand_shared::run::fresh_run_id;
 use inhand_shared::task::Task;
 use plotters::style::RGBColor;
@@ -84,7 +85,7 @@ pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
         sweeps.push(crate::sweep::run(&sweep)?);
     }
     let page = plan.out.join("report.md");
-    let text = markdown(&launches, &results, &sweeps, started.elapsed().as_secs_f64());
+    let text = markdown(plan, &launches, &results, &sweeps, started.elapsed().as_secs_f64());
     std::fs::write(&page, text).map_err(|e| fail(&page, &e))?;
     Ok(page)
 }
@@ -119,7 +120,13 @@ fn figure(task: Task, launches: &[RunOptions], results: &[EpisodeResult], file: 
     overlay_svg(file, &title, x_label, y_label, &series)
 }
 
-fn markdown(launches: &[RunOptions], results: &[EpisodeResult], sweeps: &[SweepReport], wall_s: f64) -> String {
+fn markdown(
+    plan: &ReportPlan,
+    launches: &[RunOptions],
+    results: &[EpisodeResult],
+    sweeps: &[SweepReport],
+    wall_s: f64,
+) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# inhand: the paper's evaluation, measured\n");
     let _ = writeln!(
@@ -130,6 +137,21 @@ fn markdown(launches: &[RunOptions], results: &[EpisodeResult], sweeps: &[SweepR
         results.len() + sweeps.iter().map(|s| s.episodes).sum::<usize>(),
         wall_s,
         crate::batch::default_jobs()
+    );
+    let figures_reference = plan.settings.resolve().map_or("?", |c| c.timing.reference.name());
+    let sweeps_reference = sweeps.first().map_or("?", |s| s.reference.as_str());
+    let _ = writeln!(
+        md,
+        "The controller: the **{}** preset{}. {} References: {} for the tracking figures, {} for the sweeps          (the paper's: a step). Every number is set beside the paper's only with this controller named; where it is          not the paper's (`--preset paper`), the difference is inhand's changes: `inhand ablate` measures each alone.\n",
+        plan.settings.preset.name(),
+        plan.settings.file.as_ref().map_or(String::new(), |f| format!(" with {} over it", f.display())),
+        if plan.settings.preset == Preset::Paper && plan.settings.file.is_none() {
+            "This is the paper's controller (eq. 1–6, raw readings, no spacing guard)."
+        } else {
+            "This is not the paper's controller exactly: see `inhand config --preset paper` for that."
+        },
+        figures_reference,
+        sweeps_reference,
     );
 
     let _ = writeln!(md, "## Tracking (Fig. 7–9)\n");
@@ -185,31 +207,44 @@ fn markdown(launches: &[RunOptions], results: &[EpisodeResult], sweeps: &[SweepR
     for level in &levels {
         failures.merge(&level.failures);
     }
-    let combined = overall_success_rate(levels.iter().copied());
+    let (paper_formula, all_runs) = overall_rates(levels.iter().copied());
+    let papers = crate::ablate::paper_rate();
     let _ = writeln!(
         md,
-        "Cylinder, 0.5 cm step along y, {runs} runs per level with distinct seeds. Success rate as the paper counts \
-         it: successes / (runs − grasp failures).\n"
+        "Cylinder, 0.5 cm {sweeps_reference} along y, {runs} runs per level with distinct seeds. Every rate two ways, \
+         with its 95 % Wilson interval: as the paper counts it, successes / (runs − grasp failures), and over all \
+         runs. The paper's column is the paper's own controller on Vortex.\n"
     );
-    let _ = writeln!(md, "| | measured | paper |");
+    let _ = writeln!(md, "| | measured ({} preset) | paper |", plan.settings.preset.name());
     let _ = writeln!(md, "|---|---|---|");
-    let _ =
-        writeln!(md, "| success rate, Exp1 + Exp2 | **{}** | {:.1} % |", percent(combined), PAPER_SUCCESS_RATE * 100.0);
-    for sweep in sweeps {
-        let _ = writeln!(md, "| success rate, {} | {} | – |", sweep.exp.name(), percent(sweep.overall_success_rate));
-    }
-    let episodes: usize = levels.iter().map(|l| l.runs).sum();
-    let all_successes: usize = levels.iter().map(|l| l.successes).sum();
     let _ = writeln!(
         md,
-        "| successes over all runs, grasp failures included | {} | – |",
-        percent((episodes > 0).then(|| all_successes as f64 / episodes as f64))
+        "| success rate, Exp1 + Exp2, the paper's formula | **{}** | {} |",
+        paper_formula.display(),
+        papers.display()
     );
+    let _ = writeln!(
+        md,
+        "| success rate, Exp1 + Exp2, over all runs | {} | {} |",
+        all_runs.display(),
+        Rate::new(papers.successes, 200).display()
+    );
+    for sweep in sweeps {
+        let _ = writeln!(
+            md,
+            "| {}: paper's formula / all runs | {} / {} | – |",
+            sweep.exp.name(),
+            sweep.paper_rate.display(),
+            sweep.rate_all_runs.display()
+        );
+    }
     let _ = writeln!(md, "| grasp failures | {} | {PAPER_GRASP_FAILURES} |", failures.grasp);
     let _ = writeln!(md, "| finger collisions | {} | {PAPER_FINGER_COLLISIONS} |", failures.finger_collision);
     let _ = writeln!(md, "| surface changes | {} | {PAPER_SURFACE_CHANGES} |", failures.surface_change);
     let _ = writeln!(md, "| objects lost | {} | – |", failures.object_lost);
     let _ = writeln!(md, "| timeouts, components died | {}, {} | – |", failures.timeout, failures.component_died);
+    let lost: usize = levels.iter().map(|l| l.episodes_with_contacts_lost).sum();
+    let _ = writeln!(md, "| episodes in which a fingertip lost its contact for good | {lost} | – |");
     for sweep in sweeps {
         let _ = writeln!(md, "\n### {} ({:.0} s)\n", sweep.exp.name(), sweep.wall_s);
         let _ = writeln!(md, "| σ_p (cm) | σ_f (N) | success rate | failures | final error mean | variance |");

@@ -6,6 +6,7 @@
 //! Each variant is the paper preset plus one key (or the inhand preset), written as a config
 //! file into `DIR/configs/`, so that any row can be rerun by hand with `inhand sweep`.
 
+pub mod map;
 mod plot;
 
 use crate::batch::run_all;
@@ -28,36 +29,83 @@ pub struct Variant {
     /// The one key set over the preset (`table.key`, TOML value), if any.
     pub key: Option<(&'static str, &'static str, &'static str)>,
     pub what: &'static str,
+    /// Run by default (the leave-one-out rows only when named).
+    pub default: bool,
 }
 
-/// Every variant, in the table's order.
-pub const VARIANTS: [Variant; 6] = [
-    Variant { name: "paper", preset: Preset::Paper, key: None, what: "the paper's controller (eq. 1–6, raw readings)" },
+/// Every variant, in the table's order: the default rows, then inhand's controller with one
+/// change taken back (run when named in `--variants`).
+pub const VARIANTS: [Variant; 10] = [
+    Variant {
+        name: "paper",
+        preset: Preset::Paper,
+        key: None,
+        what: "the paper's controller (eq. 1–6, raw readings)",
+        default: true,
+    },
     Variant {
         name: "paper+opposition-blend",
         preset: Preset::Paper,
         key: Some(("controller", "opposition_blend", "0.9")),
         what: "force directions blended 0.9 towards the opposition axis",
+        default: true,
     },
     Variant {
         name: "paper+spacing-guard",
         preset: Preset::Paper,
         key: Some(("controller", "min_fingertip_distance_m", "0.023")),
         what: "no fingertip stepped towards a neighbour closer than 2.3 cm",
+        default: true,
     },
     Variant {
         name: "paper+contact-filter",
         preset: Preset::Paper,
         key: Some(("controller", "contact_filter_s", "0.1")),
         what: "contact locations low-passed (0.1 s) in the object frame",
+        default: true,
     },
     Variant {
         name: "paper+force-filter",
         preset: Preset::Paper,
         key: Some(("controller", "force_filter_s", "0.005")),
         what: "force readings low-passed (5 ms)",
+        default: true,
     },
-    Variant { name: "inhand", preset: Preset::Inhand, key: None, what: "inhand's controller: all four changes" },
+    Variant {
+        name: "inhand",
+        preset: Preset::Inhand,
+        key: None,
+        what: "inhand's controller: all four changes",
+        default: true,
+    },
+    Variant {
+        name: "inhand-opposition-blend",
+        preset: Preset::Inhand,
+        key: Some(("controller", "opposition_blend", "0.0")),
+        what: "inhand's controller with the paper's centroid directions",
+        default: false,
+    },
+    Variant {
+        name: "inhand-spacing-guard",
+        preset: Preset::Inhand,
+        key: Some(("controller", "min_fingertip_distance_m", "0.0")),
+        what: "inhand's controller without the spacing guard",
+        default: false,
+    },
+    Variant {
+        name: "inhand-contact-filter",
+        preset: Preset::Inhand,
+        key: Some(("controller", "contact_filter_s", "0.0")),
+        what: "inhand's controller with raw contact locations",
+        default: false,
+    },
+    Variant {
+        name: "inhand-force-filter",
+        preset: Preset::Inhand,
+        key: Some(("controller", "force_filter_s", "0.0")),
+        what: "inhand's controller with raw force readings",
+        default: false,
+    },
 ];
 
 pub fn variant(name: &str) -> Option<Variant> {
@@ -73,6 +121,8 @@ pub struct AblationPlan {
     pub variants: Vec<Variant>,
     /// A file every variant's key is set over (e.g. other timing), if any.
     pub base_file: Option<PathBuf>,
+    /// Also run the friction × spread map.
+    pub map: bool,
 }
 
 /// One row: a variant's two sweeps pooled.
@@ -105,6 +155,9 @@ pub struct AblationReport {
     pub rows: Vec<AblationRow>,
     /// The paper's own counts (200 runs): 19 grasp failures, 22 collisions, 1 surface change.
     pub paper: Rate,
+    /// Where the paper's planner works (`map/map.json`), if it was run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<map::FrictionMap>,
     pub wall_s: f64,
 }
 
@@ -138,8 +191,11 @@ fn config_file(plan: &AblationPlan, variant: &Variant) -> Result<PathBuf, Launch
 fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchError> {
     let mut plans = Vec::new();
     for variant in &plan.variants {
-        let settings =
-            Settings { preset: variant.preset, file: Some(config_file(plan, variant)?), reference: Some(Reference::Step) };
+        let settings = Settings {
+            preset: variant.preset,
+            file: Some(config_file(plan, variant)?),
+            reference: Some(Reference::Step),
+        };
         settings.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
         let sweep = |exp: Experiment| SweepPlan {
             exp,
@@ -185,11 +241,13 @@ pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
         let [exp1, exp2]: [SweepReport; 2] = reports.try_into().expect("two sweeps");
         rows.push(row(variant, &sweeps[0].settings, exp1, exp2));
     }
+    let map = if plan.map { Some(map::run(&map::dir(&plan.out), plan.jobs, plan.base_file.as_deref())?) } else { None };
     let report = AblationReport {
         reference: Reference::Step.name().into(),
         runs_per_level: plan.runs,
         rows,
         paper: paper_rate(),
+        map,
         wall_s: started.elapsed().as_secs_f64(),
     };
     write(&report, &plan.out)?;
@@ -247,7 +305,7 @@ pub fn table(report: &AblationReport) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| controller | change over the paper's | paper's rate [95 %] | rate over all runs [95 %] | grasp | collision | surface | lost | other | error > 0.2 | contacts lost | mean final error (held) |"
+        "| controller | changes over the paper's | paper's rate [95 %] | rate over all runs [95 %] | grasp | collision | surface | lost | other | error > 0.2 | contacts lost | mean final error (held) |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for row in &report.rows {
@@ -256,7 +314,10 @@ pub fn table(report: &AblationReport) -> String {
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             row.variant,
-            row.change.as_deref().unwrap_or(if row.preset == "paper" { "none" } else { "all four" }),
+            row.change.as_deref().map_or_else(
+                || if row.preset == "paper" { "none".to_string() } else { "all four".to_string() },
+                |c| if row.preset == "paper" { c.to_string() } else { format!("all four, but {c}") },
+            ),
             row.paper_rate.display(),
             row.rate_all_runs.display(),
             f.grasp,
@@ -294,5 +355,14 @@ fn markdown(report: &AblationReport) -> String {
         md,
         "\nThe paper's row is its own: Vortex, its hand, its gains, its noise as it describes it; only the counts and the rate formula are the same.\n\n![success rates](ablation.svg)"
     );
+    if let Some(map) = &report.map {
+        let _ = writeln!(
+            md,
+            "\n## Where the paper's planner works\n\nThe cylinder's translate-y step without noise over the contact friction μ and the cylinder's length (the fingers spread along it by 0.8 × its half length, 22 … 34 mm). An angle above the cone's half-angle atan μ is a planned force the contact cannot take without sliding. {:.0} s.",
+            map.wall_s
+        );
+        md.push_str(&map::markdown(map));
+        let _ = writeln!(md, "\n![friction map](map/map.svg)");
+    }
     md
 }

@@ -5,8 +5,8 @@
 pub mod plot;
 pub mod stats;
 
-use crate::batch::run_all;
 use crate::batch::EpisodeResult;
+use crate::batch::run_all;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use inhand_shared::RunOptions;
