@@ -60,6 +60,13 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
     if counted > 0 {
         assert_eq!(written["overall_success_rate"].as_f64().unwrap(), successes as f64 / counted as f64);
     }
+    // The paper's step unless told otherwise; both rates, each over what it says it is over.
+    assert_eq!((written["preset"].as_str(), written["reference"].as_str()), (Some("inhand"), Some("step")));
+    assert_eq!(
+        (written["paper_rate"]["successes"].as_u64(), written["paper_rate"]["runs"].as_u64()),
+        (Some(successes), Some(counted))
+    );
+    assert_eq!(written["rate_all_runs"]["runs"], 10);
     for plot in ["outcomes.svg", "error_mean.svg", "error_variance.svg"] {
         let svg = std::fs::read_to_string(out.join(plot)).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("exp2"), "{plot}");
@@ -80,11 +87,15 @@ fn the_report_is_made_from_scratch_with_the_papers_figures_beside_the_measured_o
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let page = std::fs::read_to_string(out.join("report.md")).unwrap();
     for needle in [
-        "87.3 %",
+        "0.873 [0.82, 0.91] (158/181)",
         "below 20 %",
         "Worst maximum tracking error",
-        "success rate, exp1",
-        "success rate, exp2",
+        "the **inhand** preset",
+        "for the sweeps (the paper's: a step)",
+        "Exp1 + Exp2, the paper's formula",
+        "Exp1 + Exp2, over all runs",
+        "exp1: paper's formula / all runs",
+        "exp2: paper's formula / all runs",
         "![figure-eight]",
     ] {
         assert!(page.contains(needle), "the page lacks {needle:?}:\n{page}");

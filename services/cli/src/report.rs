@@ -142,7 +142,9 @@ fn markdown(
     let sweeps_reference = sweeps.first().map_or("?", |s| s.reference.as_str());
     let _ = writeln!(
         md,
-        "The controller: the **{}** preset{}. {} References: {} for the tracking figures, {} for the sweeps          (the paper's: a step). Every number is set beside the paper's only with this controller named; where it is          not the paper's (`--preset paper`), the difference is inhand's changes: `inhand ablate` measures each alone.\n",
+        "The controller: the **{}** preset{}. {} References: {} for the tracking figures, {} for the sweeps \
+         (the paper's: a step). Every number is set beside the paper's only with this controller named; where it is \
+         not the paper's (`--preset paper`), the difference is inhand's changes: `inhand ablate` measures each alone.\n",
         plan.settings.preset.name(),
         plan.settings.file.as_ref().map_or(String::new(), |f| format!(" with {} over it", f.display())),
         if plan.settings.preset == Preset::Paper && plan.settings.file.is_none() {
