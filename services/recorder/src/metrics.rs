@@ -170,7 +170,6 @@ impl EpisodeMetrics {
 
     /// Adds one step: the truth of state `k` and the command that answered it.
     pub fn add(&mut self, truth: &GroundTruth, command: &JointCommand) {
-        let task = self.task.expect("constructed with a task");
         self.cycles += 1;
         self.sim_time_s = truth.header.sim_time_ns as f64 * 1e-9;
         let touches: [bool; FINGERS] = std::array::from_fn(|i| truth.contacts[i].in_contact != 0);
@@ -190,48 +189,51 @@ impl EpisodeMetrics {
         if matches!(phase, Some(Phase::Grasp | Phase::Stabilise | Phase::Manipulate)) {
             self.grasp_sample(phase, touches);
         }
-        match phase {
-            Some(Phase::Manipulate) => {
-                let object = truth.object_pose_world.to_isometry();
-                let start = *self.start_world.get_or_insert(object);
-                let reference = palm_in_world() * command.reference_pose_palm.to_isometry();
-                let (error, commanded, drift) = if task.is_rotation() {
-                    let achieved = object.rotation * start.rotation.inverse();
-                    let wanted = reference.rotation * start.rotation.inverse();
-                    let off = (object.translation.vector - reference.translation.vector).norm();
-                    (achieved.angle_to(&wanted), wanted.angle(), off)
-                } else {
-                    let achieved = object.translation.vector - start.translation.vector;
-                    let wanted = reference.translation.vector - start.translation.vector;
-                    let turned = object.rotation.angle_to(&reference.rotation);
-                    ((achieved - wanted).norm(), wanted.norm(), turned)
-                };
-                // After a step, the settling time passes before the tracking error counts.
-                if self.manipulate_cycles >= self.tracking_from {
-                    self.errors.push(error / task.scale());
-                }
-                self.manipulate_cycles += 1;
-                self.drift = (drift, self.drift.1.max(drift));
-                self.last_error_vector = error;
-                self.last_commanded = commanded;
+        if phase == Some(Phase::Manipulate) {
+            self.manipulate_sample(truth, command, touching);
+        }
+    }
 
-                let far = (object.translation.vector - reference.translation.vector).norm() > LOST_DISTANCE_M;
-                self.lost_steps = if touching < 2 || far { self.lost_steps + 1 } else { 0 };
-                if self.lost_steps >= PERSIST_STEPS {
-                    self.fail(Failure::ObjectLost);
-                }
-                for (i, contact) in truth.contacts.iter().enumerate() {
-                    if contact.in_contact == 0 {
-                        continue;
-                    }
-                    let n = Vector3::from(contact.normal_object);
-                    let first = *self.normals_at_start[i].get_or_insert(n);
-                    if first.angle(&n) > SURFACE_CHANGE_RAD {
-                        self.fail(Failure::SurfaceChange);
-                    }
-                }
+    /// The errors, drift, loss and surface checks of one manipulate step.
+    fn manipulate_sample(&mut self, truth: &GroundTruth, command: &JointCommand, touching: usize) {
+        let task = self.task.expect("constructed with a task");
+        let object = truth.object_pose_world.to_isometry();
+        let start = *self.start_world.get_or_insert(object);
+        let reference = palm_in_world() * command.reference_pose_palm.to_isometry();
+        let (error, commanded, drift) = if task.is_rotation() {
+            let achieved = object.rotation * start.rotation.inverse();
+            let wanted = reference.rotation * start.rotation.inverse();
+            let off = (object.translation.vector - reference.translation.vector).norm();
+            (achieved.angle_to(&wanted), wanted.angle(), off)
+        } else {
+            let achieved = object.translation.vector - start.translation.vector;
+            let wanted = reference.translation.vector - start.translation.vector;
+            let turned = object.rotation.angle_to(&reference.rotation);
+            ((achieved - wanted).norm(), wanted.norm(), turned)
+        };
+        // After a step, the settling time passes before the tracking error counts.
+        if self.manipulate_cycles >= self.tracking_from {
+            self.errors.push(error / task.scale());
+        }
+        self.manipulate_cycles += 1;
+        self.drift = (drift, self.drift.1.max(drift));
+        self.last_error_vector = error;
+        self.last_commanded = commanded;
+
+        let far = (object.translation.vector - reference.translation.vector).norm() > LOST_DISTANCE_M;
+        self.lost_steps = if touching < 2 || far { self.lost_steps + 1 } else { 0 };
+        if self.lost_steps >= PERSIST_STEPS {
+            self.fail(Failure::ObjectLost);
+        }
+        for (i, contact) in truth.contacts.iter().enumerate() {
+            if contact.in_contact == 0 {
+                continue;
             }
-            _ => {}
+            let n = Vector3::from(contact.normal_object);
+            let first = *self.normals_at_start[i].get_or_insert(n);
+            if first.angle(&n) > SURFACE_CHANGE_RAD {
+                self.fail(Failure::SurfaceChange);
+            }
         }
     }
 
