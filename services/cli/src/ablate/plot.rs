@@ -83,7 +83,7 @@ pub fn map(map: &super::map::FrictionMap, path: &Path) -> Result<(), String> {
             .x_labels(nx)
             .y_labels(ny)
             .x_desc("contact friction μ")
-            .y_desc("cylinder length (cm)")
+            .y_desc("cylinder length (cm) → finger spread 22 … 34 mm")
             .x_label_formatter(&|x| label_at(*x, &frictions, |v| format!("{v}")))
             .y_label_formatter(&|y| label_at(*y, &lengths, |v| format!("{:.1}", v * 100.0)))
             .draw()
@@ -96,9 +96,15 @@ pub fn map(map: &super::map::FrictionMap, path: &Path) -> Result<(), String> {
             chart.draw_series(std::iter::once(rect)).map_err(e)?;
             let angle = cell.worst_angle_deg.map_or_else(|| "–".into(), |a| format!("{a:.0}°"));
             let text = format!("{angle} / {:.0}°", cell.cone_half_angle_deg);
-            let style = ("sans-serif", 13).into_font().color(&WHITE);
+            let style = ("sans-serif", 12).into_font().color(&WHITE);
             chart.draw_series(std::iter::once(Text::new(text, (x - 0.4, y + 0.1), style.clone()))).map_err(e)?;
-            let name = cell.outcome.replace('_', " ");
+            let name = match cell.outcome.as_str() {
+                "finger_collision" => "collision",
+                "object_lost" => "object lost",
+                "surface_change" => "surface change",
+                other => other,
+            }
+            .to_string();
             chart.draw_series(std::iter::once(Text::new(name, (x - 0.4, y - 0.15), style))).map_err(e)?;
         }
     }
