@@ -396,8 +396,7 @@ fn optional(value: Option<f64>, decimals: usize) -> String {
 
 fn report(args: ReportCommand) -> anyhow::Result<()> {
     // The figures run with the settings as given, the sweeps with the paper's step by default.
-    let step =
-        Settings { reference: Some(args.settings.reference.unwrap_or(Reference::Step)), ..args.settings.clone() };
+    let step = args.settings.or_reference(Reference::Step);
     for settings in [&args.settings, &step] {
         settings.resolve().map_err(|e| BadInput(e.to_string()))?;
     }

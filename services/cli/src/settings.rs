@@ -27,6 +27,11 @@ impl Settings {
         InhandConfig::load_with(self.preset, self.file.as_deref(), self.reference)
     }
 
+    /// These settings with `reference` where they name none (the sweeps' default: the step).
+    pub fn or_reference(&self, reference: Reference) -> Self {
+        Self { reference: Some(self.reference.unwrap_or(reference)), ..self.clone() }
+    }
+
     /// One episode of these settings.
     pub fn episode(&self, object: &str, motion: &str, noise: (f64, f64), seed: u64) -> EpisodeArgs {
         EpisodeArgs {

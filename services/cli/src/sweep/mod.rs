@@ -104,7 +104,7 @@ pub struct SweepReport {
 impl SweepPlan {
     /// The settings the episodes run with: the paper's step unless a reference is named.
     pub fn episode_settings(&self) -> Settings {
-        Settings { reference: Some(self.settings.reference.unwrap_or(Reference::Step)), ..self.settings.clone() }
+        self.settings.or_reference(Reference::Step)
     }
 }
 
