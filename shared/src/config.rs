@@ -141,6 +141,7 @@ impl Preset {
                     ..ControllerConfig::default()
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
+                sensing: SensingConfig::default(),
             },
         }
     }
@@ -185,19 +186,170 @@ impl Default for TimingConfig {
     }
 }
 
+/// The tactile sensor and pose estimate the noise injector models (`[sensing]`, or
+/// `--sensor NAME`). Every model is off at its zero; all off, frames pass through bit for bit.
+/// The white noise's σ are the episode's `--pos-noise` and `--force-noise` when those are
+/// given (non-zero), else the keys here.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensingConfig {
+    /// σ of the contact location noise per axis, metres.
+    pub position_sigma_m: f64,
+    /// σ of the force magnitude noise, newtons.
+    pub force_sigma_n: f64,
+    /// Correlation time of that noise and of the pose noise (Ornstein–Uhlenbeck, stationary σ
+    /// as given); 0 = white, independent every cycle.
+    pub correlation_time_s: f64,
+    /// σ of each fingertip's location offset, drawn once per episode, metres per axis.
+    pub bias_location_m: f64,
+    /// σ of each fingertip's force gain error (gain 1 + N(0, σ)), drawn once per episode.
+    pub bias_force_gain: f64,
+    /// σ of each fingertip's force offset, drawn once per episode, newtons.
+    pub bias_force_offset_n: f64,
+    /// Tactel pitch on the fingertip's surface, metres (0 = a continuous location).
+    pub tactel_pitch_m: f64,
+    /// Radius of the pressure patch the tactels see around a contact, metres.
+    pub contact_patch_m: f64,
+    /// Resolution of the force reading, newtons (0 = continuous).
+    pub force_resolution_n: f64,
+    /// Contact is reported above this force (0 = the simulator's contact bit).
+    pub contact_threshold_n: f64,
+    /// A reported contact ends only below threshold − hysteresis.
+    pub contact_hysteresis_n: f64,
+    /// Probability per fingertip and cycle that its reading drops out.
+    pub dropout_probability: f64,
+    /// Cycles a dropout lasts.
+    pub dropout_cycles: u32,
+    /// Cycles the tactile readings and the pose estimate arrive late.
+    pub latency_cycles: u32,
+    /// σ of the object position estimate per axis, metres (as from vision).
+    pub pose_position_sigma_m: f64,
+    /// σ of the object orientation estimate per axis (a small rotation vector), radians.
+    pub pose_orientation_sigma_rad: f64,
+}
+
+impl Default for SensingConfig {
+    fn default() -> Self {
+        Self {
+            position_sigma_m: 0.0,
+            force_sigma_n: 0.0,
+            correlation_time_s: 0.0,
+            bias_location_m: 0.0,
+            bias_force_gain: 0.0,
+            bias_force_offset_n: 0.0,
+            tactel_pitch_m: 0.0,
+            contact_patch_m: 0.003,
+            force_resolution_n: 0.0,
+            contact_threshold_n: 0.0,
+            contact_hysteresis_n: 0.0,
+            dropout_probability: 0.0,
+            dropout_cycles: 1,
+            latency_cycles: 0,
+            pose_position_sigma_m: 0.0,
+            pose_orientation_sigma_rad: 0.0,
+        }
+    }
+}
+
+/// A tactile sensor by name (`--sensor`): its `[sensing]` table. The values and where they
+/// come from are in docs/sensors.md.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorPreset {
+    /// Perfect contacts (every model off).
+    Ideal,
+    /// The paper's Shadow fingertip sensor: 34 tactels, about 3 mm apart; the paper's noise
+    /// (σ_p 5 mm, σ_f 0.3 N), here correlated over 50 ms; contact above 0.05 N.
+    Paper,
+    /// A SynTouch BioTac-like fingertip: contact location from 19 electrodes (a few mm),
+    /// force to 0.06 N, electrodes sampled at 100 Hz (10 ms late).
+    Biotac,
+    /// A XELA uSkin-like fingertip: 3-axis taxels about 4.7 mm apart, force to about 0.1 N,
+    /// read at 100 Hz.
+    Uskin,
+}
+
+impl SensorPreset {
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorPreset::Ideal => "ideal",
+            SensorPreset::Paper => "paper",
+            SensorPreset::Biotac => "biotac",
+            SensorPreset::Uskin => "uskin",
+        }
+    }
+
+    pub fn sensing(self) -> SensingConfig {
+        let base = SensingConfig::default();
+        match self {
+            SensorPreset::Ideal => base,
+            SensorPreset::Paper => SensingConfig {
+                position_sigma_m: 0.005,
+                force_sigma_n: 0.3,
+                correlation_time_s: 0.05,
+                tactel_pitch_m: 0.003,
+                contact_patch_m: 0.003,
+                contact_threshold_n: 0.05,
+                contact_hysteresis_n: 0.02,
+                ..base
+            },
+            SensorPreset::Biotac => SensingConfig {
+                position_sigma_m: 0.002,
+                force_sigma_n: 0.06,
+                correlation_time_s: 0.05,
+                bias_force_gain: 0.05,
+                contact_threshold_n: 0.05,
+                contact_hysteresis_n: 0.02,
+                latency_cycles: 10,
+                ..base
+            },
+            SensorPreset::Uskin => SensingConfig {
+                force_sigma_n: 0.1,
+                correlation_time_s: 0.02,
+                bias_force_offset_n: 0.05,
+                tactel_pitch_m: 0.0047,
+                contact_patch_m: 0.003,
+                force_resolution_n: 0.01,
+                contact_threshold_n: 0.1,
+                contact_hysteresis_n: 0.04,
+                latency_cycles: 10,
+                ..base
+            },
+        }
+    }
+}
+
 /// Everything `--config FILE.toml` can set.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InhandConfig {
     pub controller: ControllerConfig,
     pub timing: TimingConfig,
+    pub sensing: SensingConfig,
 }
 
 impl InhandConfig {
-    /// The configuration of `preset` with the keys of `file` (if any) over it, and the
-    /// reference shape `reference` if one is given.
-    pub fn load_with(preset: Preset, file: Option<&Path>, reference: Option<Reference>) -> Result<Self, ConfigError> {
-        let mut config = Self::load(preset, file)?;
+    /// The configuration of `preset`, its `[sensing]` table `sensor`'s if one is given, the keys
+    /// of `file` (if any) over them, and the reference shape `reference` if one is given.
+    pub fn load_with(
+        preset: Preset,
+        sensor: Option<SensorPreset>,
+        file: Option<&Path>,
+        reference: Option<Reference>,
+    ) -> Result<Self, ConfigError> {
+        let mut base = preset.config();
+        if let Some(sensor) = sensor {
+            base.sensing = sensor.sensing();
+        }
+        let mut config = match file {
+            None => base,
+            Some(path) => {
+                let name = path.display().to_string();
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| ConfigError::Invalid { file: name.clone(), message: e.to_string() })?;
+                Self::from_toml_str_over_config(&base, &text, &name)?
+            }
+        };
         if let Some(reference) = reference {
             config.timing.reference = reference;
             let source = file.map_or_else(|| format!("preset {}", preset.name()), |f| f.display().to_string());
@@ -208,15 +360,7 @@ impl InhandConfig {
 
     /// The configuration of `preset` with the keys of `file` (if any) over it.
     pub fn load(preset: Preset, file: Option<&Path>) -> Result<Self, ConfigError> {
-        match file {
-            None => Ok(preset.config()),
-            Some(path) => {
-                let name = path.display().to_string();
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| ConfigError::Invalid { file: name.clone(), message: e.to_string() })?;
-                Self::from_toml_str_over(preset, &text, &name)
-            }
-        }
+        Self::load_with(preset, None, file, None)
     }
 
     /// Reads and validates a TOML file over the default preset.
@@ -232,13 +376,18 @@ impl InhandConfig {
 
     /// Parses and validates TOML text; the keys it leaves out are `preset`'s.
     pub fn from_toml_str_over(preset: Preset, text: &str, file: &str) -> Result<Self, ConfigError> {
+        Self::from_toml_str_over_config(&preset.config(), text, file)
+    }
+
+    /// Parses and validates TOML text; the keys it leaves out are `base`'s.
+    pub fn from_toml_str_over_config(base: &InhandConfig, text: &str, file: &str) -> Result<Self, ConfigError> {
         let invalid = |message: String| ConfigError::Invalid { file: file.to_string(), message };
         // Parsed alone first, so that unknown keys and wrong types are named with their line.
         let alone: Self = toml::from_str(text).map_err(|e| invalid(one_line(e.message(), e.span(), text)))?;
-        let config = if preset == Preset::Inhand {
+        let config = if *base == InhandConfig::default() {
             alone
         } else {
-            let mut merged = toml::Table::try_from(preset.config()).expect("a preset serialises");
+            let mut merged = toml::Table::try_from(base.clone()).expect("a configuration serialises");
             let file_table: toml::Table = toml::from_str(text).map_err(|e| invalid(e.message().to_string()))?;
             for (section, values) in file_table {
                 match (merged.get_mut(&section), values) {
@@ -261,7 +410,8 @@ impl InhandConfig {
     pub fn validate(&self) -> Result<(), String> {
         let c = &self.controller;
         let t = &self.timing;
-        let checks: [(&str, f64, f64, f64); 21] = [
+        let s = &self.sensing;
+        let checks: [(&str, f64, f64, f64); 37] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -283,11 +433,33 @@ impl InhandConfig {
             ("timing.figure_eight_s", t.figure_eight_s, 0.1, 120.0),
             ("timing.hold_s", t.hold_s, 0.0, 60.0),
             ("timing.step_settle_s", t.step_settle_s, 0.0, 60.0),
+            ("sensing.position_sigma_m", s.position_sigma_m, 0.0, 0.05),
+            ("sensing.force_sigma_n", s.force_sigma_n, 0.0, 10.0),
+            ("sensing.correlation_time_s", s.correlation_time_s, 0.0, 10.0),
+            ("sensing.bias_location_m", s.bias_location_m, 0.0, 0.02),
+            ("sensing.bias_force_gain", s.bias_force_gain, 0.0, 0.5),
+            ("sensing.bias_force_offset_n", s.bias_force_offset_n, 0.0, 2.0),
+            ("sensing.tactel_pitch_m", s.tactel_pitch_m, 0.0, 0.015),
+            ("sensing.contact_patch_m", s.contact_patch_m, 1e-4, 0.01),
+            ("sensing.force_resolution_n", s.force_resolution_n, 0.0, 1.0),
+            ("sensing.contact_threshold_n", s.contact_threshold_n, 0.0, 2.0),
+            ("sensing.contact_hysteresis_n", s.contact_hysteresis_n, 0.0, 2.0),
+            ("sensing.dropout_probability", s.dropout_probability, 0.0, 1.0),
+            ("sensing.dropout_cycles", f64::from(s.dropout_cycles), 1.0, 10_000.0),
+            ("sensing.latency_cycles", f64::from(s.latency_cycles), 0.0, 1000.0),
+            ("sensing.pose_position_sigma_m", s.pose_position_sigma_m, 0.0, 0.02),
+            ("sensing.pose_orientation_sigma_rad", s.pose_orientation_sigma_rad, 0.0, 0.5),
         ];
         for (key, value, lo, hi) in checks {
             if !(value.is_finite() && (lo..=hi).contains(&value)) {
                 return Err(format!("{key} = {value} is out of range {lo} … {hi}"));
             }
+        }
+        if s.contact_hysteresis_n > 0.0 && s.contact_hysteresis_n >= s.contact_threshold_n {
+            return Err(format!(
+                "sensing.contact_hysteresis_n = {} must be below sensing.contact_threshold_n = {}",
+                s.contact_hysteresis_n, s.contact_threshold_n
+            ));
         }
         if t.reference == Reference::Step && t.step_settle_s > t.motion_s + t.hold_s {
             return Err(format!(
@@ -370,14 +542,19 @@ mod tests {
             if value.parse::<f64>().is_err() {
                 continue; // a switch or a name: the type checks it (see below)
             }
-            for bad in ["-1.0", "1e9", "nan"] {
+            // A count: a negative one is refused by its type (naming the line), a huge one by
+            // its range (naming the key).
+            let count = value.parse::<i64>().is_ok();
+            let bads: &[&str] = if count { &["-1", "100000"] } else { &["-1.0", "1e9", "nan"] };
+            for bad in bads {
                 let text = defaults.replace(line, &format!("{key} = {bad}"));
                 let error = error_of(&text);
-                assert!(error.contains(&format!("{table}.{key}")), "{table}.{key} = {bad}: {error}");
+                let named = error.contains(&format!("{table}.{key}")) || (count && error.contains("line"));
+                assert!(named, "{table}.{key} = {bad}: {error}");
             }
             checked += 1;
         }
-        assert_eq!(checked, 21, "every numeric key of the config was tried");
+        assert_eq!(checked, 37, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }

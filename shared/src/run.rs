@@ -4,7 +4,7 @@
 //! is the one place that validates it, so that processes started one by one agree.
 
 use crate::component::Engine;
-use crate::config::{ConfigError, InhandConfig, Preset, Reference};
+use crate::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use crate::object::{ObjectError, ObjectSpec};
 use crate::task::Task;
 use std::path::PathBuf;
@@ -40,6 +40,10 @@ pub struct EpisodeArgs {
     /// `timing.reference`).
     #[arg(long, value_enum)]
     pub reference: Option<Reference>,
+    /// The tactile sensor the noise injector models (its `[sensing]` table, under the
+    /// `--config` file's keys); `--pos-noise`/`--force-noise`, when given, set its white noise.
+    #[arg(long, value_enum)]
+    pub sensor: Option<SensorPreset>,
 }
 
 impl Default for EpisodeArgs {
@@ -53,6 +57,7 @@ impl Default for EpisodeArgs {
             config: None,
             preset: Preset::Inhand,
             reference: None,
+            sensor: None,
         }
     }
 }
@@ -227,12 +232,13 @@ impl EpisodeArgs {
             }
         }
         let object = ObjectSpec::resolve(&self.object)?;
-        let config = InhandConfig::load_with(self.preset, self.config.as_deref(), self.reference)?;
+        let config = InhandConfig::load_with(self.preset, self.sensor, self.config.as_deref(), self.reference)?;
         Ok(Episode {
             object,
             task,
-            pos_noise_m: self.pos_noise,
-            force_noise_n: self.force_noise,
+            // The flags, when given, are the white noise; else the sensor's.
+            pos_noise_m: if self.pos_noise > 0.0 { self.pos_noise } else { config.sensing.position_sigma_m },
+            force_noise_n: if self.force_noise > 0.0 { self.force_noise } else { config.sensing.force_sigma_n },
             seed: self.seed,
             config,
         })
@@ -309,6 +315,9 @@ impl RunOptions {
         args.push(format!("--preset={}", e.preset.name()));
         if let Some(reference) = e.reference {
             args.push(format!("--reference={}", reference.name()));
+        }
+        if let Some(sensor) = e.sensor {
+            args.push(format!("--sensor={}", sensor.name()));
         }
         args.push(format!("--sim={}", self.sim.name()));
         if let Some(id) = &self.run_id {
@@ -409,6 +418,7 @@ mod tests {
         let shape = (
             prop_oneof![Just(Preset::Inhand), Just(Preset::Paper)],
             proptest::option::of(prop_oneof![Just(Reference::Ramp), Just(Reference::Step)]),
+            proptest::option::of(prop_oneof![Just(SensorPreset::Paper), Just(SensorPreset::Biotac)]),
         );
         let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
         let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet)];
@@ -431,7 +441,7 @@ mod tests {
             fault,
             1..u64::MAX,
         );
-        (episode, run).prop_map(|((object, motion, pos, force, seed, config, (preset, reference)), run)| {
+        (episode, run).prop_map(|((object, motion, pos, force, seed, config, (preset, reference, sensor)), run)| {
             let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
             // NaN is the one value unequal to itself, and clap refuses an empty path: any other
             // value must survive.
@@ -446,6 +456,7 @@ mod tests {
                     config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
                     preset,
                     reference,
+                    sensor,
                 },
                 sim,
                 run_id,

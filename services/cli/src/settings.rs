@@ -3,7 +3,7 @@
 //! own command-line options.
 
 use inhand_shared::EpisodeArgs;
-use inhand_shared::config::{ConfigError, InhandConfig, Preset, Reference};
+use inhand_shared::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Default, PartialEq, clap::Args)]
@@ -19,12 +19,15 @@ pub struct Settings {
     /// configuration's).
     #[arg(long, value_enum)]
     pub reference: Option<Reference>,
+    /// The tactile sensor the noise injector models (see `inhand run --sensor`).
+    #[arg(long, value_enum)]
+    pub sensor: Option<SensorPreset>,
 }
 
 impl Settings {
     /// The configuration every episode will run with, or the file's error.
     pub fn resolve(&self) -> Result<InhandConfig, ConfigError> {
-        InhandConfig::load_with(self.preset, self.file.as_deref(), self.reference)
+        InhandConfig::load_with(self.preset, self.sensor, self.file.as_deref(), self.reference)
     }
 
     /// These settings with `reference` where they name none (the sweeps' default: the step).
@@ -43,6 +46,7 @@ impl Settings {
             config: self.file.clone(),
             preset: self.preset,
             reference: self.reference,
+            sensor: self.sensor,
         }
     }
 

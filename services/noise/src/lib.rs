@@ -1,60 +1,49 @@
-//! The tactile-noise injector: Gaussian noise on each contact location (σ_p per axis, metres)
-//! and force magnitude (σ_f, newtons), seeded and reproducible. σ = 0 passes frames through
-//! bit for bit. Forces stay non-negative (a tactile sensor reads pressure); the in-contact flag
-//! and everything else are untouched.
+//! The tactile-noise injector: the simulator's perfect contacts as real tactile sensors and a
+//! vision pose estimate would deliver them (`sensor`): white or correlated noise, per-episode
+//! bias, tactel quantisation, force resolution, threshold contact detection, dropouts,
+//! latency, pose noise. Seeded and reproducible; with every model off frames pass through bit
+//! for bit, and the paper's white noise is drawn exactly as it always was.
 
+mod detection;
+mod latency;
+mod ou;
+mod sensor;
+mod tactels;
+
+pub use sensor::SensorModel;
+pub use tactels::{TactelGrid, on_tactel};
+
+use inhand_shared::config::SensingConfig;
 use inhand_shared::frames::{FrameHeader, Phase, SimState};
 use inhand_shared::run::FaultPlan;
 use inhand_shared::runtime::{Clock, Outputs, Stage};
 use inhand_shared::transport::topic;
 use inhand_shared::validate::Rejection;
 use inhand_shared::{Component, Fault, Run};
-use rand::SeedableRng;
-use rand::rngs::StdRng;
-use rand_distr::{Distribution, Normal};
 
-/// Noise on sensed contacts.
-pub struct NoiseInjector {
-    rng: StdRng,
-    position: Option<Normal<f64>>,
-    force: Option<Normal<f64>>,
-}
-
-impl NoiseInjector {
-    /// `None` for a σ that is zero; σ must be finite and ≥ 0 (checked by the episode arguments).
-    pub fn new(pos_sigma_m: f64, force_sigma_n: f64, seed: u64) -> Self {
-        let normal = |sigma: f64| (sigma > 0.0).then(|| Normal::new(0.0, sigma).expect("σ is finite and positive"));
-        Self { rng: StdRng::seed_from_u64(seed), position: normal(pos_sigma_m), force: normal(force_sigma_n) }
-    }
-
-    /// The noisy copy of a sensed state.
-    pub fn apply(&mut self, state: &SimState) -> SimState {
-        let mut noisy = *state;
-        for tip in noisy.fingertips.iter_mut().filter(|t| t.touching()) {
-            if let Some(n) = &self.position {
-                for v in &mut tip.location_palm_m {
-                    *v += n.sample(&mut self.rng);
-                }
-            }
-            if let Some(n) = &self.force {
-                tip.force_n = (tip.force_n + n.sample(&mut self.rng)).max(0.0);
-            }
-        }
-        noisy
-    }
+/// The paper's noise alone: white Gaussian noise on each touching contact's location (σ_p per
+/// axis) and force (σ_f), forces kept non-negative.
+pub fn white_noise(pos_sigma_m: f64, force_sigma_n: f64, seed: u64) -> SensorModel {
+    let config = SensingConfig { position_sigma_m: pos_sigma_m, force_sigma_n, ..SensingConfig::default() };
+    SensorModel::new(&config, seed, 0.001)
 }
 
 /// The noise injector as a stage of the control path: each state of the simulator, noised,
 /// to the controller; faults injected on request (`--inject-fault`).
 pub struct NoiseStage {
-    injector: NoiseInjector,
+    sensors: SensorModel,
     faults: FaultPlan,
 }
 
 impl NoiseStage {
     pub fn new(run: &Run) -> Self {
         let e = &run.episode;
-        Self { injector: NoiseInjector::new(e.pos_noise_m, e.force_noise_n, e.seed), faults: run.faults() }
+        let sensing = SensingConfig {
+            position_sigma_m: e.pos_noise_m,
+            force_sigma_n: e.force_noise_n,
+            ..e.config.sensing.clone()
+        };
+        Self { sensors: SensorModel::new(&sensing, e.seed, e.config.timing.step_s), faults: run.faults() }
     }
 }
 
@@ -68,7 +57,7 @@ impl Stage for NoiseStage {
     const CONSUMERS: &'static [Component] = &[Component::Controller, Component::Recorder];
 
     fn process(&mut self, clock: Clock, state: &SimState, out: &mut Outputs<SimState>) -> Result<(), Rejection> {
-        let mut noisy = self.injector.apply(state);
+        let mut noisy = self.sensors.apply(state);
         if self.faults.at(Fault::NanState, clock.seq) {
             noisy.fingertips[0].force_n = f64::NAN;
         }
@@ -107,14 +96,14 @@ mod tests {
 
     #[test]
     fn zero_sigma_passes_frames_through_unchanged() {
-        let mut injector = NoiseInjector::new(0.0, 0.0, 3);
+        let mut injector = white_noise(0.0, 0.0, 3);
         assert_eq!(injector.apply(&state()), state());
     }
 
     #[test]
     fn the_same_seed_gives_the_same_noise_and_another_seed_other_noise() {
         let run = |seed| {
-            let mut injector = NoiseInjector::new(0.005, 0.3, seed);
+            let mut injector = white_noise(0.005, 0.3, seed);
             (0..50).map(|_| injector.apply(&state())).collect::<Vec<_>>()
         };
         assert_eq!(run(7), run(7));
@@ -123,7 +112,7 @@ mod tests {
 
     #[test]
     fn noise_has_the_requested_spread_and_spares_what_it_must() {
-        let mut injector = NoiseInjector::new(0.005, 0.3, 11);
+        let mut injector = white_noise(0.005, 0.3, 11);
         let n = 20_000;
         let (mut sum, mut sum_sq) = (0.0, 0.0);
         for _ in 0..n {
