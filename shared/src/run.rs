@@ -212,6 +212,18 @@ pub struct Episode {
     pub config: InhandConfig,
 }
 
+impl Episode {
+    /// What the noise injector models: the configuration's `[sensing]` table with the
+    /// episode's white noise.
+    pub fn sensing(&self) -> crate::config::SensingConfig {
+        crate::config::SensingConfig {
+            position_sigma_m: self.pos_noise_m,
+            force_sigma_n: self.force_noise_n,
+            ..self.config.sensing.clone()
+        }
+    }
+}
+
 /// A validated run: its episode, its options as given, and the run id and output directory
 /// every process of it shares.
 #[derive(Debug, Clone)]

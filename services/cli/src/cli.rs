@@ -132,7 +132,10 @@ pub enum PeerTransport {
 
 #[derive(Debug, clap::Args)]
 pub struct SweepCommand {
-    /// Exp1: σ_f = 0, σ_p = 0.1 … 1.0 cm; Exp2: σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N.
+    /// Exp1: σ_f = 0, σ_p = 0.1 … 1.0 cm; Exp2: σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N; the sensor
+    /// models: correlation (τ 5 ms … 1 s at the paper's σ), tactel-pitch (1 … 10 mm),
+    /// threshold (0.05 … 0.5 N), dropout (1 … 10 % of cycles), latency (2 … 20 ms),
+    /// pose-noise (0.5 … 5 mm and 0.005 … 0.05 rad).
     #[arg(long, value_enum)]
     pub exp: Experiment,
     /// Episodes per noise level, each with its own seed.
@@ -281,15 +284,17 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
         report.config_file.as_ref().map_or(String::new(), |f| format!(" with {f}")),
         report.reference
     );
+    eprintln!("swept: {}", report.exp.swept_label());
     eprintln!(
-        "{:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
-        "σ_p (m)", "σ_f (N)", "runs", "success", "rate", "err mean", "err var"
+        "{:>8} {:>10} {:>8} {:>5} {:>8} {:>6} {:>10} {:>10}  failures",
+        "swept", "σ_p (m)", "σ_f (N)", "runs", "success", "rate", "err mean", "err var"
     );
     for level in &report.levels {
         let failures: Vec<String> =
             level.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
         eprintln!(
-            "{:>10.3} {:>8.2} {:>5} {:>8} {:>6} {:>10} {:>10}  {}",
+            "{:>8.3} {:>10.3} {:>8.2} {:>5} {:>8} {:>6} {:>10} {:>10}  {}",
+            report.exp.swept_value(level),
             level.pos_noise_m,
             level.force_noise,
             level.runs,

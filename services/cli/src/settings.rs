@@ -2,9 +2,10 @@
 //! `--reference`): checked once before any episode starts, and handed to each episode as its
 //! own command-line options.
 
+use crate::launcher::LaunchError;
 use inhand_shared::EpisodeArgs;
 use inhand_shared::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Default, PartialEq, clap::Args)]
 pub struct Settings {
@@ -22,6 +23,35 @@ pub struct Settings {
     /// The tactile sensor the noise injector models (see `inhand run --sensor`).
     #[arg(long, value_enum)]
     pub sensor: Option<SensorPreset>,
+}
+
+/// Writes a config file: `base`'s keys (if any), then each `(table, key, value)` over them,
+/// under a comment line `note`.
+pub fn write_config(
+    base: Option<&Path>,
+    keys: &[(&str, &str, toml::Value)],
+    file: &Path,
+    note: &str,
+) -> Result<(), LaunchError> {
+    let fail = |path: &Path, e: String| LaunchError::BadInput(format!("{}: {e}", path.display()));
+    let mut table = match base {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| fail(path, e.to_string()))?;
+            text.parse::<toml::Table>().map_err(|e| fail(path, e.message().to_string()))?
+        }
+        None => toml::Table::new(),
+    };
+    for (section, key, value) in keys {
+        let entry = table.entry(*section).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let toml::Value::Table(keys) = entry else {
+            return Err(LaunchError::BadInput(format!("[{section}] in the base config is not a table")));
+        };
+        keys.insert(key.to_string(), value.clone());
+    }
+    if let Some(dir) = file.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| fail(dir, e.to_string()))?;
+    }
+    std::fs::write(file, format!("# {note}\n{table}")).map_err(|e| fail(file, e.to_string()))
 }
 
 impl Settings {

@@ -38,12 +38,7 @@ pub struct NoiseStage {
 impl NoiseStage {
     pub fn new(run: &Run) -> Self {
         let e = &run.episode;
-        let sensing = SensingConfig {
-            position_sigma_m: e.pos_noise_m,
-            force_sigma_n: e.force_noise_n,
-            ..e.config.sensing.clone()
-        };
-        Self { sensors: SensorModel::new(&sensing, e.seed, e.config.timing.step_s), faults: run.faults() }
+        Self { sensors: SensorModel::new(&e.sensing(), e.seed, e.config.timing.step_s), faults: run.faults() }
     }
 }
 

@@ -145,3 +145,93 @@ impl SensorModel {
         sensed
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Each model measured from its samples: the dropout rate and its bursts, the latency to
+    //! the cycle, the biases fixed per episode, the detection threshold, every model's seeded
+    //! reproducibility, and the bit-exact pass-through with everything off.
+    use super::*;
+    use inhand_shared::config::SensorPreset;
+    use inhand_shared::frames::FrameHeader;
+
+    fn state(k: u64) -> SimState {
+        let touching =
+            |f: f64| FingertipContact { location_palm_m: [0.01, -0.04, 0.12], force_n: f, in_contact: 1, _reserved: 0 };
+        SimState {
+            header: FrameHeader { seq: k, ..FrameHeader::ZERO },
+            joint_angles_rad: [0.3; 17],
+            fingertips: [touching(1.0), touching(0.5 + k as f64 * 1e-3), touching(0.04), FingertipContact::NONE],
+            object_pose_palm: Pose::IDENTITY,
+        }
+    }
+
+    fn run(config: &SensingConfig, seed: u64, n: u64) -> Vec<SimState> {
+        let mut model = SensorModel::new(config, seed, 0.001);
+        (0..n).map(|k| model.apply(&state(k))).collect()
+    }
+
+    #[test]
+    fn with_every_model_off_states_pass_through_bit_for_bit() {
+        let out = run(&SensingConfig::default(), 1, 50);
+        for (k, s) in out.iter().enumerate() {
+            assert_eq!(*s, state(k as u64));
+        }
+    }
+
+    #[test]
+    fn dropouts_come_at_their_rate_and_last_their_cycles() {
+        let config = SensingConfig { dropout_probability: 0.02, dropout_cycles: 5, ..SensingConfig::default() };
+        let out = run(&config, 4, 200_000);
+        let missing: Vec<bool> = out.iter().map(|s| !s.fingertips[0].touching()).collect();
+        let starts = missing.windows(2).filter(|w| !w[0] && w[1]).count();
+        let runs: Vec<usize> = missing.split(|m| !m).map(<[bool]>::len).filter(|n| *n > 0).collect();
+        // A burst starts with probability p in each cycle the reading is there.
+        let there = missing.iter().filter(|m| !**m).count();
+        let rate = starts as f64 / there as f64;
+        assert!((rate / 0.02 - 1.0).abs() < 0.05, "burst rate {rate}");
+        assert!(runs.iter().all(|n| n % 5 == 0), "bursts last 5 cycles (or back-to-back multiples)");
+    }
+
+    #[test]
+    fn readings_arrive_exactly_their_latency_late() {
+        let config = SensingConfig { latency_cycles: 7, ..SensingConfig::default() };
+        let out = run(&config, 1, 40);
+        for k in 7..40 {
+            assert_eq!(out[k].fingertips, state(k as u64 - 7).fingertips, "cycle {k}");
+            assert_eq!(out[k].header, state(k as u64).header, "the header stays the cycle's own");
+            assert_eq!(out[k].joint_angles_rad, state(k as u64).joint_angles_rad);
+        }
+    }
+
+    #[test]
+    fn biases_are_fixed_for_an_episode_and_differ_between_fingertips() {
+        let config = SensingConfig { bias_location_m: 0.002, bias_force_gain: 0.1, ..SensingConfig::default() };
+        let out = run(&config, 9, 20);
+        let offset = |s: &SimState, i: usize| s.fingertips[i].location_palm_m[0] - 0.01;
+        assert!(out.iter().all(|s| (offset(s, 0) - offset(&out[0], 0)).abs() < 1e-15));
+        assert!((offset(&out[0], 0) - offset(&out[0], 1)).abs() > 1e-6);
+        assert!(out.iter().all(|s| (s.fingertips[0].force_n - out[0].fingertips[0].force_n).abs() < 1e-15));
+    }
+
+    #[test]
+    fn a_contact_below_the_threshold_is_not_reported() {
+        let config =
+            SensingConfig { contact_threshold_n: 0.05, contact_hysteresis_n: 0.02, ..SensingConfig::default() };
+        let out = run(&config, 1, 5);
+        assert!(out.iter().all(|s| s.fingertips[0].touching() && !s.fingertips[2].touching()));
+        assert_eq!(out[0].fingertips[2], FingertipContact::NONE);
+    }
+
+    #[test]
+    fn every_model_is_reproducible_from_its_seed() {
+        for sensor in [SensorPreset::Paper, SensorPreset::Biotac, SensorPreset::Uskin] {
+            let mut config = sensor.sensing();
+            config.dropout_probability = 0.01;
+            config.pose_position_sigma_m = 0.001;
+            config.pose_orientation_sigma_rad = 0.01;
+            assert_eq!(run(&config, 5, 300), run(&config, 5, 300), "{sensor:?}");
+            assert_ne!(run(&config, 5, 300), run(&config, 6, 300), "{sensor:?}");
+        }
+    }
+}

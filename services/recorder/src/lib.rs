@@ -184,6 +184,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
         pos_noise_m: episode.pos_noise_m,
         force_noise: episode.force_noise_n,
         seed: episode.seed,
+        sensing: episode.sensing(),
     };
     let mut log = LogWriter::create(&run.out.join("episode.log"), &header)?;
     node.doorbell(Component::Simulator)?.ring()?;

@@ -2,6 +2,7 @@
 //! cycle, flushed as it is written. A log cut short (a crash mid-write) reads back as
 //! truncated, with every complete record before the cut.
 
+use inhand_shared::config::SensingConfig;
 use inhand_shared::frames::{GroundTruth, JointCommand, SimState};
 use serde::{Deserialize, Serialize};
 use std::io::{BufWriter, Read, Write};
@@ -9,7 +10,7 @@ use std::path::Path;
 
 pub const LOG_MAGIC: &[u8; 8] = b"INHNDLOG";
 /// Bump when [`LogHeader`] or [`LogRecord`] change.
-pub const LOG_VERSION: u32 = 2;
+pub const LOG_VERSION: u32 = 3;
 /// No record is this large; a larger length prefix is garbage.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
 
@@ -24,6 +25,8 @@ pub struct LogHeader {
     pub pos_noise_m: f64,
     pub force_noise: f64,
     pub seed: u64,
+    /// The sensor model the noise injector ran (`--sensor`, `[sensing]`, the white noise).
+    pub sensing: SensingConfig,
 }
 
 /// One cycle: the true state, what the controller sensed, and its answer (none for the last).
@@ -199,6 +202,7 @@ mod tests {
             pos_noise_m: 0.0,
             force_noise: 0.0,
             seed: 1,
+            sensing: SensingConfig::default(),
         }
     }
 

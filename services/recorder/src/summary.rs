@@ -6,7 +6,7 @@ use super::log::LogHeader;
 use super::metrics::Outcome;
 use super::percentiles::Percentiles;
 use inhand_shared::Run;
-use inhand_shared::config::{Preset, Reference};
+use inhand_shared::config::{Preset, Reference, SensingConfig};
 use inhand_shared::frames::GroundTruth;
 use inhand_shared::validate::RejectCounts;
 use serde::{Deserialize, Serialize};
@@ -27,6 +27,12 @@ pub struct Summary {
     pub config_file: Option<String>,
     #[serde(default = "default_reference")]
     pub reference: String,
+    /// The tactile sensor modelled: its preset (`--sensor`), if one was named, and the
+    /// `[sensing]` table the noise injector ran (the white noise's σ included).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<String>,
+    #[serde(default)]
+    pub sensing: SensingConfig,
     #[serde(flatten)]
     pub outcome: Outcome,
     /// Wall time of the run: the recorder's, from its start to its summary.
@@ -131,6 +137,8 @@ impl Summary {
             preset: episode.preset.name().into(),
             config_file: episode.config.as_ref().map(|c| c.display().to_string()),
             reference: run.episode.task.reference(&run.episode.config.timing).name().into(),
+            sensor: episode.sensor.map(|s| s.name().to_string()),
+            sensing: header.sensing.clone(),
             outcome,
             wall_s,
             realtime: None,

@@ -163,27 +163,14 @@ pub struct AblationReport {
 
 /// Writes the variant's config file: the base file's keys, then the variant's one key.
 fn config_file(plan: &AblationPlan, variant: &Variant) -> Result<PathBuf, LaunchError> {
-    let fail = |file: &Path, e: String| LaunchError::BadInput(format!("{}: {e}", file.display()));
-    let mut table = match &plan.base_file {
-        Some(file) => {
-            let text = std::fs::read_to_string(file).map_err(|e| fail(file, e.to_string()))?;
-            text.parse::<toml::Table>().map_err(|e| fail(file, e.message().to_string()))?
-        }
-        None => toml::Table::new(),
-    };
-    if let Some((section, key, value)) = variant.key {
-        let value: toml::Value = value.parse().expect("the variants' values are TOML");
-        let entry = table.entry(section).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        let toml::Value::Table(keys) = entry else {
-            return Err(LaunchError::BadInput(format!("[{section}] in the base config is not a table")));
-        };
-        keys.insert(key.to_string(), value);
-    }
-    let dir = plan.out.join("configs");
-    std::fs::create_dir_all(&dir).map_err(|e| fail(&dir, e.to_string()))?;
-    let file = dir.join(format!("{}.toml", variant.name));
-    let text = format!("# inhand ablate: {} over the {} preset\n{}", variant.what, variant.preset.name(), table);
-    std::fs::write(&file, text).map_err(|e| fail(&file, e.to_string()))?;
+    let keys: Vec<(&str, &str, toml::Value)> = variant
+        .key
+        .map(|(section, key, value)| (section, key, value.parse().expect("the variants' values are TOML")))
+        .into_iter()
+        .collect();
+    let file = plan.out.join("configs").join(format!("{}.toml", variant.name));
+    let note = format!("inhand ablate: {} over the {} preset", variant.what, variant.preset.name());
+    crate::settings::write_config(plan.base_file.as_deref(), &keys, &file, &note)?;
     Ok(file)
 }
 
@@ -221,7 +208,7 @@ pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
     let mut launches = Vec::new();
     for (_, sweeps) in &plans {
         for sweep in sweeps {
-            launches.push(crate::sweep::launches(sweep));
+            launches.push(crate::sweep::launches(sweep)?);
         }
     }
     let all: Vec<_> = launches.iter().flatten().cloned().collect();

@@ -15,42 +15,104 @@ use serde::{Deserialize, Serialize};
 use stats::{LevelStats, Rate};
 use std::path::{Path, PathBuf};
 
-/// The two experiments of the paper.
+/// The two experiments of the paper, and six over the sensor models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Experiment {
     /// σ_f = 0, σ_p = 0.1 … 1.0 cm in 0.1 cm steps.
     Exp1,
     /// σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N in 0.1 N steps.
     Exp2,
+    /// The paper's σ (0.5 cm, 0.3 N) correlated over τ = 5 ms … 1 s.
+    Correlation,
+    /// Tactels 1 … 10 mm apart, no other noise.
+    TactelPitch,
+    /// Contact reported above 0.05 … 0.5 N, no other noise.
+    Threshold,
+    /// Each fingertip's reading missing in 1 … 10 % of the cycles, no other noise.
+    Dropout,
+    /// Readings and pose 2 … 20 ms late, no other noise.
+    Latency,
+    /// Object pose estimate noise 0.5 … 5 mm and 0.005 … 0.05 rad per axis, no other noise.
+    PoseNoise,
+}
+
+/// One level of a sweep: the white noise, and the `[sensing]` keys it sets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Level {
+    pub noise: (f64, f64),
+    pub sensing: Vec<(&'static str, f64)>,
+    /// The swept value, in the unit of the plots' x axis.
+    pub swept: f64,
 }
 
 impl Experiment {
+    pub const ALL: [Experiment; 8] = [
+        Self::Exp1,
+        Self::Exp2,
+        Self::Correlation,
+        Self::TactelPitch,
+        Self::Threshold,
+        Self::Dropout,
+        Self::Latency,
+        Self::PoseNoise,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Exp1 => "exp1",
             Self::Exp2 => "exp2",
+            Self::Correlation => "correlation",
+            Self::TactelPitch => "tactel-pitch",
+            Self::Threshold => "threshold",
+            Self::Dropout => "dropout",
+            Self::Latency => "latency",
+            Self::PoseNoise => "pose-noise",
         }
     }
 
-    /// The (σ_p in metres, σ_f in newtons) of each level.
-    pub fn levels(self) -> Vec<(f64, f64)> {
+    /// The ten levels.
+    pub fn levels(self) -> Vec<Level> {
+        const TAUS_S: [f64; 10] = [0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0];
         (1..=10)
             .map(|k| {
                 let step = k as f64 / 10.0;
+                let sensed = |key: &'static str, value: f64, swept: f64| Level {
+                    noise: (0.0, 0.0),
+                    sensing: vec![(key, value)],
+                    swept,
+                };
                 match self {
-                    Self::Exp1 => (step * 0.01, 0.0),
-                    Self::Exp2 => (0.005, step),
+                    Self::Exp1 => Level { noise: (step * 0.01, 0.0), sensing: vec![], swept: step },
+                    Self::Exp2 => Level { noise: (0.005, step), sensing: vec![], swept: step },
+                    Self::Correlation => Level {
+                        noise: (0.005, 0.3),
+                        sensing: vec![("correlation_time_s", TAUS_S[k - 1])],
+                        swept: TAUS_S[k - 1] * 1000.0,
+                    },
+                    Self::TactelPitch => sensed("tactel_pitch_m", step * 0.01, step * 10.0),
+                    Self::Threshold => sensed("contact_threshold_n", step * 0.5, step * 0.5),
+                    Self::Dropout => sensed("dropout_probability", step * 0.1, step * 10.0),
+                    Self::Latency => sensed("latency_cycles", (2 * k) as f64, (2 * k) as f64),
+                    Self::PoseNoise => Level {
+                        noise: (0.0, 0.0),
+                        sensing: vec![
+                            ("pose_position_sigma_m", step * 0.005),
+                            ("pose_orientation_sigma_rad", step * 0.05),
+                        ],
+                        swept: step * 5.0,
+                    },
                 }
             })
             .collect()
     }
 
-    /// The noise level the x axis of its plots shows, in the paper's units (cm or N).
+    /// The swept value of a level, as the x axis of its plots shows it.
     pub fn swept_value(self, level: &LevelStats) -> f64 {
-        match self {
-            Self::Exp1 => level.pos_noise_m * 100.0,
-            Self::Exp2 => level.force_noise,
+        match (self, level.swept) {
+            (_, Some(swept)) => swept,
+            (Self::Exp2, None) => level.force_noise,
+            (_, None) => level.pos_noise_m * 100.0,
         }
     }
 
@@ -58,6 +120,12 @@ impl Experiment {
         match self {
             Self::Exp1 => "contact position noise σ_p (cm), σ_f = 0",
             Self::Exp2 => "contact force noise σ_f (N), σ_p = 0.5 cm",
+            Self::Correlation => "correlation time τ (ms), σ_p = 0.5 cm, σ_f = 0.3 N",
+            Self::TactelPitch => "tactel pitch (mm)",
+            Self::Threshold => "contact detection threshold (N)",
+            Self::Dropout => "dropout rate (% of cycles)",
+            Self::Latency => "latency (ms)",
+            Self::PoseNoise => "pose noise σ (mm; ×0.01 rad)",
         }
     }
 }
@@ -108,27 +176,49 @@ impl SweepPlan {
     }
 }
 
-/// The episodes of a plan, level by level.
-pub fn launches(plan: &SweepPlan) -> Vec<RunOptions> {
-    let tag = inhand_shared::run::fresh_run_id();
+/// The settings of level `l`: the plan's, with the level's `[sensing]` keys in a config file of
+/// its own (`DIR/configs/level-LL.toml`, the plan's file's keys and the level's).
+fn level_settings(plan: &SweepPlan, l: usize, level: &Level) -> Result<Settings, LaunchError> {
     let settings = plan.episode_settings();
+    if level.sensing.is_empty() {
+        return Ok(settings);
+    }
+    let keys: Vec<(&str, &str, toml::Value)> = level
+        .sensing
+        .iter()
+        .map(|&(key, value)| {
+            let value =
+                if key.ends_with("_cycles") { toml::Value::Integer(value as i64) } else { toml::Value::Float(value) };
+            ("sensing", key, value)
+        })
+        .collect();
+    let file = plan.out.join("configs").join(format!("level-{:02}.toml", l + 1));
+    let note = format!("inhand sweep --exp {}: level {}", plan.exp.name(), l + 1);
+    crate::settings::write_config(settings.file.as_deref(), &keys, &file, &note)?;
+    Ok(Settings { file: Some(file), ..settings })
+}
+
+/// The episodes of a plan, level by level.
+pub fn launches(plan: &SweepPlan) -> Result<Vec<RunOptions>, LaunchError> {
+    let tag = inhand_shared::run::fresh_run_id();
     let mut launches = Vec::new();
-    for (l, noise) in plan.exp.levels().into_iter().enumerate() {
+    for (l, level) in plan.exp.levels().into_iter().enumerate() {
+        let settings = level_settings(plan, l, &level)?;
         for r in 0..plan.runs {
             let seed = plan.first_seed + (l * plan.runs + r) as u64;
-            let episode = settings.episode("cylinder", "translate-y", noise, seed);
+            let episode = settings.episode("cylinder", "translate-y", level.noise, seed);
             let out = plan.out.join(format!("level-{:02}", l + 1)).join(format!("run-{:02}", r + 1));
             let run_id = format!("{tag}{}l{l}r{r}", plan.exp.name());
             launches.push(RunOptions { peer_timeout_ms: plan.peer_timeout_ms, ..batch_run(episode, out, run_id) });
         }
     }
-    launches
+    Ok(launches)
 }
 
 /// Runs the sweep and writes `sweep.json` and its plots into the plan's directory.
 pub fn run(plan: &SweepPlan) -> Result<SweepReport, LaunchError> {
     let started = std::time::Instant::now();
-    let launches = launches(plan);
+    let launches = launches(plan)?;
     let results = run_all(&launches, plan.jobs, plan.exp.name())?;
     let report = report_of(plan, &launches, &results, started.elapsed().as_secs_f64());
     write(&report, &plan.out)?;
@@ -151,8 +241,11 @@ pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeRe
         .into_iter()
         .zip(results.chunks(plan.runs.max(1)))
         .zip(launches.chunks(plan.runs.max(1)))
-        .map(|(((pos, force), results), launches)| {
-            LevelStats::new(pos, force, &launches.iter().map(|l| l.episode.seed).collect::<Vec<_>>(), results)
+        .map(|((level, results), launches)| {
+            let seeds: Vec<u64> = launches.iter().map(|l| l.episode.seed).collect();
+            let stats = LevelStats::new(level.noise.0, level.noise.1, &seeds, results);
+            let sensing: Vec<(String, f64)> = level.sensing.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+            LevelStats { swept: Some(level.swept), sensing, ..stats }
         })
         .collect();
     let (paper_rate, rate_all_runs) = stats::overall_rates(&levels);

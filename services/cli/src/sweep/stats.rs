@@ -120,6 +120,11 @@ pub struct LevelStats {
     pub held: usize,
     #[serde(default)]
     pub held_final_error_mean: Option<f64>,
+    /// The swept value in the plots' unit, and the `[sensing]` keys the level set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swept: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sensing: Vec<(String, f64)>,
 }
 
 impl LevelStats {
@@ -154,6 +159,8 @@ impl LevelStats {
             final_error_var: var,
             held: held.len(),
             held_final_error_mean: mean_and_variance(&held).0,
+            swept: None,
+            sensing: Vec::new(),
         }
     }
 }
@@ -204,6 +211,8 @@ mod tests {
             preset: "paper".into(),
             config_file: None,
             reference: "step".into(),
+            sensor: None,
+            sensing: Default::default(),
             outcome: Outcome {
                 success: failure.is_none() && final_error_ratio <= 0.2,
                 failure,
