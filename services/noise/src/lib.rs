@@ -11,7 +11,6 @@ mod sensor;
 mod tactels;
 
 pub use sensor::SensorModel;
-pub use tactels::{TactelGrid, on_tactel};
 
 use inhand_shared::config::SensingConfig;
 use inhand_shared::frames::{FrameHeader, Phase, SimState};

@@ -37,7 +37,8 @@ impl TactelGrid {
     }
 
     /// Every tactel centre, relative to the sphere's centre.
-    pub fn centres(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
+    #[cfg(test)]
+    fn centres(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
         self.bands.iter().flat_map(move |(_, tactels)| tactels.iter().map(move |u| u * self.radius_m))
     }
 
@@ -73,8 +74,9 @@ impl TactelGrid {
 }
 
 /// Where a sensed location lies against the grid: `Some(index)` of the tactel it is the centre
-/// of, for tests.
-pub fn on_tactel(grid: &TactelGrid, location: &Vector3<f64>) -> Option<usize> {
+/// of.
+#[cfg(test)]
+fn on_tactel(grid: &TactelGrid, location: &Vector3<f64>) -> Option<usize> {
     grid.centres().position(|c| (c - location).norm() < 1e-12)
 }
 
