@@ -52,8 +52,11 @@ pub fn short_config() -> PathBuf {
     PATH.get_or_init(|| {
         // Written whole before any run reads it: each process of a run reads the file itself,
         // and a half-written one would give them different timings.
-        let path = std::env::temp_dir().join(format!("inhand-test-short-{}.toml", std::process::id()));
-        let partial = path.with_extension("partial");
+        // One file for every test process (named by its content's hash, so that no run leaves
+        // one behind of its own), replaced whole by each: a rename is atomic.
+        let hash = inhand_shared::run::run_tag(SHORT_TIMING);
+        let path = std::env::temp_dir().join(format!("inhand-test-short-{hash:016x}.toml"));
+        let partial = path.with_extension(format!("{}.partial", std::process::id()));
         std::fs::write(&partial, SHORT_TIMING).unwrap();
         std::fs::rename(&partial, &path).unwrap();
         path
