@@ -75,6 +75,21 @@ pub fn json_of(output: &Output) -> serde_json::Value {
     serde_json::from_str(stdout.lines().last().expect("a JSON line")).unwrap()
 }
 
+/// Runs `inhand ARGS --out DIR --config SHORT --json` (a batch command on the short timing)
+/// and gives the JSON it printed last.
+pub fn inhand_short_json(args: &[&str], out: &Path) -> serde_json::Value {
+    let output = Command::new(binary("inhand"))
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .arg("--config")
+        .arg(short_config())
+        .arg("--json")
+        .output()
+        .expect("inhand runs");
+    json_of(&output)
+}
+
 /// The summary a successful `inhand run --json` printed last.
 pub fn summary_of(output: &Output) -> serde_json::Value {
     json_of(output)

@@ -3,7 +3,7 @@
 //! their controller and reference, the rates are the paper's formula and the one over all
 //! runs with intervals that hold them, and the friction map has every cell with its geometry.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, json_of, short_config};
+use inhand_tests::{binary, fresh_dir, inhand_run, inhand_short_json, json_of, short_config};
 use std::process::Command;
 
 #[test]
@@ -43,14 +43,7 @@ fn rate_holds(rate: &serde_json::Value, successes: u64, runs: u64) {
 #[test]
 fn an_ablation_row_and_the_friction_map_report_what_they_ran() {
     let out = fresh_dir("ablate");
-    let output = Command::new(binary("inhand"))
-        .args(["ablate", "--runs", "1", "--jobs", "2", "--variants", "paper", "--json", "--out"])
-        .arg(&out)
-        .arg("--config")
-        .arg(short_config())
-        .output()
-        .unwrap();
-    let report = json_of(&output);
+    let report = inhand_short_json(&["ablate", "--runs", "1", "--jobs", "2", "--variants", "paper"], &out);
     let rows = report["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 1);
     let row = &rows[0];

@@ -2,8 +2,7 @@
 //! flags' white noise over the preset's), and a sensor sweep writes each level's config file
 //! and its swept value.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, json_of, short_config};
-use std::process::Command;
+use inhand_tests::{fresh_dir, inhand_run, inhand_short_json, json_of, short_config};
 
 #[test]
 fn a_sensor_preset_is_run_and_recorded() {
@@ -29,14 +28,7 @@ fn a_sensor_preset_is_run_and_recorded() {
 #[test]
 fn a_sensor_sweep_writes_each_levels_config_and_swept_value() {
     let out = fresh_dir("sensor-sweep");
-    let output = Command::new(binary("inhand"))
-        .args(["sweep", "--exp", "dropout", "--runs", "1", "--jobs", "2", "--json", "--out"])
-        .arg(&out)
-        .arg("--config")
-        .arg(short_config())
-        .output()
-        .unwrap();
-    let report = json_of(&output);
+    let report = inhand_short_json(&["sweep", "--exp", "dropout", "--runs", "1", "--jobs", "2"], &out);
     assert_eq!(report["exp"], "dropout");
     let levels = report["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 10);

@@ -2,20 +2,13 @@
 //! shape the issue fixes, the counts add up, the seeds are distinct, the figures exist, and
 //! the report's page states measured figures next to the paper's.
 
-use inhand_tests::{binary, fresh_dir, json_of, short_config};
+use inhand_tests::{binary, fresh_dir, inhand_short_json, short_config};
 use std::process::Command;
 
 #[test]
 fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
     let out = fresh_dir("sweep");
-    let output = Command::new(binary("inhand"))
-        .args(["sweep", "--exp", "exp2", "--runs", "1", "--jobs", "2", "--seed", "7", "--json", "--out"])
-        .arg(&out)
-        .arg("--config")
-        .arg(short_config())
-        .output()
-        .unwrap();
-    let printed = json_of(&output);
+    let printed = inhand_short_json(&["sweep", "--exp", "exp2", "--runs", "1", "--jobs", "2", "--seed", "7"], &out);
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(printed, written);

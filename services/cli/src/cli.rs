@@ -305,8 +305,7 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
             failures.join(", ")
         );
     }
-    let mut failures = crate::sweep::stats::FailureCounts::default();
-    report.levels.iter().for_each(|l| failures.merge(&l.failures));
+    let failures = crate::sweep::stats::FailureCounts::over(&report.levels);
     eprintln!(
         "{}: success rate {} as the paper counts it (successes / (runs − grasp failures); the paper, its own \
          controller on Vortex, Exp1 + Exp2: 0.873), {} over all runs; {} grasp failures, {} finger collisions, \

@@ -205,10 +205,7 @@ fn markdown(
     let _ = writeln!(md, "## Noise sensitivity (Fig. 10–12)\n");
     let levels: Vec<_> = sweeps.iter().flat_map(|s| &s.levels).collect();
     let runs = sweeps.first().and_then(|s| s.levels.first()).map_or(0, |l| l.runs);
-    let mut failures = FailureCounts::default();
-    for level in &levels {
-        failures.merge(&level.failures);
-    }
+    let failures = FailureCounts::over(levels.iter().copied());
     let (paper_formula, all_runs) = overall_rates(levels.iter().copied());
     let papers = crate::ablate::paper_rate();
     let _ = writeln!(

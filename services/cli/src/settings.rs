@@ -79,12 +79,4 @@ impl Settings {
             sensor: self.sensor,
         }
     }
-
-    /// A short name of the controller these settings run, for tables and logs.
-    pub fn label(&self) -> String {
-        match &self.file {
-            Some(file) => format!("{} + {}", self.preset.name(), file.display()),
-            None => self.preset.name().to_string(),
-        }
-    }
 }

@@ -12,20 +12,12 @@ mod tactels;
 
 pub use sensor::SensorModel;
 
-use inhand_shared::config::SensingConfig;
 use inhand_shared::frames::{FrameHeader, Phase, SimState};
 use inhand_shared::run::FaultPlan;
 use inhand_shared::runtime::{Clock, Outputs, Stage};
 use inhand_shared::transport::topic;
 use inhand_shared::validate::Rejection;
 use inhand_shared::{Component, Fault, Run};
-
-/// The paper's noise alone: white Gaussian noise on each touching contact's location (σ_p per
-/// axis) and force (σ_f), forces kept non-negative.
-pub fn white_noise(pos_sigma_m: f64, force_sigma_n: f64, seed: u64) -> SensorModel {
-    let config = SensingConfig { position_sigma_m: pos_sigma_m, force_sigma_n, ..SensingConfig::default() };
-    SensorModel::new(&config, seed, 0.001)
-}
 
 /// The noise injector as a stage of the control path: each state of the simulator, noised,
 /// to the controller; faults injected on request (`--inject-fault`).
@@ -75,7 +67,15 @@ mod tests {
     //! σ = 0 passes frames through unchanged; the same seed gives the same noise; the noise has
     //! the requested spread; forces never go negative.
     use super::*;
+    use inhand_shared::config::SensingConfig;
     use inhand_shared::frames::{FingertipContact, Pose};
+
+    /// The paper's noise alone: white Gaussian noise on each touching contact's location (σ_p per
+    /// axis) and force (σ_f), forces kept non-negative.
+    fn white_noise(pos_sigma_m: f64, force_sigma_n: f64, seed: u64) -> SensorModel {
+        let config = SensingConfig { position_sigma_m: pos_sigma_m, force_sigma_n, ..SensingConfig::default() };
+        SensorModel::new(&config, seed, 0.001)
+    }
 
     fn state() -> SimState {
         let touching =

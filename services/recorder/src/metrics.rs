@@ -82,7 +82,6 @@ pub struct EpisodeMetrics {
     /// metres for rotations.
     drift: (f64, f64),
     grasp: GraspWindow,
-    released: bool,
     /// The last simulated time each fingertip touched after the release.
     last_touch_s: [Option<f64>; FINGERS],
     collision_steps: u32,
@@ -154,7 +153,8 @@ impl EpisodeMetrics {
     }
 
     fn decide_grasp(&mut self) {
-        if self.grasp.decided || !self.released {
+        // Not before the release: the window's part after it has not begun.
+        if self.grasp.decided || self.grasp.after == 0 {
             return;
         }
         self.grasp.decided = true;
@@ -176,7 +176,6 @@ impl EpisodeMetrics {
         let touching = touches.iter().filter(|t| **t).count();
         let phase = truth.header.phase();
         if matches!(phase, Some(Phase::Stabilise | Phase::Manipulate)) {
-            self.released = true;
             for i in (0..FINGERS).filter(|&i| touches[i]) {
                 self.last_touch_s[i] = Some(self.sim_time_s);
             }

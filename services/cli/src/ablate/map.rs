@@ -16,14 +16,14 @@ use crate::settings::Settings;
 use inhand_controller::plan_forces;
 use inhand_recorder::read_log;
 use inhand_shared::RunOptions;
-use inhand_shared::config::{InhandConfig, Preset, Reference};
+use inhand_shared::config::{Preset, Reference};
 use inhand_shared::frames::{FINGERS, Phase};
 use inhand_shared::hand::palm_in_world;
 use inhand_shared::object::PRESET_MASS_KG;
 use inhand_shared::scenario::FINGER_FRICTION;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The contact friction coefficients of the map's columns.
 pub const FRICTIONS: [f64; 6] = [0.3, 0.5, 0.7, 1.0, 1.4, 2.0];
@@ -135,8 +135,7 @@ fn fill(cell: &mut MapCell, launch: &RunOptions, result: &EpisodeResult) {
         (None, false) => "inaccurate".into(),
     };
     cell.final_error_ratio = result.summary().map(|s| s.outcome.final_error_ratio).filter(|e| e.is_finite());
-    let blend = InhandConfig::load(launch.episode.preset, launch.episode.config.as_deref())
-        .map_or(0.0, |c| c.controller.opposition_blend);
+    let blend = launch.episode.resolve().map_or(0.0, |e| e.config.controller.opposition_blend);
     if let Some(angles) = angles(&launch.out_dir().join("episode.log"), blend) {
         cell.worst_angle_deg = Some(angles.iter().copied().fold(0.0, f64::max));
         cell.force_normal_angle_deg = Some(angles);
@@ -208,9 +207,4 @@ pub fn markdown(map: &FrictionMap) -> String {
         }
     }
     md
-}
-
-/// Where the map's files are.
-pub fn dir(out: &Path) -> PathBuf {
-    out.join("map")
 }

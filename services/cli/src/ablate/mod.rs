@@ -229,7 +229,8 @@ pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
         let [exp1, exp2]: [SweepReport; 2] = reports.try_into().expect("two sweeps");
         rows.push(row(variant, &sweeps[0].settings, exp1, exp2));
     }
-    let map = if plan.map { Some(map::run(&map::dir(&plan.out), plan.jobs, plan.base_file.as_deref())?) } else { None };
+    let map =
+        if plan.map { Some(map::run(&plan.out.join("map"), plan.jobs, plan.base_file.as_deref())?) } else { None };
     let report = AblationReport {
         reference: Reference::Step.name().into(),
         runs_per_level: plan.runs,
@@ -253,8 +254,7 @@ pub fn paper_rate() -> Rate {
 fn row(variant: &Variant, settings: &Settings, exp1: SweepReport, exp2: SweepReport) -> AblationRow {
     let levels: Vec<&LevelStats> = exp1.levels.iter().chain(&exp2.levels).collect();
     let (paper_rate, rate_all_runs) = overall_rates(levels.iter().copied());
-    let mut failures = FailureCounts::default();
-    levels.iter().for_each(|l| failures.merge(&l.failures));
+    let failures = FailureCounts::over(levels.iter().copied());
     // Each level's mean weighted by its runs.
     let held: usize = levels.iter().map(|l| l.held).sum();
     let weighted: f64 = levels.iter().filter_map(|l| l.held_final_error_mean.map(|m| m * l.held as f64)).sum();

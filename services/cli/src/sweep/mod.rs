@@ -37,27 +37,17 @@ pub enum Experiment {
     PoseNoise,
 }
 
-/// One level of a sweep: the white noise, and the `[sensing]` keys it sets.
+/// One level of a sweep: the white noise, and the `[sensing]` keys it sets (typed as the
+/// config file takes them).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Level {
     pub noise: (f64, f64),
-    pub sensing: Vec<(&'static str, f64)>,
+    pub sensing: Vec<(&'static str, toml::Value)>,
     /// The swept value, in the unit of the plots' x axis.
     pub swept: f64,
 }
 
 impl Experiment {
-    pub const ALL: [Experiment; 8] = [
-        Self::Exp1,
-        Self::Exp2,
-        Self::Correlation,
-        Self::TactelPitch,
-        Self::Threshold,
-        Self::Dropout,
-        Self::Latency,
-        Self::PoseNoise,
-    ];
-
     pub fn name(self) -> &'static str {
         match self {
             Self::Exp1 => "exp1",
@@ -77,28 +67,29 @@ impl Experiment {
         (1..=10)
             .map(|k| {
                 let step = k as f64 / 10.0;
-                let sensed = |key: &'static str, value: f64, swept: f64| Level {
+                let sensed = |key: &'static str, value: toml::Value, swept: f64| Level {
                     noise: (0.0, 0.0),
                     sensing: vec![(key, value)],
                     swept,
                 };
+                let float = toml::Value::Float;
                 match self {
                     Self::Exp1 => Level { noise: (step * 0.01, 0.0), sensing: vec![], swept: step },
                     Self::Exp2 => Level { noise: (0.005, step), sensing: vec![], swept: step },
                     Self::Correlation => Level {
                         noise: (0.005, 0.3),
-                        sensing: vec![("correlation_time_s", TAUS_S[k - 1])],
+                        sensing: vec![("correlation_time_s", float(TAUS_S[k - 1]))],
                         swept: TAUS_S[k - 1] * 1000.0,
                     },
-                    Self::TactelPitch => sensed("tactel_pitch_m", step * 0.01, step * 10.0),
-                    Self::Threshold => sensed("contact_threshold_n", step * 0.5, step * 0.5),
-                    Self::Dropout => sensed("dropout_probability", step * 0.1, step * 10.0),
-                    Self::Latency => sensed("latency_cycles", (2 * k) as f64, (2 * k) as f64),
+                    Self::TactelPitch => sensed("tactel_pitch_m", float(step * 0.01), step * 10.0),
+                    Self::Threshold => sensed("contact_threshold_n", float(step * 0.5), step * 0.5),
+                    Self::Dropout => sensed("dropout_probability", float(step * 0.1), step * 10.0),
+                    Self::Latency => sensed("latency_cycles", toml::Value::Integer(2 * k as i64), (2 * k) as f64),
                     Self::PoseNoise => Level {
                         noise: (0.0, 0.0),
                         sensing: vec![
-                            ("pose_position_sigma_m", step * 0.005),
-                            ("pose_orientation_sigma_rad", step * 0.05),
+                            ("pose_position_sigma_m", float(step * 0.005)),
+                            ("pose_orientation_sigma_rad", float(step * 0.05)),
                         ],
                         swept: step * 5.0,
                     },
@@ -183,15 +174,8 @@ fn level_settings(plan: &SweepPlan, l: usize, level: &Level) -> Result<Settings,
     if level.sensing.is_empty() {
         return Ok(settings);
     }
-    let keys: Vec<(&str, &str, toml::Value)> = level
-        .sensing
-        .iter()
-        .map(|&(key, value)| {
-            let value =
-                if key.ends_with("_cycles") { toml::Value::Integer(value as i64) } else { toml::Value::Float(value) };
-            ("sensing", key, value)
-        })
-        .collect();
+    let keys: Vec<(&str, &str, toml::Value)> =
+        level.sensing.iter().map(|(key, value)| ("sensing", *key, value.clone())).collect();
     let file = plan.out.join("configs").join(format!("level-{:02}.toml", l + 1));
     let note = format!("inhand sweep --exp {}: level {}", plan.exp.name(), l + 1);
     crate::settings::write_config(settings.file.as_deref(), &keys, &file, &note)?;
@@ -244,7 +228,9 @@ pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeRe
         .map(|((level, results), launches)| {
             let seeds: Vec<u64> = launches.iter().map(|l| l.episode.seed).collect();
             let stats = LevelStats::new(level.noise.0, level.noise.1, &seeds, results);
-            let sensing: Vec<(String, f64)> = level.sensing.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+            let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+            let sensing: Vec<(String, f64)> =
+                level.sensing.iter().filter_map(|(k, v)| Some((k.to_string(), number(v)?))).collect();
             LevelStats { swept: Some(level.swept), sensing, ..stats }
         })
         .collect();

@@ -79,10 +79,7 @@ fn outcomes(report: &SweepReport, path: &Path) -> PlotResult {
             bottom = top;
         }
     }
-    let mut classes = FailureCounts::default();
-    for level in &report.levels {
-        classes.merge(&level.failures);
-    }
+    let classes = FailureCounts::over(&report.levels);
     for ((name, count), colour) in classes.by_class().into_iter().zip(CLASSES) {
         if count > 0 {
             legend.push((name, colour));

@@ -29,6 +29,13 @@ impl FailureCounts {
         } += 1;
     }
 
+    /// The counts of several levels together.
+    pub fn over<'a>(levels: impl IntoIterator<Item = &'a LevelStats>) -> Self {
+        let mut total = Self::default();
+        levels.into_iter().for_each(|l| total.merge(&l.failures));
+        total
+    }
+
     pub fn merge(&mut self, other: &Self) {
         self.grasp += other.grasp;
         self.finger_collision += other.finger_collision;
@@ -180,12 +187,6 @@ pub fn mean_and_variance(values: &[f64]) -> (Option<f64>, Option<f64>) {
     (Some(mean), var)
 }
 
-/// The paper's success rate over several levels (or sweeps): all successes over all runs
-/// that got past the grasp.
-pub fn overall_success_rate<'a>(levels: impl IntoIterator<Item = &'a LevelStats>) -> Option<f64> {
-    overall_rates(levels).0.rate
-}
-
 /// The paper's rate and the rate over all runs, pooled over several levels (or sweeps).
 pub fn overall_rates<'a>(levels: impl IntoIterator<Item = &'a LevelStats>) -> (Rate, Rate) {
     let (successes, past_grasp, runs) = levels.into_iter().fold((0, 0, 0), |(s, c, n), level| {
@@ -263,8 +264,8 @@ mod tests {
         let good = LevelStats::new(0.001, 0.0, &[2, 3], &[finished(None, 0.1), finished(None, 0.1)]);
         let one_bad =
             LevelStats::new(0.002, 0.0, &[4, 5], &[finished(None, 0.1), finished(Some(Failure::ObjectLost), 9.0)]);
-        assert_eq!(overall_success_rate([&all_grasp, &good, &one_bad]), Some(0.75));
         let (paper, all) = overall_rates([&all_grasp, &good, &one_bad]);
+        assert_eq!(paper.rate, Some(0.75));
         assert_eq!((paper.successes, paper.runs, all.runs), (3, 4, 5));
         assert_eq!(all.rate, Some(0.6));
         assert_eq!(level_rates(&all_grasp), (None, Some(0.0)));
