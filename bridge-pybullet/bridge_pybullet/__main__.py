@@ -30,7 +30,7 @@ EXIT_CODES = {
 USED_OPTIONS = ("--run-id", "--out", "--peer-timeout-ms", "--startup-timeout-ms", "--realtime", "--sim",
                 "--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config")
 SCENE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config", "--preset",
-                 "--reference", "--run-id")
+                 "--reference", "--gravity", "--run-id")
 
 
 def parser(contract):

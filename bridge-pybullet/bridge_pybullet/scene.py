@@ -56,7 +56,7 @@ class Scene:
         c = self.client
         self.step_s = scenario["step_s"]
         pb.setTimeStep(self.step_s, physicsClientId=c)
-        pb.setGravity(0, 0, scenario["gravity_m_s2"], physicsClientId=c)
+        pb.setGravity(*scenario["gravity_m_s2"], physicsClientId=c)
         pb.setPhysicsEngineParameter(
             numSolverIterations=SOLVER_ITERATIONS, deterministicOverlappingPairs=1,
             numSubSteps=SUBSTEPS, physicsClientId=c

@@ -39,10 +39,10 @@ def layout(inhand):
 def scenario_of(inhand):
     cache = {}
 
-    def get(obj="cylinder", motion="translate-y", run_id=None):
-        key = (obj, motion, run_id)
+    def get(obj="cylinder", motion="translate-y", run_id=None, gravity="axis"):
+        key = (obj, motion, run_id, gravity)
         if key not in cache:
-            args = ["scene", "--object", obj, "--motion", motion]
+            args = ["scene", "--object", obj, "--motion", motion, f"--gravity={gravity}"]
             if run_id:
                 args += ["--run-id", run_id]
             cache[key] = run_json(inhand, *args)

@@ -18,8 +18,8 @@ FLEXION = (6, 7, 8, 10, 11, 12, 14, 15, 16)  # J3, J2, J1 of the first, middle a
 def scene_of(scenario_of):
     made = []
 
-    def make(obj="cylinder"):
-        made.append(Scene(scenario_of(obj)))
+    def make(obj="cylinder", gravity="axis"):
+        made.append(Scene(scenario_of(obj, gravity=gravity)))
         return made[-1]
 
     yield make
@@ -117,14 +117,18 @@ def test_pressing_harder_gives_more_force(scene_of):
     assert total(firm) > 1.3 * total(light) > 0
 
 
-def test_released_the_object_falls_freely(scene_of):
-    scene = scene_of()
+@pytest.mark.parametrize("gravity, axis", [("axis", 2), ("sideways", 0), ("0,0,-3", 2)])
+def test_released_the_object_falls_freely_along_the_scenarios_gravity(scene_of, gravity, axis):
+    scene = scene_of(gravity=gravity)
     scene.set_object_fixed(False)
     opened = list(scene.scenario["initial_joint_angles_rad"])
-    steps(scene, opened, 100)
+    start = sensed(scene)[1].object_pose_world.position_m[axis]
+    # 50 ms: 12 mm at g, before the object reaches the palm or a finger.
+    t = 0.05
+    steps(scene, opened, round(t / scene.step_s))
     state, truth = sensed(scene)
-    g = scene.scenario["gravity_m_s2"]
-    fallen = truth.object_pose_world.position_m[2]
+    g = scene.scenario["gravity_m_s2"][axis]
+    fallen = truth.object_pose_world.position_m[axis] - start
     assert truth.object_fixed == 0
-    assert abs(fallen - 0.5 * g * 0.1**2) < 0.1 * abs(0.5 * g * 0.1**2), fallen
-    assert abs(truth.object_linear_velocity_m_s[2] - g * 0.1) < 0.05
+    assert abs(fallen - 0.5 * g * t**2) < 0.1 * abs(0.5 * g * t**2), fallen
+    assert abs(truth.object_linear_velocity_m_s[axis] - g * t) < 0.05

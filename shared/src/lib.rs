@@ -7,6 +7,7 @@ pub mod config;
 pub mod contract;
 pub mod exit;
 pub mod frames;
+pub mod gravity;
 pub mod hand;
 pub mod layout;
 pub mod logging;

@@ -4,10 +4,12 @@
 //! is the one place that validates it, so that processes started one by one agree.
 
 use crate::component::Engine;
+use crate::gravity::Gravity;
 use crate::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use crate::object::{ObjectError, ObjectSpec};
 use crate::task::Task;
 use std::path::PathBuf;
+use std::str::FromStr;
 use std::time::Duration;
 
 /// What an episode computes: object, motion, noise, seed and the controller's config.
@@ -44,6 +46,11 @@ pub struct EpisodeArgs {
     /// `--config` file's keys); `--pos-noise`/`--force-noise`, when given, set its white noise.
     #[arg(long, value_enum)]
     pub sensor: Option<SensorPreset>,
+    /// Where gravity points, relative to the hand: axis (along the object's axis), palm-down,
+    /// palm-up, thumb-down, thumb-up (along the contact normals), sideways, or a world vector
+    /// X,Y,Z in m/s².
+    #[arg(long, default_value = "axis", value_parser = clap::builder::ValueParser::new(Gravity::from_str))]
+    pub gravity: Gravity,
 }
 
 impl Default for EpisodeArgs {
@@ -58,6 +65,7 @@ impl Default for EpisodeArgs {
             preset: Preset::Inhand,
             reference: None,
             sensor: None,
+            gravity: Gravity::Axis,
         }
     }
 }
@@ -210,6 +218,7 @@ pub struct Episode {
     pub force_noise_n: f64,
     pub seed: u64,
     pub config: InhandConfig,
+    pub gravity: Gravity,
 }
 
 impl Episode {
@@ -253,6 +262,7 @@ impl EpisodeArgs {
             force_noise_n: if self.force_noise > 0.0 { self.force_noise } else { config.sensing.force_sigma_n },
             seed: self.seed,
             config,
+            gravity: self.gravity,
         })
     }
 
@@ -331,6 +341,7 @@ impl RunOptions {
         if let Some(sensor) = e.sensor {
             args.push(format!("--sensor={}", sensor.name()));
         }
+        args.push(format!("--gravity={}", e.gravity));
         args.push(format!("--sim={}", self.sim.name()));
         if let Some(id) = &self.run_id {
             args.push(format!("--run-id={id}"));
@@ -431,6 +442,11 @@ mod tests {
             prop_oneof![Just(Preset::Inhand), Just(Preset::Paper)],
             proptest::option::of(prop_oneof![Just(Reference::Ramp), Just(Reference::Step)]),
             proptest::option::of(prop_oneof![Just(SensorPreset::Paper), Just(SensorPreset::Biotac)]),
+            prop_oneof![
+                Just(Gravity::Axis),
+                Just(Gravity::ThumbDown),
+                (-20.0..20.0f64, -20.0..20.0f64, -10.0..10.0f64).prop_map(|(x, y, z)| Gravity::Vector([x, y, z]))
+            ],
         );
         let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
         let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet)];
@@ -453,7 +469,7 @@ mod tests {
             fault,
             1..u64::MAX,
         );
-        (episode, run).prop_map(|((object, motion, pos, force, seed, config, (preset, reference, sensor)), run)| {
+        (episode, run).prop_map(|((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
             let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
             // NaN is the one value unequal to itself, and clap refuses an empty path: any other
             // value must survive.
@@ -469,6 +485,7 @@ mod tests {
                     preset,
                     reference,
                     sensor,
+                    gravity,
                 },
                 sim,
                 run_id,

@@ -4,6 +4,7 @@
 //! simulators read it. `inhand scene --json` prints it for the PyBullet bridge, so that both
 //! engines start every episode from the same numbers.
 
+use crate::gravity::Gravity;
 use crate::frames::{JOINTS, Phase, Pose};
 use crate::hand::{HAND_URDF, HandModel, JOINT_NAMES, Unreachable, object_placement_m, palm_in_world};
 use crate::object::ObjectSpec;
@@ -27,9 +28,6 @@ pub const SERVO: Servo = Servo { stiffness_nm_per_rad: 5.0, damping_nms_per_rad:
 /// Friction coefficient of the hand's links. The object's own coefficient is the contact's:
 /// rapier takes the smaller of the two, PyBullet multiplies them (its hand links get 1).
 pub const FINGER_FRICTION: f64 = 2.0;
-
-/// Gravity along the world's z.
-pub const GRAVITY_M_S2: f64 = -9.81;
 
 /// Step boundaries of the phases: `seq < grasp_end` is the grasp, `seq < stabilise_end` the
 /// stabilisation, `seq < total_steps` manipulation; state `total_steps` is the last (done).
@@ -76,7 +74,8 @@ pub struct Scenario {
     /// bridge's in `bridge_pybullet/scene.py`.)
     pub servo: Servo,
     pub finger_friction: f64,
-    pub gravity_m_s2: f64,
+    /// Gravity in the world frame, m/s² (`--gravity`).
+    pub gravity_m_s2: [f64; 3],
 }
 
 impl Scenario {
@@ -84,6 +83,7 @@ impl Scenario {
         object: &ObjectSpec,
         task: crate::task::Task,
         timing: &crate::config::TimingConfig,
+        gravity: Gravity,
     ) -> Result<Self, Unreachable> {
         let hand = HandModel::shadow();
         let initial = crate::hand::pregrasp_posture(
@@ -115,11 +115,11 @@ impl Scenario {
             },
             servo: SERVO,
             finger_friction: FINGER_FRICTION,
-            gravity_m_s2: GRAVITY_M_S2,
+            gravity_m_s2: gravity.world_m_s2(),
         })
     }
 
     pub fn for_episode(episode: &Episode) -> Result<Self, Unreachable> {
-        Self::new(&episode.object, episode.task, &episode.config.timing)
+        Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)
     }
 }

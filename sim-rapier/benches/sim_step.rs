@@ -10,6 +10,8 @@ use inhand_shared::frames::Phase;
 use inhand_shared::hand::HandModel;
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
+use inhand_shared::gravity::Gravity;
+use inhand_shared::scenario::Scenario;
 use inhand_sim_rapier::Simulation;
 use std::hint::black_box;
 
@@ -17,8 +19,9 @@ use std::hint::black_box;
 fn holding(object: &str) -> (Simulation, Controller) {
     let config = InhandConfig::default();
     let task = Task::TranslateY;
-    let mut sim =
-        Simulation::new(&ObjectSpec::resolve(object).expect("preset"), task, &config.timing, 1).expect("scene");
+    let object = ObjectSpec::resolve(object).expect("preset");
+    let scenario = Scenario::new(&object, task, &config.timing, Gravity::Axis).expect("reachable");
+    let mut sim = Simulation::new(&scenario, 1).expect("scene");
     let mut controller = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
     while sim.phase() != Phase::Manipulate {
         let (state, _) = sim.observe();

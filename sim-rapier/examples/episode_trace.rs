@@ -5,13 +5,15 @@ use inhand_shared::config::InhandConfig;
 use inhand_shared::hand::{HandModel, palm_in_world};
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
+use inhand_shared::gravity::Gravity;
+use inhand_shared::scenario::Scenario;
 use inhand_sim_rapier::Simulation;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let object = ObjectSpec::resolve(args.get(1).map(|s| s.as_str()).unwrap_or("cylinder")).unwrap();
     let task = Task::from_name(args.get(2).map(|s| s.as_str()).unwrap_or("translate-y")).unwrap();
     let config = InhandConfig::default();
-    let mut sim = Simulation::new(&object, task, &config.timing, 1).unwrap();
+    let mut sim = Simulation::new(&Scenario::new(&object, task, &config.timing, Gravity::Axis).unwrap(), 1).unwrap();
     let mut ctl = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
     let t0 = std::time::Instant::now();
     let n = sim.total_steps();

@@ -2,16 +2,13 @@
 //! fixed while the fingers close, released for stabilisation, then manipulated.
 
 use crate::scene::{Scene, SceneError, SimSettings};
-use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
-use inhand_shared::object::ObjectSpec;
 use inhand_shared::scenario::{PhaseSteps, Scenario};
-use inhand_shared::task::Task;
 
 /// One episode on rapier.
 pub struct Simulation {
     scene: Scene,
-    timing: TimingConfig,
+    step_s: f64,
     phases: PhaseSteps,
     seq: u64,
     run_tag: u64,
@@ -19,11 +16,16 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    pub fn new(object: &ObjectSpec, task: Task, timing: &TimingConfig, run_tag: u64) -> Result<Self, SceneError> {
-        let scenario = Scenario::new(object, task, timing)?;
-        let settings = SimSettings { step_s: timing.step_s, ..SimSettings::default() };
-        let scene = Scene::new(object, &scenario.initial_joint_angles_rad, settings)?;
-        Ok(Self { scene, timing: timing.clone(), phases: scenario.phases, seq: 0, run_tag, phase: Phase::Grasp })
+    pub fn new(scenario: &Scenario, run_tag: u64) -> Result<Self, SceneError> {
+        let settings =
+            SimSettings { step_s: scenario.step_s, gravity_m_s2: scenario.gravity_m_s2, ..SimSettings::default() };
+        let scene = Scene::new(&scenario.object, &scenario.initial_joint_angles_rad, settings)?;
+        Ok(Self { scene, step_s: scenario.step_s, phases: scenario.phases, seq: 0, run_tag, phase: Phase::Grasp })
+    }
+
+    /// The simulation of a validated episode (its object, task, timing and gravity).
+    pub fn for_episode(episode: &inhand_shared::Episode, run_tag: u64) -> Result<Self, SceneError> {
+        Self::new(&Scenario::for_episode(episode)?, run_tag)
     }
 
     /// Number of steps in the whole episode.
@@ -44,7 +46,7 @@ impl Simulation {
         let sensed = self.scene.sense();
         let header = FrameHeader {
             seq: self.seq,
-            sim_time_ns: (self.seq as f64 * self.timing.step_s * 1e9).round() as u64,
+            sim_time_ns: (self.seq as f64 * self.step_s * 1e9).round() as u64,
             send_time_ns: 0,
             recv_time_ns: 0,
             run_tag: self.run_tag,

@@ -116,7 +116,7 @@ impl<S: Service> Ports<S> {
         let truths = node.outbox::<GroundTruth>(topic::GROUND_TRUTH, &[Component::Recorder])?;
         let rejections = node.outbox::<RejectionReport>(topic::SIMULATOR_REJECTIONS, &[Component::Recorder])?;
         let states = node.outbox::<SimState>(topic::SIM_STATE, &[Component::Noise, Component::Recorder])?;
-        let sim = Simulation::new(&episode.object, episode.task, &episode.config.timing, node.run_tag)?;
+        let sim = Simulation::for_episode(episode, node.run_tag)?;
 
         // Every peer rings once its ports exist; the timed wait only covers a ring sent before
         // this listener existed.

@@ -13,7 +13,8 @@ use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Ve
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
 use inhand_shared::object::{ObjectSpec, Shape};
-use inhand_shared::scenario::{FINGER_FRICTION, GRAVITY_M_S2, SERVO};
+use inhand_shared::gravity::Gravity;
+use inhand_shared::scenario::{FINGER_FRICTION, SERVO};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
@@ -28,6 +29,8 @@ pub struct SimSettings {
     pub servo_stiffness_nm_per_rad: f64,
     pub servo_damping_nms_per_rad: f64,
     pub servo_max_torque_nm: f64,
+    /// World frame, m/s².
+    pub gravity_m_s2: [f64; 3],
 }
 
 impl Default for SimSettings {
@@ -40,6 +43,7 @@ impl Default for SimSettings {
             servo_stiffness_nm_per_rad: SERVO.stiffness_nm_per_rad,
             servo_damping_nms_per_rad: SERVO.damping_nms_per_rad,
             servo_max_torque_nm: SERVO.max_torque_nm,
+            gravity_m_s2: Gravity::Axis.world_m_s2(),
         }
     }
 }
@@ -115,7 +119,8 @@ impl Scene {
     /// Builds the hand at `initial_q` and the object at the grasp centre, fixed.
     pub fn new(object: &ObjectSpec, initial_q: &[f64; JOINTS], settings: SimSettings) -> Result<Self, SceneError> {
         let mut world = PhysicsWorld::new();
-        world.gravity = RVec::new(0.0, 0.0, GRAVITY_M_S2 as f32);
+        let [gx, gy, gz] = settings.gravity_m_s2.map(|a| a as f32);
+        world.gravity = RVec::new(gx, gy, gz);
         let p = &mut world.integration_parameters;
         p.dt = settings.step_s as f32;
         p.num_solver_iterations = settings.solver_iterations;

@@ -90,3 +90,26 @@ fn every_preset_has_a_reachable_pregrasp() {
         Scene::new(&object, &pregrasp(&object), SimSettings::default()).unwrap();
     }
 }
+
+#[test]
+fn a_released_object_falls_along_the_scenarios_gravity() {
+    use inhand_shared::gravity::Gravity;
+    let object = cylinder();
+    let q = pregrasp(&object);
+    for (gravity, axis) in [(Gravity::Axis, 2), (Gravity::Sideways, 0), (Gravity::Vector([0.0, 0.0, -3.0]), 2)] {
+        let settings = SimSettings { gravity_m_s2: gravity.world_m_s2(), ..SimSettings::default() };
+        let mut scene = Scene::new(&object, &q, settings).unwrap();
+        scene.set_object_fixed(false);
+        let start = scene.sense().truth.object_pose_world.position_m[axis];
+        // 50 ms: 12 mm at g, before the object reaches the palm or a finger.
+        for _ in 0..50 {
+            scene.step();
+        }
+        let truth = scene.sense().truth;
+        let g = gravity.world_m_s2()[axis];
+        let fallen = truth.object_pose_world.position_m[axis] - start;
+        let expected = 0.5 * g * 0.05f64.powi(2);
+        assert!((fallen - expected).abs() < 0.1 * expected.abs(), "{gravity}: fell {fallen} m, expected {expected}");
+        assert!((truth.object_linear_velocity_m_s[axis] - g * 0.05).abs() < 0.05, "{gravity}");
+    }
+}

@@ -7,6 +7,8 @@ use inhand_shared::frames::Phase;
 use inhand_shared::hand::HandModel;
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
+use inhand_shared::gravity::Gravity;
+use inhand_shared::scenario::Scenario;
 use inhand_sim_rapier::Simulation;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -16,7 +18,7 @@ fn main() {
     let finger: usize = args[4].parse().unwrap();
     let task = Task::TranslateY;
     let config = InhandConfig::default();
-    let mut sim = Simulation::new(&object, task, &config.timing, 1).unwrap();
+    let mut sim = Simulation::new(&Scenario::new(&object, task, &config.timing, Gravity::Axis).unwrap(), 1).unwrap();
     let mut ctl = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
     let mut start: Option<(u64, f64)> = None;
     while sim.phase() != Phase::Done {

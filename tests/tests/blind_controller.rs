@@ -21,7 +21,7 @@ fn run_of(object: &str) -> Run {
 fn cylinder_states(steps: u64) -> Vec<SimState> {
     let run = run_of("cylinder");
     let e = &run.episode;
-    let mut sim = Simulation::new(&e.object, e.task, &e.config.timing, run_tag(RUN)).expect("scene");
+    let mut sim = Simulation::for_episode(e, run_tag(RUN)).expect("scene");
     let mut stage = ControllerStage::new(&run);
     let mut states = Vec::new();
     while sim.seq() < steps {

@@ -12,6 +12,8 @@ use inhand_shared::frames::{GroundTruth, JOINTS, Phase};
 use inhand_shared::hand::{Finger, HandModel};
 use inhand_shared::object::ObjectSpec;
 use inhand_shared::task::Task;
+use inhand_shared::gravity::Gravity;
+use inhand_shared::scenario::Scenario;
 use inhand_sim_rapier::Simulation;
 use inhand_tests::{binary, fresh_dir};
 use std::process::{Command, Stdio};
@@ -33,7 +35,7 @@ fn traced_episode(
     let object = ObjectSpec::resolve(object).unwrap();
     let config = InhandConfig::default();
     let mut trace = Vec::new();
-    let mut sim = Simulation::new(&object, task, &config.timing, 1).unwrap();
+    let mut sim = Simulation::new(&Scenario::new(&object, task, &config.timing, Gravity::Axis).unwrap(), 1).unwrap();
     let mut controller = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
     let mut metrics = EpisodeMetrics::new(task, &config.timing);
     let pregrasp = sim.observe().0.joint_angles_rad;

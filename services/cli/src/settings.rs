@@ -1,11 +1,13 @@
 //! The configuration choice of the commands that run many episodes (`--preset`, `--config`,
-//! `--reference`): checked once before any episode starts, and handed to each episode as its
+//! `--reference`, `--sensor`, `--gravity`): checked once before any episode starts, and handed to each episode as its
 //! own command-line options.
 
 use crate::launcher::LaunchError;
 use inhand_shared::EpisodeArgs;
 use inhand_shared::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
+use inhand_shared::gravity::Gravity;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 #[derive(Debug, Clone, Default, PartialEq, clap::Args)]
 pub struct Settings {
@@ -23,6 +25,9 @@ pub struct Settings {
     /// The tactile sensor the noise injector models (see `inhand run --sensor`).
     #[arg(long, value_enum)]
     pub sensor: Option<SensorPreset>,
+    /// Where gravity points, relative to the hand (see `inhand run --gravity`).
+    #[arg(long, default_value = "axis", value_parser = clap::builder::ValueParser::new(Gravity::from_str))]
+    pub gravity: Gravity,
 }
 
 /// Writes a config file: `base`'s keys (if any), then each `(table, key, value)` over them,
@@ -77,6 +82,7 @@ impl Settings {
             preset: self.preset,
             reference: self.reference,
             sensor: self.sensor,
+            gravity: self.gravity,
         }
     }
 }

@@ -16,8 +16,9 @@ fn main() {
             .collect();
         let sensed: Vec<String> = r.sensed.fingertips.iter().map(|c| format!("{:.2}", c.force_n)).collect();
         let plan = r.command.map(|c| c.planned_force_n).unwrap_or_default();
+        let object_mm = r.truth.object_pose_world.position_m.map(|x| x * 1e3);
         println!(
-            "{k:5} phase {} true {truth:?} sensed {sensed:?} plan {plan:.2?} coll {}",
+            "{k:5} phase {} object {object_mm:.1?} mm true {truth:?} sensed {sensed:?} plan {plan:.2?} coll {}",
             r.truth.header.phase, r.truth.finger_collisions
         );
     }

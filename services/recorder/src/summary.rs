@@ -8,6 +8,7 @@ use super::percentiles::Percentiles;
 use inhand_shared::Run;
 use inhand_shared::config::{Preset, Reference, SensingConfig};
 use inhand_shared::frames::GroundTruth;
+use inhand_shared::gravity::Gravity;
 use inhand_shared::validate::RejectCounts;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -33,6 +34,11 @@ pub struct Summary {
     pub sensor: Option<String>,
     #[serde(default)]
     pub sensing: SensingConfig,
+    /// Where gravity pointed (`--gravity`: a name or a vector) and its world vector, m/s².
+    #[serde(default = "default_gravity")]
+    pub gravity: String,
+    #[serde(default = "default_gravity_vector")]
+    pub gravity_m_s2: [f64; 3],
     #[serde(flatten)]
     pub outcome: Outcome,
     /// Wall time of the run: the recorder's, from its start to its summary.
@@ -119,6 +125,14 @@ fn default_preset() -> String {
     Preset::Inhand.name().into()
 }
 
+fn default_gravity() -> String {
+    Gravity::Axis.to_string()
+}
+
+fn default_gravity_vector() -> [f64; 3] {
+    Gravity::Axis.world_m_s2()
+}
+
 fn default_reference() -> String {
     Reference::Ramp.name().into()
 }
@@ -139,6 +153,8 @@ impl Summary {
             reference: run.episode.task.reference(&run.episode.config.timing).name().into(),
             sensor: episode.sensor.map(|s| s.name().to_string()),
             sensing: header.sensing.clone(),
+            gravity: episode.gravity.to_string(),
+            gravity_m_s2: episode.gravity.world_m_s2(),
             outcome,
             wall_s,
             realtime: None,

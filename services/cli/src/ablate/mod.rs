@@ -182,7 +182,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
             preset: variant.preset,
             file: Some(config_file(plan, variant)?),
             reference: Some(Reference::Step),
-            sensor: None,
+            ..Settings::default()
         };
         settings.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
         let sweep = |exp: Experiment| SweepPlan {
