@@ -214,6 +214,8 @@ mod tests {
             reference: "step".into(),
             sensor: None,
             sensing: Default::default(),
+            gravity: "axis".into(),
+            gravity_m_s2: [0.0, 0.0, -9.81],
             outcome: Outcome {
                 success: failure.is_none() && final_error_ratio <= 0.2,
                 failure,
