@@ -62,6 +62,25 @@ pub struct ControllerConfig {
     /// indirect force control); `false` adds it to the measured angles (the IK's literal
     /// "joint angles realising p_i + u"), where the force must come from `u` alone.
     pub accumulate_targets: bool,
+    /// The load-adaptive grip: each window of `slip_window_s` in which slip was sensed (a
+    /// contact moving on the object, or the object leaving a reference that stood still, by
+    /// more than `slip_distance_m`) raises the mean grip by this rate × the window, up to
+    /// `grip_max_n`. 0 keeps the grip fixed at `grip_force_n`, as the paper does.
+    pub grip_rise_n_per_s: f64,
+    /// Ceiling of the adapted mean grip, within what the servos deliver (the thumb carries
+    /// about twice the mean).
+    pub grip_max_n: f64,
+    /// How fast the grip falls back towards `grip_force_n` once the object has been held
+    /// without slip for `grip_hold_s`.
+    pub grip_relax_n_per_s: f64,
+    pub grip_hold_s: f64,
+    /// Slip: this much motion of a contact in the object's frame within one window (the
+    /// contact filter's locations: its noise over a window stays well below this).
+    pub slip_distance_m: f64,
+    /// Slip: the object this much further from a reference that moved less than this, within
+    /// one window.
+    pub slip_pose_distance_m: f64,
+    pub slip_window_s: f64,
 }
 
 impl Default for ControllerConfig {
@@ -82,6 +101,13 @@ impl Default for ControllerConfig {
             force_filter_s: 0.005,
             max_target_step_rad: 0.02,
             accumulate_targets: true,
+            grip_rise_n_per_s: 50.0,
+            grip_max_n: 2.5,
+            grip_relax_n_per_s: 0.2,
+            grip_hold_s: 1.0,
+            slip_distance_m: 0.001,
+            slip_pose_distance_m: 0.0005,
+            slip_window_s: 0.02,
         }
     }
 }
@@ -138,6 +164,7 @@ impl Preset {
                     min_fingertip_distance_m: 0.0,
                     contact_filter_s: 0.0,
                     force_filter_s: 0.0,
+                    grip_rise_n_per_s: 0.0,
                     ..ControllerConfig::default()
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
@@ -411,7 +438,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 37] = [
+        let checks: [(&str, f64, f64, f64); 44] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -426,6 +453,13 @@ impl InhandConfig {
             ("controller.contact_filter_s", c.contact_filter_s, 0.0, 10.0),
             ("controller.force_filter_s", c.force_filter_s, 0.0, 10.0),
             ("controller.max_target_step_rad", c.max_target_step_rad, 1e-4, 1.0),
+            ("controller.grip_rise_n_per_s", c.grip_rise_n_per_s, 0.0, 1000.0),
+            ("controller.grip_max_n", c.grip_max_n, 1e-3, 20.0),
+            ("controller.grip_relax_n_per_s", c.grip_relax_n_per_s, 0.0, 100.0),
+            ("controller.grip_hold_s", c.grip_hold_s, 0.0, 60.0),
+            ("controller.slip_distance_m", c.slip_distance_m, 1e-5, 0.02),
+            ("controller.slip_pose_distance_m", c.slip_pose_distance_m, 1e-5, 0.02),
+            ("controller.slip_window_s", c.slip_window_s, 1e-3, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
@@ -454,6 +488,12 @@ impl InhandConfig {
             if !(value.is_finite() && (lo..=hi).contains(&value)) {
                 return Err(format!("{key} = {value} is out of range {lo} … {hi}"));
             }
+        }
+        if c.grip_rise_n_per_s > 0.0 && c.grip_max_n < c.grip_force_n {
+            return Err(format!(
+                "controller.grip_max_n = {} is below controller.grip_force_n = {}: the adapted grip starts there",
+                c.grip_max_n, c.grip_force_n
+            ));
         }
         if s.contact_hysteresis_n > 0.0 && s.contact_hysteresis_n >= s.contact_threshold_n {
             return Err(format!(
@@ -554,7 +594,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 37, "every numeric key of the config was tried");
+        assert_eq!(checked, 44, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }
@@ -565,6 +605,7 @@ mod tests {
         let c = &paper.controller;
         assert_eq!((c.opposition_blend, c.min_fingertip_distance_m), (0.0, 0.0));
         assert_eq!((c.contact_filter_s, c.force_filter_s), (0.0, 0.0));
+        assert_eq!(c.grip_rise_n_per_s, 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -572,6 +613,7 @@ mod tests {
             min_fingertip_distance_m: inhand.controller.min_fingertip_distance_m,
             contact_filter_s: inhand.controller.contact_filter_s,
             force_filter_s: inhand.controller.force_filter_s,
+            grip_rise_n_per_s: inhand.controller.grip_rise_n_per_s,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);

@@ -51,7 +51,7 @@ pub enum Command {
     /// rapier and on PyBullet; writes DIR/crossval.json (both summaries, the trajectories'
     /// difference, contact forces, loop rates) and an overlaid trajectory plot per episode.
     Crossval(CrossvalCommand),
-    /// Benchmarks: `inhand bench latency`.
+    /// Benchmarks: `inhand bench latency`, `inhand bench objects`.
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
@@ -119,6 +119,33 @@ pub enum BenchCommand {
         #[arg(long, default_value = "runs/bench-latency")]
         out: PathBuf,
         /// Print the figures as JSON on the last line of standard output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generalisation over randomised objects: N objects drawn from a documented distribution
+    /// (sphere, cylinder, box, capsule; 28–50 mm thick; 10–300 g log-uniform; friction
+    /// 0.3–1.2), each with a motion, half with the paper's noise, run as ordinary episodes;
+    /// writes DIR/objects.json (every object, its outcome, rates with 95 % intervals by shape,
+    /// mass, friction and motion) and DIR/objects.svg (the success map over mass × friction).
+    Objects {
+        /// Objects to draw.
+        #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        n: u32,
+        /// Seed of the draw (the same seed gives the same objects).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Episodes run in parallel (default: the number of cores).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+        jobs: Option<u32>,
+        /// Output directory.
+        #[arg(long, default_value = "runs/bench-objects")]
+        out: PathBuf,
+        #[command(flatten)]
+        settings: Settings,
+        /// A second config file (over the same preset), run on the same objects side by side.
+        #[arg(long)]
+        compare: Option<PathBuf>,
+        /// Print objects.json on the last line of standard output.
         #[arg(long)]
         json: bool,
     },
@@ -428,6 +455,23 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Report(args) => report(args),
         Command::Ablate(args) => ablate(args),
         Command::Crossval(args) => crossval(args),
+        Command::Bench { what: BenchCommand::Objects { n, seed, jobs, out, settings, compare, json } } => {
+            settings.resolve().map_err(|e| BadInput(e.to_string()))?;
+            if let Some(file) = &compare {
+                Settings { file: Some(file.clone()), ..settings.clone() }
+                    .resolve()
+                    .map_err(|e| BadInput(format!("--compare: {e}")))?;
+            }
+            let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
+            let plan = crate::bench::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
+            let report = crate::bench::objects::run(&plan).map_err(user_or_run_error)?;
+            eprintln!("{}", crate::bench::objects::table(&report));
+            eprintln!("-> {}", out.display());
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            }
+            Ok(())
+        }
         Command::Bench { what: BenchCommand::Latency { cycles, spin, pin, out, json } } => {
             let report = crate::bench::latency(cycles as usize, spin, pin, &out)?;
             eprintln!("{}", crate::bench::table(&report));

@@ -9,11 +9,13 @@ mod composite;
 mod contact_filter;
 mod finger_spacing;
 mod force_planner;
+mod grip;
 mod guard;
 mod position_planner;
 mod process;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
+pub use grip::{GripAdapter, Slip};
 pub use guard::GuardedController;
 pub use process::ControllerStage;
 
@@ -37,6 +39,7 @@ pub struct Controller {
     task: Task,
     integrators: [ForceIntegrator; FINGERS],
     filter: ContactFilter,
+    grip: GripAdapter,
     /// Object pose (palm frame) when it was released: held during stabilisation.
     hold_pose: Option<Isometry3<f64>>,
     /// Sim time and world pose at the start of the manipulate phase.
@@ -49,6 +52,7 @@ impl Controller {
     pub fn new(hand: HandModel, config: ControllerConfig, timing: TimingConfig, task: Task) -> Self {
         Self {
             hand,
+            grip: GripAdapter::new(&config),
             config,
             timing,
             task,
@@ -89,11 +93,20 @@ impl Controller {
         let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
         let points: [Point3<f64>; FINGERS] =
             std::array::from_fn(|i| if touching[i] { Point3::from(sensed[i].location_palm_m) } else { tips[i] });
+        // Once released, slip (contacts moving on the object, or the object leaving a still
+        // reference) raises the grip.
+        if let (Some(target), Phase::Stabilise | Phase::Manipulate) = (&reference, phase) {
+            let locations = self.filter.object_frame_locations();
+            let contacts = std::array::from_fn(|i| locations[i].filter(|_| touching[i]));
+            let (at, wanted) = (object.translation.vector, target.translation.vector);
+            self.grip.update(&self.config, &contacts, &at, &wanted, dt_s);
+        }
+        let grip_n = self.grip.grip_n();
         let mut flags = 0;
         let blend = self.config.opposition_blend;
-        let plan = plan_forces(&points, &[true; FINGERS], self.config.grip_force_n, blend).unwrap_or_else(|_| {
+        let plan = plan_forces(&points, &[true; FINGERS], grip_n, blend).unwrap_or_else(|_| {
             flags |= COMMAND_FLAG_NO_POSITIVE_FORCES;
-            equal_forces(&points, self.config.grip_force_n, blend)
+            equal_forces(&points, grip_n, blend)
         });
 
         // Eq. 6 per finger: this cycle's fingertip motion.

@@ -1,6 +1,6 @@
 //! The paper preset runs the paper's planner exactly (eq. 3–5: centroid directions, zero net
 //! force, zero moment), and each of inhand's changes is switched by its one key: over the
-//! paper preset, setting one key changes the commands and setting all four gives inhand's.
+//! paper preset, setting one key changes the commands and setting all five gives inhand's.
 
 use inhand_controller::{Controller, plan_forces};
 use inhand_shared::config::{ControllerConfig, InhandConfig, Preset};
@@ -39,8 +39,9 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
     assert!((plan.magnitudes_n.iter().sum::<f64>() / n - paper.grip_force_n).abs() < 1e-12);
 }
 
-/// Inhand's four changes, each one key.
-const CHANGES: [&str; 4] = ["opposition_blend", "min_fingertip_distance_m", "contact_filter_s", "force_filter_s"];
+/// Inhand's five changes, each one key.
+const CHANGES: [&str; 5] =
+    ["opposition_blend", "min_fingertip_distance_m", "contact_filter_s", "force_filter_s", "grip_rise_n_per_s"];
 
 /// Sets `key` of `to` to its value in `from`.
 fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
@@ -49,6 +50,7 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
         "min_fingertip_distance_m" => to.min_fingertip_distance_m = from.min_fingertip_distance_m,
         "contact_filter_s" => to.contact_filter_s = from.contact_filter_s,
         "force_filter_s" => to.force_filter_s = from.force_filter_s,
+        "grip_rise_n_per_s" => to.grip_rise_n_per_s = from.grip_rise_n_per_s,
         _ => unreachable!("{key} is not a change"),
     }
 }
@@ -65,7 +67,8 @@ fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
     let timing = InhandConfig::default().timing;
     let mut controller = Controller::new(hand, config.clone(), timing, Task::TranslateY);
     let object = Pose::from_isometry(&(palm_in_world().inverse() * Isometry3::identity()));
-    (0..20u64)
+    // 100 cycles: two of the adaptive grip's slip windows.
+    (0..100u64)
         .map(|k| {
             // A deterministic wobble of a millimetre and a tenth of a newton.
             let wobble = |i: usize| ((k * 7 + i as u64 * 3) % 5) as f64 - 2.0;
@@ -108,7 +111,7 @@ fn each_change_is_switched_by_its_one_key() {
         assert!(!same(&commands(&one), &baseline), "{key} alone changes nothing");
         copy_key(key, &inhand, &mut all);
     }
-    // All four over the paper's controller are inhand's controller, nothing else.
+    // All five over the paper's controller are inhand's controller, nothing else.
     assert_eq!(all, inhand);
     assert!(same(&commands(&all), &commands(&inhand)));
 }

@@ -88,6 +88,7 @@ pub struct EpisodeMetrics {
     lost_steps: u32,
     normals_at_start: [Option<Vector3<f64>>; FINGERS],
     failure: Option<Failure>,
+    max_grip_n: f64,
     pub cycles: u64,
     pub sim_time_s: f64,
 }
@@ -117,6 +118,10 @@ pub struct Outcome {
     /// last [`CONTACT_LOST_FOR_S`]), also when the object stayed held.
     #[serde(default)]
     pub contacts_lost: u32,
+    /// The largest mean planned contact force (the grip) the controller asked for: above its
+    /// `grip_force_n`, the load-adaptive grip sensed slip.
+    #[serde(default)]
+    pub max_grip_n: f64,
 }
 
 impl EpisodeMetrics {
@@ -172,6 +177,8 @@ impl EpisodeMetrics {
     pub fn add(&mut self, truth: &GroundTruth, command: &JointCommand) {
         self.cycles += 1;
         self.sim_time_s = truth.header.sim_time_ns as f64 * 1e-9;
+        let grip_n = command.planned_force_n.iter().sum::<f64>() / FINGERS as f64;
+        self.max_grip_n = self.max_grip_n.max(grip_n);
         let touches: [bool; FINGERS] = std::array::from_fn(|i| truth.contacts[i].in_contact != 0);
         let touching = touches.iter().filter(|t| **t).count();
         let phase = truth.header.phase();
@@ -275,6 +282,7 @@ impl EpisodeMetrics {
             translation_drift_m: translation.0,
             max_translation_drift_m: translation.1,
             contacts_lost,
+            max_grip_n: self.max_grip_n,
         }
     }
 }

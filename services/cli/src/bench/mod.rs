@@ -1,3 +1,5 @@
+//! `inhand bench objects` (in [`objects`]): success over randomised objects.
+//!
 //! `inhand bench latency`: what the process-per-component loop costs, beside what the transport
 //! itself costs, measured in one run on one machine.
 //!
@@ -17,6 +19,8 @@
 //! The baselines, in the same run: a raw iceoryx2 ping-pong and a Unix-socket + bincode
 //! ping-pong, with the same frame sizes and waiting strategy (see [`pingpong`]).
 
+pub mod objects;
+mod objects_plot;
 pub mod pingpong;
 pub mod plot;
 

@@ -229,6 +229,7 @@ mod tests {
                 translation_drift_m: None,
                 max_translation_drift_m: None,
                 contacts_lost: 0,
+                max_grip_n: 1.0,
             },
             wall_s: 1.0,
             realtime: None,

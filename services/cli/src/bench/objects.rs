@@ -1,0 +1,363 @@
+//! `inhand bench objects`: how far the controller generalises, measured the way manipulation
+//! benchmarks do: over objects drawn at random from a documented distribution, each run as
+//! an ordinary `inhand run` episode (its object a file in `DIR/objects/`).
+//!
+//! The distribution (seeded, so `--seed` gives the same objects on any machine):
+//! - shape: sphere, cylinder, box or capsule, equally likely;
+//! - thickness along the grasp axis 28–50 mm (what the pre-grasp reaches), uniform: a
+//!   sphere's, cylinder's or capsule's diameter, a box's y extent; a box's x extent 28–60 mm;
+//!   lengths along the object's axis: cylinder 60–120 mm, capsule's cylindrical part
+//!   40–100 mm, box 60–150 mm;
+//! - mass 10–300 g, log-uniform; friction 0.3–1.2, uniform;
+//! - motion: translate-y, rotate-y or figure-eight, equally likely; the paper's noise
+//!   (σ_p 5 mm, σ_f 0.3 N) on half of the objects.
+
+use super::objects_plot;
+use crate::batch::{EpisodeResult, run_all};
+use crate::launcher::{LaunchError, batch_run};
+use crate::settings::Settings;
+use crate::sweep::stats::{FailureCounts, Rate};
+use inhand_recorder::Failure;
+use inhand_shared::RunOptions;
+use inhand_shared::object::{ObjectSpec, Shape};
+use inhand_shared::scenario::Scenario;
+use inhand_shared::task::Task;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The paper's noise, on half of the objects.
+pub const PAPER_NOISE: (f64, f64) = (0.005, 0.3);
+const SHAPES: [&str; 4] = ["sphere", "cylinder", "box", "capsule"];
+const MOTIONS: [&str; 3] = ["translate-y", "rotate-y", "figure-eight"];
+/// Bands of the rates.
+pub const MASS_BANDS_KG: [(f64, f64); 3] = [(0.01, 0.05), (0.05, 0.15), (0.15, 0.3)];
+pub const FRICTION_BANDS: [(f64, f64); 3] = [(0.3, 0.4), (0.4, 0.8), (0.8, 1.2)];
+/// The issue's acceptance set: objects with at least this friction.
+pub const GRIPPABLE_FRICTION: f64 = 0.4;
+
+/// One drawn object and what it is asked to do.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Draw {
+    pub index: usize,
+    pub shape: String,
+    /// The shape's dimensions as in its object file (radius_m, height_m or size_m).
+    pub dimensions_m: Vec<f64>,
+    pub mass_kg: f64,
+    pub friction: f64,
+    pub motion: String,
+    pub noisy: bool,
+}
+
+impl Draw {
+    pub fn spec(&self) -> ObjectSpec {
+        let d = &self.dimensions_m;
+        let shape = match self.shape.as_str() {
+            "sphere" => Shape::Sphere { radius_m: d[0] },
+            "cylinder" => Shape::Cylinder { radius_m: d[0], height_m: d[1] },
+            "capsule" => Shape::Capsule { radius_m: d[0], height_m: d[1] },
+            _ => Shape::Box { size_m: [d[0], d[1], d[2]] },
+        };
+        ObjectSpec { name: format!("object-{:03}", self.index), shape, mass_kg: self.mass_kg, friction: self.friction }
+    }
+
+    /// The object file.
+    pub fn toml(&self) -> String {
+        let d = &self.dimensions_m;
+        let dims = match self.shape.as_str() {
+            "sphere" => format!("radius_m = {}\n", d[0]),
+            "box" => format!("size_m = [{}, {}, {}]\n", d[0], d[1], d[2]),
+            _ => format!("radius_m = {}\nheight_m = {}\n", d[0], d[1]),
+        };
+        format!(
+            "# inhand bench objects: object {}\nshape = \"{}\"\n{dims}mass_kg = {}\nfriction = {}\n",
+            self.index, self.shape, self.mass_kg, self.friction
+        )
+    }
+}
+
+/// `n` objects of the distribution, from `seed`.
+pub fn draw(n: usize, seed: u64) -> Vec<Draw> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..n)
+        .map(|index| {
+            let shape = SHAPES[rng.random_range(0..SHAPES.len())];
+            let half_width = rng.random_range(0.014..0.025);
+            let dimensions_m = match shape {
+                "sphere" => vec![half_width],
+                "cylinder" => vec![half_width, rng.random_range(0.06..0.12)],
+                "capsule" => vec![half_width, rng.random_range(0.04..0.10)],
+                _ => vec![rng.random_range(0.028..0.06), 2.0 * half_width, rng.random_range(0.06..0.15)],
+            };
+            let mass_kg = (rng.random_range(0.01f64.ln()..0.3f64.ln())).exp();
+            let friction = rng.random_range(0.3..1.2);
+            let motion = MOTIONS[rng.random_range(0..MOTIONS.len())].to_string();
+            let noisy = rng.random_bool(0.5);
+            Draw { index, shape: shape.into(), dimensions_m, mass_kg, friction, motion, noisy }
+        })
+        .collect()
+}
+
+/// What `inhand bench objects` is asked to do.
+#[derive(Debug, Clone)]
+pub struct ObjectsPlan {
+    pub n: usize,
+    pub seed: u64,
+    pub jobs: usize,
+    pub out: PathBuf,
+    pub settings: Settings,
+    /// A second configuration, run on the same objects.
+    pub compare: Option<PathBuf>,
+}
+
+/// One object's outcome under one configuration.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Result1 {
+    pub success: bool,
+    pub failure: Option<Failure>,
+    pub final_error_ratio: Option<f64>,
+    pub max_tracking_error_ratio: Option<f64>,
+    pub max_grip_n: Option<f64>,
+    /// The launcher's message, for a run that failed as a run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl Result1 {
+    fn of(result: &EpisodeResult) -> Self {
+        let failure = result.failure();
+        match result {
+            EpisodeResult::Finished(s) => Self {
+                success: s.outcome.success,
+                failure,
+                final_error_ratio: s.outcome.final_error_ratio.is_finite().then_some(s.outcome.final_error_ratio),
+                max_tracking_error_ratio: Some(s.outcome.max_tracking_error_ratio),
+                max_grip_n: Some(s.outcome.max_grip_n),
+                error: None,
+            },
+            EpisodeResult::Failed { message, .. } => Self {
+                success: false,
+                failure,
+                final_error_ratio: None,
+                max_tracking_error_ratio: None,
+                max_grip_n: None,
+                error: Some(message.clone()),
+            },
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ObjectRow {
+    #[serde(flatten)]
+    pub draw: Draw,
+    pub file: String,
+    pub result: Result1,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare: Option<Result1>,
+}
+
+/// Success rates over one configuration's objects.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Rates {
+    pub config: String,
+    pub overall: Rate,
+    /// Friction ≥ 0.4 (up to 300 g): the acceptance set.
+    pub friction_from_0_4: Rate,
+    pub by_shape: Vec<(String, Rate)>,
+    pub by_mass_g: Vec<(String, Rate)>,
+    pub by_friction: Vec<(String, Rate)>,
+    pub by_motion: Vec<(String, Rate)>,
+    pub failures: FailureCounts,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ObjectsReport {
+    pub n: usize,
+    pub seed: u64,
+    pub preset: String,
+    pub config_file: Option<String>,
+    pub compare_file: Option<String>,
+    pub gravity: String,
+    pub distribution: String,
+    pub rates: Rates,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare_rates: Option<Rates>,
+    pub objects: Vec<ObjectRow>,
+    pub episodes: usize,
+    pub wall_s: f64,
+}
+
+fn band_label(lo: f64, hi: f64, scale: f64) -> String {
+    format!("{}–{}", lo * scale, hi * scale)
+}
+
+fn rates(config: String, rows: &[ObjectRow], result: impl Fn(&ObjectRow) -> Option<&Result1>) -> Rates {
+    let over = |keep: &dyn Fn(&ObjectRow) -> bool| {
+        let picked: Vec<&Result1> = rows.iter().filter(|r| keep(r)).filter_map(&result).collect();
+        Rate::new(picked.iter().filter(|r| r.success).count(), picked.len())
+    };
+    let mut failures = FailureCounts::default();
+    for r in rows.iter().filter_map(&result) {
+        if let Some(f) = r.failure {
+            failures.add(f);
+        }
+    }
+    let in_band = |v: f64, (lo, hi): (f64, f64)| v >= lo && v < hi || (hi == 1.2 || hi == 0.3) && v == hi;
+    Rates {
+        config,
+        overall: over(&|_| true),
+        friction_from_0_4: over(&|r| r.draw.friction >= GRIPPABLE_FRICTION),
+        by_shape: SHAPES.iter().map(|s| (s.to_string(), over(&|r| r.draw.shape == *s))).collect(),
+        by_mass_g: MASS_BANDS_KG
+            .iter()
+            .map(|&b| (band_label(b.0, b.1, 1000.0), over(&|r| in_band(r.draw.mass_kg, b))))
+            .collect(),
+        by_friction: FRICTION_BANDS
+            .iter()
+            .map(|&b| (band_label(b.0, b.1, 1.0), over(&|r| in_band(r.draw.friction, b))))
+            .collect(),
+        by_motion: MOTIONS.iter().map(|m| (m.to_string(), over(&|r| r.draw.motion == *m))).collect(),
+        failures,
+    }
+}
+
+/// The episodes of every object under `settings`, into `dir`.
+fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, tag: &str) -> Vec<RunOptions> {
+    draws
+        .iter()
+        .zip(files)
+        .map(|(d, file)| {
+            let noise = if d.noisy { PAPER_NOISE } else { (0.0, 0.0) };
+            let seed = 1 + d.index as u64;
+            let episode = settings.episode(&file.display().to_string(), &d.motion, noise, seed);
+            let out = dir.join(format!("object-{:03}", d.index));
+            RunOptions { peer_timeout_ms: 20_000, ..batch_run(episode, out, format!("{tag}o{}", d.index)) }
+        })
+        .collect()
+}
+
+pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
+    let started = std::time::Instant::now();
+    let fail = |path: &Path, e: std::io::Error| LaunchError::BadInput(format!("{}: {e}", path.display()));
+    let draws = draw(plan.n, plan.seed);
+    let objects_dir = plan.out.join("objects");
+    std::fs::create_dir_all(&objects_dir).map_err(|e| fail(&objects_dir, e))?;
+    let mut files = Vec::new();
+    for d in &draws {
+        let file = objects_dir.join(format!("object-{:03}.toml", d.index));
+        std::fs::write(&file, d.toml()).map_err(|e| fail(&file, e))?;
+        files.push(file);
+    }
+    let tag = inhand_shared::run::fresh_run_id();
+    let mut all = launches(&draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
+    let compare_settings = plan.compare.as_ref().map(|file| Settings { file: Some(file.clone()), ..plan.settings.clone() });
+    if let Some(settings) = &compare_settings {
+        all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
+    }
+    let results = run_all(&all, plan.jobs, "objects")?;
+    // Logs of the episodes that succeeded are left out (about 4 MB each).
+    for (launch, result) in all.iter().zip(&results) {
+        if result.success() {
+            let _ = std::fs::remove_file(launch.out_dir().join("episode.log"));
+        }
+    }
+    let (first, second) = results.split_at(draws.len());
+    let rows: Vec<ObjectRow> = draws
+        .into_iter()
+        .zip(&files)
+        .enumerate()
+        .map(|(k, (draw, file))| ObjectRow {
+            draw,
+            file: file.display().to_string(),
+            result: Result1::of(&first[k]),
+            compare: second.get(k).map(Result1::of),
+        })
+        .collect();
+    let name = |s: &Settings| s.file.as_ref().map_or(format!("{} preset", s.preset.name()), |f| f.display().to_string());
+    let report = ObjectsReport {
+        n: plan.n,
+        seed: plan.seed,
+        preset: plan.settings.preset.name().into(),
+        config_file: plan.settings.file.as_ref().map(|f| f.display().to_string()),
+        compare_file: plan.compare.as_ref().map(|f| f.display().to_string()),
+        gravity: plan.settings.gravity.to_string(),
+        distribution: DISTRIBUTION.into(),
+        rates: rates(name(&plan.settings), &rows, |r| Some(&r.result)),
+        compare_rates: compare_settings.as_ref().map(|s| rates(name(s), &rows, |r| r.compare.as_ref())),
+        objects: rows,
+        episodes: all.len(),
+        wall_s: started.elapsed().as_secs_f64(),
+    };
+    let json = plan.out.join("objects.json");
+    let text = serde_json::to_string_pretty(&report).expect("the report serialises");
+    std::fs::write(&json, text + "\n").map_err(|e| fail(&json, e))?;
+    let svg = plan.out.join("objects.svg");
+    objects_plot::success_map(&report, &svg).map_err(|e| LaunchError::Summary(format!("{}: {e}", svg.display())))?;
+    Ok(report)
+}
+
+/// The distribution, as `objects.json` states it.
+pub const DISTRIBUTION: &str = "shape uniform over sphere, cylinder, box, capsule; thickness along the grasp axis \
+    28-50 mm uniform (box x 28-60 mm; length: cylinder 60-120 mm, capsule 40-100 mm, box 60-150 mm); mass 10-300 g \
+    log-uniform; friction 0.3-1.2 uniform; motion uniform over translate-y, rotate-y, figure-eight; the paper's \
+    noise (5 mm, 0.3 N) on half";
+
+/// Rows of a text table: each rate of `rates` (and of `compare`).
+pub fn table(report: &ObjectsReport) -> String {
+    let mut lines = vec![format!(
+        "{} objects (seed {}), gravity {}, {:.0} s",
+        report.n, report.seed, report.gravity, report.wall_s
+    )];
+    let mut both = vec![&report.rates];
+    both.extend(report.compare_rates.as_ref());
+    for r in both {
+        lines.push(format!("{}:", r.config));
+        lines.push(format!("  all objects       {}", r.overall.display()));
+        lines.push(format!("  friction ≥ 0.4    {}", r.friction_from_0_4.display()));
+        let groups = [("shape", &r.by_shape), ("mass g", &r.by_mass_g), ("friction", &r.by_friction), ("motion", &r.by_motion)];
+        for (what, group) in groups {
+            let cells: Vec<String> = group.iter().map(|(k, rate)| format!("{k} {}/{}", rate.successes, rate.runs)).collect();
+            lines.push(format!("  by {what:<14} {}", cells.join(", ")));
+        }
+        let failures: Vec<String> =
+            r.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+        lines.push(format!("  failures          {}", if failures.is_empty() { "none".into() } else { failures.join(", ") }));
+    }
+    lines.join("\n")
+}
+
+/// Whether every object of the distribution can be set up (the pre-grasp reaches it).
+pub fn reachable(draw: &Draw) -> Result<(), String> {
+    let spec = draw.spec();
+    spec.validate()?;
+    let task = Task::from_name(&draw.motion).ok_or("motion")?;
+    let timing = inhand_shared::config::TimingConfig::default();
+    Scenario::new(&spec, task, &timing, Default::default()).map(|_| ()).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_distribution_is_seeded_within_its_ranges_and_reachable() {
+        let draws = draw(400, 7);
+        assert_eq!(draws, draw(400, 7));
+        assert_ne!(draws, draw(400, 8));
+        for d in &draws {
+            assert!((0.01..=0.3).contains(&d.mass_kg) && (0.3..=1.2).contains(&d.friction), "{d:?}");
+            reachable(d).unwrap_or_else(|e| panic!("{d:?}: {e}"));
+            let parsed = ObjectSpec::from_toml_str(&d.toml(), "f.toml").expect("a valid object file");
+            assert_eq!(ObjectSpec { name: d.spec().name, ..parsed }, d.spec());
+        }
+        for shape in SHAPES {
+            let count = draws.iter().filter(|d| d.shape == shape).count();
+            assert!((60..140).contains(&count), "{shape}: {count} of 400");
+        }
+        let light = draws.iter().filter(|d| d.mass_kg < 0.055).count();
+        // Log-uniform: half of the log range lies below √(10 · 300) ≈ 55 g.
+        assert!((170..230).contains(&light), "{light} of 400 below 55 g");
+    }
+}

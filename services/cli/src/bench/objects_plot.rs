@@ -1,0 +1,46 @@
+//! The object benchmark's success map: every object at its mass (log axis) and friction, a
+//! filled circle when it succeeded, a cross when it failed; one panel per configuration.
+
+use super::objects::{GRIPPABLE_FRICTION, ObjectRow, ObjectsReport, Result1};
+use inhand_recorder::use_embedded_font;
+use plotters::prelude::*;
+use std::path::Path;
+
+const HELD: RGBColor = RGBColor(44, 160, 44);
+const FAILED: RGBColor = RGBColor(214, 39, 40);
+
+pub fn success_map(report: &ObjectsReport, path: &Path) -> Result<(), String> {
+    use_embedded_font();
+    type Pick = fn(&ObjectRow) -> Option<&Result1>;
+    let mut panels: Vec<(String, Pick)> = vec![(report.rates.config.clone(), |r| Some(&r.result))];
+    if let Some(compare) = &report.compare_rates {
+        panels.push((compare.config.clone(), |r| r.compare.as_ref()));
+    }
+    let root = SVGBackend::new(path, (560 * panels.len() as u32, 460)).into_drawing_area();
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    for (area, (name, pick)) in root.split_evenly((1, panels.len())).iter().zip(&panels) {
+        let rows: Vec<(&ObjectRow, &Result1)> = report.objects.iter().filter_map(|r| Some((r, pick(r)?))).collect();
+        let held = rows.iter().filter(|(_, r)| r.success).count();
+        let caption = format!("{name}: {held}/{} held, gravity {}", rows.len(), report.gravity);
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 15))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d((10.0..300.0f64).log_scale(), 0.25..1.25f64)
+            .map_err(e)?;
+        chart.configure_mesh().x_desc("mass (g)").y_desc("friction μ").draw().map_err(e)?;
+        let limit = PathElement::new(vec![(10.0, GRIPPABLE_FRICTION), (300.0, GRIPPABLE_FRICTION)], BLACK.mix(0.3));
+        chart.draw_series(std::iter::once(limit)).map_err(e)?;
+        for (row, result) in rows {
+            let at = (row.draw.mass_kg * 1000.0, row.draw.friction);
+            if result.success {
+                chart.draw_series(std::iter::once(Circle::new(at, 4, HELD.filled()))).map_err(e)?;
+            } else {
+                chart.draw_series(std::iter::once(Cross::new(at, 5, FAILED.stroke_width(2)))).map_err(e)?;
+            }
+        }
+    }
+    root.present().map_err(e)
+}

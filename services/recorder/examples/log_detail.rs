@@ -1,0 +1,34 @@
+//! Prints, every N steps between two steps, each true contact's point and normal in the object
+//! frame, the non-fingertip contacts and the object's velocity:
+//! `cargo run --release -p inhand-recorder --example log_detail -- runs/x/episode.log 500 700 1`
+use inhand_recorder::read_log;
+use nalgebra::{Point3, Vector3};
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let log = read_log(std::path::Path::new(&args[1])).unwrap();
+    let from: usize = args.get(2).map_or(0, |a| a.parse().unwrap());
+    let to: usize = args.get(3).map_or(usize::MAX, |a| a.parse().unwrap());
+    let every: usize = args.get(4).map_or(10, |a| a.parse().unwrap());
+    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| *k >= from && *k < to && k % every == 0) {
+        let object = r.truth.object_pose_world.to_isometry();
+        let contacts: Vec<String> = r
+            .truth
+            .contacts
+            .iter()
+            .map(|c| {
+                let p = object.inverse_transform_point(&Point3::from(c.point_world_m)) * 1e3;
+                let n = Vector3::from(c.normal_object);
+                format!("{:.1},{:.1},{:.1} n{:.2},{:.2},{:.2}", p.x, p.y, p.z, n.x, n.y, n.z)
+            })
+            .collect();
+        let reference = r.command.map(|c| inhand_shared::hand::palm_in_world() * c.reference_pose_palm.to_isometry());
+        let error = reference.map_or(Vector3::zeros(), |rf| (object.translation.vector - rf.translation.vector) * 1e3);
+        let v = Vector3::from(r.truth.object_linear_velocity_m_s) * 1e3;
+        let plan = r.command.map(|c| c.planned_force_n).unwrap_or_default();
+        let grip = plan.iter().sum::<f64>() / plan.len() as f64;
+        println!(
+            "{k:5} err {:.2},{:.2},{:.2} mm v {:.0},{:.0},{:.0} mm/s nontip {:04b} grip {grip:.2} {contacts:?}",
+            error.x, error.y, error.z, v.x, v.y, v.z, r.truth.non_tip_object_contacts
+        );
+    }
+}
