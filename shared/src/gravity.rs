@@ -86,7 +86,8 @@ impl FromStr for Gravity {
         }
         let names: Vec<&str> = GRAVITY_NAMES.iter().map(|(n, _)| *n).collect();
         let bad = || format!("{text:?} is not one of {} or a vector X,Y,Z in m/s²", names.join(", "));
-        let parts: Vec<f64> = text.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+        let parts: Vec<f64> =
+            text.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
         let v: [f64; 3] = parts.try_into().map_err(|_| bad())?;
         let norm = Vector3::from(v).norm();
         if !(norm.is_finite() && norm <= MAX_GRAVITY_M_S2) {

@@ -4,8 +4,8 @@
 //! is the one place that validates it, so that processes started one by one agree.
 
 use crate::component::Engine;
-use crate::gravity::Gravity;
 use crate::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
+use crate::gravity::Gravity;
 use crate::object::{ObjectError, ObjectSpec};
 use crate::task::Task;
 use std::path::PathBuf;
@@ -469,37 +469,39 @@ mod tests {
             fault,
             1..u64::MAX,
         );
-        (episode, run).prop_map(|((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
-            let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
-            // NaN is the one value unequal to itself, and clap refuses an empty path: any other
-            // value must survive.
-            let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
-            RunOptions {
-                episode: EpisodeArgs {
-                    object,
-                    motion,
-                    pos_noise: finite(pos),
-                    force_noise: finite(force),
-                    seed,
-                    config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
-                    preset,
-                    reference,
-                    sensor,
-                    gravity,
-                },
-                sim,
-                run_id,
-                out: out.filter(|o| !o.is_empty()).map(PathBuf::from),
-                peer_timeout_ms: peer,
-                startup_timeout_ms: startup,
-                realtime,
-                rate: finite(rate),
-                spin,
-                pin,
-                inject_fault,
-                inject_every,
-            }
-        })
+        (episode, run).prop_map(
+            |((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
+                let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
+                // NaN is the one value unequal to itself, and clap refuses an empty path: any other
+                // value must survive.
+                let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
+                RunOptions {
+                    episode: EpisodeArgs {
+                        object,
+                        motion,
+                        pos_noise: finite(pos),
+                        force_noise: finite(force),
+                        seed,
+                        config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
+                        preset,
+                        reference,
+                        sensor,
+                        gravity,
+                    },
+                    sim,
+                    run_id,
+                    out: out.filter(|o| !o.is_empty()).map(PathBuf::from),
+                    peer_timeout_ms: peer,
+                    startup_timeout_ms: startup,
+                    realtime,
+                    rate: finite(rate),
+                    spin,
+                    pin,
+                    inject_fault,
+                    inject_every,
+                }
+            },
+        )
     }
 
     proptest! {

@@ -4,8 +4,8 @@
 //! simulators read it. `inhand scene --json` prints it for the PyBullet bridge, so that both
 //! engines start every episode from the same numbers.
 
-use crate::gravity::Gravity;
 use crate::frames::{JOINTS, Phase, Pose};
+use crate::gravity::Gravity;
 use crate::hand::{HAND_URDF, HandModel, JOINT_NAMES, Unreachable, object_placement_m, palm_in_world};
 use crate::object::ObjectSpec;
 use crate::run::Episode;

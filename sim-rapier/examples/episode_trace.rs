@@ -2,11 +2,11 @@
 //! and ground-truth collisions. `cargo run --release -p inhand-sim-rapier --example episode_trace -- cylinder translate-y`
 use inhand_controller::Controller;
 use inhand_shared::config::InhandConfig;
+use inhand_shared::gravity::Gravity;
 use inhand_shared::hand::{HandModel, palm_in_world};
 use inhand_shared::object::ObjectSpec;
-use inhand_shared::task::Task;
-use inhand_shared::gravity::Gravity;
 use inhand_shared::scenario::Scenario;
+use inhand_shared::task::Task;
 use inhand_sim_rapier::Simulation;
 fn main() {
     let args: Vec<String> = std::env::args().collect();

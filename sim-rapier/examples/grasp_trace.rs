@@ -2,11 +2,11 @@
 //! the contact force and the gap between fingertip sphere and cylinder (ground truth).
 use inhand_controller::Controller;
 use inhand_shared::config::InhandConfig;
+use inhand_shared::gravity::Gravity;
 use inhand_shared::hand::{HandModel, palm_in_world};
 use inhand_shared::object::ObjectSpec;
-use inhand_shared::task::Task;
-use inhand_shared::gravity::Gravity;
 use inhand_shared::scenario::Scenario;
+use inhand_shared::task::Task;
 use inhand_sim_rapier::Simulation;
 fn main() {
     let object = ObjectSpec::resolve("cylinder").unwrap();
@@ -15,7 +15,8 @@ fn main() {
         None => InhandConfig::default(),
     };
     let hand = HandModel::shadow();
-    let mut sim = Simulation::new(&Scenario::new(&object, Task::TranslateY, &config.timing, Gravity::Axis).unwrap(), 1).unwrap();
+    let mut sim =
+        Simulation::new(&Scenario::new(&object, Task::TranslateY, &config.timing, Gravity::Axis).unwrap(), 1).unwrap();
     let mut ctl = Controller::new(hand.clone(), config.controller.clone(), config.timing.clone(), Task::TranslateY);
     while sim.seq() < 1400 {
         let (state, truth) = sim.observe();

@@ -11,9 +11,9 @@
 
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
+use inhand_shared::gravity::Gravity;
 use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
 use inhand_shared::object::{ObjectSpec, Shape};
-use inhand_shared::gravity::Gravity;
 use inhand_shared::scenario::{FINGER_FRICTION, SERVO};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;

@@ -4,11 +4,11 @@
 use inhand_controller::Controller;
 use inhand_shared::config::InhandConfig;
 use inhand_shared::frames::Phase;
+use inhand_shared::gravity::Gravity;
 use inhand_shared::hand::HandModel;
 use inhand_shared::object::ObjectSpec;
-use inhand_shared::task::Task;
-use inhand_shared::gravity::Gravity;
 use inhand_shared::scenario::Scenario;
+use inhand_shared::task::Task;
 use inhand_sim_rapier::Simulation;
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -463,7 +463,8 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
                     .map_err(|e| BadInput(format!("--compare: {e}")))?;
             }
             let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
-            let plan = crate::bench::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
+            let plan =
+                crate::bench::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
             let report = crate::bench::objects::run(&plan).map_err(user_or_run_error)?;
             eprintln!("{}", crate::bench::objects::table(&report));
             eprintln!("-> {}", out.display());

@@ -79,13 +79,12 @@ pub fn run(out: &Path, jobs: usize, base_file: Option<&Path>) -> Result<Friction
     let mut cells = Vec::new();
     let mut launches: Vec<RunOptions> = Vec::new();
     for preset in [Preset::Paper, Preset::Inhand] {
-        let settings =
-            Settings {
-                preset,
-                file: base_file.map(Path::to_path_buf),
-                reference: Some(Reference::Step),
-                ..Settings::default()
-            };
+        let settings = Settings {
+            preset,
+            file: base_file.map(Path::to_path_buf),
+            reference: Some(Reference::Step),
+            ..Settings::default()
+        };
         for &length in &LENGTHS_M {
             for &friction in &FRICTIONS {
                 let name = format!("cylinder-l{:.0}mm-mu{friction}", length * 1000.0);

@@ -252,7 +252,8 @@ pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
     }
     let tag = inhand_shared::run::fresh_run_id();
     let mut all = launches(&draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
-    let compare_settings = plan.compare.as_ref().map(|file| Settings { file: Some(file.clone()), ..plan.settings.clone() });
+    let compare_settings =
+        plan.compare.as_ref().map(|file| Settings { file: Some(file.clone()), ..plan.settings.clone() });
     if let Some(settings) = &compare_settings {
         all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
@@ -275,7 +276,8 @@ pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
             compare: second.get(k).map(Result1::of),
         })
         .collect();
-    let name = |s: &Settings| s.file.as_ref().map_or(format!("{} preset", s.preset.name()), |f| f.display().to_string());
+    let name =
+        |s: &Settings| s.file.as_ref().map_or(format!("{} preset", s.preset.name()), |f| f.display().to_string());
     let report = ObjectsReport {
         n: plan.n,
         seed: plan.seed,
@@ -316,14 +318,19 @@ pub fn table(report: &ObjectsReport) -> String {
         lines.push(format!("{}:", r.config));
         lines.push(format!("  all objects       {}", r.overall.display()));
         lines.push(format!("  friction ≥ 0.4    {}", r.friction_from_0_4.display()));
-        let groups = [("shape", &r.by_shape), ("mass g", &r.by_mass_g), ("friction", &r.by_friction), ("motion", &r.by_motion)];
+        let groups =
+            [("shape", &r.by_shape), ("mass g", &r.by_mass_g), ("friction", &r.by_friction), ("motion", &r.by_motion)];
         for (what, group) in groups {
-            let cells: Vec<String> = group.iter().map(|(k, rate)| format!("{k} {}/{}", rate.successes, rate.runs)).collect();
+            let cells: Vec<String> =
+                group.iter().map(|(k, rate)| format!("{k} {}/{}", rate.successes, rate.runs)).collect();
             lines.push(format!("  by {what:<14} {}", cells.join(", ")));
         }
         let failures: Vec<String> =
             r.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
-        lines.push(format!("  failures          {}", if failures.is_empty() { "none".into() } else { failures.join(", ") }));
+        lines.push(format!(
+            "  failures          {}",
+            if failures.is_empty() { "none".into() } else { failures.join(", ") }
+        ));
     }
     lines.join("\n")
 }
