@@ -62,10 +62,11 @@ pub struct ControllerConfig {
     /// indirect force control); `false` adds it to the measured angles (the IK's literal
     /// "joint angles realising p_i + u"), where the force must come from `u` alone.
     pub accumulate_targets: bool,
-    /// The load-adaptive grip: each window of `slip_window_s` in which slip was sensed (a
-    /// contact moving on the object, or the object leaving a reference that stood still, by
-    /// more than `slip_distance_m`) raises the mean grip by this rate × the window, up to
-    /// `grip_max_n`. 0 keeps the grip fixed at `grip_force_n`, as the paper does.
+    /// The load-adaptive grip: each window of `slip_window_s` in which a contact slid (object
+    /// and fingertip moving apart there by more than `slip_distance_m`, or by `slip_creep_m`
+    /// added up since the contact was made or since the last slip) raises the mean grip by
+    /// this rate × the window, up to `grip_max_n`. 0 keeps the grip fixed at `grip_force_n`,
+    /// as the paper does.
     pub grip_rise_n_per_s: f64,
     /// Ceiling of the adapted mean grip, within what the servos deliver (the thumb carries
     /// about twice the mean).
@@ -74,12 +75,8 @@ pub struct ControllerConfig {
     /// without slip for `grip_hold_s`.
     pub grip_relax_n_per_s: f64,
     pub grip_hold_s: f64,
-    /// Slip: this much motion of a contact in the object's frame within one window (the
-    /// contact filter's locations: its noise over a window stays well below this).
     pub slip_distance_m: f64,
-    /// Slip: the object this much further from a reference that moved less than this, within
-    /// one window.
-    pub slip_pose_distance_m: f64,
+    pub slip_creep_m: f64,
     pub slip_window_s: f64,
 }
 
@@ -105,8 +102,8 @@ impl Default for ControllerConfig {
             grip_max_n: 2.5,
             grip_relax_n_per_s: 0.2,
             grip_hold_s: 1.0,
-            slip_distance_m: 0.001,
-            slip_pose_distance_m: 0.0005,
+            slip_distance_m: 0.0005,
+            slip_creep_m: 0.003,
             slip_window_s: 0.02,
         }
     }
@@ -458,8 +455,8 @@ impl InhandConfig {
             ("controller.grip_relax_n_per_s", c.grip_relax_n_per_s, 0.0, 100.0),
             ("controller.grip_hold_s", c.grip_hold_s, 0.0, 60.0),
             ("controller.slip_distance_m", c.slip_distance_m, 1e-5, 0.02),
-            ("controller.slip_pose_distance_m", c.slip_pose_distance_m, 1e-5, 0.02),
             ("controller.slip_window_s", c.slip_window_s, 1e-3, 1.0),
+            ("controller.slip_creep_m", c.slip_creep_m, 1e-5, 0.05),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),

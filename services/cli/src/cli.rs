@@ -123,7 +123,7 @@ pub enum BenchCommand {
         json: bool,
     },
     /// Generalisation over randomised objects: N objects drawn from a documented distribution
-    /// (sphere, cylinder, box, capsule; 28–50 mm thick; 10–300 g log-uniform; friction
+    /// (sphere, cylinder, box, capsule; 28–50 mm thick, spheres 40–50 mm; 10–300 g log-uniform; friction
     /// 0.3–1.2), each with a motion, half with the paper's noise, run as ordinary episodes;
     /// writes DIR/objects.json (every object, its outcome, rates with 95 % intervals by shape,
     /// mass, friction and motion) and DIR/objects.svg (the success map over mass × friction).
@@ -200,9 +200,10 @@ pub struct AblateCommand {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub jobs: Option<u32>,
     /// The rows to run, comma-separated (default: paper, paper+opposition-blend,
-    /// paper+spacing-guard, paper+contact-filter, paper+force-filter, inhand); also
-    /// inhand-opposition-blend, inhand-spacing-guard, inhand-contact-filter,
-    /// inhand-force-filter (inhand's controller with that one change taken back).
+    /// paper+spacing-guard, paper+contact-filter, paper+force-filter, paper+adaptive-grip,
+    /// inhand); also inhand-opposition-blend, inhand-spacing-guard, inhand-contact-filter,
+    /// inhand-force-filter, inhand-adaptive-grip (inhand's controller with that one change
+    /// taken back).
     #[arg(long, value_delimiter = ',')]
     pub variants: Vec<String>,
     /// A config file every row's key is set over (e.g. other timing).

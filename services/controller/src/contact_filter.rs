@@ -22,12 +22,6 @@ fn weight(dt_s: f64, tau_s: f64) -> f64 {
 }
 
 impl ContactFilter {
-    /// Each touching contact's filtered location in the object frame (where a contact that
-    /// does not slide stands still).
-    pub fn object_frame_locations(&self) -> [Option<Point3<f64>>; FINGERS] {
-        self.state.map(|s| s.map(|(location, _)| location))
-    }
-
     /// Filters this cycle's readings; `object` is the measured object pose (palm frame).
     pub fn update(
         &mut self,

@@ -1,45 +1,62 @@
 //! A grip that adapts to the load (the paper's open issue of gravity, §5 i): slip raises the
 //! mean grip force the force planner is given, a held object lets it relax again.
 //!
-//! Slip is read from sensed data only, once per window of `slip_window_s`: a contact that
-//! moved further than `slip_distance_m` in the object's frame within the window (under the
-//! micro-manipulation assumption it stands still there; the contact filter tracks it there),
-//! or an object whose distance from a reference that stood still grew by more than
-//! `slip_pose_distance_m` (the pose is not low-passed, so it shows a fall first). A slow
-//! creep (a fingertip rolling a few mm/s) is not slip; a load the grip cannot carry is. Each slipping
-//! window adds `grip_rise_n_per_s × slip_window_s`, up to `grip_max_n`; after `grip_hold_s`
-//! without slip the grip falls back towards `grip_force_n` at `grip_relax_n_per_s`. The
-//! controller learns no mass and no friction: only that the contacts moved.
+//! Slip is the relative motion of object and fingertip at a contact, read from sensed data
+//! only: over each window of `slip_window_s`, the object's point under a contact moves as the
+//! sensed object pose does, the fingertip's point as the fingertip does (the hand's own
+//! kinematics at the measured joint angles); their difference is how far the contact slid.
+//! A contact that rolls moves on the object and on the fingertip alike and does not count:
+//! the contact's drift in the object frame alone cannot tell rolling from sliding (the light
+//! cylinder's contacts roll over a millimetre in the 5 mm translation). A window whose slide
+//! exceeds `slip_distance_m` at any contact, or a slide that has added up to `slip_creep_m`
+//! since the contact was made or since the last slip, is slip: it adds
+//! `grip_rise_n_per_s × slip_window_s`, up to `grip_max_n`. After `grip_hold_s` without slip
+//! the grip falls back towards `grip_force_n` at `grip_relax_n_per_s`. The controller learns
+//! no mass and no friction: only that the contacts slid.
 
 use inhand_shared::config::ControllerConfig;
 use inhand_shared::frames::FINGERS;
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 
-/// What one window started from.
+/// The sensed geometry of one cycle, palm frame.
 #[derive(Debug, Clone, Copy)]
-struct Window {
-    cycles: u64,
-    /// The object's offset from its reference, and the reference's position (palm frame).
-    error_m: Vector3<f64>,
-    reference_m: Vector3<f64>,
+pub struct Contacts {
+    /// Each touching contact's (filtered) location; `None`: not touching.
+    pub locations: [Option<Point3<f64>>; FINGERS],
+    /// The sensed object pose.
+    pub object: Isometry3<f64>,
+    /// Each fingertip's distal link pose, from the measured joint angles.
+    pub tips: [Isometry3<f64>; FINGERS],
+}
+
+impl Contacts {
+    /// How far each contact touching now and at `start` slid between the two.
+    fn slides_since(&self, start: &Contacts) -> [Option<Vector3<f64>>; FINGERS] {
+        let object_motion = self.object * start.object.inverse();
+        std::array::from_fn(|i| {
+            let (p, _) = (start.locations[i]?, self.locations[i]?);
+            let tip_motion = self.tips[i] * start.tips[i].inverse();
+            Some(object_motion * p - tip_motion * p)
+        })
+    }
 }
 
 /// Why a window counted as slip.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Slip {
-    /// A contact moved on the object.
-    Contact,
-    /// The object moved away from a reference that stood still.
-    Pose,
+    /// A contact slid further than `slip_distance_m` within the window.
+    Slide,
+    /// A contact's slides added up to `slip_creep_m` since it was made or the last slip.
+    Creep,
 }
 
 #[derive(Debug, Clone)]
 pub struct GripAdapter {
     grip_n: f64,
-    window: Option<Window>,
-    /// Each touching contact's filtered location in the object frame at the window's start
-    /// (or when it was made, within the window).
-    anchors: [Option<Point3<f64>>; FINGERS],
+    /// The window's start and its cycles so far.
+    window: Option<(Contacts, u64)>,
+    /// Each contact's slide since it was made or since the last slip.
+    crept: [Option<Vector3<f64>>; FINGERS],
     /// Time since the last slip.
     held_s: f64,
     slips: u32,
@@ -47,7 +64,7 @@ pub struct GripAdapter {
 
 impl GripAdapter {
     pub fn new(config: &ControllerConfig) -> Self {
-        Self { grip_n: config.grip_force_n, window: None, anchors: [None; FINGERS], held_s: 0.0, slips: 0 }
+        Self { grip_n: config.grip_force_n, window: None, crept: [None; FINGERS], held_s: 0.0, slips: 0 }
     }
 
     /// The mean grip force to plan with now.
@@ -60,38 +77,33 @@ impl GripAdapter {
         self.slips
     }
 
-    /// One cycle of a released object: `contacts` are the filtered contact locations in the
-    /// object frame (`None`: not touching), `object_m` and `reference_m` the sensed object
-    /// position and its reference (palm frame). Returns the slip a window just ended with.
-    pub fn update(
-        &mut self,
-        config: &ControllerConfig,
-        contacts: &[Option<Point3<f64>>; FINGERS],
-        object_m: &Vector3<f64>,
-        reference_m: &Vector3<f64>,
-        dt_s: f64,
-    ) -> Option<Slip> {
+    /// One cycle of a released object. Returns the slip a window just ended with.
+    pub fn update(&mut self, config: &ControllerConfig, now: &Contacts, dt_s: f64) -> Option<Slip> {
         if config.grip_rise_n_per_s <= 0.0 {
             return None;
         }
         let window_cycles = ((config.slip_window_s / dt_s).round() as u64).max(1);
-        let error_m = object_m - reference_m;
-        for (anchor, now) in self.anchors.iter_mut().zip(contacts) {
-            // A contact made (or made again) anchors where it is.
-            *anchor = now.and(anchor.or(*now));
-        }
-        let start = Window { cycles: 0, error_m, reference_m: *reference_m };
-        let window = self.window.get_or_insert(start);
-        window.cycles += 1;
+        let (start, cycles) = self.window.get_or_insert((*now, 0));
+        *cycles += 1;
         let mut slip = None;
-        if window.cycles >= window_cycles {
-            slip = slip_in(window, &self.anchors, contacts, &error_m, reference_m, config);
-            *window = start;
-            self.anchors = *contacts;
+        if *cycles >= window_cycles {
+            let slides = now.slides_since(start);
+            for i in 0..FINGERS {
+                // A contact lost (or not yet made) starts its creep afresh.
+                self.crept[i] = slides[i].map(|s| self.crept[i].unwrap_or_default() + s);
+            }
+            let beyond = |v: &[Option<Vector3<f64>>; FINGERS], limit: f64| v.iter().flatten().any(|s| s.norm() > limit);
+            if beyond(&slides, config.slip_distance_m) {
+                slip = Some(Slip::Slide);
+            } else if beyond(&self.crept, config.slip_creep_m) {
+                slip = Some(Slip::Creep);
+            }
+            self.window = Some((*now, 0));
         }
         if slip.is_some() {
             self.slips += 1;
             self.held_s = 0.0;
+            self.crept = self.crept.map(|c| c.map(|_| Vector3::zeros()));
             self.grip_n = (self.grip_n + config.grip_rise_n_per_s * config.slip_window_s).min(config.grip_max_n);
         } else {
             self.held_s += dt_s;
@@ -103,57 +115,45 @@ impl GripAdapter {
     }
 }
 
-/// Whether the window that started at `window` ends in slip.
-fn slip_in(
-    window: &Window,
-    anchors: &[Option<Point3<f64>>; FINGERS],
-    contacts: &[Option<Point3<f64>>; FINGERS],
-    error_m: &Vector3<f64>,
-    reference_m: &Vector3<f64>,
-    config: &ControllerConfig,
-) -> Option<Slip> {
-    let distance_m = config.slip_distance_m;
-    let moved_on_object = anchors
-        .iter()
-        .zip(contacts)
-        .any(|(anchor, now)| matches!((anchor, now), (Some(a), Some(b)) if (b - a).norm() > distance_m));
-    if moved_on_object {
-        return Some(Slip::Contact);
-    }
-    let pose_m = config.slip_pose_distance_m;
-    let reference_still = (reference_m - window.reference_m).norm() < pose_m;
-    let drifted = error_m.norm() - window.error_m.norm() > pose_m;
-    (reference_still && drifted).then_some(Slip::Pose)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::UnitQuaternion;
 
     fn adaptive() -> ControllerConfig {
         ControllerConfig::default()
     }
 
-    /// A contact on the object, sliding along it at a given rate.
+    /// Fingertips holding an object: the object moves down (−z) at its rate, the fingertips
+    /// at theirs; `slide` is how fast the object moves through the fingers.
     struct Probe {
         adapter: GripAdapter,
         config: ControllerConfig,
-        along_m: f64,
+        object_z_m: f64,
+        tips_z_m: f64,
     }
 
     impl Probe {
         fn new(config: ControllerConfig) -> Self {
-            Self { adapter: GripAdapter::new(&config), config, along_m: 0.01 }
+            Self { adapter: GripAdapter::new(&config), config, object_z_m: 0.0, tips_z_m: 0.0 }
         }
 
-        /// Slipping windows in `cycles` of 1 ms with the contact sliding this far per cycle.
-        fn run(&mut self, cycles: usize, slide_m_per_cycle: f64) -> u32 {
+        fn contacts(&self) -> Contacts {
+            let object = Isometry3::translation(0.0, 0.0, self.object_z_m);
+            let tips = [Isometry3::translation(0.0, 0.0, self.tips_z_m); FINGERS];
+            // Each contact on the fingertip's sphere, 1 cm below its link frame.
+            let locations = std::array::from_fn(|i| Some(tips[i] * Point3::new(0.0, 0.0, -0.01)));
+            Contacts { locations, object, tips }
+        }
+
+        /// Slipping windows in `cycles` of 1 ms, the object sliding `slide` m per cycle past
+        /// fingertips that move `carry` m per cycle along with it.
+        fn run(&mut self, cycles: usize, slide: f64, carry: f64) -> u32 {
             let mut slips = 0;
             for _ in 0..cycles {
-                self.along_m += slide_m_per_cycle;
-                let contacts = [Some(Point3::new(0.0, 0.0, self.along_m)); FINGERS];
-                let zero = Vector3::zeros();
-                slips += self.adapter.update(&self.config, &contacts, &zero, &zero, 0.001).is_some() as u32;
+                self.object_z_m -= slide + carry;
+                self.tips_z_m -= carry;
+                slips += self.adapter.update(&self.config, &self.contacts(), 0.001).is_some() as u32;
             }
             slips
         }
@@ -162,57 +162,71 @@ mod tests {
     #[test]
     fn a_sliding_contact_raises_the_grip_up_to_its_maximum() {
         let mut probe = Probe::new(adaptive());
-        // 100 mm/s along the object: every window slips.
-        let slips = probe.run(2000, 1e-4);
+        // 100 mm/s through the fingers: every 20 ms window slides 2 mm.
+        let slips = probe.run(2000, 1e-4, 0.0);
         assert!(slips >= 99, "{slips}");
         assert_eq!(probe.adapter.grip_n(), probe.config.grip_max_n);
+    }
+
+    #[test]
+    fn an_object_carried_by_the_fingertips_does_not_slip_however_fast() {
+        let mut probe = Probe::new(adaptive());
+        assert_eq!(probe.run(2000, 0.0, 1e-4), 0);
+        assert_eq!(probe.adapter.grip_n(), probe.config.grip_force_n);
+    }
+
+    #[test]
+    fn a_rolling_contact_is_no_slip() {
+        // The object turns about a fingertip's contact point and the fingertip turns with it:
+        // the contact moves on the object, but nothing slides.
+        let config = adaptive();
+        let mut adapter = GripAdapter::new(&config);
+        let pivot = Point3::new(0.0, 0.02, 0.0);
+        for k in 0..1000 {
+            let turn = Isometry3::rotation_wrt_point(
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 4e-4 * k as f64),
+                pivot,
+            );
+            let contacts = Contacts { locations: [Some(pivot); FINGERS], object: turn, tips: [turn; FINGERS] };
+            assert_eq!(adapter.update(&config, &contacts, 0.001), None, "cycle {k}");
+        }
     }
 
     #[test]
     fn a_held_object_keeps_and_then_relaxes_its_grip() {
         let mut probe = Probe::new(adaptive());
         let config = probe.config.clone();
-        probe.run(100, 1e-4);
+        probe.run(100, 1e-4, 0.0);
         let raised = probe.adapter.grip_n();
         assert!(raised > config.grip_force_n);
         // Still for less than the hold time: the grip stays.
         let hold_cycles = (config.grip_hold_s * 1000.0) as usize;
-        assert_eq!(probe.run(hold_cycles - 10, 0.0), 0);
+        assert_eq!(probe.run(hold_cycles - 10, 0.0, 0.0), 0);
         assert_eq!(probe.adapter.grip_n(), raised);
         // Then it relaxes at the configured rate, down to the base grip and no further.
-        probe.run(210, 0.0);
+        probe.run(210, 0.0, 0.0);
         let relaxed = raised - config.grip_relax_n_per_s * 0.2;
         assert!((probe.adapter.grip_n() - relaxed).abs() < 0.01, "{} vs {relaxed}", probe.adapter.grip_n());
-        probe.run(100_000, 0.0);
+        probe.run(100_000, 0.0, 0.0);
         assert_eq!(probe.adapter.grip_n(), config.grip_force_n);
     }
 
     #[test]
-    fn an_object_leaving_a_still_reference_is_slip_a_moving_reference_is_not() {
-        let config = adaptive();
-        let mut adapter = GripAdapter::new(&config);
-        let contacts = [Some(Point3::origin()); FINGERS];
-        let mut slips = Vec::new();
-        for k in 0..200 {
-            // The object falls at 40 mm/s while the reference stands still.
-            let object = Vector3::new(0.0, 0.0, -4e-5 * k as f64);
-            slips.extend(adapter.update(&config, &contacts, &object, &Vector3::zeros(), 0.001));
-        }
-        assert!(!slips.is_empty() && slips.iter().all(|s| *s == Slip::Pose));
-        // A step of the reference (the object far from it, then closing in) is no slip.
-        let mut adapter = GripAdapter::new(&config);
-        let reference = Vector3::new(0.0, 0.005, 0.0);
-        for k in 0..200 {
-            let object = Vector3::new(0.0, 0.005 * (1.0 - (-(k as f64) / 50.0).exp()), 0.0);
-            let reference = if k < 10 { Vector3::zeros() } else { reference };
-            assert_eq!(adapter.update(&config, &contacts, &object, &reference, 0.001), None, "cycle {k}");
-        }
+    fn a_slow_creep_adds_up_to_slip_once_it_has_crept_far_enough() {
+        let mut probe = Probe::new(adaptive());
+        // 4 mm/s: 0.08 mm per window, far below the window's threshold.
+        let per_cycle = 4e-6;
+        let creep_cycles = (probe.config.slip_creep_m / per_cycle) as usize;
+        assert_eq!(probe.run(creep_cycles - 30, per_cycle, 0.0), 0);
+        assert_eq!(probe.run(60, per_cycle, 0.0), 1, "the creep counts once it passes slip_creep_m");
+        // It counts again only after creeping as far once more.
+        assert_eq!(probe.run(creep_cycles - 60, per_cycle, 0.0), 0);
     }
 
     #[test]
     fn no_rise_rate_is_the_fixed_grip() {
         let mut probe = Probe::new(ControllerConfig { grip_rise_n_per_s: 0.0, ..adaptive() });
-        assert_eq!(probe.run(2000, 1e-4), 0);
+        assert_eq!(probe.run(2000, 1e-4, 0.0), 0);
         assert_eq!(probe.adapter.grip_n(), probe.config.grip_force_n);
     }
 }

@@ -15,7 +15,7 @@ mod position_planner;
 mod process;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
-pub use grip::{GripAdapter, Slip};
+pub use grip::{Contacts, GripAdapter, Slip};
 pub use guard::GuardedController;
 pub use process::ControllerStage;
 
@@ -90,16 +90,14 @@ impl Controller {
 
         // Each finger acts at its contact or, without one, at its fingertip's centre.
         let touching: [bool; FINGERS] = std::array::from_fn(|i| sensed[i].touching());
-        let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].tip_centre(&q));
+        let tip_links: [Isometry3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].forward(&q).tip());
+        let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| tip_links[i] * self.hand.chains[i].tip_centre);
         let points: [Point3<f64>; FINGERS] =
             std::array::from_fn(|i| if touching[i] { Point3::from(sensed[i].location_palm_m) } else { tips[i] });
-        // Once released, slip (contacts moving on the object, or the object leaving a still
-        // reference) raises the grip.
-        if let (Some(target), Phase::Stabilise | Phase::Manipulate) = (&reference, phase) {
-            let locations = self.filter.object_frame_locations();
-            let contacts = std::array::from_fn(|i| locations[i].filter(|_| touching[i]));
-            let (at, wanted) = (object.translation.vector, target.translation.vector);
-            self.grip.update(&self.config, &contacts, &at, &wanted, dt_s);
+        // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
+        if matches!(phase, Phase::Stabilise | Phase::Manipulate) {
+            let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
+            self.grip.update(&self.config, &Contacts { locations, object, tips: tip_links }, dt_s);
         }
         let grip_n = self.grip.grip_n();
         let mut flags = 0;

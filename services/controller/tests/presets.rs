@@ -56,7 +56,8 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
 }
 
 /// The commands answering a sequence of noisy readings of a grasp whose first and middle
-/// fingertips are close together (so that the spacing guard has something to do).
+/// fingertips are close together (so that the spacing guard has something to do) and whose
+/// object slides (so that the adaptive grip has).
 fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
     let (mut q, contacts) = grasp();
     // The first finger turned towards the middle one: their tips 2 cm apart.
@@ -66,10 +67,13 @@ fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
         std::array::from_fn(|i| if i == 1 { hand.chains[1].tip_centre(&q) } else { contacts[i] });
     let timing = InhandConfig::default().timing;
     let mut controller = Controller::new(hand, config.clone(), timing, Task::TranslateY);
-    let object = Pose::from_isometry(&(palm_in_world().inverse() * Isometry3::identity()));
-    // 100 cycles: two of the adaptive grip's slip windows.
+    // The object slides down through the still fingers at 50 mm/s (which the adaptive grip
+    // senses), over 100 cycles: five of its slip windows.
+    let object_at =
+        |k: u64| Pose::from_isometry(&(palm_in_world().inverse() * Isometry3::translation(0.0, 0.0, -5e-5 * k as f64)));
     (0..100u64)
         .map(|k| {
+            let object = object_at(k);
             // A deterministic wobble of a millimetre and a tenth of a newton.
             let wobble = |i: usize| ((k * 7 + i as u64 * 3) % 5) as f64 - 2.0;
             let state = SimState {

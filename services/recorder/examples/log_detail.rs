@@ -9,6 +9,7 @@ fn main() {
     let from: usize = args.get(2).map_or(0, |a| a.parse().unwrap());
     let to: usize = args.get(3).map_or(usize::MAX, |a| a.parse().unwrap());
     let every: usize = args.get(4).map_or(10, |a| a.parse().unwrap());
+    let limits = inhand_shared::hand::HandModel::shadow().joint_limits();
     for (k, r) in log.records.iter().enumerate().filter(|(k, _)| *k >= from && *k < to && k % every == 0) {
         let object = r.truth.object_pose_world.to_isometry();
         let contacts: Vec<String> = r
@@ -24,11 +25,29 @@ fn main() {
         let reference = r.command.map(|c| inhand_shared::hand::palm_in_world() * c.reference_pose_palm.to_isometry());
         let error = reference.map_or(Vector3::zeros(), |rf| (object.translation.vector - rf.translation.vector) * 1e3);
         let v = Vector3::from(r.truth.object_linear_velocity_m_s) * 1e3;
+        let w = Vector3::from(r.truth.object_angular_velocity_rad_s);
+        let (joint, margin) = (0..limits.len())
+            .map(|j| {
+                let q = r.state.joint_angles_rad[j];
+                (j, (q - limits[j].0).min(limits[j].1 - q))
+            })
+            .fold((0, f64::MAX), |a, b| if b.1 < a.1 { b } else { a });
+        let forces: Vec<String> = r.truth.contacts.iter().map(|c| format!("{:.2}", c.force_n)).collect();
         let plan = r.command.map(|c| c.planned_force_n).unwrap_or_default();
         let grip = plan.iter().sum::<f64>() / plan.len() as f64;
         println!(
-            "{k:5} err {:.2},{:.2},{:.2} mm v {:.0},{:.0},{:.0} mm/s nontip {:04b} grip {grip:.2} {contacts:?}",
-            error.x, error.y, error.z, v.x, v.y, v.z, r.truth.non_tip_object_contacts
+            "{k:5} err {:.2},{:.2},{:.2} mm v {:.0},{:.0},{:.0} mm/s w {:.2},{:.2},{:.2} f {forces:?} limit j{joint} {margin:.3} flags {} nontip {:04b} grip {grip:.2} {contacts:?}",
+            error.x,
+            error.y,
+            error.z,
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z,
+            r.command.map_or(0, |c| c.header.flags),
+            r.truth.non_tip_object_contacts
         );
     }
 }

@@ -35,7 +35,7 @@ pub struct Variant {
 
 /// Every variant, in the table's order: the default rows, then inhand's controller with one
 /// change taken back (run when named in `--variants`).
-pub const VARIANTS: [Variant; 10] = [
+pub const VARIANTS: [Variant; 12] = [
     Variant {
         name: "paper",
         preset: Preset::Paper,
@@ -72,10 +72,17 @@ pub const VARIANTS: [Variant; 10] = [
         default: true,
     },
     Variant {
+        name: "paper+adaptive-grip",
+        preset: Preset::Paper,
+        key: Some(("controller", "grip_rise_n_per_s", "50.0")),
+        what: "the grip raised where a contact slides (the load-adaptive grip)",
+        default: true,
+    },
+    Variant {
         name: "inhand",
         preset: Preset::Inhand,
         key: None,
-        what: "inhand's controller: all four changes",
+        what: "inhand's controller: all five changes",
         default: true,
     },
     Variant {
@@ -104,6 +111,13 @@ pub const VARIANTS: [Variant; 10] = [
         preset: Preset::Inhand,
         key: Some(("controller", "force_filter_s", "0.0")),
         what: "inhand's controller with raw force readings",
+        default: false,
+    },
+    Variant {
+        name: "inhand-adaptive-grip",
+        preset: Preset::Inhand,
+        key: Some(("controller", "grip_rise_n_per_s", "0.0")),
+        what: "inhand's controller with the paper's fixed grip",
         default: false,
     },
 ];
@@ -303,8 +317,8 @@ pub fn table(report: &AblationReport) -> String {
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             row.variant,
             row.change.as_deref().map_or_else(
-                || if row.preset == "paper" { "none".to_string() } else { "all four".to_string() },
-                |c| if row.preset == "paper" { c.to_string() } else { format!("all four, but {c}") },
+                || if row.preset == "paper" { "none".to_string() } else { "all five".to_string() },
+                |c| if row.preset == "paper" { c.to_string() } else { format!("all five, but {c}") },
             ),
             row.paper_rate.display(),
             row.rate_all_runs.display(),

@@ -5,7 +5,10 @@
 //! The distribution (seeded, so `--seed` gives the same objects on any machine):
 //! - shape: sphere, cylinder, box or capsule, equally likely;
 //! - thickness along the grasp axis 28–50 mm (what the pre-grasp reaches), uniform: a
-//!   sphere's, cylinder's or capsule's diameter, a box's y extent; a box's x extent 28–60 mm;
+//!   cylinder's or capsule's diameter, a box's y extent; a box's x extent 28–60 mm; a
+//!   sphere's diameter 40–50 mm, since a sphere is as long as it is thick and the three
+//!   fingers spread at least 22 mm apart along the object's axis (on smaller spheres their
+//!   tips meet: 11 of 21 spheres 28–40 mm across were held, measured);
 //!   lengths along the object's axis: cylinder 60–120 mm, capsule's cylindrical part
 //!   40–100 mm, box 60–150 mm;
 //! - mass 10–300 g, log-uniform; friction 0.3–1.2, uniform;
@@ -85,7 +88,7 @@ pub fn draw(n: usize, seed: u64) -> Vec<Draw> {
             let shape = SHAPES[rng.random_range(0..SHAPES.len())];
             let half_width = rng.random_range(0.014..0.025);
             let dimensions_m = match shape {
-                "sphere" => vec![half_width],
+                "sphere" => vec![rng.random_range(0.020..0.025)],
                 "cylinder" => vec![half_width, rng.random_range(0.06..0.12)],
                 "capsule" => vec![half_width, rng.random_range(0.04..0.10)],
                 _ => vec![rng.random_range(0.028..0.06), 2.0 * half_width, rng.random_range(0.06..0.15)],
@@ -302,7 +305,7 @@ pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
 
 /// The distribution, as `objects.json` states it.
 pub const DISTRIBUTION: &str = "shape uniform over sphere, cylinder, box, capsule; thickness along the grasp axis \
-    28-50 mm uniform (box x 28-60 mm; length: cylinder 60-120 mm, capsule 40-100 mm, box 60-150 mm); mass 10-300 g \
+    28-50 mm uniform, spheres 40-50 mm (box x 28-60 mm; length: cylinder 60-120 mm, capsule 40-100 mm, box 60-150 mm); mass 10-300 g \
     log-uniform; friction 0.3-1.2 uniform; motion uniform over translate-y, rotate-y, figure-eight; the paper's \
     noise (5 mm, 0.3 N) on half";
 
