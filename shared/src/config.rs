@@ -63,10 +63,9 @@ pub struct ControllerConfig {
     /// "joint angles realising p_i + u"), where the force must come from `u` alone.
     pub accumulate_targets: bool,
     /// The load-adaptive grip: each window of `slip_window_s` in which a contact slid (object
-    /// and fingertip moving apart there by more than `slip_distance_m`, or by `slip_creep_m`
-    /// added up since the contact was made or since the last slip) raises the mean grip by
-    /// this rate × the window, up to `grip_max_n`. 0 keeps the grip fixed at `grip_force_n`,
-    /// as the paper does.
+    /// and fingertip moving apart there by more than `slip_distance_m`) raises the mean grip
+    /// by this rate × the window, up to `grip_max_n`. 0 keeps the grip fixed at
+    /// `grip_force_n`, as the paper does.
     pub grip_rise_n_per_s: f64,
     /// Ceiling of the adapted mean grip, within what the servos deliver (the thumb carries
     /// about twice the mean).
@@ -76,7 +75,6 @@ pub struct ControllerConfig {
     pub grip_relax_n_per_s: f64,
     pub grip_hold_s: f64,
     pub slip_distance_m: f64,
-    pub slip_creep_m: f64,
     pub slip_window_s: f64,
 }
 
@@ -103,7 +101,6 @@ impl Default for ControllerConfig {
             grip_relax_n_per_s: 0.2,
             grip_hold_s: 1.0,
             slip_distance_m: 0.0005,
-            slip_creep_m: 0.003,
             slip_window_s: 0.02,
         }
     }
@@ -435,7 +432,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 44] = [
+        let checks: [(&str, f64, f64, f64); 43] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -456,7 +453,6 @@ impl InhandConfig {
             ("controller.grip_hold_s", c.grip_hold_s, 0.0, 60.0),
             ("controller.slip_distance_m", c.slip_distance_m, 1e-5, 0.02),
             ("controller.slip_window_s", c.slip_window_s, 1e-3, 1.0),
-            ("controller.slip_creep_m", c.slip_creep_m, 1e-5, 0.05),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
@@ -591,7 +587,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 44, "every numeric key of the config was tried");
+        assert_eq!(checked, 43, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }

@@ -61,7 +61,7 @@ fn assert_fails_with(outcome: &Outcome, failure: Failure) {
 }
 
 /// A box 2.2 cm deep across the fingers, as an object file in a fresh directory.
-fn narrow_box() -> (std::path::PathBuf, String) {
+fn narrow_box() -> (inhand_tests::TestDir, String) {
     let dir = fresh_dir("narrow-box");
     let file = dir.join("narrow-box.toml");
     std::fs::write(&file, "shape = \"box\"\nsize_m = [0.022, 0.04, 0.21]\nmass_kg = 0.03\nfriction = 0.8\n").unwrap();

@@ -39,10 +39,15 @@ fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
         args.push("--realtime");
     }
     args.extend(["--sim", sim]);
-    let run = Command::new(binary("inhand")).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut run =
+        Command::new(binary("inhand")).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     // Wait until the episode is under way (the log grows), then kill.
     let log = out.join("episode.log");
     while std::fs::metadata(&log).map_or(0, |m| m.len()) < 200_000 {
+        if run.try_wait().unwrap().is_some() {
+            let stderr = String::from_utf8_lossy(&run.wait_with_output().unwrap().stderr).into_owned();
+            panic!("the {sim} run ended before the kill: {stderr}");
+        }
         assert!(started.elapsed() < Duration::from_secs(60), "the episode never started");
         std::thread::sleep(Duration::from_millis(5));
     }

@@ -102,7 +102,7 @@ fn the_object_benchmark_runs_the_same_objects_under_both_configurations() {
     use inhand_tests::{fresh_dir, inhand_short_json};
     let out = fresh_dir("bench-objects");
     // The comparison's file carries the short timing too, with the grip fixed.
-    let fixed = out.with_extension("fixed.toml");
+    let fixed = out.join("fixed.toml");
     std::fs::write(
         &fixed,
         "[timing]\nstabilise_s = 0.1\nmotion_s = 0.3\nhold_s = 0.1\n[controller]\ngrip_rise_n_per_s = 0.0\n",

@@ -8,11 +8,12 @@
 //! A contact that rolls moves on the object and on the fingertip alike and does not count:
 //! the contact's drift in the object frame alone cannot tell rolling from sliding (the light
 //! cylinder's contacts roll over a millimetre in the 5 mm translation). A window whose slide
-//! exceeds `slip_distance_m` at any contact, or a slide that has added up to `slip_creep_m`
-//! since the contact was made or since the last slip, is slip: it adds
-//! `grip_rise_n_per_s × slip_window_s`, up to `grip_max_n`. After `grip_hold_s` without slip
-//! the grip falls back towards `grip_force_n` at `grip_relax_n_per_s`. The controller learns
-//! no mass and no friction: only that the contacts slid.
+//! exceeds `slip_distance_m` at any contact is slip: it adds `grip_rise_n_per_s ×
+//! slip_window_s`, up to `grip_max_n`. Slow slides are not: Bullet's contacts creep over a
+//! held object at about 1.5 mm/s, and a grip raised for that only shakes the object. After
+//! `grip_hold_s` without slip the grip falls back towards `grip_force_n` at
+//! `grip_relax_n_per_s`. The controller learns no mass and no friction: only that the
+//! contacts slid.
 
 use inhand_shared::config::ControllerConfig;
 use inhand_shared::frames::FINGERS;
@@ -41,22 +42,11 @@ impl Contacts {
     }
 }
 
-/// Why a window counted as slip.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Slip {
-    /// A contact slid further than `slip_distance_m` within the window.
-    Slide,
-    /// A contact's slides added up to `slip_creep_m` since it was made or the last slip.
-    Creep,
-}
-
 #[derive(Debug, Clone)]
 pub struct GripAdapter {
     grip_n: f64,
     /// The window's start and its cycles so far.
     window: Option<(Contacts, u64)>,
-    /// Each contact's slide since it was made or since the last slip.
-    crept: [Option<Vector3<f64>>; FINGERS],
     /// Time since the last slip.
     held_s: f64,
     slips: u32,
@@ -64,7 +54,7 @@ pub struct GripAdapter {
 
 impl GripAdapter {
     pub fn new(config: &ControllerConfig) -> Self {
-        Self { grip_n: config.grip_force_n, window: None, crept: [None; FINGERS], held_s: 0.0, slips: 0 }
+        Self { grip_n: config.grip_force_n, window: None, held_s: 0.0, slips: 0 }
     }
 
     /// The mean grip force to plan with now.
@@ -77,33 +67,22 @@ impl GripAdapter {
         self.slips
     }
 
-    /// One cycle of a released object. Returns the slip a window just ended with.
-    pub fn update(&mut self, config: &ControllerConfig, now: &Contacts, dt_s: f64) -> Option<Slip> {
+    /// One cycle of a released object. Returns whether a window just ended with slip.
+    pub fn update(&mut self, config: &ControllerConfig, now: &Contacts, dt_s: f64) -> bool {
         if config.grip_rise_n_per_s <= 0.0 {
-            return None;
+            return false;
         }
         let window_cycles = ((config.slip_window_s / dt_s).round() as u64).max(1);
         let (start, cycles) = self.window.get_or_insert((*now, 0));
         *cycles += 1;
-        let mut slip = None;
+        let mut slip = false;
         if *cycles >= window_cycles {
-            let slides = now.slides_since(start);
-            for i in 0..FINGERS {
-                // A contact lost (or not yet made) starts its creep afresh.
-                self.crept[i] = slides[i].map(|s| self.crept[i].unwrap_or_default() + s);
-            }
-            let beyond = |v: &[Option<Vector3<f64>>; FINGERS], limit: f64| v.iter().flatten().any(|s| s.norm() > limit);
-            if beyond(&slides, config.slip_distance_m) {
-                slip = Some(Slip::Slide);
-            } else if beyond(&self.crept, config.slip_creep_m) {
-                slip = Some(Slip::Creep);
-            }
+            slip = now.slides_since(start).iter().flatten().any(|s| s.norm() > config.slip_distance_m);
             self.window = Some((*now, 0));
         }
-        if slip.is_some() {
+        if slip {
             self.slips += 1;
             self.held_s = 0.0;
-            self.crept = self.crept.map(|c| c.map(|_| Vector3::zeros()));
             self.grip_n = (self.grip_n + config.grip_rise_n_per_s * config.slip_window_s).min(config.grip_max_n);
         } else {
             self.held_s += dt_s;
@@ -153,7 +132,7 @@ mod tests {
             for _ in 0..cycles {
                 self.object_z_m -= slide + carry;
                 self.tips_z_m -= carry;
-                slips += self.adapter.update(&self.config, &self.contacts(), 0.001).is_some() as u32;
+                slips += self.adapter.update(&self.config, &self.contacts(), 0.001) as u32;
             }
             slips
         }
@@ -188,7 +167,7 @@ mod tests {
                 pivot,
             );
             let contacts = Contacts { locations: [Some(pivot); FINGERS], object: turn, tips: [turn; FINGERS] };
-            assert_eq!(adapter.update(&config, &contacts, 0.001), None, "cycle {k}");
+            assert!(!adapter.update(&config, &contacts, 0.001), "cycle {k}");
         }
     }
 
@@ -212,15 +191,11 @@ mod tests {
     }
 
     #[test]
-    fn a_slow_creep_adds_up_to_slip_once_it_has_crept_far_enough() {
+    fn a_slow_slide_is_not_slip() {
         let mut probe = Probe::new(adaptive());
-        // 4 mm/s: 0.08 mm per window, far below the window's threshold.
-        let per_cycle = 4e-6;
-        let creep_cycles = (probe.config.slip_creep_m / per_cycle) as usize;
-        assert_eq!(probe.run(creep_cycles - 30, per_cycle, 0.0), 0);
-        assert_eq!(probe.run(60, per_cycle, 0.0), 1, "the creep counts once it passes slip_creep_m");
-        // It counts again only after creeping as far once more.
-        assert_eq!(probe.run(creep_cycles - 60, per_cycle, 0.0), 0);
+        // 4 mm/s, for 2 s: 0.08 mm per window, far below the window's threshold.
+        assert_eq!(probe.run(2000, 4e-6, 0.0), 0);
+        assert_eq!(probe.adapter.grip_n(), probe.config.grip_force_n);
     }
 
     #[test]

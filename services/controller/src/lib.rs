@@ -15,7 +15,7 @@ mod position_planner;
 mod process;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
-pub use grip::{Contacts, GripAdapter, Slip};
+pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
 pub use process::ControllerStage;
 

@@ -173,6 +173,9 @@ pub struct Rates {
     pub by_friction: Vec<(String, Rate)>,
     pub by_motion: Vec<(String, Rate)>,
     pub failures: FailureCounts,
+    /// Held to the end, but with a final error above the paper's bound (no failure class).
+    #[serde(default)]
+    pub inaccurate: usize,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -202,9 +205,12 @@ fn rates(config: String, rows: &[ObjectRow], result: impl Fn(&ObjectRow) -> Opti
         Rate::new(picked.iter().filter(|r| r.success).count(), picked.len())
     };
     let mut failures = FailureCounts::default();
+    let mut inaccurate = 0;
     for r in rows.iter().filter_map(&result) {
-        if let Some(f) = r.failure {
-            failures.add(f);
+        match r.failure {
+            Some(f) => failures.add(f),
+            None if !r.success => inaccurate += 1,
+            None => {}
         }
     }
     let in_band = |v: f64, (lo, hi): (f64, f64)| v >= lo && v < hi || (hi == 1.2 || hi == 0.3) && v == hi;
@@ -223,6 +229,7 @@ fn rates(config: String, rows: &[ObjectRow], result: impl Fn(&ObjectRow) -> Opti
             .collect(),
         by_motion: MOTIONS.iter().map(|m| (m.to_string(), over(&|r| r.draw.motion == *m))).collect(),
         failures,
+        inaccurate,
     }
 }
 
@@ -328,8 +335,11 @@ pub fn table(report: &ObjectsReport) -> String {
                 group.iter().map(|(k, rate)| format!("{k} {}/{}", rate.successes, rate.runs)).collect();
             lines.push(format!("  by {what:<14} {}", cells.join(", ")));
         }
-        let failures: Vec<String> =
+        let mut failures: Vec<String> =
             r.failures.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+        if r.inaccurate > 0 {
+            failures.push(format!("final error above 0.2 {}", r.inaccurate));
+        }
         lines.push(format!(
             "  failures          {}",
             if failures.is_empty() { "none".into() } else { failures.join(", ") }
