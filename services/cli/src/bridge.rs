@@ -22,10 +22,23 @@ pub fn locate() -> Bridge {
         exe.ancestors()
             .map(|dir| dir.join(DIR))
             .find(|candidate| candidate.join("pyproject.toml").is_file())
-            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DIR))
+            .unwrap_or_else(built_from)
     });
     let python = std::env::var_os("INHAND_PYTHON")
         .map(PathBuf::from)
         .unwrap_or_else(|| package_dir.join(".venv").join("bin").join("python"));
     Bridge { package_dir, python }
+}
+
+/// The bridge of the repository this crate was built from (the crate is `services/cli`).
+fn built_from() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(DIR)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_bridge_a_binary_was_built_from_is_found_from_anywhere() {
+        assert!(super::built_from().join("pyproject.toml").is_file(), "{}", super::built_from().display());
+    }
 }
