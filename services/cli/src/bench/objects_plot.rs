@@ -28,7 +28,11 @@ pub fn success_map(report: &ObjectsReport, path: &Path) -> Result<(), String> {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(44)
-            .build_cartesian_2d((10.0..300.0f64).log_scale(), 0.25..1.25f64)
+            // Named ticks: plotters' own on this log range label 100 twice.
+            .build_cartesian_2d(
+                (10.0..300.0f64).log_scale().with_key_points(vec![10.0, 20.0, 30.0, 50.0, 100.0, 200.0, 300.0]),
+                0.25..1.25f64,
+            )
             .map_err(e)?;
         chart.configure_mesh().x_desc("mass (g)").y_desc("friction μ").draw().map_err(e)?;
         let limit = PathElement::new(vec![(10.0, GRIPPABLE_FRICTION), (300.0, GRIPPABLE_FRICTION)], BLACK.mix(0.3));
