@@ -49,22 +49,16 @@ pub struct GripAdapter {
     window: Option<(Contacts, u64)>,
     /// Time since the last slip.
     held_s: f64,
-    slips: u32,
 }
 
 impl GripAdapter {
     pub fn new(config: &ControllerConfig) -> Self {
-        Self { grip_n: config.grip_force_n, window: None, held_s: 0.0, slips: 0 }
+        Self { grip_n: config.grip_force_n, window: None, held_s: 0.0 }
     }
 
     /// The mean grip force to plan with now.
     pub fn grip_n(&self) -> f64 {
         self.grip_n
-    }
-
-    /// Slipping windows so far.
-    pub fn slips(&self) -> u32 {
-        self.slips
     }
 
     /// One cycle of a released object. Returns whether a window just ended with slip.
@@ -81,7 +75,6 @@ impl GripAdapter {
             self.window = Some((*now, 0));
         }
         if slip {
-            self.slips += 1;
             self.held_s = 0.0;
             self.grip_n = (self.grip_n + config.grip_rise_n_per_s * config.slip_window_s).min(config.grip_max_n);
         } else {

@@ -65,17 +65,13 @@ impl Draw {
         ObjectSpec { name: format!("object-{:03}", self.index), shape, mass_kg: self.mass_kg, friction: self.friction }
     }
 
-    /// The object file.
+    /// The object file: the shape's keys as the object file names them, mass and friction.
     pub fn toml(&self) -> String {
-        let d = &self.dimensions_m;
-        let dims = match self.shape.as_str() {
-            "sphere" => format!("radius_m = {}\n", d[0]),
-            "box" => format!("size_m = [{}, {}, {}]\n", d[0], d[1], d[2]),
-            _ => format!("radius_m = {}\nheight_m = {}\n", d[0], d[1]),
-        };
+        let spec = self.spec();
+        let shape = toml::to_string(&spec.shape).expect("a shape serialises");
         format!(
-            "# inhand bench objects: object {}\nshape = \"{}\"\n{dims}mass_kg = {}\nfriction = {}\n",
-            self.index, self.shape, self.mass_kg, self.friction
+            "# inhand bench objects: object {}\n{shape}mass_kg = {}\nfriction = {}\n",
+            self.index, spec.mass_kg, spec.friction
         )
     }
 }
