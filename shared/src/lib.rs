@@ -10,6 +10,7 @@ pub mod frames;
 pub mod gravity;
 pub mod hand;
 pub mod layout;
+pub mod log;
 pub mod logging;
 pub mod object;
 pub mod ports;

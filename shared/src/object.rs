@@ -82,6 +82,12 @@ impl ObjectSpec {
         }
     }
 
+    /// The object file that reads back as this object (under another name: the file's).
+    pub fn to_toml(&self) -> String {
+        let shape = toml::to_string(&self.shape).expect("a shape serialises");
+        format!("{shape}mass_kg = {}\nfriction = {}\n", self.mass_kg, self.friction)
+    }
+
     pub fn from_toml_file(path: &Path) -> Result<Self, ObjectError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path)

@@ -116,6 +116,10 @@ pub struct RunOptions {
     /// Cycles between two injected faults.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     pub inject_every: u64,
+    /// The controller process plays the commands of this episode log, cycle by cycle, instead
+    /// of computing them (`inhand replay --open-loop`).
+    #[arg(long)]
+    pub play_commands: Option<PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -133,6 +137,7 @@ impl Default for RunOptions {
             pin: false,
             inject_fault: Fault::None,
             inject_every: 100,
+            play_commands: None,
         }
     }
 }
@@ -354,6 +359,9 @@ impl RunOptions {
         args.push(format!("--rate={}", self.rate));
         args.push(format!("--inject-fault={}", self.inject_fault.name()));
         args.push(format!("--inject-every={}", self.inject_every));
+        if let Some(log) = &self.play_commands {
+            args.push(format!("--play-commands={}", log.display()));
+        }
         for (on, flag) in [(self.realtime, "--realtime"), (self.spin, "--spin"), (self.pin, "--pin")] {
             if on {
                 args.push(flag.into());
@@ -468,10 +476,11 @@ mod tests {
             any::<f64>(),
             fault,
             1..u64::MAX,
+            proptest::option::of(text()),
         );
         (episode, run).prop_map(
             |((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
-                let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every) = run;
+                let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every, play) = run;
                 // NaN is the one value unequal to itself, and clap refuses an empty path: any other
                 // value must survive.
                 let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
@@ -499,6 +508,7 @@ mod tests {
                     pin,
                     inject_fault,
                     inject_every,
+                    play_commands: play.filter(|p| !p.is_empty()).map(PathBuf::from),
                 }
             },
         )

@@ -51,6 +51,17 @@ pub enum Command {
     /// rapier and on PyBullet; writes DIR/crossval.json (both summaries, the trajectories'
     /// difference, contact forces, loop rates) and an overlaid trajectory plot per episode.
     Crossval(CrossvalCommand),
+    /// Re-run a recorded episode deterministically: `--controller` feeds its sensed states to
+    /// today's controller and compares the commands bit for bit (writes RUN_DIR/replay.json,
+    /// and RUN_DIR/replay.svg when they differ; exit 1 when they do); `--open-loop` drives a
+    /// simulator with its recorded commands and compares the object's trajectory (writes
+    /// RUN_DIR/replay-open-loop/).
+    Replay(ReplayCommand),
+    /// Export a run: `inhand export mcap RUN_DIR` writes an MCAP recording for Foxglove.
+    Export {
+        #[command(subcommand)]
+        what: ExportCommand,
+    },
     /// Benchmarks: `inhand bench latency`, `inhand bench objects`.
     Bench {
         #[command(subcommand)]
@@ -93,9 +104,52 @@ pub enum Command {
 pub struct RunCommand {
     #[command(flatten)]
     pub options: RunOptions,
+    /// Also write DIR/episode.mcap (as `inhand export mcap`) after the episode.
+    #[arg(long)]
+    pub mcap: bool,
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("mode").required(true).args(["controller", "open_loop"])))]
+pub struct ReplayCommand {
+    /// A run's output directory (or its episode.log).
+    pub run_dir: PathBuf,
+    /// Replay the recorded sensed states through the controller; compare its commands.
+    #[arg(long)]
+    pub controller: bool,
+    /// Replay the recorded commands through a simulator; compare the object's trajectory.
+    #[arg(long)]
+    pub open_loop: bool,
+    /// With --controller: a config file whose keys are set over the recorded configuration.
+    #[arg(long, conflicts_with = "open_loop")]
+    pub config: Option<PathBuf>,
+    /// With --open-loop: the engine to drive (default: the recorded one).
+    #[arg(long, value_enum, conflicts_with = "controller")]
+    pub sim: Option<inhand_shared::Engine>,
+    /// With --open-loop: where the replayed run goes (default RUN_DIR/replay-open-loop).
+    #[arg(long, conflicts_with = "controller")]
+    pub out: Option<PathBuf>,
+    /// Print the comparison as JSON on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ExportCommand {
+    /// An MCAP recording with Foxglove's protobuf schemas, in simulated time: the hand's links,
+    /// the object (true and sensed) as frame transforms; a 3-D scene per cycle (the hand, the
+    /// object, contact points, force arrows); joints, forces, phase and the summary as JSON
+    /// channels; the URDF as an attachment.
+    Mcap {
+        /// A run's output directory (or its episode.log).
+        run_dir: PathBuf,
+        /// The recording (default RUN_DIR/episode.mcap).
+        #[arg(short = 'o', long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -271,7 +325,12 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
     // Everything is checked before any process starts.
     let run = args.options.resolve().map_err(|e| BadInput(e.to_string()))?;
     let out = run.out.clone();
-    let summary = crate::launcher::launch_run(&run).map_err(user_or_run_error)?;
+    let launched = crate::launcher::launch_run(&run);
+    // The recording is written for a failed episode too: its log holds what happened.
+    if args.mcap && out.join("episode.log").is_file() {
+        export_mcap(&out, None)?;
+    }
+    let summary = launched.map_err(user_or_run_error)?;
     let o = &summary.outcome;
     eprintln!(
         "{} {}: success {} (failure {:?}), final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
@@ -289,6 +348,43 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     }
+    Ok(())
+}
+
+fn replay(args: ReplayCommand) -> anyhow::Result<()> {
+    let dir = if args.run_dir.is_file() { args.run_dir.parent().unwrap_or(&args.run_dir) } else { &args.run_dir };
+    if args.controller {
+        let result = crate::replay::controller(&args.run_dir, args.config.as_deref(), &dir.join("replay.svg"))?;
+        let json = serde_json::to_string_pretty(&result)?;
+        std::fs::write(dir.join("replay.json"), &json)?;
+        eprintln!("{}", crate::replay::controller_table(&result));
+        if args.json {
+            println!("{}", serde_json::to_string(&result)?);
+        }
+        if let Some(first) = &result.first_difference {
+            anyhow::bail!("the replayed commands differ from the recorded ones from cycle {} on", first.seq);
+        }
+        return Ok(());
+    }
+    let result = crate::replay::open_loop(&args.run_dir, args.sim, args.out.as_deref())?;
+    std::fs::write(std::path::Path::new(&result.out).join("replay.json"), serde_json::to_string_pretty(&result)?)?;
+    eprintln!("{}", crate::replay::open_loop_table(&result));
+    if args.json {
+        println!("{}", serde_json::to_string(&result)?);
+    }
+    Ok(())
+}
+
+fn export_mcap(run_dir: &std::path::Path, out: Option<&std::path::Path>) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let written = inhand_export::export_run(run_dir, out).map_err(|e| BadInput(e.to_string()))?;
+    eprintln!(
+        "{}: {} messages, {:.1} MB in {:.2} s",
+        written.path.display(),
+        written.messages,
+        written.bytes as f64 / 1e6,
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
@@ -456,6 +552,8 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Report(args) => report(args),
         Command::Ablate(args) => ablate(args),
         Command::Crossval(args) => crossval(args),
+        Command::Replay(args) => replay(args),
+        Command::Export { what: ExportCommand::Mcap { run_dir, out } } => export_mcap(&run_dir, out.as_deref()),
         Command::Bench { what: BenchCommand::Objects { n, seed, jobs, out, settings, compare, json } } => {
             settings.resolve().map_err(|e| BadInput(e.to_string()))?;
             if let Some(file) = &compare {

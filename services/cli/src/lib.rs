@@ -11,6 +11,7 @@ pub mod crossval;
 pub mod launcher;
 pub mod local_run;
 pub mod placement;
+pub mod replay;
 pub mod report;
 pub mod root_cause;
 pub mod settings;

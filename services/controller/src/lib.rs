@@ -11,12 +11,14 @@ mod finger_spacing;
 mod force_planner;
 mod grip;
 mod guard;
+mod player;
 mod position_planner;
 mod process;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
+pub use player::{CommandPlayer, PlayError};
 pub use process::ControllerStage;
 
 use composite::{ForceIntegrator, composite_step};

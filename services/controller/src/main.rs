@@ -1,12 +1,40 @@
-//! `inhand-controller`: the controller process of one run.
+//! `inhand-controller`: the controller process of one run (or, with `--play-commands`, the
+//! player of a recorded episode's commands).
 
-use inhand_controller::ControllerStage;
+use inhand_controller::{CommandPlayer, ControllerStage};
+use inhand_shared::exit::{Classify, ExitKind};
+use inhand_shared::runtime::StageError;
 use inhand_shared::runtime::ipc::run_stage;
+
+type Ipc = iceoryx2::prelude::ipc::Service;
+
+#[derive(Debug, thiserror::Error)]
+enum ControllerError {
+    #[error(transparent)]
+    Stage(#[from] StageError),
+    #[error(transparent)]
+    Play(#[from] inhand_controller::PlayError),
+}
+
+impl Classify for ControllerError {
+    fn exit_kind(&self) -> ExitKind {
+        match self {
+            ControllerError::Stage(e) => e.exit_kind(),
+            ControllerError::Play(e) => e.exit_kind(),
+        }
+    }
+}
 
 fn main() -> std::process::ExitCode {
     inhand_shared::exit::component_main(
         "inhand-controller",
         "The controller process of an inhand run: answers each sensed state with joint targets",
-        |run| run_stage::<iceoryx2::prelude::ipc::Service, _>(run, &mut ControllerStage::new(run)).map(|_| ()),
+        |run| -> Result<(), ControllerError> {
+            match &run.options.play_commands {
+                Some(log) => run_stage::<Ipc, _>(run, &mut CommandPlayer::from_log(log)?)?,
+                None => run_stage::<Ipc, _>(run, &mut ControllerStage::new(run))?,
+            };
+            Ok(())
+        },
     )
 }

@@ -4,7 +4,9 @@
 use crate::Controller;
 use crate::guard::GuardedController;
 use inhand_shared::frames::{JointCommand, Phase, SimState};
+use inhand_shared::config::InhandConfig;
 use inhand_shared::hand::HandModel;
+use inhand_shared::task::Task;
 use inhand_shared::run::FaultPlan;
 use inhand_shared::runtime::{Clock, Outputs, Stage};
 use inhand_shared::transport::topic;
@@ -18,13 +20,29 @@ pub struct ControllerStage {
 
 impl ControllerStage {
     pub fn new(run: &Run) -> Self {
-        let e = &run.episode;
+        Self::for_episode(&run.episode.config, run.episode.task, run.faults())
+    }
+
+    /// The stage of an episode's configuration and task (a replay builds it from a log).
+    pub fn for_episode(config: &InhandConfig, task: Task, faults: FaultPlan) -> Self {
         let hand = HandModel::shadow();
-        let controller = Controller::new(hand.clone(), e.config.controller.clone(), e.config.timing.clone(), e.task);
-        Self {
-            controller: GuardedController::new(controller, &hand, e.config.controller.max_target_step_rad),
-            faults: run.faults(),
+        let controller = Controller::new(hand.clone(), config.controller.clone(), config.timing.clone(), task);
+        Self { controller: GuardedController::new(controller, &hand, config.controller.max_target_step_rad), faults }
+    }
+
+    /// The command answering a state (none for the last one) and the state's check: a
+    /// corrupt state is answered by holding.
+    pub fn answer(&mut self, state: &SimState) -> Option<(JointCommand, Result<(), Rejection>)> {
+        if state.header.phase() == Some(Phase::Done) {
+            return None;
         }
+        let checked = check_state(state);
+        let mut command = match checked {
+            Ok(()) => self.controller.step(state),
+            Err(_) => self.controller.hold(state),
+        };
+        self.inject_fault(&mut command);
+        Some((command, checked))
     }
 
     /// `--inject-fault nan-command | out-of-range-command`: a rogue controller, past the guard.
@@ -49,15 +67,7 @@ impl Stage for ControllerStage {
     const CONSUMERS: &'static [Component] = &[Component::Simulator, Component::Recorder];
 
     fn process(&mut self, _clock: Clock, state: &SimState, out: &mut Outputs<JointCommand>) -> Result<(), Rejection> {
-        if state.header.phase() == Some(Phase::Done) {
-            return Ok(());
-        }
-        let checked = check_state(state);
-        let mut command = match checked {
-            Ok(()) => self.controller.step(state),
-            Err(_) => self.controller.hold(state),
-        };
-        self.inject_fault(&mut command);
+        let Some((command, checked)) = self.answer(state) else { return Ok(()) };
         // The simulator wakes the recorder when it takes the command.
         out.send(command, &[Component::Simulator]);
         checked

@@ -2,13 +2,14 @@
 //! commands; writes the episode log as it goes, then `summary.json` and the trajectory plot.
 //! It acknowledges every recorded cycle so that the lockstep simulator never outruns it.
 
-mod log;
+mod forces;
 mod metrics;
 mod percentiles;
 mod plot;
 mod summary;
 
-pub use log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
+pub use forces::Forces;
+pub use inhand_shared::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
 pub use metrics::{EpisodeMetrics, Failure, Outcome};
 pub use percentiles::Percentiles;
 pub use plot::{Line, TaskLines, Trajectory, overlay_svg, use_embedded_font};
@@ -92,7 +93,7 @@ impl Cycle {
 /// failure `component_died`. Nothing recorded is lost with the recorder: the launcher has
 /// this written in its place.
 pub fn summary_from_log(path: &std::path::Path, run: &Run) -> Result<Summary, RecorderError> {
-    let contents = log::read_log(path)?;
+    let contents = read_log(path)?;
     let mut metrics = EpisodeMetrics::new(run.episode.task, &run.episode.config.timing);
     for record in &contents.records {
         if let Some(command) = &record.command {
@@ -185,6 +186,11 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
         force_noise: episode.force_noise_n,
         seed: episode.seed,
         sensing: episode.sensing(),
+        config_toml: episode.config.to_toml(),
+        object_toml: episode.object.to_toml(),
+        gravity: episode.gravity.to_string(),
+        gravity_m_s2: episode.gravity.world_m_s2(),
+        realtime: run.options.realtime,
     };
     let mut log = LogWriter::create(&run.out.join("episode.log"), &header)?;
     node.doorbell(Component::Simulator)?.ring()?;
@@ -194,6 +200,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let mut next = 0u64;
     let mut metrics = EpisodeMetrics::new(episode.task, &episode.config.timing);
     let mut trajectory = plot::Trajectory::default();
+    let mut forces = Forces::default();
     let mut realtime = summary::RealtimeTally::default();
     let mut rejected = summary::Rejected::default();
     let realtime_run = run.options.realtime;
@@ -239,6 +246,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
                 if let Some(command) = &record.command {
                     metrics.add(&record.truth, command);
                     trajectory.add(&record.truth, command);
+                    forces.add(&record.sensed, command);
                     rejected.held_commands += u64::from(command.header.flags & COMMAND_FLAG_HELD != 0);
                     rejected.clamped_commands += u64::from(command.header.flags & COMMAND_FLAG_CLAMPED != 0);
                 }
@@ -309,6 +317,8 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     }
     summary.write(&run.out.join("summary.json"))?;
     trajectory.write_svg(&run.out.join("trajectory.svg"), episode)?;
+    let title = format!("{} {}: contact force per fingertip", episode.object.name, episode.task.name());
+    forces.write_svg(&run.out.join("forces.svg"), &title)?;
     match finished {
         None => Ok(summary),
         Some((_, e)) => Err(e),

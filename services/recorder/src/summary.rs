@@ -2,7 +2,7 @@
 //! metrics, the wall time, and what the components rejected.
 
 use super::RecorderError;
-use super::log::LogHeader;
+use inhand_shared::log::LogHeader;
 use super::metrics::Outcome;
 use super::percentiles::Percentiles;
 use inhand_shared::Run;

@@ -246,7 +246,8 @@ fn dofs_of(finger: Finger, joints: &[ChainJoint]) -> Vec<Dof> {
     }
 }
 
-fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
+/// A URDF origin (xyz, fixed-axis roll–pitch–yaw) as an isometry.
+pub fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = pose.xyz.0;
     let [roll, pitch, yaw] = pose.rpy.0;
     Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(roll, pitch, yaw))

@@ -67,12 +67,7 @@ impl Draw {
 
     /// The object file: the shape's keys as the object file names them, mass and friction.
     pub fn toml(&self) -> String {
-        let spec = self.spec();
-        let shape = toml::to_string(&spec.shape).expect("a shape serialises");
-        format!(
-            "# inhand bench objects: object {}\n{shape}mass_kg = {}\nfriction = {}\n",
-            self.index, spec.mass_kg, spec.friction
-        )
+        format!("# inhand bench objects: object {}\n{}", self.index, self.spec().to_toml())
     }
 }
 

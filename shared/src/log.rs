@@ -1,16 +1,23 @@
-//! The episode log: a magic, a version, a header, then one length-prefixed bincode record per
-//! cycle, flushed as it is written. A log cut short (a crash mid-write) reads back as
-//! truncated, with every complete record before the cut.
+//! The episode log the recorder writes: a magic, a version, a length-prefixed JSON header, then one
+//! length-prefixed record per cycle, flushed as it is written. A log cut short (a crash
+//! mid-write) reads back as truncated, with every complete record before the cut.
+//!
+//! Records are bincode with fixed-width little-endian integers: a record is its frames' bytes
+//! field by field (the frames' `#[repr(C)]` layout, which has no implicit padding) with a
+//! one-byte tag before the optional command, so readers in other languages decode it with
+//! the frames' own layout (`bridge_pybullet.log` does, into numpy arrays). The header is JSON
+//! and carries everything a replay needs: the configuration and the object as the files that
+//! give them back, and gravity.
 
-use inhand_shared::config::SensingConfig;
-use inhand_shared::frames::{GroundTruth, JointCommand, SimState};
+use crate::config::SensingConfig;
+use crate::frames::{GroundTruth, JointCommand, SimState};
 use serde::{Deserialize, Serialize};
 use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
 pub const LOG_MAGIC: &[u8; 8] = b"INHNDLOG";
 /// Bump when [`LogHeader`] or [`LogRecord`] change.
-pub const LOG_VERSION: u32 = 3;
+pub const LOG_VERSION: u32 = 4;
 /// No record is this large; a larger length prefix is garbage.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
 
@@ -27,6 +34,15 @@ pub struct LogHeader {
     pub seed: u64,
     /// The sensor model the noise injector ran (`--sensor`, `[sensing]`, the white noise).
     pub sensing: SensingConfig,
+    /// The configuration the episode ran, as a file that gives it back over either preset.
+    pub config_toml: String,
+    /// The object, as an object file.
+    pub object_toml: String,
+    /// `--gravity` as given, and the world vector it was.
+    pub gravity: String,
+    pub gravity_m_s2: [f64; 3],
+    /// The run stepped at wall-clock rate (a replay cannot reproduce it exactly).
+    pub realtime: bool,
 }
 
 /// One cycle: the true state, what the controller sensed, and its answer (none for the last).
@@ -58,8 +74,8 @@ pub struct LogContents {
     pub truncated: bool,
 }
 
-fn config() -> bincode::config::Configuration {
-    bincode::config::standard()
+fn config() -> impl bincode::config::Config {
+    bincode::config::standard().with_fixed_int_encoding()
 }
 
 /// Writes a log as the episode goes.
@@ -76,7 +92,7 @@ impl LogWriter {
         file.write_all(LOG_MAGIC).map_err(io)?;
         file.write_all(&LOG_VERSION.to_le_bytes()).map_err(io)?;
         let mut writer = Self { file, name: name.clone() };
-        writer.write_chunk(&encode(header))?;
+        writer.write_chunk(&serde_json::to_vec(header).expect("plain data serialises"))?;
         Ok(writer)
     }
 
@@ -113,7 +129,7 @@ pub fn read_log(path: &Path) -> Result<LogContents, LogError> {
     }
     let mut chunks = Chunks { bytes: &bytes[12..] };
     let header: LogHeader = match chunks.next_chunk() {
-        Some(Ok(chunk)) => decode(chunk).ok_or_else(|| LogError::NotALog { file: file.clone() })?,
+        Some(Ok(chunk)) => serde_json::from_slice(chunk).map_err(|_| LogError::NotALog { file: file.clone() })?,
         _ => return Err(LogError::NotALog { file }),
     };
     let mut records = Vec::new();
@@ -165,7 +181,7 @@ mod tests {
     //! A log reads back record for record; cut anywhere, it reads as truncated with every
     //! complete record before the cut, never as garbage; foreign files are refused.
     use super::*;
-    use inhand_shared::frames::{FingertipContact, FrameHeader, Pose, TrueContact};
+    use crate::frames::{FingertipContact, FrameHeader, Pose, TrueContact};
 
     fn record(seq: u64) -> LogRecord {
         let header = FrameHeader { seq, sim_time_ns: seq * 1_000_000, ..FrameHeader::ZERO };
@@ -203,6 +219,11 @@ mod tests {
             force_noise: 0.0,
             seed: 1,
             sensing: SensingConfig::default(),
+            config_toml: "[controller]\n".into(),
+            object_toml: "shape = \"sphere\"\n".into(),
+            gravity: "axis".into(),
+            gravity_m_s2: [0.0, 0.0, -9.81],
+            realtime: false,
         }
     }
 
@@ -233,5 +254,31 @@ mod tests {
         std::fs::write(&path, b"not a log at all").unwrap();
         assert!(matches!(read_log(&path), Err(LogError::NotALog { .. })));
         std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    /// The bytes of a `#[repr(C)]` frame as it lies in memory.
+    fn raw<T: Copy>(frame: &T) -> Vec<u8> {
+        // SAFETY: frames are plain `#[repr(C)]` data without implicit padding (asserted in
+        // `shared::frames`), so every byte is initialised.
+        unsafe { std::slice::from_raw_parts((frame as *const T).cast::<u8>(), size_of::<T>()) }.to_vec()
+    }
+
+    #[test]
+    fn a_record_is_its_frames_bytes_in_their_memory_layout() {
+        let mut with_command = record(7);
+        let header = FrameHeader { seq: 7, flags: 3, ..FrameHeader::ZERO };
+        let command = JointCommand {
+            header,
+            target_joint_angles_rad: [0.25; 17],
+            reference_pose_palm: Pose::IDENTITY,
+            planned_force_n: [1.0, 2.0, 3.0, 4.0],
+        };
+        with_command.command = Some(command);
+        let mut expected = [raw(&with_command.truth), raw(&with_command.state), raw(&with_command.sensed)].concat();
+        let without = encode(&record(7));
+        assert_eq!(without, [expected.clone(), vec![0]].concat(), "no command: a zero tag");
+        expected.push(1);
+        expected.extend(raw(&command));
+        assert_eq!(encode(&with_command), expected);
     }
 }
