@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up the PyBullet bridge's Python environment, bridge-pybullet/.venv, with the pinned
-# requirements (pybullet, the iceoryx2 wheel of the Rust crate's version, numpy, pytest) and
-# the bridge itself installed in it (`python -m bridge_pybullet` then works from anywhere).
+# requirements (pybullet, the iceoryx2 wheel of the Rust crate's version, numpy, pytest, the
+# mcap reader) and the bridge itself installed in it (`python -m bridge_pybullet` then works from anywhere).
 # Idempotent: it does nothing when the environment matches requirements.txt already.
 set -euo pipefail
 cd "$(dirname "$0")/../bridge-pybullet"
