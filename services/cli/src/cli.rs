@@ -89,6 +89,10 @@ pub enum Command {
         #[arg(long)]
         run_id: Option<String>,
     },
+    /// Print the iceoryx2 configuration inhand's processes use (its per-user prefix and root
+    /// path), as the file iceoryx2's own tools read: `mkdir -p config && inhand iox2-config >
+    /// config/iceoryx2.toml`, then `iox2 service list` from that directory lists a run's streams.
+    Iox2Config,
     /// Print the default configuration as TOML (a valid `--config` file), or check a file.
     Config {
         /// Validate this file and print it with every key of the preset filled in.
@@ -586,6 +590,10 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
                 PeerTransport::Iceoryx2 => crate::bench::pingpong::iceoryx2_peer(&name, spin)?,
                 PeerTransport::Uds => crate::bench::pingpong::uds_peer(std::path::Path::new(&name), spin)?,
             }
+            Ok(())
+        }
+        Command::Iox2Config => {
+            print!("{}", toml::to_string(&inhand_shared::transport::inhand_config()?)?);
             Ok(())
         }
         Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
