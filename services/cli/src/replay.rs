@@ -241,9 +241,9 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
         };
         if bits(pa) == bits(pb) && a.truth.header.seq == b.truth.header.seq {
             result.identical_poses += 1;
-        } else if result.first_difference_seq.is_none() {
-            result.first_difference_seq = Some(a.truth.header.seq);
+            continue;
         }
+        result.first_difference_seq.get_or_insert(a.truth.header.seq);
         // Only once the object is free do differences say anything about the physics.
         if a.truth.header.phase() == Some(Phase::Grasp) {
             continue;
