@@ -480,7 +480,8 @@ mod tests {
         );
         (episode, run).prop_map(
             |((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
-                let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every, play) = run;
+                let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every, play) =
+                    run;
                 // NaN is the one value unequal to itself, and clap refuses an empty path: any other
                 // value must survive.
                 let finite = |v: f64| if v.is_nan() { 0.5 } else { v };

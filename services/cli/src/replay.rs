@@ -187,13 +187,7 @@ pub fn open_loop_options(log: &Path, header: &LogHeader, sim: Engine, out: &Path
         gravity,
     };
     let log = std::path::absolute(log).map_err(|e| io(log, e))?;
-    Ok(RunOptions {
-        episode,
-        sim,
-        out: Some(out.to_path_buf()),
-        play_commands: Some(log),
-        ..RunOptions::default()
-    })
+    Ok(RunOptions { episode, sim, out: Some(out.to_path_buf()), play_commands: Some(log), ..RunOptions::default() })
 }
 
 /// Runs the recorded commands open loop on `sim` (default: the recorded engine) and compares
@@ -211,7 +205,8 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     let out = out.map_or_else(|| log.with_file_name("replay-open-loop"), Path::to_path_buf);
     let options = open_loop_options(&log, header, sim, &out)?;
     let run = options.resolve().map_err(|e| BadInput(e.to_string()))?;
-    let summary = crate::launcher::launch_run(&run).map_err(|e: LaunchError| anyhow::anyhow!("the replay's run: {e}"))?;
+    let summary =
+        crate::launcher::launch_run(&run).map_err(|e: LaunchError| anyhow::anyhow!("the replay's run: {e}"))?;
     let replayed = read_log(&out.join("episode.log"))?;
     let recorded_success = std::fs::read_to_string(log.with_file_name("summary.json"))
         .ok()
@@ -262,7 +257,8 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
 
 /// The controller replay as the terminal shows it.
 pub fn controller_table(r: &ControllerReplay) -> String {
-    let mut text = format!("replay --controller of {}: {} of {} commands bit-identical", r.log, r.identical, r.commands);
+    let mut text =
+        format!("replay --controller of {}: {} of {} commands bit-identical", r.log, r.identical, r.commands);
     if let Some(first) = &r.first_difference {
         text += &format!(
             "\nfirst difference at cycle {} ({} s, {}): {}",

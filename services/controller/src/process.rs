@@ -3,12 +3,12 @@
 
 use crate::Controller;
 use crate::guard::GuardedController;
-use inhand_shared::frames::{JointCommand, Phase, SimState};
 use inhand_shared::config::InhandConfig;
+use inhand_shared::frames::{JointCommand, Phase, SimState};
 use inhand_shared::hand::HandModel;
-use inhand_shared::task::Task;
 use inhand_shared::run::FaultPlan;
 use inhand_shared::runtime::{Clock, Outputs, Stage};
+use inhand_shared::task::Task;
 use inhand_shared::transport::topic;
 use inhand_shared::validate::{Rejection, check_state};
 use inhand_shared::{Component, Fault, Run};

@@ -19,11 +19,21 @@ pub struct LinkJoint {
 /// A collision shape of a link, in the link's frame.
 #[derive(Debug, Clone)]
 pub enum LinkShape {
-    Box { size_m: [f64; 3] },
-    Sphere { radius_m: f64 },
+    Box {
+        size_m: [f64; 3],
+    },
+    Sphere {
+        radius_m: f64,
+    },
     /// Axis along the shape frame's z.
-    Cylinder { radius_m: f64, length_m: f64 },
-    Capsule { radius_m: f64, length_m: f64 },
+    Cylinder {
+        radius_m: f64,
+        length_m: f64,
+    },
+    Capsule {
+        radius_m: f64,
+        length_m: f64,
+    },
 }
 
 #[derive(Debug, Clone)]

@@ -2,13 +2,13 @@
 //! metrics, the wall time, and what the components rejected.
 
 use super::RecorderError;
-use inhand_shared::log::LogHeader;
 use super::metrics::Outcome;
 use super::percentiles::Percentiles;
 use inhand_shared::Run;
 use inhand_shared::config::{Preset, Reference, SensingConfig};
 use inhand_shared::frames::GroundTruth;
 use inhand_shared::gravity::Gravity;
+use inhand_shared::log::LogHeader;
 use inhand_shared::validate::RejectCounts;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
