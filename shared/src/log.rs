@@ -43,6 +43,9 @@ pub struct LogHeader {
     pub gravity_m_s2: [f64; 3],
     /// The run stepped at wall-clock rate (a replay cannot reproduce it exactly).
     pub realtime: bool,
+    /// `--inject-fault` and `--inject-every`: a replay injects the same faults.
+    pub inject_fault: String,
+    pub inject_every: u64,
 }
 
 /// One cycle: the true state, what the controller sensed, and its answer (none for the last).
@@ -224,6 +227,8 @@ mod tests {
             gravity: "axis".into(),
             gravity_m_s2: [0.0, 0.0, -9.81],
             realtime: false,
+            inject_fault: "none".into(),
+            inject_every: 100,
         }
     }
 

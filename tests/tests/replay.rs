@@ -78,3 +78,18 @@ fn replaying_what_is_not_a_log_is_a_clear_error() {
     let output = replay(&[out.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2), "a mode is required");
 }
+
+#[test]
+fn episodes_with_injected_faults_replay_bit_exactly() {
+    // The log names the faults; the replay injects the same (a NaN command after the guard) and
+    // answers corrupt states by holding, as the controller process did.
+    for fault in ["nan-command", "nan-state"] {
+        let out = fresh_dir("replay-fault");
+        let config = inhand_tests::short_config();
+        let args = ["--config", config.to_str().unwrap(), "--inject-fault", fault, "--inject-every", "50"];
+        inhand_run(&args, &out);
+        let result = inhand_cli::replay::controller(&out, None, &out.join("replay.svg")).unwrap();
+        assert!(result.bit_exact, "{fault}: {result:?}");
+        assert_eq!(result.commands as u64, inhand_tests::SHORT_CYCLES, "{fault}");
+    }
+}

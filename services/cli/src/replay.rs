@@ -116,7 +116,10 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
     let header = &contents.header;
     let config_values = configuration(header, config)?;
     let task = task_of(header)?;
-    let mut stage = ControllerStage::for_episode(&config_values, task, FaultPlan { fault: Fault::None, every: 1 });
+    let fault = <Fault as clap::ValueEnum>::from_str(&header.inject_fault, false)
+        .map_err(|_| BadInput(format!("the log's injected fault {:?} is unknown", header.inject_fault)))?;
+    let faults = FaultPlan { fault, every: header.inject_every.max(1) };
+    let mut stage = ControllerStage::for_episode(&config_values, task, faults);
     let hand = HandModel::shadow();
     let mut result = ControllerReplay {
         log: log.display().to_string(),

@@ -22,7 +22,7 @@ pub struct Forces {
 
 impl Forces {
     pub fn add(&mut self, sensed: &SimState, command: &JointCommand) {
-        let t = sensed.header.sim_time_ns as f64 * 1e-9;
+        let t = sensed.header.sim_time_ns as f64 / 1e9;
         if let Some(phase) = sensed.header.phase()
             && self.phases.last().is_none_or(|&(_, p)| p != phase)
         {

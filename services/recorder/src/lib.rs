@@ -191,6 +191,8 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
         gravity: episode.gravity.to_string(),
         gravity_m_s2: episode.gravity.world_m_s2(),
         realtime: run.options.realtime,
+        inject_fault: run.options.inject_fault.name(),
+        inject_every: run.options.inject_every,
     };
     let mut log = LogWriter::create(&run.out.join("episode.log"), &header)?;
     node.doorbell(Component::Simulator)?.ring()?;
