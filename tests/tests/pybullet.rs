@@ -18,7 +18,20 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
     // The bridge's command filter counted nothing: every command was for its cycle and sound.
     assert_eq!(summary["rejected"]["simulator_commands"]["repeats"], 0, "{summary}");
     assert_eq!(summary["rejected"]["simulator_commands"]["non_finite"], 0, "{summary}");
-    std::fs::remove_dir_all(out).unwrap();
+    // Bullet in lockstep is deterministic too: its recorded commands, played to a fresh bridge,
+    // move the object along the recorded trajectory to the bit; the controller replays them.
+    let replay = |mode: &str| {
+        json_of(
+            &Command::new(binary("inhand")).args(["replay", out.to_str().unwrap(), mode, "--json"]).output().unwrap(),
+        )
+    };
+    let open_loop = replay("--open-loop");
+    assert_eq!(
+        (open_loop["sim"].as_str(), open_loop["bit_exact"].as_bool()),
+        (Some("pybullet"), Some(true)),
+        "{open_loop}"
+    );
+    assert_eq!(replay("--controller")["bit_exact"], true);
 }
 
 /// Lockstep makes a PyBullet episode deterministic, and two at once never see each other:

@@ -35,7 +35,8 @@ pub enum Command {
         json: bool,
     },
     /// Run one episode as four processes (simulator, noise injector, controller, recorder)
-    /// in lockstep over iceoryx2; writes DIR/summary.json, DIR/episode.log, DIR/trajectory.svg.
+    /// in lockstep over iceoryx2; writes DIR/summary.json, DIR/episode.log, DIR/trajectory.svg,
+    /// DIR/forces.svg (and DIR/episode.mcap with --mcap).
     Run(RunCommand),
     /// The paper's noise-sensitivity experiments (Fig. 10–12): 10 noise levels × --runs
     /// episodes of the cylinder's 0.5 cm step along y; writes DIR/sweep.json and plots.
