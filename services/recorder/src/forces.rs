@@ -89,12 +89,13 @@ impl Forces {
             }
             let finite = |f: f64| f.is_finite();
             let sensed = self.samples.iter().filter(|s| finite(s.1[i])).map(|s| (s.0, s.1[i]));
+            // The planned line on top: noisy readings would hide it; the sensed one is lighter.
             let planned = self.samples.iter().filter(|s| finite(s.2[i])).map(|s| (s.0, s.2[i]));
             chart
-                .draw_series(LineSeries::new(sensed, BLUE.stroke_width(1)))
+                .draw_series(LineSeries::new(sensed, BLUE.mix(0.55).stroke_width(1)))
                 .map_err(|e| fail(&e))?
                 .label("sensed")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.mix(0.55).stroke_width(2)));
             chart
                 .draw_series(LineSeries::new(planned, RED.stroke_width(2)))
                 .map_err(|e| fail(&e))?
