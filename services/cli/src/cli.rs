@@ -333,7 +333,12 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
     let launched = crate::launcher::launch_run(&run);
     // The recording is written for a failed episode too: its log holds what happened.
     if args.mcap && out.join("episode.log").is_file() {
-        export_mcap(&out, None)?;
+        match (export_mcap(&out, None), &launched) {
+            (Err(e), Ok(_)) => return Err(e),
+            // The run's own failure is the error to report.
+            (Err(e), Err(_)) => eprintln!("inhand: --mcap: {e:#}"),
+            (Ok(()), _) => {}
+        }
     }
     let summary = launched.map_err(user_or_run_error)?;
     let o = &summary.outcome;
