@@ -56,7 +56,7 @@ pub enum Command {
     /// today's controller and compares the commands bit for bit (writes RUN_DIR/replay.json,
     /// and RUN_DIR/replay.svg when they differ; exit 1 when they do); `--open-loop` drives a
     /// simulator with its recorded commands and compares the object's trajectory (writes
-    /// RUN_DIR/replay-open-loop/).
+    /// RUN_DIR/replay-open-loop/; exit 1 when the recorded engine does not reproduce it).
     Replay(ReplayCommand),
     /// Export a run: `inhand export mcap RUN_DIR` writes an MCAP recording for Foxglove.
     Export {
@@ -381,6 +381,9 @@ fn replay(args: ReplayCommand) -> anyhow::Result<()> {
     eprintln!("{}", crate::replay::open_loop_table(&result));
     if args.json {
         println!("{}", serde_json::to_string(&result)?);
+    }
+    if result.expected_bit_exact && !result.bit_exact {
+        anyhow::bail!("the engine that recorded the episode did not reproduce it (lockstep is deterministic)");
     }
     Ok(())
 }

@@ -68,6 +68,8 @@ pub struct OpenLoopReplay {
     pub max_difference_of_scale: f64,
     pub success: bool,
     pub recorded_success: bool,
+    /// The recorded engine, in lockstep: the replay is expected to be bit-exact.
+    pub expected_bit_exact: bool,
 }
 
 fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
@@ -156,7 +158,10 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
         }
     }
     result.bit_exact = result.identical == result.commands;
-    if !result.bit_exact {
+    if result.bit_exact {
+        // A plot left by an earlier replay that differed no longer says anything.
+        let _ = std::fs::remove_file(plot);
+    } else {
         let colours = [RED, BLUE, GREEN, MAGENTA];
         let series: Vec<_> =
             (0..FINGERS).map(|i| (FINGER_NAMES[i].to_string(), std::mem::take(&mut lines[i]), colours[i])).collect();
@@ -205,6 +210,9 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
             .map_err(|_| BadInput(format!("the log's simulator {recorded_sim:?} is unknown")))?,
     };
     let task = task_of(header)?;
+    if header.realtime {
+        eprintln!("inhand replay: the log is of a --realtime run; the replay steps in lockstep and need not match it");
+    }
     let out = out.map_or_else(|| log.with_file_name("replay-open-loop"), Path::to_path_buf);
     let options = open_loop_options(&log, header, sim, &out)?;
     let run = options.resolve().map_err(|e| BadInput(e.to_string()))?;
@@ -230,6 +238,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
         max_difference_of_scale: 0.0,
         success: summary.outcome.success,
         recorded_success,
+        expected_bit_exact: sim.name() == header.sim && !header.realtime,
     };
     for (a, b) in recorded.records.iter().zip(&replayed.records) {
         result.cycles += 1;
