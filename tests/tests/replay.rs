@@ -49,7 +49,9 @@ fn the_controller_replays_a_noisy_episode_bit_exactly_and_names_a_change() {
 #[test]
 fn open_loop_replay_reproduces_a_rapier_episode_bit_exactly() {
     let out = fresh_dir("replay-open-loop");
-    let heavy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/objects/cylinder-heavy.toml");
+    // The repository's own object files, beside this crate.
+    let objects = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().join("shared").join("objects");
+    let heavy = objects.join("cylinder-heavy.toml");
     let args = ["--object", heavy.to_str().unwrap(), "--motion", "figure-eight", "--pos-noise", "0.002"];
     let recorded = summary_of(&inhand_run(&args, &out));
     let output = replay(&[out.to_str().unwrap(), "--open-loop", "--json"]);
