@@ -93,12 +93,6 @@ fn run_options() -> Vec<OptionContract> {
 
 pub fn contract() -> Contract {
     let phases = [Phase::Grasp, Phase::Stabilise, Phase::Manipulate, Phase::Done];
-    let phase_name = |p: Phase| match p {
-        Phase::Grasp => "grasp",
-        Phase::Stabilise => "stabilise",
-        Phase::Manipulate => "manipulate",
-        Phase::Done => "done",
-    };
     Contract {
         frame_version: crate::frames::FRAME_VERSION,
         iceoryx2_version: crate::ICEORYX2_VERSION,
@@ -116,7 +110,7 @@ pub fn contract() -> Contract {
             history_size: transport::HISTORY_SIZE,
         },
         dead_peer_check_ms: crate::runtime::DEAD_PEER_CHECK.as_millis(),
-        phases: phases.into_iter().map(|p| (phase_name(p), p as u32)).collect(),
+        phases: phases.into_iter().map(|p| (p.name(), p as u32)).collect(),
         command_flags: [
             ("no_positive_forces", COMMAND_FLAG_NO_POSITIVE_FORCES),
             ("clamped", COMMAND_FLAG_CLAMPED),

@@ -44,6 +44,16 @@ impl Phase {
             _ => None,
         }
     }
+
+    /// The phase's name in the contract, logs and plots.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Grasp => "grasp",
+            Phase::Stabilise => "stabilise",
+            Phase::Manipulate => "manipulate",
+            Phase::Done => "done",
+        }
+    }
 }
 
 /// Carried by every frame.

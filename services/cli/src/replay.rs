@@ -153,7 +153,7 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
         if fields.is_empty() {
             result.identical += 1;
         } else if result.first_difference.is_none() {
-            let phase = record.sensed.header.phase().map_or("unknown".into(), |p| format!("{p:?}").to_lowercase());
+            let phase = record.sensed.header.phase().map_or("unknown", Phase::name).to_string();
             result.first_difference = Some(FirstDifference { seq: recorded.header.seq, sim_time_s: t, phase, fields });
         }
     }

@@ -20,7 +20,7 @@ pub mod scene;
 
 use foxglove::Encode;
 use foxglove::schemas::{FrameTransform, FrameTransforms, SceneUpdate};
-use inhand_shared::frames::{FINGERS, JointCommand, Phase, SimState};
+use inhand_shared::frames::{FINGERS, JointCommand, Phase};
 use inhand_shared::hand::{HAND_URDF, JOINT_NAMES, palm_in_world};
 use inhand_shared::log::{LogContents, LogRecord, read_log};
 use inhand_shared::object::ObjectSpec;
@@ -117,10 +117,6 @@ impl Recording {
     fn write_json(&mut self, topic: &'static str, ns: u64, value: &serde_json::Value) -> Result<(), ExportError> {
         self.write(topic, ns, &serde_json::to_vec(value).expect("JSON serialises"))
     }
-}
-
-fn phase_name(state: &SimState) -> String {
-    state.header.phase().map_or_else(|| "unknown".into(), |p: Phase| format!("{p:?}").to_lowercase())
 }
 
 fn object_schema(properties: &[(&str, &str)]) -> serde_json::Value {
@@ -267,7 +263,11 @@ fn write_cycle(
         "in_contact": sensed.map(|c| c.in_contact != 0),
     });
     rec.write_json("/forces", ns, &forces)?;
-    rec.write_json("/phase", ns, &json!({ "seq": seq, "phase": phase_name(&record.state) }))
+    rec.write_json(
+        "/phase",
+        ns,
+        &json!({ "seq": seq, "phase": record.state.header.phase().map_or("unknown", Phase::name) }),
+    )
 }
 
 /// JSON has no NaN: a corrupt reading (fault injection) is written as null.

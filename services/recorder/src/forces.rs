@@ -82,8 +82,7 @@ impl Forces {
                     .draw_series(std::iter::once(Rectangle::new([(start, 0.0), (stop, f_max)], shade.filled())))
                     .map_err(|e| fail(&e))?;
                 if i == 0 {
-                    let label = format!("{phase:?}").to_lowercase();
-                    let text = Text::new(label, (start + 0.01 * t_end, 0.93 * f_max), ("sans-serif", 12));
+                    let text = Text::new(phase.name(), (start + 0.01 * t_end, 0.93 * f_max), ("sans-serif", 12));
                     chart.draw_series(std::iter::once(text)).map_err(|e| fail(&e))?;
                 }
             }
