@@ -81,6 +81,12 @@ fn config() -> impl bincode::config::Config {
     bincode::config::standard().with_fixed_int_encoding()
 }
 
+/// The episode log of a run directory; a path to a log file is that file. What every reader of
+/// logs (replay, export) accepts for RUN_DIR.
+pub fn log_path(run_dir_or_log: &Path) -> std::path::PathBuf {
+    if run_dir_or_log.is_file() { run_dir_or_log.to_path_buf() } else { run_dir_or_log.join("episode.log") }
+}
+
 /// Writes a log as the episode goes.
 pub struct LogWriter {
     file: BufWriter<std::fs::File>,

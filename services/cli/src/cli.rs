@@ -362,7 +362,8 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
 }
 
 fn replay(args: ReplayCommand) -> anyhow::Result<()> {
-    let dir = if args.run_dir.is_file() { args.run_dir.parent().unwrap_or(&args.run_dir) } else { &args.run_dir };
+    let log = inhand_shared::log::log_path(&args.run_dir);
+    let dir = log.parent().unwrap_or(std::path::Path::new("."));
     if args.controller {
         let result = crate::replay::controller(&args.run_dir, args.config.as_deref(), &dir.join("replay.svg"))?;
         let json = serde_json::to_string_pretty(&result)?;

@@ -9,7 +9,7 @@
 use crate::cli::BadInput;
 use crate::launcher::LaunchError;
 use inhand_controller::ControllerStage;
-use inhand_recorder::{LogContents, LogHeader, overlay_svg, read_log};
+use inhand_recorder::{LogContents, LogHeader, Summary, overlay_svg, read_log};
 use inhand_shared::config::{InhandConfig, Preset};
 use inhand_shared::frames::{FINGERS, JointCommand, Phase};
 use inhand_shared::gravity::Gravity;
@@ -73,7 +73,7 @@ pub struct OpenLoopReplay {
 }
 
 fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
-    let log = if run_dir.is_file() { run_dir.to_path_buf() } else { run_dir.join("episode.log") };
+    let log = inhand_shared::log::log_path(run_dir);
     let contents = read_log(&log).map_err(|e| BadInput(e.to_string()))?;
     if contents.records.iter().all(|r| r.command.is_none()) {
         return Err(BadInput(format!("{}: the log holds no command", log.display())));
@@ -219,11 +219,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     let summary =
         crate::launcher::launch_run(&run).map_err(|e: LaunchError| anyhow::anyhow!("the replay's run: {e}"))?;
     let replayed = read_log(&out.join("episode.log"))?;
-    let recorded_success = std::fs::read_to_string(log.with_file_name("summary.json"))
-        .ok()
-        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
-        .and_then(|v| v["success"].as_bool())
-        .unwrap_or(false);
+    let recorded_success = Summary::read(&log.with_file_name("summary.json")).is_ok_and(|s| s.outcome.success);
     let mut result = OpenLoopReplay {
         log: log.display().to_string(),
         sim: sim.name().to_string(),

@@ -58,7 +58,7 @@ pub const TOPICS: [&str; 8] =
 /// Exports `RUN_DIR/episode.log` (and its `summary.json`, when there) to `out`, default
 /// `RUN_DIR/episode.mcap`.
 pub fn export_run(run_dir: &Path, out: Option<&Path>) -> Result<Written, ExportError> {
-    let log = if run_dir.is_file() { run_dir.to_path_buf() } else { run_dir.join("episode.log") };
+    let log = inhand_shared::log::log_path(run_dir);
     let contents = read_log(&log)?;
     let summary = std::fs::read_to_string(log.with_file_name("summary.json")).ok();
     let path = out.map_or_else(|| log.with_file_name("episode.mcap"), Path::to_path_buf);
