@@ -30,10 +30,11 @@ fn main() -> std::process::ExitCode {
         "inhand-controller",
         "The controller process of an inhand run: answers each sensed state with joint targets",
         |run| -> Result<(), ControllerError> {
-            match &run.options.play_commands {
-                Some(log) => run_stage::<Ipc, _>(run, &mut CommandPlayer::from_log(log)?)?,
-                None => run_stage::<Ipc, _>(run, &mut ControllerStage::new(run))?,
+            let mut stage = match &run.options.play_commands {
+                Some(log) => ControllerStage::playing(CommandPlayer::from_log(log)?),
+                None => ControllerStage::new(run),
             };
+            run_stage::<Ipc, _>(run, &mut stage)?;
             Ok(())
         },
     )

@@ -1,14 +1,11 @@
-//! The controller's place in an open-loop replay (`--play-commands LOG`): it answers each
-//! state with the command recorded for the same cycle, computing nothing, so a simulator is
-//! driven by a recorded episode's commands through the same processes and protocol.
+//! The commands of a recorded episode, for the controller stage's open-loop replay
+//! (`--play-commands LOG`): each state is answered with the command recorded for its cycle,
+//! computing nothing, so a simulator is driven by a recorded episode's commands through the
+//! same processes and protocol.
 
-use inhand_shared::Component;
 use inhand_shared::exit::{Classify, ExitKind};
-use inhand_shared::frames::{COMMAND_FLAG_HELD, FrameHeader, JointCommand, Phase, SimState};
+use inhand_shared::frames::{COMMAND_FLAG_HELD, FrameHeader, JointCommand, SimState};
 use inhand_shared::log::{LogError, read_log};
-use inhand_shared::runtime::{Clock, Outputs, Stage};
-use inhand_shared::transport::topic;
-use inhand_shared::validate::Rejection;
 use std::path::Path;
 
 /// A log that cannot be played.
@@ -44,32 +41,12 @@ impl CommandPlayer {
 
     /// The recorded command of the state's cycle, stamped for this run. Past the log's end it
     /// holds the last recorded targets (flagged held).
-    pub fn answer(&self, state: &SimState) -> Option<JointCommand> {
-        if state.header.phase() == Some(Phase::Done) {
-            return None;
-        }
+    pub fn answer(&self, state: &SimState) -> JointCommand {
         let (recorded, flags) = match self.commands.get(state.header.seq as usize) {
             Some(c) if c.header.seq == state.header.seq => (*c, c.header.flags),
-            _ => (*self.commands.last()?, COMMAND_FLAG_HELD),
+            _ => (*self.commands.last().expect("from_log refuses a log without commands"), COMMAND_FLAG_HELD),
         };
         let header = FrameHeader { flags, send_time_ns: 0, recv_time_ns: 0, ..state.header };
-        Some(JointCommand { header, ..recorded })
-    }
-}
-
-impl Stage for CommandPlayer {
-    type Input = SimState;
-    type Output = JointCommand;
-    const COMPONENT: Component = Component::Controller;
-    const UPSTREAM: Component = Component::Noise;
-    const INPUT: &'static str = topic::SENSED_STATE;
-    const OUTPUT: &'static str = topic::COMMAND;
-    const CONSUMERS: &'static [Component] = &[Component::Simulator, Component::Recorder];
-
-    fn process(&mut self, _clock: Clock, state: &SimState, out: &mut Outputs<JointCommand>) -> Result<(), Rejection> {
-        if let Some(command) = self.answer(state) {
-            out.send(command, &[Component::Simulator]);
-        }
-        Ok(())
+        JointCommand { header, ..recorded }
     }
 }

@@ -1,8 +1,10 @@
 //! The controller as a stage of the control path: answers every sensed state of its run with
 //! a command. A corrupt state is never acted on: the guard holds the last targets for its cycle.
+//! In an open-loop replay the stage plays a log's commands instead of computing them.
 
 use crate::Controller;
 use crate::guard::GuardedController;
+use crate::player::CommandPlayer;
 use inhand_shared::config::InhandConfig;
 use inhand_shared::frames::{JointCommand, Phase, SimState};
 use inhand_shared::hand::HandModel;
@@ -14,8 +16,14 @@ use inhand_shared::validate::{Rejection, check_state};
 use inhand_shared::{Component, Fault, Run};
 
 pub struct ControllerStage {
-    controller: GuardedController,
+    source: Source,
     faults: FaultPlan,
+}
+
+/// Where the stage's commands come from.
+enum Source {
+    Controller(Box<GuardedController>),
+    Recorded(CommandPlayer),
 }
 
 impl ControllerStage {
@@ -27,7 +35,13 @@ impl ControllerStage {
     pub fn for_episode(config: &InhandConfig, task: Task, faults: FaultPlan) -> Self {
         let hand = HandModel::shadow();
         let controller = Controller::new(hand.clone(), config.controller.clone(), config.timing.clone(), task);
-        Self { controller: GuardedController::new(controller, &hand, config.controller.max_target_step_rad), faults }
+        let guarded = GuardedController::new(controller, &hand, config.controller.max_target_step_rad);
+        Self { source: Source::Controller(Box::new(guarded)), faults }
+    }
+
+    /// The stage that plays a recorded episode's commands (they carry its injected faults).
+    pub fn playing(player: CommandPlayer) -> Self {
+        Self { source: Source::Recorded(player), faults: FaultPlan { fault: Fault::None, every: 1 } }
     }
 
     /// The command answering a state (none for the last one) and the state's check: a
@@ -36,10 +50,14 @@ impl ControllerStage {
         if state.header.phase() == Some(Phase::Done) {
             return None;
         }
+        let controller = match &mut self.source {
+            Source::Controller(controller) => controller,
+            Source::Recorded(player) => return Some((player.answer(state), Ok(()))),
+        };
         let checked = check_state(state);
         let mut command = match checked {
-            Ok(()) => self.controller.step(state),
-            Err(_) => self.controller.hold(state),
+            Ok(()) => controller.step(state),
+            Err(_) => controller.hold(state),
         };
         self.inject_fault(&mut command);
         Some((command, checked))
