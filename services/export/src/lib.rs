@@ -51,10 +51,6 @@ pub struct Written {
     pub bytes: u64,
 }
 
-/// The channels' topics, in the order they are added.
-pub const TOPICS: [&str; 8] =
-    ["/tf", "/scene/hand", "/scene/object", "/scene/contacts", "/joints", "/forces", "/phase", "/summary"];
-
 /// Exports `RUN_DIR/episode.log` (and its `summary.json`, when there) to `out`, default
 /// `RUN_DIR/episode.mcap`.
 pub fn export_run(run_dir: &Path, out: Option<&Path>) -> Result<Written, ExportError> {

@@ -114,11 +114,20 @@ impl LinkTree {
             })
             .collect()
     }
+}
 
-    /// Every link's pose in the root's (palm's) frame, by composing the tree.
-    pub fn link_poses(&self, q: &[f64; JOINTS]) -> Vec<(String, Isometry3<f64>)> {
-        let mut poses = vec![(self.root.clone(), Isometry3::identity())];
-        let relative = self.transforms(q);
+#[cfg(test)]
+mod tests {
+    //! The tree's fingertip poses are the controller's forward kinematics (one model, two
+    //! readers), at any joint angles.
+    use super::*;
+    use inhand_shared::hand::HandModel;
+
+    /// Every link's pose in the root's (palm's) frame, by composing the tree's transforms as
+    /// a viewer does.
+    fn link_poses(tree: &LinkTree, q: &[f64; JOINTS]) -> Vec<(String, Isometry3<f64>)> {
+        let mut poses = vec![(tree.root.clone(), Isometry3::identity())];
+        let relative = tree.transforms(q);
         // The URDF lists a parent's joint before its children's, but do not rely on it.
         let mut pending: Vec<_> = relative.iter().collect();
         while !pending.is_empty() {
@@ -137,14 +146,6 @@ impl LinkTree {
         }
         poses
     }
-}
-
-#[cfg(test)]
-mod tests {
-    //! The tree's fingertip poses are the controller's forward kinematics (one model, two
-    //! readers), at any joint angles.
-    use super::*;
-    use inhand_shared::hand::HandModel;
 
     #[test]
     fn fingertips_sit_where_the_kinematics_puts_them() {
@@ -154,7 +155,7 @@ mod tests {
         let limits = hand.joint_limits();
         for fraction in [0.0, 0.3, 0.5, 0.9] {
             let q: [f64; JOINTS] = std::array::from_fn(|k| limits[k].0 + fraction * (limits[k].1 - limits[k].0));
-            let poses = tree.link_poses(&q);
+            let poses = link_poses(&tree, &q);
             assert_eq!(poses.len(), 18, "palm and 17 links");
             for chain in &hand.chains {
                 let tip = chain.forward(&q).tip();
