@@ -1,6 +1,7 @@
 """The simulator's side of the lockstep protocol, as `sim-rapier/src/process.rs` speaks it:
 publish ground truth then state `k`, wait for the command answering `k` (and the recorder no
-more than one cycle behind), ring the recorder, step. At the last state, wait for the
+more than RECORDER_LAG cycles behind), ring the recorder after every RECORDER_BATCH-th command,
+step. At the last state, wait for the
 recorder's acknowledgement of it: the log is then complete."""
 
 import math
@@ -10,7 +11,8 @@ import time
 from . import frames
 from .scene import Scene
 from .transport import (
-    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, SENSED_STATE, SIM_STATE, SIMULATOR_REJECTIONS, Node,
+    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, RECORDER_BATCH, RECORDER_LAG, SENSED_STATE, SIM_STATE,
+    SIMULATOR_REJECTIONS, Node,
     PeerSilent, PeersNotUp, TransportError, monotonic_ns,
 )
 
@@ -162,7 +164,7 @@ def _lockstep(node, scenario, args, filter_):
                 if verdict is not None:
                     command_received_ns = monotonic_ns()
                     answer[0] = list(c.target_joint_angles_rad) if verdict else applied
-            recorder_close = seq == 0 or (acked[0] is not None and acked[0] + 1 >= seq)
+            recorder_close = seq < RECORDER_LAG or (acked[0] is not None and acked[0] + RECORDER_LAG >= seq)
             return answer[0] if answer[0] is not None and recorder_close else None
 
         targets = wake.wait_until(peer_timeout_s, answered)
@@ -170,7 +172,8 @@ def _lockstep(node, scenario, args, filter_):
             if answer[0] is None:
                 raise silent("command", BINARIES["controller"])
             raise silent("recorder acknowledgement", BINARIES["recorder"])
-        recorder.notify()
+        if seq % RECORDER_BATCH == RECORDER_BATCH - 1:
+            recorder.notify()
         trace.targets(seq, targets, state.joint_angles_rad)
         applied = targets
         episode.advance(targets)

@@ -13,7 +13,11 @@ import iceoryx2 as iox2
 # The domain of a user's runs, per user as the Rust processes have it ({uid}: the effective uid).
 PREFIX_PATTERN = "inhand_{uid}_"
 ROOT_PATH_PATTERN = "/tmp/inhand-iceoryx2-{uid}/"
-SUBSCRIBER_BUFFER = 16
+# Lockstep: the recorder is woken every RECORDER_BATCH cycles; the simulator runs at most
+# RECORDER_LAG cycles ahead of its acknowledgement.
+RECORDER_BATCH = 32
+RECORDER_LAG = 2 * RECORDER_BATCH
+SUBSCRIBER_BUFFER = RECORDER_LAG + 8
 MAX_PUBLISHERS = 1
 MAX_SUBSCRIBERS = 4
 HISTORY_SIZE = 0

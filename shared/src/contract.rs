@@ -31,6 +31,10 @@ pub struct Contract {
     /// The attributes every publish-subscribe service is opened with.
     pub service: ServiceAttributes,
     pub dead_peer_check_ms: u128,
+    /// Lockstep: the simulator wakes the recorder every `recorder_batch` cycles and runs at most
+    /// `recorder_lag` cycles ahead of its acknowledgement.
+    pub recorder_batch: u64,
+    pub recorder_lag: u64,
     /// Phase name → the header's raw value.
     pub phases: BTreeMap<&'static str, u32>,
     /// Command header flag name → bit.
@@ -110,6 +114,8 @@ pub fn contract() -> Contract {
             history_size: transport::HISTORY_SIZE,
         },
         dead_peer_check_ms: crate::runtime::DEAD_PEER_CHECK.as_millis(),
+        recorder_batch: transport::RECORDER_BATCH,
+        recorder_lag: transport::RECORDER_LAG,
         phases: phases.into_iter().map(|p| (p.name(), p as u32)).collect(),
         command_flags: [
             ("no_positive_forces", COMMAND_FLAG_NO_POSITIVE_FORCES),

@@ -17,12 +17,13 @@ pub mod ports;
 pub mod run;
 pub mod runtime;
 pub mod scenario;
+pub mod service;
 pub mod task;
 pub mod transport;
 pub mod validate;
 
 pub use component::{Component, Engine};
-pub use run::{Episode, EpisodeArgs, Fault, Run, RunOptions};
+pub use run::{Episode, EpisodeArgs, Fault, Placement, Run, RunOptions};
 
 /// The iceoryx2 version every process (Rust or Python) must run.
 pub const ICEORYX2_VERSION: &str = "0.10.0";

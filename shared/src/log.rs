@@ -1,5 +1,6 @@
 //! The episode log the recorder writes: a magic, a version, a length-prefixed JSON header, then one
-//! length-prefixed record per cycle, flushed as it is written. A log cut short (a crash
+//! length-prefixed record per cycle, flushed after each batch of cycles the recorder writes (and
+//! when the writer is dropped). A log cut short (a crash
 //! mid-write) reads back as truncated, with every complete record before the cut.
 //!
 //! Records are bincode with fixed-width little-endian integers: a record is its frames' bytes
@@ -97,24 +98,30 @@ impl LogWriter {
     pub fn create(path: &Path, header: &LogHeader) -> Result<Self, LogError> {
         let name = path.display().to_string();
         let io = |e: std::io::Error| LogError::Io { file: name.clone(), message: e.to_string() };
-        let mut file = BufWriter::new(std::fs::File::create(path).map_err(io)?);
+        let mut file = BufWriter::with_capacity(1 << 17, std::fs::File::create(path).map_err(io)?);
         file.write_all(LOG_MAGIC).map_err(io)?;
         file.write_all(&LOG_VERSION.to_le_bytes()).map_err(io)?;
         let mut writer = Self { file, name: name.clone() };
         writer.write_chunk(&serde_json::to_vec(header).expect("plain data serialises"))?;
+        writer.flush()?;
         Ok(writer)
     }
 
-    /// Appends one record and flushes it to the file.
+    /// Appends one record to the buffer ([`LogWriter::flush`] writes it to the file).
     pub fn append(&mut self, record: &LogRecord) -> Result<(), LogError> {
         self.write_chunk(&encode(record))
+    }
+
+    /// Writes what was appended to the file: the recorder does after each batch of cycles.
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        let io = |e: std::io::Error| LogError::Io { file: self.name.clone(), message: e.to_string() };
+        self.file.flush().map_err(io)
     }
 
     fn write_chunk(&mut self, bytes: &[u8]) -> Result<(), LogError> {
         let io = |e: std::io::Error| LogError::Io { file: self.name.clone(), message: e.to_string() };
         self.file.write_all(&(bytes.len() as u32).to_le_bytes()).map_err(io)?;
-        self.file.write_all(bytes).map_err(io)?;
-        self.file.flush().map_err(io)
+        self.file.write_all(bytes).map_err(io)
     }
 }
 

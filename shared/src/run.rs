@@ -7,6 +7,7 @@ use crate::component::Engine;
 use crate::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use crate::gravity::Gravity;
 use crate::object::{ObjectError, ObjectSpec};
+use crate::service::Events;
 use crate::task::Task;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -105,10 +106,18 @@ pub struct RunOptions {
     /// core per process to spare; never the default.
     #[arg(long)]
     pub spin: bool,
-    /// Run the control path (simulator, noise injector, controller) on one core and the
-    /// recorder on another (the launcher places its children; components ignore it).
-    #[arg(long)]
-    pub pin: bool,
+    /// The wake-up events of the run's processes: `futex` (a semaphore in shared memory; the
+    /// default with rapier) or `socket` (iceoryx2's standard `ipc` service, which the Python
+    /// bridge speaks; the default and the only choice with PyBullet).
+    #[arg(long, value_enum)]
+    pub events: Option<Events>,
+    /// Where the launcher puts the run's processes (components ignore it): `core`, all four on
+    /// one core of their own (the default in lockstep: the loop is serial, and a hand-over on a
+    /// running core is cheaper than waking an idle one); `split`, the control path on the last
+    /// core and the recorder on the first; `free`, wherever the scheduler likes (the default in
+    /// real time).
+    #[arg(long, value_enum)]
+    pub placement: Option<Placement>,
     /// Fault injection for robustness tests: the noise injector corrupts sensed states, or the
     /// controller its commands (after its guard), every `--inject-every` cycles.
     #[arg(long, value_enum, default_value = "none")]
@@ -134,7 +143,8 @@ impl Default for RunOptions {
             realtime: false,
             rate: 1000.0,
             spin: false,
-            pin: false,
+            events: None,
+            placement: None,
             inject_fault: Fault::None,
             inject_every: 100,
             play_commands: None,
@@ -207,6 +217,8 @@ pub enum RunError {
     RateWithoutRealtime,
     #[error("--realtime: the PyBullet bridge steps in lockstep only (use --sim rapier for real time)")]
     RealtimeOnPybullet,
+    #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
+    FutexWithPython(&'static str),
 }
 
 /// A run id that cannot name files in /dev/shm.
@@ -315,6 +327,9 @@ impl RunOptions {
         if self.realtime && self.sim == Engine::Pybullet {
             return Err(RunError::RealtimeOnPybullet);
         }
+        if self.events == Some(Events::Futex) && self.sim != Engine::Rapier {
+            return Err(RunError::FutexWithPython(self.sim.process_name()));
+        }
         let run_id = match &self.run_id {
             Some(id) => {
                 validate_run_id(id)?;
@@ -348,6 +363,9 @@ impl RunOptions {
         }
         args.push(format!("--gravity={}", e.gravity));
         args.push(format!("--sim={}", self.sim.name()));
+        if let Some(events) = self.events {
+            args.push(format!("--events={}", events.name()));
+        }
         if let Some(id) = &self.run_id {
             args.push(format!("--run-id={id}"));
         }
@@ -362,7 +380,10 @@ impl RunOptions {
         if let Some(log) = &self.play_commands {
             args.push(format!("--play-commands={}", log.display()));
         }
-        for (on, flag) in [(self.realtime, "--realtime"), (self.spin, "--spin"), (self.pin, "--pin")] {
+        if let Some(placement) = self.placement {
+            args.push(format!("--placement={}", placement.name()));
+        }
+        for (on, flag) in [(self.realtime, "--realtime"), (self.spin, "--spin")] {
             if on {
                 args.push(flag.into());
             }
@@ -371,9 +392,45 @@ impl RunOptions {
     }
 }
 
+/// How the launcher places a run's processes on the cores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Placement {
+    /// All four processes on one core that no other run of this user holds (else free).
+    Core,
+    /// The control path (simulator, noise injector, controller) on the last core, the recorder
+    /// on the first; in real time the simulator alone on the last.
+    Split,
+    /// Wherever the scheduler puts them.
+    Free,
+}
+
+impl Placement {
+    pub fn name(self) -> &'static str {
+        match self {
+            Placement::Core => "core",
+            Placement::Split => "split",
+            Placement::Free => "free",
+        }
+    }
+}
+
 impl Run {
     pub fn sim(&self) -> Engine {
         self.options.sim
+    }
+
+    /// The wake-up events of this run: as asked, else futexes unless a Python process takes part.
+    pub fn events(&self) -> Events {
+        self.options.events.unwrap_or(match self.sim() {
+            Engine::Rapier => Events::Futex,
+            Engine::Pybullet => Events::Socket,
+        })
+    }
+
+    /// Where the launcher puts this run's processes: as asked, else one core in lockstep.
+    pub fn placement(&self) -> Placement {
+        self.options.placement.unwrap_or(if self.options.realtime { Placement::Free } else { Placement::Core })
     }
 
     pub fn peer_timeout(&self) -> Duration {
@@ -458,6 +515,8 @@ mod tests {
         );
         let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
         let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet)];
+        let placement = prop_oneof![Just(Placement::Core), Just(Placement::Split), Just(Placement::Free)];
+        let events = prop_oneof![Just(Events::Futex), Just(Events::Socket)];
         let fault = prop_oneof![
             Just(Fault::None),
             Just(Fault::NanState),
@@ -472,7 +531,7 @@ mod tests {
             proptest::option::of(text()),
             any::<u64>(),
             any::<u64>(),
-            any::<(bool, bool, bool)>(),
+            (any::<(bool, bool)>(), proptest::option::of(placement), proptest::option::of(events)),
             any::<f64>(),
             fault,
             1..u64::MAX,
@@ -480,8 +539,18 @@ mod tests {
         );
         (episode, run).prop_map(
             |((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
-                let (sim, run_id, out, peer, startup, (realtime, spin, pin), rate, inject_fault, inject_every, play) =
-                    run;
+                let (
+                    sim,
+                    run_id,
+                    out,
+                    peer,
+                    startup,
+                    ((realtime, spin), placement, events),
+                    rate,
+                    inject_fault,
+                    inject_every,
+                    play,
+                ) = run;
                 // NaN is the one value unequal to itself, and clap refuses an empty path: any other
                 // value must survive.
                 let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
@@ -506,7 +575,8 @@ mod tests {
                     realtime,
                     rate: finite(rate),
                     spin,
-                    pin,
+                    events,
+                    placement,
                     inject_fault,
                     inject_every,
                     play_commands: play.filter(|p| !p.is_empty()).map(PathBuf::from),

@@ -73,8 +73,15 @@ pub fn service_name(run_id: &str, topic: &str) -> String {
     format!("inhand/{run_id}/{topic}")
 }
 
-/// Frames a subscriber may hold unread: the recorder trails the loop by a cycle or two.
-pub const SUBSCRIBER_BUFFER: usize = 16;
+/// In lockstep the simulator wakes the recorder once every this many cycles (and at the last
+/// state): the recorder then writes the batch at once, off the control path, instead of
+/// taking a context switch and a write every cycle.
+pub const RECORDER_BATCH: u64 = 32;
+/// The simulator never runs more than this many cycles ahead of the recorder's acknowledgement:
+/// a wake-up's batch, and the next one while the recorder writes.
+pub const RECORDER_LAG: u64 = 2 * RECORDER_BATCH;
+/// Frames a subscriber may hold unread: the recorder's lag and a few more.
+pub const SUBSCRIBER_BUFFER: usize = RECORDER_LAG as usize + 8;
 /// Publishers per stream: each has one producer.
 pub const MAX_PUBLISHERS: usize = 1;
 /// Subscribers per stream.
@@ -160,12 +167,86 @@ pub struct Inbox<S: Service, T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<S, T, ()>,
 }
 
-/// The component's own wake-up listener.
+/// The component's own wake-up listener. It blocks without a timeout (a timed wait on the
+/// futex events polls) and is rung every [`TICK`] by its [`Ticker`], so that a wait still ends
+/// when no peer speaks.
 pub struct Wake<S: Service> {
     listener: Listener<S>,
     spin: bool,
     run_id: String,
     sim: Engine,
+    _ticker: Option<Ticker>,
+}
+
+/// How often a component's ticker rings its wake-up listener: the resolution of its timeouts.
+pub const TICK: Duration = Duration::from_millis(100);
+/// The event id of a tick; frames' notifications carry the default id 0.
+pub const TICK_EVENT: usize = 1;
+
+/// A thread that rings an event service's listener every [`TICK`] through a node of its own
+/// (iceoryx2's ports stay on the thread that made them), so that a blocking wait on it ends at
+/// least that often. Stopped and joined on drop.
+pub struct Ticker {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Ticker {
+    /// Rings the event `inhand/<run id>/<topic>` from a node named `<label>-ticker/<run id>`.
+    pub fn start<S: Service>(run_id: &str, label: &str, topic: &str) -> Result<Self, TransportError> {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let (run, halt, topic, label) =
+            (run_id.to_string(), stop.clone(), topic.to_string(), format!("{label}-ticker"));
+        let thread = std::thread::Builder::new()
+            .name(label.clone())
+            .spawn(move || {
+                let notifier = (|| {
+                    let node = RunNode::<S>::named(&run, &label)?;
+                    let notifier = node
+                        .event_topic(&topic)?
+                        .notifier_builder()
+                        .default_event_id(EventId::new(TICK_EVENT))
+                        .create()
+                        .map_err(iox(format!("notifier of {label}")))?;
+                    Ok::<_, TransportError>((node, notifier))
+                })();
+                let (_node, notifier) = match notifier {
+                    Ok(ports) => {
+                        let _ = ready_tx.send(Ok(()));
+                        ports
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                        return;
+                    }
+                };
+                while !halt.load(std::sync::atomic::Ordering::Relaxed) {
+                    std::thread::park_timeout(TICK);
+                    if halt.load(std::sync::atomic::Ordering::Relaxed) {
+                        break;
+                    }
+                    // A listener gone (the component is ending) is no error of the ticker's.
+                    let _ = notifier.notify();
+                }
+            })
+            .map_err(|e| TransportError::Iceoryx { what: "ticker thread".into(), reason: e.to_string() })?;
+        let started = ready_rx
+            .recv()
+            .map_err(|_| TransportError::Iceoryx { what: "ticker thread".into(), reason: "it ended".into() })?;
+        let ticker = Self { stop, thread: Some(thread) };
+        started.map(|()| ticker)
+    }
+}
+
+impl Drop for Ticker {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            thread.thread().unpark();
+            let _ = thread.join();
+        }
+    }
 }
 
 /// Wakes one component without a frame.
@@ -189,15 +270,20 @@ pub enum Woken {
 impl<S: Service> RunNode<S> {
     /// Creates the component's node under the run's config prefix.
     pub fn new(run_id: &str, component: Component) -> Result<Self, TransportError> {
+        Self::named(run_id, component.name())
+    }
+
+    /// A node of the run named `<what>/<run id>`.
+    fn named(run_id: &str, what: &str) -> Result<Self, TransportError> {
         validate_run_id(run_id)?;
         let config = inhand_config()?;
-        let name = NodeName::new(&node_name(component, run_id)).map_err(iox("node name"))?;
+        let name = NodeName::new(&format!("{what}/{run_id}")).map_err(iox("node name"))?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
-            .map_err(iox(format!("node {} of run {run_id}", component.name())))?;
+            .map_err(iox(format!("node {what} of run {run_id}")))?;
         let run_tag = crate::run::run_tag(run_id);
         Ok(Self { node, run_id: run_id.to_string(), run_tag, spin: false, sim: Engine::Rapier })
     }
@@ -231,7 +317,14 @@ impl<S: Service> RunNode<S> {
         &self,
         component: Component,
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
-        let topic = service_name(&self.run_id, &wake_topic(component));
+        self.event_topic(&wake_topic(component))
+    }
+
+    fn event_topic(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
+        let topic = service_name(&self.run_id, topic);
         let name = ServiceName::new(&topic).map_err(iox(format!("service name {topic}")))?;
         self.node.service_builder(&name).event().open_or_create().map_err(iox(format!("event {topic}")))
     }
@@ -280,15 +373,16 @@ impl<S: Service> RunNode<S> {
         Ok((config.number_of_publishers(), config.number_of_subscribers()))
     }
 
-    /// This component's wake-up listener.
+    /// This component's wake-up listener, and (unless spinning) its ticker.
     pub fn wake(&self, component: Component) -> Result<Wake<S>, TransportError> {
         let event = self.event(component)?;
-        Ok(Wake {
-            listener: event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?,
-            spin: self.spin,
-            run_id: self.run_id.clone(),
-            sim: self.sim,
-        })
+        let listener = event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?;
+        let ticker = if self.spin {
+            None
+        } else {
+            Some(Ticker::start::<S>(&self.run_id, component.name(), &wake_topic(component))?)
+        };
+        Ok(Wake { listener, spin: self.spin, run_id: self.run_id.clone(), sim: self.sim, _ticker: ticker })
     }
 }
 
@@ -322,16 +416,19 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inbox<S, T> {
 }
 
 impl<S: Service> Wake<S> {
-    /// Blocks until a producer notifies this component or `timeout` passes. Spinning, it only
-    /// drains what notifications there are and returns at once.
-    pub fn wait(&self, timeout: Duration) -> Result<Woken, TransportError> {
-        let n = if self.spin {
+    /// Blocks until a producer notifies this component or the next tick (at most [`TICK`]
+    /// later; `timeout` is the caller's, who looks at the clock). Spinning, it only drains what
+    /// notifications there are and returns at once.
+    pub fn wait(&self, _timeout: Duration) -> Result<Woken, TransportError> {
+        let mut frames = false;
+        let mut seen = |id: EventId| frames |= id.as_value() != TICK_EVENT;
+        if self.spin {
             std::hint::spin_loop();
-            self.listener.try_wait(|_| {}).map_err(iox("wait"))?
+            self.listener.try_wait(|a| seen(a.id)).map_err(iox("wait"))?;
         } else {
-            self.listener.timed_wait(|_| {}, timeout).map_err(iox("wait"))?
-        };
-        Ok(if n > 0 { Woken::Notified } else { Woken::TimedOut })
+            self.listener.blocking_wait(|a| seen(a.id)).map_err(iox("wait"))?;
+        }
+        Ok(if frames { Woken::Notified } else { Woken::TimedOut })
     }
 
     /// Forgets the notifications that have come (a consumer that reads on its own schedule).

@@ -5,7 +5,7 @@ fn main() -> std::process::ExitCode {
         "inhand-sim-rapier",
         "The rapier3d simulator process of an inhand run: publishes states, steps on each command",
         |run| {
-            let report = inhand_sim_rapier::process::run::<iceoryx2::prelude::ipc::Service>(run)?;
+            let report = inhand_shared::with_service!(run.events(), S => inhand_sim_rapier::process::run::<S>(run))?;
             tracing::info!(cycles = report.cycles, "episode done");
             Ok::<(), inhand_sim_rapier::process::SimProcessError>(())
         },

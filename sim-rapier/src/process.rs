@@ -10,7 +10,8 @@ use inhand_shared::hand::HandModel;
 use inhand_shared::runtime::ipc::send_rejections;
 use inhand_shared::runtime::wait_until;
 use inhand_shared::transport::{
-    Doorbell, Inbox, Outbox, RunNode, TransportError, Wake, missing_components, monotonic_ns, process_names, topic,
+    Doorbell, Inbox, Outbox, RECORDER_BATCH, RECORDER_LAG, RunNode, TransportError, Wake, missing_components,
+    monotonic_ns, process_names, topic,
 };
 use inhand_shared::validate::{RejectCounts, Rejection, check_command};
 use inhand_shared::{Component, Engine, Run};
@@ -155,8 +156,8 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) 
         state.header.recv_time_ns = command_received_ns;
         truth.header.recv_time_ns = command_received_ns;
         truth.header.send_time_ns = monotonic_ns();
-        // The recorder is woken once the cycle's command is in (below); only the last state,
-        // which no command answers, wakes it.
+        // The recorder is woken once a batch's last command is in (below); only the last
+        // state, which no command answers, wakes it itself.
         let last = if done { &[Component::Recorder][..] } else { &[] };
         truths.send_waking(truth, last)?;
         // Stamped last, so the hop to the noise injector counts only that frame's delivery.
@@ -183,8 +184,8 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) 
                     answer = Some(if verdict.is_ok() { c } else { holding(c.header, applied, &state) });
                 }
             }
-            // Lockstep with the recorder too: it may trail by one cycle, never more.
-            let recorder_close = seq == 0 || acked.is_some_and(|a| a + 1 >= seq);
+            // Lockstep with the recorder too: it may trail by a batch or two, never more.
+            let recorder_close = seq < RECORDER_LAG || acked.is_some_and(|a| a + RECORDER_LAG >= seq);
             Ok(answer.filter(|_| recorder_close))
         })?;
         // Without a command the controller (or the noise injector before it) stopped; with
@@ -193,7 +194,9 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) 
             None => silent("command", Component::Controller.process_name(run.sim())),
             Some(_) => silent("recorder acknowledgement", recorder_name),
         })?;
-        recorder.ring()?;
+        if seq % RECORDER_BATCH == RECORDER_BATCH - 1 {
+            recorder.ring()?;
+        }
         applied = command.target_joint_angles_rad;
         sim.advance(&command);
     }

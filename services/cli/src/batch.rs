@@ -12,7 +12,8 @@ use std::sync::mpsc;
 pub use crate::placement::cores as default_jobs;
 
 /// What became of one episode: its summary, or the failure the launcher saw.
-#[derive(Debug)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum EpisodeResult {
     Finished(Box<Summary>),
     /// The run failed as a run (a component died, or it timed out): it counts as that class.

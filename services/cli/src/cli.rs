@@ -3,6 +3,7 @@
 use crate::batch::default_jobs;
 use crate::launcher::LaunchError;
 use crate::settings::Settings;
+use crate::shard::{Batch, Merged};
 use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
 use inhand_shared::config::{InhandConfig, Preset, Reference};
@@ -63,6 +64,19 @@ pub enum Command {
         #[command(subcommand)]
         what: ExportCommand,
     },
+    /// Combine the parts of a study run with `--shard K/N` (sweep, ablate, bench objects),
+    /// each DIR holding one part's shard.json, into the JSON and figures of the whole study.
+    Merge {
+        /// The parts' output directories, all N of them, in any order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the whole study's outputs go (default: the study's own default directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the study's JSON on the last line of standard output.
+        #[arg(long)]
+        json: bool,
+    },
     /// Benchmarks: `inhand bench latency`, `inhand bench objects`.
     Bench {
         #[command(subcommand)]
@@ -78,6 +92,9 @@ pub enum Command {
         name: String,
         #[arg(long)]
         spin: bool,
+        /// The iceoryx2 events (the loop's).
+        #[arg(long, value_enum, default_value = "futex")]
+        events: inhand_shared::service::Events,
     },
     /// Print one episode's setup as JSON (what a simulator process needs beyond the frames:
     /// the hand's URDF and starting posture, the object and its pose, servos, phases). The
@@ -170,10 +187,13 @@ pub enum BenchCommand {
         /// Busy-poll instead of blocking (for machines with a core per process to spare).
         #[arg(long)]
         spin: bool,
-        /// Pin the loop's control path to one core and its recorder to another, and both
-        /// ends of each baseline to the control path's core.
-        #[arg(long)]
-        pin: bool,
+        /// Where the loop's processes run (as `inhand run --placement`: one core by default);
+        /// both ends of each baseline run on the loop's control core unless `free`.
+        #[arg(long, value_enum, default_value = "core")]
+        placement: inhand_shared::Placement,
+        /// The loop's and the iceoryx2 baseline's events (as `inhand run --events`).
+        #[arg(long, value_enum, default_value = "futex")]
+        events: inhand_shared::service::Events,
         /// Output directory.
         #[arg(long, default_value = "runs/bench-latency")]
         out: PathBuf,
@@ -204,6 +224,10 @@ pub enum BenchCommand {
         /// A second config file (over the same preset), run on the same objects side by side.
         #[arg(long)]
         compare: Option<PathBuf>,
+        /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
+        /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
+        #[arg(long)]
+        shard: Option<crate::shard::Shard>,
         /// Print objects.json on the last line of standard output.
         #[arg(long)]
         json: bool,
@@ -242,6 +266,10 @@ pub struct SweepCommand {
     /// Keep every episode's log (about 4 MB each), not only the failed episodes'.
     #[arg(long)]
     pub keep_logs: bool,
+    /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
+    /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
+    #[arg(long)]
+    pub shard: Option<crate::shard::Shard>,
     /// Print sweep.json on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -271,6 +299,10 @@ pub struct AblateCommand {
     /// Skip the friction × spread map of where the paper's planner works.
     #[arg(long)]
     pub no_map: bool,
+    /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
+    /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
+    #[arg(long)]
+    pub shard: Option<crate::shard::Shard>,
     /// Print ablation.json on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -402,7 +434,26 @@ fn export_mcap(run_dir: &std::path::Path, out: Option<&std::path::Path>) -> anyh
     Ok(())
 }
 
-fn sweep(args: SweepCommand) -> anyhow::Result<()> {
+/// How a study's episodes are to be had: a part of them (`--shard`), merged parts, or all.
+fn batch_of(shard: Option<crate::shard::Shard>, merged: Option<Merged>) -> Batch {
+    match (merged, shard) {
+        (Some(m), _) => Batch::Merged { results: m.results, wall_s: m.wall_s },
+        (None, Some(shard)) => Batch::Part(shard),
+        (None, None) => Batch::All,
+    }
+}
+
+/// What a study that ran only its part says.
+fn part_written(shard: Option<crate::shard::Shard>, out: &std::path::Path) {
+    if let Some(shard) = shard {
+        eprintln!(
+            "part {shard} -> {}; `inhand merge` with the other parts' directories writes the whole study",
+            out.join(crate::shard::SHARD_FILE).display()
+        );
+    }
+}
+
+fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     let plan = SweepPlan {
         exp: args.exp,
         runs: args.runs as usize,
@@ -414,7 +465,10 @@ fn sweep(args: SweepCommand) -> anyhow::Result<()> {
         keep_logs: args.keep_logs,
     };
     plan.episode_settings().resolve().map_err(|e| BadInput(e.to_string()))?;
-    let report = crate::sweep::run(&plan).map_err(user_or_run_error)?;
+    let Some(report) = crate::sweep::run_batch(&plan, &batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
+        part_written(args.shard, &plan.out);
+        return Ok(());
+    };
     eprintln!(
         "{}, the {} preset{}, {} reference",
         report.exp.name(),
@@ -494,7 +548,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn ablate(args: AblateCommand) -> anyhow::Result<()> {
+fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     let variants = if args.variants.is_empty() {
         crate::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
     } else {
@@ -518,7 +572,10 @@ fn ablate(args: AblateCommand) -> anyhow::Result<()> {
         base_file: args.config,
         map: !args.no_map,
     };
-    let report = crate::ablate::run(&plan).map_err(user_or_run_error)?;
+    let Some(report) = crate::ablate::run(&plan, &batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
+        part_written(args.shard, &plan.out);
+        return Ok(());
+    };
     eprintln!("{}", crate::ablate::table(&report));
     eprintln!(
         "{} episodes in {:.0} s -> {}",
@@ -555,20 +612,46 @@ fn report(args: ReportCommand) -> anyhow::Result<()> {
 
 /// Runs a parsed command; errors are one line for `main` to print.
 pub fn execute(cli: Cli) -> anyhow::Result<()> {
+    execute_merged(cli, None)
+}
+
+/// Merges the parts in `dirs` and runs their study's report on the merged results.
+fn merge(dirs: &[PathBuf], out: Option<PathBuf>, json: bool) -> anyhow::Result<()> {
+    let merged = crate::shard::merge(dirs).map_err(|e| BadInput(e.to_string()))?;
+    let mut args = vec!["inhand".to_string()];
+    args.extend(merged.command.iter().cloned());
+    if let Some(out) = out {
+        args.extend(["--out".to_string(), out.display().to_string()]);
+    }
+    if json {
+        args.push("--json".into());
+    }
+    let cli = Cli::try_parse_from(&args)
+        .map_err(|e| BadInput(format!("merge: the parts' command `{}` does not parse: {e}", args.join(" "))))?;
+    match &cli.command {
+        Command::Sweep(_) | Command::Ablate(_) | Command::Bench { what: BenchCommand::Objects { .. } } => {}
+        _ => return Err(BadInput(format!("merge: `{}` is not a study that shards", merged.command.join(" "))).into()),
+    }
+    execute_merged(cli, Some(merged))
+}
+
+/// Runs a parsed command; a study takes its results from `merged` if given.
+fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
     match cli.command {
+        Command::Merge { dirs, out, json } => merge(&dirs, out, json),
         Command::Layout { json } => print_layout(json),
         Command::Contract { json: _ } => {
             println!("{}", serde_json::to_string(&inhand_shared::contract::contract())?);
             Ok(())
         }
         Command::Run(args) => run(args),
-        Command::Sweep(args) => sweep(args),
+        Command::Sweep(args) => sweep(args, merged),
         Command::Report(args) => report(args),
-        Command::Ablate(args) => ablate(args),
+        Command::Ablate(args) => ablate(args, merged),
         Command::Crossval(args) => crossval(args),
         Command::Replay(args) => replay(args),
         Command::Export { what: ExportCommand::Mcap { run_dir, out } } => export_mcap(&run_dir, out.as_deref()),
-        Command::Bench { what: BenchCommand::Objects { n, seed, jobs, out, settings, compare, json } } => {
+        Command::Bench { what: BenchCommand::Objects { n, seed, jobs, out, settings, compare, shard, json } } => {
             settings.resolve().map_err(|e| BadInput(e.to_string()))?;
             if let Some(file) = &compare {
                 Settings { file: Some(file.clone()), ..settings.clone() }
@@ -578,7 +661,12 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
             let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
             let plan =
                 crate::bench::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
-            let report = crate::bench::objects::run(&plan).map_err(user_or_run_error)?;
+            let Some(report) =
+                crate::bench::objects::run(&plan, &batch_of(shard, merged)).map_err(user_or_run_error)?
+            else {
+                part_written(shard, &out);
+                return Ok(());
+            };
             eprintln!("{}", crate::bench::objects::table(&report));
             eprintln!("-> {}", out.display());
             if json {
@@ -586,8 +674,8 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Bench { what: BenchCommand::Latency { cycles, spin, pin, out, json } } => {
-            let report = crate::bench::latency(cycles as usize, spin, pin, &out)?;
+        Command::Bench { what: BenchCommand::Latency { cycles, spin, placement, events, out, json } } => {
+            let report = crate::bench::latency(cycles as usize, spin, placement, events, &out)?;
             eprintln!("{}", crate::bench::table(&report));
             eprintln!("-> {}", out.display());
             if json {
@@ -595,9 +683,11 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::BenchPeer { transport, name, spin } => {
+        Command::BenchPeer { transport, name, spin, events } => {
             match transport {
-                PeerTransport::Iceoryx2 => crate::bench::pingpong::iceoryx2_peer(&name, spin)?,
+                PeerTransport::Iceoryx2 => {
+                    inhand_shared::with_service!(events, S => crate::bench::pingpong::iceoryx2_peer::<S>(&name, spin))?
+                }
                 PeerTransport::Uds => crate::bench::pingpong::uds_peer(std::path::Path::new(&name), spin)?,
             }
             Ok(())

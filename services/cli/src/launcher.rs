@@ -4,7 +4,6 @@
 //! leaves no process and no shared memory behind.
 
 use crate::root_cause::{Cause, Ending, root_cause};
-use iceoryx2::prelude::ipc::Service as Ipc;
 use inhand_recorder::Summary;
 use inhand_shared::exit::ExitKind;
 use inhand_shared::transport::remove_stale_nodes;
@@ -79,8 +78,13 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", run.out.display())))?;
 
     // What killed runs of earlier launches left behind (runs with no live process).
-    let _ = remove_stale_nodes::<Ipc>(None);
+    let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(None));
     let started = Instant::now();
+    // Held until the run's processes have ended (this function returns).
+    let lease = match run.placement() {
+        inhand_shared::Placement::Core => crate::placement::CoreLease::take(),
+        _ => None,
+    };
     let args = run.to_args();
     let (done_tx, done_rx) = mpsc::channel();
     let mut pids = Vec::new();
@@ -89,7 +93,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         command.args(&program.args_before).args(&args).args(&program.args_after);
         command.envs(program.env.iter().map(|(k, v)| (k, v)));
         command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
-        crate::placement::place(&mut command, &run.options, program.component);
+        crate::placement::place(&mut command, crate::placement::core_of(run, lease.as_ref(), program.component));
         let mut child = command
             .spawn()
             .map_err(|e| LaunchError::Spawn { binary: name_of(program.component).into(), message: e.to_string() })?;
@@ -162,7 +166,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     };
     tracing::info!(wall_s = started.elapsed().as_secs_f64(), "run ended");
     if let Some(failure) = failure {
-        let _ = remove_stale_nodes::<Ipc>(Some(&run.run_id));
+        let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(Some(&run.run_id)));
         // A dead recorder wrote no summary: the recorder's library makes it from the log it
         // flushed as it went.
         let summary = run.out.join("summary.json");

@@ -15,4 +15,5 @@ pub mod replay;
 pub mod report;
 pub mod root_cause;
 pub mod settings;
+pub mod shard;
 pub mod sweep;

@@ -6,8 +6,6 @@ use inhand_shared::exit::{Classify, ExitKind};
 use inhand_shared::runtime::StageError;
 use inhand_shared::runtime::ipc::run_stage;
 
-type Ipc = iceoryx2::prelude::ipc::Service;
-
 #[derive(Debug, thiserror::Error)]
 enum ControllerError {
     #[error(transparent)]
@@ -34,7 +32,7 @@ fn main() -> std::process::ExitCode {
                 Some(log) => ControllerStage::playing(CommandPlayer::from_log(log)?),
                 None => ControllerStage::new(run),
             };
-            run_stage::<Ipc, _>(run, &mut stage)?;
+            inhand_shared::with_service!(run.events(), S => run_stage::<S, _>(run, &mut stage))?;
             Ok(())
         },
     )

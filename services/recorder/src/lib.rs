@@ -206,6 +206,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let mut realtime = summary::RealtimeTally::default();
     let mut rejected = summary::Rejected::default();
     let realtime_run = run.options.realtime;
+    let mut written: Option<FrameHeader> = None;
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let waited = wait_until(&wake, timeout, || -> Result<Option<bool>, RecorderError> {
@@ -255,12 +256,17 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
                 if realtime_run {
                     realtime.add(&record.truth);
                 }
-                acks.send(FrameHeader { send_time_ns: monotonic_ns(), ..record.state.header })?;
+                written = Some(record.state.header);
                 next += 1;
                 progressed = Some(last);
                 if last {
                     break;
                 }
+            }
+            // One flush and one acknowledgement for all the cycles this wake-up wrote.
+            if let Some(header) = written.take() {
+                log.flush()?;
+                acks.send(FrameHeader { send_time_ns: monotonic_ns(), ..header })?;
             }
             Ok(progressed)
         });

@@ -4,6 +4,6 @@ fn main() -> std::process::ExitCode {
     inhand_shared::exit::component_main(
         "inhand-recorder",
         "The recorder process of an inhand run: episode log, summary.json, trajectory plot",
-        |run| inhand_recorder::run::<iceoryx2::prelude::ipc::Service>(run).map(|_| ()),
+        |run| inhand_shared::with_service!(run.events(), S => inhand_recorder::run::<S>(run)).map(|_| ()),
     )
 }

@@ -9,10 +9,10 @@
 pub mod map;
 mod plot;
 
-use crate::batch::run_all;
 use crate::launcher::LaunchError;
 use crate::report::{PAPER_FINGER_COLLISIONS, PAPER_GRASP_FAILURES, PAPER_SUCCESS_RATE, PAPER_SURFACE_CHANGES};
 use crate::settings::Settings;
+use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
 use inhand_shared::config::{Preset, Reference};
@@ -216,7 +216,12 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
 
 /// Runs every variant's sweeps as one batch under one progress bar; writes `ablation.json`,
 /// `ablation.md`, `ablation.svg` and each sweep's own outputs.
-pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
+pub fn run(plan: &AblationPlan, batch: &Batch) -> Result<Option<AblationReport>, LaunchError> {
+    if plan.map && !matches!(batch, Batch::All) {
+        return Err(LaunchError::BadInput(
+            "--shard: the friction map is not sharded; run the shards with --no-map (and the map alone)".into(),
+        ));
+    }
     let started = std::time::Instant::now();
     let plans = plans(plan)?;
     let mut launches = Vec::new();
@@ -226,7 +231,10 @@ pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
         }
     }
     let all: Vec<_> = launches.iter().flatten().cloned().collect();
-    let results = run_all(&all, plan.jobs, "ablation")?;
+    let Some((results, merged_wall_s)) = run_study(&all, plan.jobs, "ablation", batch, &plan.out)? else {
+        return Ok(None);
+    };
+    let wall_s = || merged_wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64());
     let mut rows = Vec::new();
     let mut offset = 0;
     let mut sweeps_done = launches.iter();
@@ -236,7 +244,7 @@ pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
             let these = sweeps_done.next().expect("one launch list per sweep");
             let results = &results[offset..offset + these.len()];
             offset += these.len();
-            let report = crate::sweep::report_of(sweep, these, results, started.elapsed().as_secs_f64());
+            let report = crate::sweep::report_of(sweep, these, results, wall_s());
             crate::sweep::write(&report, &sweep.out)?;
             reports.push(report);
         }
@@ -251,10 +259,10 @@ pub fn run(plan: &AblationPlan) -> Result<AblationReport, LaunchError> {
         rows,
         paper: paper_rate(),
         map,
-        wall_s: started.elapsed().as_secs_f64(),
+        wall_s: wall_s(),
     };
     write(&report, &plan.out)?;
-    Ok(report)
+    Ok(Some(report))
 }
 
 /// The paper's 200 runs: 19 grasp failures, 22 finger collisions, 1 surface change.

@@ -28,8 +28,10 @@ use crate::launcher::{LaunchError, batch_run};
 use inhand_recorder::Percentiles;
 use inhand_recorder::read_log;
 use inhand_shared::EpisodeArgs;
+use inhand_shared::Placement;
 use inhand_shared::RunOptions;
 use inhand_shared::run::fresh_run_id;
+use inhand_shared::service::Events;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -50,7 +52,10 @@ pub struct Hops {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LatencyReport {
     pub spin: bool,
+    /// Whether the loop ran pinned (any placement but `free`).
     pub pin: bool,
+    pub placement: Placement,
+    pub events: Events,
     pub hops: Hops,
     pub cycle: Percentiles,
     pub sim_step: Percentiles,
@@ -127,7 +132,14 @@ fn wait_peer(mut child: std::process::Child) -> Result<(), BenchError> {
 
 /// Runs the loop and both baselines; writes the loop's run, `latency.json` and `latency.svg`
 /// into `out`.
-pub fn latency(cycles: usize, spin: bool, pin: bool, out: &Path) -> Result<LatencyReport, BenchError> {
+pub fn latency(
+    cycles: usize,
+    spin: bool,
+    placement: Placement,
+    events: Events,
+    out: &Path,
+) -> Result<LatencyReport, BenchError> {
+    let pin = placement != Placement::Free;
     std::fs::create_dir_all(out).map_err(|e| BenchError::Other(format!("{}: {e}", out.display())))?;
     // The loop: the cylinder's figure eight, slowed to last `cycles` steps, so the physics
     // stays busy (a hand holding still lets rapier put the bodies to sleep).
@@ -145,18 +157,30 @@ pub fn latency(cycles: usize, spin: bool, pin: bool, out: &Path) -> Result<Laten
         ..EpisodeArgs::default()
     };
     let run_dir = out.join("loop");
-    let launch = RunOptions { spin, pin, ..batch_run(episode, run_dir.clone(), fresh_run_id()) };
+    let launch = RunOptions {
+        spin,
+        placement: Some(placement),
+        events: Some(events),
+        ..batch_run(episode, run_dir.clone(), fresh_run_id())
+    };
     crate::launcher::launch(&launch)?;
     let mut samples = loop_samples(&run_dir.join("episode.log"))?;
 
     // The baselines, one after the other, with nothing else running; pinned, both ends
     // share the control path's core.
-    if pin {
-        crate::placement::pin(0, crate::placement::control_core()).map_err(|e| BenchError::Other(e.to_string()))?;
+    let lease = (placement == Placement::Core).then(crate::placement::CoreLease::take).flatten();
+    let core = match placement {
+        Placement::Core => lease.as_ref().map(|l| l.core),
+        Placement::Split => Some(crate::placement::control_core()),
+        Placement::Free => None,
+    };
+    if let Some(core) = core {
+        crate::placement::pin(0, core).map_err(|e| BenchError::Other(e.to_string()))?;
     }
     let name = format!("{}pp", fresh_run_id());
-    let peer = spawn_peer(&["--transport", "iceoryx2", "--name", &name], spin)?;
-    let mut iceoryx2_rtt = pingpong::iceoryx2_ping(&name, cycles, spin)?;
+    let peer = spawn_peer(&["--transport", "iceoryx2", "--name", &name, "--events", events.name()], spin)?;
+    let mut iceoryx2_rtt =
+        inhand_shared::with_service!(events, S => pingpong::iceoryx2_ping::<S>(&name, cycles, spin))?;
     wait_peer(peer)?;
     let socket = std::env::temp_dir().join(format!("inhand-bench-{name}.sock"));
     let listener = pingpong::uds_listen(&socket)?;
@@ -177,6 +201,8 @@ pub fn latency(cycles: usize, spin: bool, pin: bool, out: &Path) -> Result<Laten
     let report = LatencyReport {
         spin,
         pin,
+        placement,
+        events,
         hop_ratio_p50: worst(|p| p.p50_us) / (baseline_iceoryx2_rtt.p50_us / 2.0),
         hop_ratio_p99: worst(|p| p.p99_us) / (baseline_iceoryx2_rtt.p99_us / 2.0),
         hops,
@@ -199,12 +225,12 @@ pub fn latency(cycles: usize, spin: bool, pin: bool, out: &Path) -> Result<Laten
 pub fn table(report: &LatencyReport) -> String {
     let mut rows = vec![format!(
         "{:<34} {:>9} {:>9} {:>9} {:>10} {:>7}",
-        match (report.spin, report.pin) {
-            (false, false) => "µs (blocking waits)",
-            (false, true) => "µs (blocking, pinned)",
-            (true, false) => "µs (busy-polling)",
-            (true, true) => "µs (busy-polling, pinned)",
-        },
+        format!(
+            "µs ({}, placement {}, {} events)",
+            if report.spin { "busy-polling" } else { "blocking waits" },
+            report.placement.name(),
+            report.events.name()
+        ),
         "p50",
         "p90",
         "p99",

@@ -16,9 +16,10 @@
 //!   (σ_p 5 mm, σ_f 0.3 N) on half of the objects.
 
 use super::objects_plot;
-use crate::batch::{EpisodeResult, run_all};
+use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
+use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, Rate};
 use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
@@ -239,7 +240,7 @@ fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, 
         .collect()
 }
 
-pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
+pub fn run(plan: &ObjectsPlan, batch: &Batch) -> Result<Option<ObjectsReport>, LaunchError> {
     let started = std::time::Instant::now();
     let fail = |path: &Path, e: std::io::Error| LaunchError::BadInput(format!("{}: {e}", path.display()));
     let draws = draw(plan.n, plan.seed);
@@ -258,7 +259,9 @@ pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
     if let Some(settings) = &compare_settings {
         all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
-    let results = run_all(&all, plan.jobs, "objects")?;
+    let Some((results, merged_wall_s)) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
+        return Ok(None);
+    };
     // Logs of the episodes that succeeded are left out (about 4 MB each).
     for (launch, result) in all.iter().zip(&results) {
         if result.success() {
@@ -291,14 +294,14 @@ pub fn run(plan: &ObjectsPlan) -> Result<ObjectsReport, LaunchError> {
         compare_rates: compare_settings.as_ref().map(|s| rates(name(s), &rows, |r| r.compare.as_ref())),
         objects: rows,
         episodes: all.len(),
-        wall_s: started.elapsed().as_secs_f64(),
+        wall_s: merged_wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64()),
     };
     let json = plan.out.join("objects.json");
     let text = serde_json::to_string_pretty(&report).expect("the report serialises");
     std::fs::write(&json, text + "\n").map_err(|e| fail(&json, e))?;
     let svg = plan.out.join("objects.svg");
     objects_plot::success_map(&report, &svg).map_err(|e| LaunchError::Summary(format!("{}: {e}", svg.display())))?;
-    Ok(report)
+    Ok(Some(report))
 }
 
 /// The distribution, as `objects.json` states it.

@@ -6,7 +6,7 @@
 
 use iceoryx2::prelude::*;
 use inhand_shared::frames::{FrameHeader, JointCommand, Pose, SimState};
-use inhand_shared::transport::{TransportError, inhand_config, monotonic_ns};
+use inhand_shared::transport::{Ticker, TransportError, inhand_config, monotonic_ns};
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::Path;
@@ -55,23 +55,25 @@ fn pong_frame(ping: &SimState) -> JointCommand {
 }
 
 /// One side's iceoryx2 ports: it publishes `T` and wakes the other side, and receives `R`.
-struct Side<T: std::fmt::Debug + ZeroCopySend + 'static, R: std::fmt::Debug + ZeroCopySend + 'static> {
-    _node: Node<ipc::Service>,
-    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>,
-    subscriber: iceoryx2::port::subscriber::Subscriber<ipc::Service, R, ()>,
-    notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
-    listener: iceoryx2::port::listener::Listener<ipc::Service>,
+/// It waits as the loop's components do: blocking on its event, rung by a ticker too.
+struct Side<S: Service, T: std::fmt::Debug + ZeroCopySend + 'static, R: std::fmt::Debug + ZeroCopySend + 'static> {
+    _node: Node<S>,
+    publisher: iceoryx2::port::publisher::Publisher<S, T, ()>,
+    subscriber: iceoryx2::port::subscriber::Subscriber<S, R, ()>,
+    notifier: iceoryx2::port::notifier::Notifier<S>,
+    listener: iceoryx2::port::listener::Listener<S>,
+    _ticker: Option<Ticker>,
     spin: bool,
 }
 
-impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt::Debug + ZeroCopySend + Copy + 'static>
-    Side<T, R>
+impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt::Debug + ZeroCopySend + Copy + 'static>
+    Side<S, T, R>
 {
     fn open(name: &str, send: &str, receive: &str, spin: bool) -> Result<Self, PingPongError> {
         let node = NodeBuilder::new()
             .config(&inhand_config()?)
             .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
+            .create::<S>()
             .map_err(iox("node"))?;
         let service = |topic: &str| ServiceName::new(&format!("inhand/{name}/{topic}")).map_err(iox("service name"));
         let publisher = node
@@ -106,7 +108,13 @@ impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt::Debug + Ze
             .listener_builder()
             .create()
             .map_err(iox("listener"))?;
-        Ok(Self { _node: node, publisher, subscriber, notifier, listener, spin })
+        let ticker = if spin { None } else { Some(Ticker::start::<S>(name, receive, &format!("{receive}_wake"))?) };
+        Ok(Self { _node: node, publisher, subscriber, notifier, listener, _ticker: ticker, spin })
+    }
+
+    /// Until a notification or a tick.
+    fn wait(&self) -> Result<(), PingPongError> {
+        self.listener.blocking_wait(|_| {}).map(|_| ()).map_err(iox("wait"))
     }
 
     fn send(&self, frame: T) -> Result<(), PingPongError> {
@@ -128,15 +136,15 @@ impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt::Debug + Ze
             if self.spin {
                 std::hint::spin_loop();
             } else {
-                self.listener.timed_wait(|_| {}, Duration::from_millis(100)).map_err(iox("wait"))?;
+                self.wait()?;
             }
         }
     }
 }
 
 /// The peer side of the iceoryx2 ping-pong: answers every ping until told to stop.
-pub fn iceoryx2_peer(name: &str, spin: bool) -> Result<(), PingPongError> {
-    let side = Side::<JointCommand, SimState>::open(name, "pong", "ping", spin)?;
+pub fn iceoryx2_peer<S: Service>(name: &str, spin: bool) -> Result<(), PingPongError> {
+    let side = Side::<S, JointCommand, SimState>::open(name, "pong", "ping", spin)?;
     loop {
         let ping = side.receive()?;
         if ping.header.seq == STOP {
@@ -147,15 +155,15 @@ pub fn iceoryx2_peer(name: &str, spin: bool) -> Result<(), PingPongError> {
 }
 
 /// `cycles` round trips over iceoryx2 to a peer already started with `name`; nanoseconds each.
-pub fn iceoryx2_ping(name: &str, cycles: usize, spin: bool) -> Result<Vec<u64>, PingPongError> {
-    let side = Side::<SimState, JointCommand>::open(name, "ping", "pong", spin)?;
+pub fn iceoryx2_ping<S: Service>(name: &str, cycles: usize, spin: bool) -> Result<Vec<u64>, PingPongError> {
+    let side = Side::<S, SimState, JointCommand>::open(name, "ping", "pong", spin)?;
     let started = Instant::now();
     let mut rtts = Vec::with_capacity(cycles);
     let mut seq = 0;
     // Pings sent before the peer subscribed are lost: repeat the first until one is answered.
     loop {
         side.send(ping_frame(seq))?;
-        side.listener.timed_wait(|_| {}, Duration::from_millis(10)).map_err(iox("wait"))?;
+        side.wait()?;
         if side.subscriber.receive().map_err(iox("receive"))?.is_some() {
             break;
         }
