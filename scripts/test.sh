@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # The one test command: builds everything in the release profile (the main job's, so a new
 # user compiles the workspace once), sets up the PyBullet bridge's Python environment
-# (idempotent: skipped when it is current), and runs every test of the workspace and the
+# and the Ray driver's (both idempotent: skipped when current), and runs every test of the workspace and the
 # bridge's pytest suite. It installs what it needs itself, so it works on a fresh clone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
 bash scripts/setup-bridge.sh
+bash scripts/setup-ray.sh
 cargo test --release --workspace --all-targets
 INHAND_BIN="$PWD/target/release/inhand" bridge-pybullet/.venv/bin/python -m pytest -q bridge-pybullet/tests

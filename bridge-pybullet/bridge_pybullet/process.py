@@ -12,7 +12,7 @@ from . import frames
 from .scene import Scene
 from .transport import (
     BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, RECORDER_BATCH, RECORDER_LAG, SENSED_STATE, SIM_STATE,
-    SIMULATOR_REJECTIONS, Node,
+    SIMULATOR_REJECTIONS, Node, settle,
     PeerSilent, PeersNotUp, TransportError, monotonic_ns,
 )
 
@@ -117,6 +117,7 @@ def _lockstep(node, scenario, args, filter_):
     states = node.outbox(SIM_STATE, frames.SimState, ["noise", "recorder"])
     episode = Episode(scenario, node.run_tag)
     _wait_for_peers(node, wake, args.startup_timeout_ms / 1000)
+    settle()
     recorder = node.notifier("recorder")
     peer_timeout_s = args.peer_timeout_ms / 1000
     acked = [None]
@@ -156,18 +157,24 @@ def _lockstep(node, scenario, args, filter_):
 
         answer = [None]
 
+        def recorder_close():
+            return seq < RECORDER_LAG or (acked[0] is not None and acked[0] + RECORDER_LAG >= seq)
+
         def answered():
+            # As few binding calls as the protocol needs: the acknowledgements are read only
+            # when the recorder might be too far behind, and commands only until this cycle's.
             nonlocal command_received_ns
-            drain_acks()
-            while (c := commands.take()) is not None:
+            if not recorder_close():
+                drain_acks()
+            while answer[0] is None and (c := commands.take()) is not None:
                 verdict = filter_.admit(c, node.run_tag, seq)
                 if verdict is not None:
                     command_received_ns = monotonic_ns()
                     answer[0] = list(c.target_joint_angles_rad) if verdict else applied
-            recorder_close = seq < RECORDER_LAG or (acked[0] is not None and acked[0] + RECORDER_LAG >= seq)
-            return answer[0] if answer[0] is not None and recorder_close else None
+            return answer[0] if answer[0] is not None and recorder_close() else None
 
-        targets = wake.wait_until(peer_timeout_s, answered)
+        # The controller cannot have answered a state just sent: wait before the first look.
+        targets = wake.wait_until(peer_timeout_s, answered, wait_first=True)
         if targets is None:
             if answer[0] is None:
                 raise silent("command", BINARIES["controller"])

@@ -12,7 +12,7 @@ import iceoryx2 as iox2
 # Each of these is checked against `inhand contract --json` by tests/test_contract.py.
 # The domain of a user's runs, per user as the Rust processes have it ({uid}: the effective uid).
 PREFIX_PATTERN = "inhand_{uid}_"
-ROOT_PATH_PATTERN = "/tmp/inhand-iceoryx2-{uid}/"
+ROOT_PATH_PATTERN = "/dev/shm/inhand-iceoryx2-{uid}/"
 # Lockstep: the recorder is woken every RECORDER_BATCH cycles; the simulator runs at most
 # RECORDER_LAG cycles ahead of its acknowledgement.
 RECORDER_BATCH = 32
@@ -36,6 +36,22 @@ SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK = (
 )
 SIMULATOR_REJECTIONS = "rejections/simulator"
 TOPICS = (SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS)
+
+
+# The environment variable in which the launcher names the core of a component's loop.
+CORE_ENV = "INHAND_CORE"
+
+
+def settle():
+    """Moves this process to the core the launcher named, once its ports are up (start-up runs
+    on every core, the serial loop on one), as `inhand_shared::placement::settle`."""
+    core = os.environ.get(CORE_ENV)
+    if core is None:
+        return
+    try:
+        os.sched_setaffinity(0, {int(core)})
+    except (ValueError, OSError):
+        pass
 
 
 def service_name(run_id, topic):
@@ -261,11 +277,14 @@ class Wake:
     def wait(self, timeout_s):
         self.listener.timed_wait(iox2.Duration.from_secs_f64(max(timeout_s, 0.0)))
 
-    def wait_until(self, timeout_s, ready):
-        """Calls `ready` after every wake-up until it returns something other than None; None
-        once `timeout_s` passed. Every 200 ms of silence it raises PeerDied if a peer died."""
+    def wait_until(self, timeout_s, ready, wait_first=False):
+        """Calls `ready` after every wake-up (and, unless `wait_first`, once before the first)
+        until it returns something other than None; None once `timeout_s` passed. Every 200 ms
+        of silence it raises PeerDied if a peer died."""
         deadline = time.monotonic() + timeout_s
         next_check = time.monotonic() + DEAD_PEER_CHECK_S
+        if wait_first:
+            self.wait(min(timeout_s, DEAD_PEER_CHECK_S))
         while True:
             value = ready()
             if value is not None:

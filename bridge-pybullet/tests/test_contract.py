@@ -50,6 +50,7 @@ def test_service_attributes_and_dead_peer_checks(inhand):
     }
     assert c["dead_peer_check_ms"] == round(transport.DEAD_PEER_CHECK_S * 1000)
     assert (c["recorder_batch"], c["recorder_lag"]) == (transport.RECORDER_BATCH, transport.RECORDER_LAG)
+    assert c["core_env"] == transport.CORE_ENV
 
 
 def test_process_names_rejection_keys_and_exit_codes(inhand):

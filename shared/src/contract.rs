@@ -35,6 +35,8 @@ pub struct Contract {
     /// `recorder_lag` cycles ahead of its acknowledgement.
     pub recorder_batch: u64,
     pub recorder_lag: u64,
+    /// The environment variable in which the launcher names the core of a component's loop.
+    pub core_env: &'static str,
     /// Phase name → the header's raw value.
     pub phases: BTreeMap<&'static str, u32>,
     /// Command header flag name → bit.
@@ -116,6 +118,7 @@ pub fn contract() -> Contract {
         dead_peer_check_ms: crate::runtime::DEAD_PEER_CHECK.as_millis(),
         recorder_batch: transport::RECORDER_BATCH,
         recorder_lag: transport::RECORDER_LAG,
+        core_env: crate::placement::CORE_ENV,
         phases: phases.into_iter().map(|p| (p.name(), p as u32)).collect(),
         command_flags: [
             ("no_positive_forces", COMMAND_FLAG_NO_POSITIVE_FORCES),

@@ -13,6 +13,7 @@ pub mod layout;
 pub mod log;
 pub mod logging;
 pub mod object;
+pub mod placement;
 pub mod ports;
 pub mod run;
 pub mod runtime;

@@ -111,9 +111,10 @@ pub struct RunOptions {
     /// bridge speaks; the default and the only choice with PyBullet).
     #[arg(long, value_enum)]
     pub events: Option<Events>,
-    /// Where the launcher puts the run's processes (components ignore it): `core`, all four on
-    /// one core of their own (the default in lockstep: the loop is serial, and a hand-over on a
-    /// running core is cheaper than waking an idle one); `split`, the control path on the last
+    /// Where the launcher puts the run's processes (components ignore it): `core`, the control
+    /// path on a core of its own and the recorder on another idle one, if any (the default in
+    /// lockstep: the loop is serial, and a hand-over on a running core is cheaper than waking
+    /// an idle one); `split`, the control path on the last
     /// core and the recorder on the first; `free`, wherever the scheduler likes (the default in
     /// real time).
     #[arg(long, value_enum)]
@@ -396,7 +397,8 @@ impl RunOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Placement {
-    /// All four processes on one core that no other run of this user holds (else free).
+    /// The control path on a core that no other run of this user holds (else free), the
+    /// recorder on another idle core if there is one (else the same).
     Core,
     /// The control path (simulator, noise injector, controller) on the last core, the recorder
     /// on the first; in real time the simulator alone on the last.

@@ -6,7 +6,8 @@
 //! after each send, so a waiting process blocks on a single listener instead of polling.
 //! Generic over the service type: `ipc::Service` between processes, `local::Service` in one
 //! process. All runs of one user share one iceoryx2 domain, `inhand_<uid>_` in /dev/shm and
-//! `/tmp/inhand-iceoryx2-<uid>/` for node and service records: a prefix per run would leave
+//! `/dev/shm/inhand-iceoryx2-<uid>/` for node and service records (in memory: iceoryx2 fsyncs
+//! every record it writes, which on a disk costs a run's start-up tens of milliseconds): a prefix per run would leave
 //! iceoryx2's persistent per-domain node counter behind in /dev/shm after every run, and one
 //! domain for all users would lock out all but the first (its directory is 0750).
 
@@ -60,7 +61,7 @@ pub fn node_name(component: Component, run_id: &str) -> String {
 /// (`iox2_`, `/tmp/iceoryx2/`) are shared by every user of a machine, and the first user's
 /// directory (0750) locks the others out.
 pub const PREFIX_PATTERN: &str = "inhand_{uid}_";
-pub const ROOT_PATH_PATTERN: &str = "/tmp/inhand-iceoryx2-{uid}/";
+pub const ROOT_PATH_PATTERN: &str = "/dev/shm/inhand-iceoryx2-{uid}/";
 
 /// The effective user id of this process.
 pub fn uid() -> u32 {

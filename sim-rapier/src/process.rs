@@ -51,6 +51,7 @@ pub struct SimReport {
 pub fn run<S: Service>(run: &Run) -> Result<SimReport, SimProcessError> {
     let mut filter = CommandFilter::new();
     let ports = Ports::<S>::open(run)?;
+    inhand_shared::placement::settle();
     if run.options.realtime { crate::realtime::run(ports, run, &mut filter) } else { lockstep(ports, run, &mut filter) }
 }
 

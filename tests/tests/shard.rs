@@ -1,6 +1,7 @@
 //! `--shard K/N` and `inhand merge`: a sweep run as three parts and merged gives the JSON and
 //! the figures of the same sweep run whole; an incomplete or doubled set of parts is refused,
-//! naming what is wrong.
+//! naming what is wrong; the Ray driver (`scripts/ray_shards.py`, on a local Ray instance)
+//! runs each part as a Ray task and merges them into the same sweep.
 
 use inhand_tests::{binary, fresh_dir, json_of, short_config};
 use std::path::Path;
@@ -91,4 +92,35 @@ fn three_merged_parts_of_a_sweep_are_the_whole_sweep() {
     let twice = merge(&[&parts[0], &parts[1], &parts[1]], &root.join("twice"));
     assert_eq!(twice.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&twice.stderr).contains("part 2/3 is there twice"), "{twice:?}");
+}
+
+#[test]
+fn the_ray_driver_runs_the_parts_as_ray_tasks_and_merges_them_into_the_whole_sweep() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let python = repo.join("scripts/.venv/bin/python");
+    assert!(
+        python.is_file(),
+        "the Ray driver's environment is missing: bash scripts/setup-ray.sh (scripts/test.sh does)"
+    );
+    let root = fresh_dir("ray");
+    let whole = root.join("whole");
+    let whole_json = json_of(&sweep(&whole, &[]));
+    let out = root.join("ray");
+    let driver = Command::new(&python)
+        .arg(repo.join("scripts/ray_shards.py"))
+        .args(["--shards", "3", "--out"])
+        .arg(&out)
+        .args(["--", "sweep", "--exp", "exp1", "--runs", "1", "--seed", "3", "--config"])
+        .arg(short_config())
+        .env("INHAND", binary("inhand"))
+        // A local Ray instance of this test's own, not a cluster the machine may know of.
+        .env_remove("RAY_ADDRESS")
+        .output()
+        .unwrap();
+    assert!(driver.status.success(), "{}", String::from_utf8_lossy(&driver.stderr));
+    for k in 1..=3 {
+        let shard = read_json(&out.join(format!("shard-{k}-of-3")).join("shard.json"));
+        assert_eq!((shard["k"].as_u64(), shard["n"].as_u64()), (Some(k), Some(3)));
+    }
+    assert_eq!(without_wall_times(read_json(&out.join("sweep.json"))), without_wall_times(whole_json));
 }

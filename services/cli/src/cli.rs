@@ -176,6 +176,26 @@ pub enum ExportCommand {
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// The default episode as `inhand run` runs it, under each placement side by side: wall
+    /// time, context switches, CPU time and (with --syscalls) system calls per cycle, each
+    /// process's peak resident memory, the run's shared memory; writes DIR/bench-episode.json.
+    Episode {
+        /// Episodes per placement.
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        runs: u32,
+        /// The placements to compare, comma-separated (`core` is the default, `free` the old one).
+        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [inhand_shared::Placement::Core, inhand_shared::Placement::Free])]
+        placement: Vec<inhand_shared::Placement>,
+        /// Also count the system calls of one more episode under `strace -f -c`.
+        #[arg(long)]
+        syscalls: bool,
+        /// Output directory.
+        #[arg(long, default_value = "runs/bench-episode")]
+        out: PathBuf,
+        /// Print bench-episode.json on the last line of standard output.
+        #[arg(long)]
+        json: bool,
+    },
     /// The loop's per-hop latency, cycle time, simulator and controller step from the frame
     /// headers' CLOCK_MONOTONIC stamps, beside a raw iceoryx2 and a Unix-socket ping-pong
     /// measured in the same run; writes DIR/latency.json and DIR/latency.svg.
@@ -668,6 +688,15 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
                 return Ok(());
             };
             eprintln!("{}", crate::bench::objects::table(&report));
+            eprintln!("-> {}", out.display());
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            }
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Episode { runs, placement, syscalls, out, json } } => {
+            let report = crate::bench::episode::run(runs as usize, &placement, syscalls, &out)?;
+            eprintln!("{}", crate::bench::episode::table(&report));
             eprintln!("-> {}", out.display());
             if json {
                 println!("{}", serde_json::to_string(&report)?);

@@ -81,8 +81,8 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(None));
     let started = Instant::now();
     // Held until the run's processes have ended (this function returns).
-    let lease = match run.placement() {
-        inhand_shared::Placement::Core => crate::placement::CoreLease::take(),
+    let cores = match run.placement() {
+        inhand_shared::Placement::Core => crate::placement::Cores::take(),
         _ => None,
     };
     let args = run.to_args();
@@ -93,7 +93,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         command.args(&program.args_before).args(&args).args(&program.args_after);
         command.envs(program.env.iter().map(|(k, v)| (k, v)));
         command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
-        crate::placement::place(&mut command, crate::placement::core_of(run, lease.as_ref(), program.component));
+        crate::placement::place(&mut command, crate::placement::core_of(run, cores.as_ref(), program.component));
         let mut child = command
             .spawn()
             .map_err(|e| LaunchError::Spawn { binary: name_of(program.component).into(), message: e.to_string() })?;
@@ -106,8 +106,8 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
             if let Some(mut pipe) = child.stderr.take() {
                 let _ = pipe.read_to_string(&mut stderr);
             }
-            let status = child.wait();
-            let _ = tx.send((component, status, stderr));
+            let (status, usage) = wait_with_usage(&mut child);
+            let _ = tx.send((component, status, stderr, usage));
         });
     }
     drop(done_tx);
@@ -115,11 +115,13 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     // A generous bound on the whole run: the simulated time at well under real time, plus start-up.
     let limit = Duration::from_secs_f64(60.0 + 20.0 * run.episode.task.episode_s(&run.episode.config.timing));
     let mut exits: Vec<Exit> = Vec::new();
+    let mut usages: Vec<ProcessUsage> = Vec::new();
     let mut deadline = started + limit;
     let mut overran = false;
     while exits.len() < programs.len() {
         match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
-            Ok((component, status, stderr)) => {
+            Ok((component, status, stderr, usage)) => {
+                usages.extend(usage.map(|u| ProcessUsage { process: name_of(component).to_string(), ..u }));
                 for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
                     tracing::info!(component = name_of(component), "{line}");
                 }
@@ -144,7 +146,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         kill_all(&pids, &stuck);
         // Reap the killed ones: iceoryx2 counts an unreaped zombie's node as alive.
         while exits.len() < programs.len() {
-            let Ok((component, status, stderr)) = done_rx.recv_timeout(Duration::from_secs(5)) else { break };
+            let Ok((component, status, stderr, _)) = done_rx.recv_timeout(Duration::from_secs(5)) else { break };
             let mut exit = Exit::new(component, status, stderr);
             exit.ending = Ending::Stuck;
             exits.push(exit);
@@ -165,6 +167,8 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         })
     };
     tracing::info!(wall_s = started.elapsed().as_secs_f64(), "run ended");
+    drop(cores);
+    write_usage(&run.out, started.elapsed().as_secs_f64(), &usages);
     if let Some(failure) = failure {
         let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(Some(&run.run_id)));
         // A dead recorder wrote no summary: the recorder's library makes it from the log it
@@ -266,4 +270,68 @@ fn kill_all(pids: &[(Component, u32)], which: &[Component]) {
             unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) };
         }
     }
+}
+
+/// What one process of a run used, from the kernel's accounting when it was reaped (wait4).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ProcessUsage {
+    pub process: String,
+    pub user_s: f64,
+    pub system_s: f64,
+    /// Peak resident memory.
+    pub max_rss_mb: f64,
+    /// Context switches: waits (voluntary) and preemptions (involuntary).
+    pub voluntary_switches: u64,
+    pub involuntary_switches: u64,
+}
+
+/// `DIR/processes.json`: the run's wall time as the launcher saw it and each process's usage.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct RunUsage {
+    pub wall_s: f64,
+    pub processes: Vec<ProcessUsage>,
+}
+
+impl RunUsage {
+    pub fn read(dir: &Path) -> Option<Self> {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(USAGE_FILE)).ok()?).ok()
+    }
+}
+
+pub const USAGE_FILE: &str = "processes.json";
+
+fn write_usage(out: &Path, wall_s: f64, processes: &[ProcessUsage]) {
+    let usage = RunUsage { wall_s, processes: processes.to_vec() };
+    let _ = std::fs::write(out.join(USAGE_FILE), serde_json::to_string_pretty(&usage).expect("plain data") + "\n");
+}
+
+/// Reaps `child` with wait4, which also gives what it used.
+fn wait_with_usage(
+    child: &mut std::process::Child,
+) -> (std::io::Result<std::process::ExitStatus>, Option<ProcessUsage>) {
+    use std::os::unix::process::ExitStatusExt;
+    let mut status = 0;
+    // SAFETY: a zeroed rusage is valid for wait4 to fill in.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    loop {
+        // SAFETY: wait4 on our own child's pid with valid pointers.
+        let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+        if pid > 0 {
+            break;
+        }
+        let error = std::io::Error::last_os_error();
+        if error.kind() != std::io::ErrorKind::Interrupted {
+            return (child.wait(), None);
+        }
+    }
+    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    let used = ProcessUsage {
+        process: String::new(),
+        user_s: seconds(usage.ru_utime),
+        system_s: seconds(usage.ru_stime),
+        max_rss_mb: usage.ru_maxrss as f64 / 1024.0,
+        voluntary_switches: usage.ru_nvcsw as u64,
+        involuntary_switches: usage.ru_nivcsw as u64,
+    };
+    (Ok(std::process::ExitStatus::from_raw(status)), Some(used))
 }

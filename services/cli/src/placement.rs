@@ -1,8 +1,9 @@
-//! Core placement. The lockstep loop is serial — simulator, noise injector, controller,
-//! simulator — so by default (`--placement core`) a run's four processes share one core: each
+//! Core placement. The launcher names each component's core in its environment; the
+//! component moves there once its ports are up, so that start-up runs on every core. The lockstep loop is serial — simulator, noise injector, controller,
+//! simulator — so by default (`--placement core`) a run's control path (simulator, noise injector, controller) shares one core: each
 //! hand-over is then a context switch on a running core, where waking a process on an idle
-//! core of a virtual machine costs tens of microseconds, and the recorder, woken once a batch,
-//! takes little from the loop. A run holds its core with a lock file for its whole length, so
+//! core of a virtual machine costs tens of microseconds. The recorder, woken once a batch, goes
+//! to another core if one is idle, else it shares the loop's. A run holds its core with a lock file for its whole length, so
 //! that parallel runs (a sweep's jobs, two terminals) take different cores; when every core is
 //! held, a run goes unpinned. `split` keeps the earlier placement (the control path on the last
 //! core, the recorder on the first; in real time the simulator alone on the last); `free`
@@ -11,7 +12,6 @@
 use inhand_shared::{Component, Placement, Run};
 use std::fs::File;
 use std::os::fd::AsRawFd;
-use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 
 /// The number of cores, the default number of parallel episodes.
@@ -53,9 +53,13 @@ fn lease_dir() -> PathBuf {
 impl CoreLease {
     /// The first core, from the last down, that no other run holds; `None` when all are held.
     pub fn take() -> Option<Self> {
+        Self::take_other_than(None)
+    }
+
+    fn take_other_than(taken: Option<usize>) -> Option<Self> {
         let dir = lease_dir();
         std::fs::create_dir_all(&dir).ok()?;
-        allowed_cores().into_iter().rev().find_map(|core| {
+        allowed_cores().into_iter().rev().filter(|c| Some(*c) != taken).find_map(|core| {
             let file =
                 File::options().create(true).truncate(false).write(true).open(dir.join(format!("{core}.lock"))).ok()?;
             // SAFETY: flock on a file descriptor we own; LOCK_NB never blocks.
@@ -63,13 +67,35 @@ impl CoreLease {
             locked.then_some(Self { core, _file: file })
         })
     }
+
+    /// A core other than this lease's that no run holds now, for the recorder. It is not kept:
+    /// a run that comes later may take it, and the recorder, woken once a batch, shares it.
+    pub fn idle_other(&self) -> Option<usize> {
+        Self::take_other_than(Some(self.core)).map(|other| other.core)
+    }
 }
 
-/// The core each component of `run` goes on, given the lease its launcher took (if any).
-pub fn core_of(run: &Run, lease: Option<&CoreLease>, component: Component) -> Option<usize> {
+/// Where a `core` run's processes go: the leased core, and the recorder's.
+#[derive(Debug)]
+pub struct Cores {
+    pub lease: CoreLease,
+    pub recorder: usize,
+}
+
+impl Cores {
+    /// A core for the control path and, if one is idle, another for the recorder.
+    pub fn take() -> Option<Self> {
+        let lease = CoreLease::take()?;
+        let recorder = lease.idle_other().unwrap_or(lease.core);
+        Some(Self { lease, recorder })
+    }
+}
+
+/// The core each component of `run` goes on, given the cores its launcher took (if any).
+pub fn core_of(run: &Run, cores: Option<&Cores>, component: Component) -> Option<usize> {
     match run.placement() {
         Placement::Free => None,
-        Placement::Core => lease.map(|l| l.core),
+        Placement::Core => cores.map(|c| if component == Component::Recorder { c.recorder } else { c.lease.core }),
         Placement::Split => Some(match component {
             Component::Recorder => allowed_cores().first().copied().unwrap_or(0),
             Component::Simulator => control_core(),
@@ -79,27 +105,12 @@ pub fn core_of(run: &Run, lease: Option<&CoreLease>, component: Component) -> Op
     }
 }
 
-/// Restricts the calling thread (pid 0) or a process to one core.
-pub fn pin(pid: libc::pid_t, core: usize) -> std::io::Result<()> {
-    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET stays inside it for core < 1024.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::CPU_SET(core, &mut set);
-        if libc::sched_setaffinity(pid, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0 {
-            Ok(())
-        } else {
-            Err(std::io::Error::last_os_error())
-        }
-    }
-}
+pub use inhand_shared::placement::pin;
 
-/// Makes `command` start on `core`, if there is one.
+/// Makes `command`'s component move its loop to `core`, if there is one, once its ports are up
+/// (`inhand_shared::placement::settle`).
 pub fn place(command: &mut std::process::Command, core: Option<usize>) {
     if let Some(core) = core {
-        // SAFETY: the closure runs in the child between fork and exec and only calls
-        // sched_setaffinity, which is async-signal-safe.
-        unsafe {
-            command.pre_exec(move || pin(0, core));
-        }
+        command.env(inhand_shared::placement::CORE_ENV, core.to_string());
     }
 }

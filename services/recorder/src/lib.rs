@@ -196,6 +196,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     };
     let mut log = LogWriter::create(&run.out.join("episode.log"), &header)?;
     node.doorbell(Component::Simulator)?.ring()?;
+    inhand_shared::placement::settle();
 
     let tag = node.run_tag;
     let mut cycles: BTreeMap<u64, Cycle> = BTreeMap::new();

@@ -30,6 +30,7 @@ where
     let reports = report_topic.map(|t| node.outbox::<RejectionReport>(t, &[Component::Recorder])).transpose()?;
     let output = node.outbox::<St::Output>(St::OUTPUT, St::CONSUMERS)?;
     node.doorbell(Component::Simulator)?.ring()?;
+    crate::placement::settle();
     let mut report = StageReport::default();
     let context = StageContext { run_tag: node.run_tag, patience: patience(run), sim: run.sim() };
     let result = drive(stage, &input, &output, &wake, context, &mut report);

@@ -19,6 +19,7 @@
 //! The baselines, in the same run: a raw iceoryx2 ping-pong and a Unix-socket + bincode
 //! ping-pong, with the same frame sizes and waiting strategy (see [`pingpong`]).
 
+pub mod episode;
 pub mod objects;
 mod objects_plot;
 pub mod pingpong;
