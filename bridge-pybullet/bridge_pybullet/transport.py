@@ -22,6 +22,9 @@ MAX_PUBLISHERS = 1
 MAX_SUBSCRIBERS = 4
 HISTORY_SIZE = 0
 DEAD_PEER_CHECK_S = 0.2
+# The largest event id of a wake-up event (frames 0, the Rust components' ticks 1): a wait
+# walks one counter per id.
+EVENT_ID_MAX_VALUE = 1
 COMPONENTS = ("simulator", "noise", "controller", "recorder")
 ENGINE = "pybullet"
 BINARIES = {
@@ -206,7 +209,12 @@ class Node:
     def _event(self, component):
         full = self._service_name(wake_topic(component))
         try:
-            return self.node.service_builder(iox2.ServiceName.new(full)).event().open_or_create()
+            return (
+                self.node.service_builder(iox2.ServiceName.new(full))
+                .event()
+                .event_id_max_value(EVENT_ID_MAX_VALUE)
+                .open_or_create()
+            )
         except Exception as e:  # noqa: BLE001
             raise TransportError(f"iceoryx2 event {full}: {e!r}") from e
 

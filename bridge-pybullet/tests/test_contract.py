@@ -51,6 +51,7 @@ def test_service_attributes_and_dead_peer_checks(inhand):
     assert c["dead_peer_check_ms"] == round(transport.DEAD_PEER_CHECK_S * 1000)
     assert (c["recorder_batch"], c["recorder_lag"]) == (transport.RECORDER_BATCH, transport.RECORDER_LAG)
     assert c["core_env"] == transport.CORE_ENV
+    assert c["event_id_max_value"] == transport.EVENT_ID_MAX_VALUE
 
 
 def test_process_names_rejection_keys_and_exit_codes(inhand):

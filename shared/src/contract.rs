@@ -37,6 +37,8 @@ pub struct Contract {
     pub recorder_lag: u64,
     /// The environment variable in which the launcher names the core of a component's loop.
     pub core_env: &'static str,
+    /// The largest event id of every wake-up event (frames notify with 0, ticks with 1).
+    pub event_id_max_value: usize,
     /// Phase name → the header's raw value.
     pub phases: BTreeMap<&'static str, u32>,
     /// Command header flag name → bit.
@@ -119,6 +121,7 @@ pub fn contract() -> Contract {
         recorder_batch: transport::RECORDER_BATCH,
         recorder_lag: transport::RECORDER_LAG,
         core_env: crate::placement::CORE_ENV,
+        event_id_max_value: transport::EVENT_ID_MAX_VALUE,
         phases: phases.into_iter().map(|p| (p.name(), p as u32)).collect(),
         command_flags: [
             ("no_positive_forces", COMMAND_FLAG_NO_POSITIVE_FORCES),

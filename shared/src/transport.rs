@@ -183,6 +183,9 @@ pub struct Wake<S: Service> {
 pub const TICK: Duration = Duration::from_millis(100);
 /// The event id of a tick; frames' notifications carry the default id 0.
 pub const TICK_EVENT: usize = 1;
+/// The largest event id of a wake-up event: a listener's wait walks one counter per id
+/// (iceoryx2's default, 255, costs each wake-up about a microsecond).
+pub const EVENT_ID_MAX_VALUE: usize = TICK_EVENT;
 
 /// A thread that rings an event service's listener every [`TICK`] through a node of its own
 /// (iceoryx2's ports stay on the thread that made them), so that a blocking wait on it ends at
@@ -327,7 +330,12 @@ impl<S: Service> RunNode<S> {
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
         let topic = service_name(&self.run_id, topic);
         let name = ServiceName::new(&topic).map_err(iox(format!("service name {topic}")))?;
-        self.node.service_builder(&name).event().open_or_create().map_err(iox(format!("event {topic}")))
+        self.node
+            .service_builder(&name)
+            .event()
+            .event_id_max_value(EVENT_ID_MAX_VALUE)
+            .open_or_create()
+            .map_err(iox(format!("event {topic}")))
     }
 
     /// A publisher of `topic` that wakes `consumers` after each send.

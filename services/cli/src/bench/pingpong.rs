@@ -95,6 +95,7 @@ impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt
         let notifier = node
             .service_builder(&service(&format!("{send}_wake"))?)
             .event()
+            .event_id_max_value(inhand_shared::transport::EVENT_ID_MAX_VALUE)
             .open_or_create()
             .map_err(iox("event service"))?
             .notifier_builder()
@@ -103,6 +104,7 @@ impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt
         let listener = node
             .service_builder(&service(&format!("{receive}_wake"))?)
             .event()
+            .event_id_max_value(inhand_shared::transport::EVENT_ID_MAX_VALUE)
             .open_or_create()
             .map_err(iox("event service"))?
             .listener_builder()
