@@ -45,6 +45,12 @@ class Episode:
 
     def observe(self):
         """The sensed state and ground truth of the current step (reused frame objects)."""
+        return self.observe_into(self.state, self.truth)
+
+    def observe_into(self, state, truth):
+        """Writes the current step's sensed state and ground truth into `state` and `truth`
+        (zeroed frames: the loop's loaned samples, written in place)."""
+        self.state, self.truth = state, truth
         header = frames.FrameHeader(
             seq=self.seq,
             sim_time_ns=round(self.seq * self.step_s * 1e9),
@@ -82,8 +88,8 @@ class CommandFilter:
             self.counts["repeats"] += 1
             return None
         pose = command.reference_pose_palm
-        values = list(command.target_joint_angles_rad) + list(pose.position_m) + list(pose.orientation_xyzw)
-        if not all(math.isfinite(v) for v in values + list(command.planned_force_n)):
+        parts = (command.target_joint_angles_rad, pose.position_m, pose.orientation_xyzw, command.planned_force_n)
+        if not all(all(map(math.isfinite, part)) for part in parts):
             self.counts["non_finite"] += 1
             return False
         slack = 1e-9
@@ -131,7 +137,10 @@ def _lockstep(node, scenario, args, filter_):
     applied = list(episode.scene.joint_angles())
     trace = Trace.from_environment()
     while True:
-        state, truth = episode.observe()
+        # Zero-copy: the frames are written straight into the loaned samples.
+        truth_sample, truth = truths.loan()
+        state_sample, state = states.loan()
+        episode.observe_into(state, truth)
         trace.state(state, truth)
         state.header.recv_time_ns = truth.header.recv_time_ns = command_received_ns
         seq, done = state.header.seq, state.header.phase == frames.PHASE_DONE
@@ -139,9 +148,9 @@ def _lockstep(node, scenario, args, filter_):
             # Every command has been filtered: the counts are final.
             rejections.send(filter_.report(node.run_tag), wake=("recorder",))
         truth.header.send_time_ns = monotonic_ns()
-        truths.send(truth, wake=("recorder",) if done else ())
+        truths.send_loaned(truth_sample, wake=("recorder",) if done else ())
         state.header.send_time_ns = monotonic_ns()
-        states.send(state, wake=("noise",))
+        states.send_loaned(state_sample, wake=("noise",))
 
         def silent(what, who):
             return PeerSilent(f"no {what} for cycle {seq} within {peer_timeout_s} s: {who} stopped answering")

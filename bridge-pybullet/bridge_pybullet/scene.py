@@ -75,6 +75,13 @@ class Scene:
         # servo's dt is the substep's).
         substep_s = self.step_s / max(SUBSTEPS, 1)
         self.position_gain = substep_s * servo["stiffness_nm_per_rad"] / servo["damping_nms_per_rad"]
+        # What every step's servo call takes that never changes, made once.
+        self._zero_velocities = [0.0] * frames.JOINTS
+        self._position_gains = [self.position_gain] * frames.JOINTS
+        self._velocity_gains = [1.0] * frames.JOINTS
+        # The joints' (angle, velocity, …) as sensing last read them after a step: the next
+        # step's servos need the very same (nothing moves in between), so it is read once.
+        self._joint_states = None
         self.targets = list(scenario["initial_joint_angles_rad"])
         for k, q in zip(self.joints, self.targets):
             pb.resetJointState(self.hand, k, q, 0.0, physicsClientId=c)
@@ -188,11 +195,12 @@ class Scene:
         """Applies the servos for the current targets and advances one step."""
         self.apply_servos()
         pb.stepSimulation(physicsClientId=self.client)
+        self._joint_states = None
 
     def apply_servos(self):
         """Sets every joint's servo for the current targets (see the module's notes)."""
         c = self.client
-        states = pb.getJointStates(self.hand, self.joints, physicsClientId=c)
+        states = self._read_joint_states()
         # The torque rapier's spring-damper would apply here, as the velocity servo's limit.
         forces = [
             min(self.max_torque, self.stiffness * abs(t - s[0]) + self.damping * abs(s[1]))
@@ -203,15 +211,20 @@ class Scene:
             self.joints,
             pb.POSITION_CONTROL,
             targetPositions=self.targets,
-            targetVelocities=[0.0] * frames.JOINTS,
-            positionGains=[self.position_gain] * frames.JOINTS,
-            velocityGains=[1.0] * frames.JOINTS,
+            targetVelocities=self._zero_velocities,
+            positionGains=self._position_gains,
+            velocityGains=self._velocity_gains,
             forces=forces,
             physicsClientId=c,
         )
 
+    def _read_joint_states(self):
+        if self._joint_states is None:
+            self._joint_states = pb.getJointStates(self.hand, self.joints, physicsClientId=self.client)
+        return self._joint_states
+
     def joint_angles(self):
-        return [s[0] for s in pb.getJointStates(self.hand, self.joints, physicsClientId=self.client)]
+        return [s[0] for s in self._read_joint_states()]
 
     def to_palm(self, point):
         return pb.multiplyTransforms(*self.world_to_palm, point, (0, 0, 0, 1))[0]

@@ -250,6 +250,7 @@ class Node:
 
 class Outbox:
     def __init__(self, node, topic, ctype, consumers):
+        self.ctype, self.size = ctype, ctypes.sizeof(ctype)
         self.publisher = node.pubsub(topic, ctype).publisher_builder().create()
         node._ports.append(self.publisher)
         self.wake = [(c, node.notifier(c)) for c in consumers]
@@ -257,6 +258,21 @@ class Outbox:
     def send(self, frame, wake=()):
         """Sends a copy of `frame` and wakes those consumers that are in `wake`."""
         self.publisher.send_copy(frame)
+        self._notify(wake)
+
+    def loan(self):
+        """A sample of shared memory and the frame in it, zeroed, to write in place (zero-copy);
+        give the sample to `send_loaned` and touch the frame no more."""
+        sample = self.publisher.loan_uninit()
+        ctypes.memset(sample.payload_ptr, 0, self.size)
+        return sample, self.ctype.from_address(sample.payload_ptr)
+
+    def send_loaned(self, sample, wake=()):
+        """Sends a sample from `loan` and wakes those consumers that are in `wake`."""
+        sample.assume_init().send()
+        self._notify(wake)
+
+    def _notify(self, wake):
         for component, notifier in self.wake:
             if component in wake:
                 notifier.notify()

@@ -37,7 +37,7 @@ impl Default for SimSettings {
     fn default() -> Self {
         Self {
             step_s: 0.001,
-            solver_iterations: std::env::var("XSUB").ok().and_then(|v| v.parse().ok()).unwrap_or(8),
+            solver_iterations: 8,
             contact_natural_frequency_hz: 300.0,
             length_unit_m: 0.01,
             servo_stiffness_nm_per_rad: SERVO.stiffness_nm_per_rad,
@@ -124,9 +124,6 @@ impl Scene {
         let p = &mut world.integration_parameters;
         p.dt = settings.step_s as f32;
         p.num_solver_iterations = settings.solver_iterations;
-        if let Some(k) = std::env::var("XPGS").ok().and_then(|v| v.parse().ok()) {
-            p.num_internal_pgs_iterations = k;
-        }
         p.length_unit = settings.length_unit_m as f32;
         p.contact_softness.natural_frequency = settings.contact_natural_frequency_hz as f32;
         p.static_contact_softness.natural_frequency = 2.0 * settings.contact_natural_frequency_hz as f32;
