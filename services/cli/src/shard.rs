@@ -95,6 +95,13 @@ pub fn recorded_command() -> Vec<String> {
     kept
 }
 
+/// A study's results, every episode's in order; with merged parts, the parts' wall time.
+#[derive(Debug)]
+pub struct StudyResults {
+    pub results: Vec<EpisodeResult>,
+    pub merged_wall_s: Option<f64>,
+}
+
 /// The results of a study's `launches` as `batch` says: `None` after running a part (its
 /// results are then in `out/shard.json`).
 pub fn run_study(
@@ -103,9 +110,9 @@ pub fn run_study(
     label: &str,
     batch: &Batch,
     out: &Path,
-) -> Result<Option<(Vec<EpisodeResult>, Option<f64>)>, LaunchError> {
+) -> Result<Option<StudyResults>, LaunchError> {
     match batch {
-        Batch::All => Ok(Some((run_all(launches, jobs, label)?, None))),
+        Batch::All => Ok(Some(StudyResults { results: run_all(launches, jobs, label)?, merged_wall_s: None })),
         Batch::Merged { results, wall_s } => {
             if results.len() != launches.len() {
                 return Err(LaunchError::BadInput(format!(
@@ -114,7 +121,7 @@ pub fn run_study(
                     launches.len()
                 )));
             }
-            Ok(Some((results.clone(), Some(*wall_s))))
+            Ok(Some(StudyResults { results: results.clone(), merged_wall_s: Some(*wall_s) }))
         }
         Batch::Part(shard) => {
             let started = std::time::Instant::now();

@@ -12,7 +12,7 @@ mod plot;
 use crate::launcher::LaunchError;
 use crate::report::{PAPER_FINGER_COLLISIONS, PAPER_GRASP_FAILURES, PAPER_SUCCESS_RATE, PAPER_SURFACE_CHANGES};
 use crate::settings::Settings;
-use crate::shard::{Batch, run_study};
+use crate::shard::{Batch, StudyResults, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
 use inhand_shared::config::{Preset, Reference};
@@ -231,7 +231,8 @@ pub fn run(plan: &AblationPlan, batch: &Batch) -> Result<Option<AblationReport>,
         }
     }
     let all: Vec<_> = launches.iter().flatten().cloned().collect();
-    let Some((results, merged_wall_s)) = run_study(&all, plan.jobs, "ablation", batch, &plan.out)? else {
+    let Some(StudyResults { results, merged_wall_s }) = run_study(&all, plan.jobs, "ablation", batch, &plan.out)?
+    else {
         return Ok(None);
     };
     let wall_s = || merged_wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64());

@@ -80,8 +80,17 @@ fn shm_bytes() -> (u64, u64) {
     total
 }
 
-/// Runs `options` while sampling /dev/shm; its usage and the peak shared memory.
-fn one(options: &RunOptions) -> Result<(RunUsage, u64, (u64, u64)), LaunchError> {
+/// One measured episode: what its processes used, its cycles, and its shared memory at the
+/// peak (allocated, apparent bytes).
+#[derive(Debug, Clone)]
+struct Measured {
+    usage: RunUsage,
+    cycles: u64,
+    shm: (u64, u64),
+}
+
+/// Runs `options` while sampling /dev/shm.
+fn one(options: &RunOptions) -> Result<Measured, LaunchError> {
     let stop = AtomicBool::new(false);
     let (baseline_allocated, baseline_apparent) = shm_bytes();
     let (summary, peak) = std::thread::scope(|scope| {
@@ -102,19 +111,19 @@ fn one(options: &RunOptions) -> Result<(RunUsage, u64, (u64, u64)), LaunchError>
     let summary = summary?;
     let usage = RunUsage::read(&options.out_dir())
         .ok_or_else(|| LaunchError::Summary(format!("{}: no processes.json", options.out_dir().display())))?;
-    Ok((usage, summary.outcome.cycles, peak))
+    Ok(Measured { usage, cycles: summary.outcome.cycles, shm: peak })
 }
 
-fn figures(placement: Placement, runs: &[(RunUsage, u64, (u64, u64))]) -> PlacementFigures {
+fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
     let per_cycle = |f: &dyn Fn(&ProcessUsage) -> f64| -> f64 {
         let mut values: Vec<f64> =
-            runs.iter().map(|(u, cycles, _)| u.processes.iter().map(f).sum::<f64>() / *cycles as f64).collect();
+            runs.iter().map(|m| m.usage.processes.iter().map(f).sum::<f64>() / m.cycles as f64).collect();
         median(&mut values)
     };
-    let mut walls: Vec<f64> = runs.iter().map(|(u, _, _)| u.wall_s).collect();
+    let mut walls: Vec<f64> = runs.iter().map(|m| m.usage.wall_s).collect();
     let mut rss: Vec<(String, f64)> = Vec::new();
-    for (usage, _, _) in runs {
-        for p in &usage.processes {
+    for m in runs {
+        for p in &m.usage.processes {
             match rss.iter_mut().find(|(name, _)| *name == p.process) {
                 Some((_, mb)) => *mb = mb.max(p.max_rss_mb),
                 None => rss.push((p.process.clone(), p.max_rss_mb)),
@@ -128,15 +137,15 @@ fn figures(placement: Placement, runs: &[(RunUsage, u64, (u64, u64))]) -> Placem
         wall_s_median: median(&mut walls),
         wall_s_min: walls.first().copied().unwrap_or(f64::NAN),
         wall_s_max: walls.last().copied().unwrap_or(f64::NAN),
-        cycles: runs.first().map_or(0, |r| r.1),
+        cycles: runs.first().map_or(0, |m| m.cycles),
         context_switches_per_cycle: per_cycle(&|p| (p.voluntary_switches + p.involuntary_switches) as f64),
         voluntary_switches_per_cycle: per_cycle(&|p| p.voluntary_switches as f64),
         cpu_us_per_cycle: per_cycle(&|p| (p.user_s + p.system_s) * 1e6),
         user_us_per_cycle: per_cycle(&|p| p.user_s * 1e6),
         system_us_per_cycle: per_cycle(&|p| p.system_s * 1e6),
         max_rss_mb: rss,
-        shm_peak_kb: runs.iter().map(|r| r.2.0).max().unwrap_or(0) as f64 / 1024.0,
-        shm_apparent_peak_kb: runs.iter().map(|r| r.2.1).max().unwrap_or(0) as f64 / 1024.0,
+        shm_peak_kb: runs.iter().map(|m| m.shm.0).max().unwrap_or(0) as f64 / 1024.0,
+        shm_apparent_peak_kb: runs.iter().map(|m| m.shm.1).max().unwrap_or(0) as f64 / 1024.0,
     }
 }
 
@@ -191,7 +200,7 @@ pub fn run(
     out: &Path,
 ) -> Result<EpisodeBench, LaunchError> {
     std::fs::create_dir_all(out).map_err(|e| LaunchError::BadInput(format!("{}: {e}", out.display())))?;
-    let mut results: Vec<Vec<(RunUsage, u64, (u64, u64))>> = vec![Vec::new(); placements.len()];
+    let mut results: Vec<Vec<Measured>> = vec![Vec::new(); placements.len()];
     for k in 0..runs {
         for (p, &placement) in placements.iter().enumerate() {
             let dir: PathBuf = out.join(format!("{}-{k:02}", placement.name()));

@@ -19,7 +19,7 @@ use super::objects_plot;
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
-use crate::shard::{Batch, run_study};
+use crate::shard::{Batch, StudyResults, run_study};
 use crate::sweep::stats::{FailureCounts, Rate};
 use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
@@ -259,7 +259,7 @@ pub fn run(plan: &ObjectsPlan, batch: &Batch) -> Result<Option<ObjectsReport>, L
     if let Some(settings) = &compare_settings {
         all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
-    let Some((results, merged_wall_s)) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
+    let Some(StudyResults { results, merged_wall_s }) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
         return Ok(None);
     };
     // Logs of the episodes that succeeded are left out (about 4 MB each).

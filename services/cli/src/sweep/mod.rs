@@ -8,7 +8,7 @@ pub mod stats;
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
-use crate::shard::{Batch, run_study};
+use crate::shard::{Batch, StudyResults, run_study};
 use inhand_shared::RunOptions;
 use inhand_shared::config::Reference;
 use serde::{Deserialize, Serialize};
@@ -209,7 +209,9 @@ pub fn run(plan: &SweepPlan) -> Result<SweepReport, LaunchError> {
 pub fn run_batch(plan: &SweepPlan, batch: &Batch) -> Result<Option<SweepReport>, LaunchError> {
     let started = std::time::Instant::now();
     let launches = launches(plan)?;
-    let Some((results, wall_s)) = run_study(&launches, plan.jobs, plan.exp.name(), batch, &plan.out)? else {
+    let Some(StudyResults { results, merged_wall_s: wall_s }) =
+        run_study(&launches, plan.jobs, plan.exp.name(), batch, &plan.out)?
+    else {
         return Ok(None);
     };
     let report = report_of(plan, &launches, &results, wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64()));
