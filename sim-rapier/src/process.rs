@@ -176,18 +176,24 @@ fn lockstep<S: Service>(ports: Ports<S>, run: &Run, filter: &mut CommandFilter) 
         }
         let mut answer: Option<JointCommand> = None;
         let command = wait_until(&wake, run.peer_timeout(), || -> Result<Option<JointCommand>, TransportError> {
-            drain_acks(&acks, node.run_tag, &mut acked)?;
             while let Some(c) = commands.take()? {
+                // Stamped as taken, as every stage stamps its input: the hop is the delivery.
+                let received = monotonic_ns();
                 // Another run's or another cycle's command is counted by the filter and dropped.
                 if let Some(verdict) = filter.admit(&c, node.run_tag, Some(seq)) {
-                    command_received_ns = monotonic_ns();
+                    command_received_ns = received;
                     // A corrupt answer holds the joints where they were last sent.
                     answer = Some(if verdict.is_ok() { c } else { holding(c.header, applied, &state) });
                 }
             }
-            // Lockstep with the recorder too: it may trail by a batch or two, never more.
-            let recorder_close = seq < RECORDER_LAG || acked.is_some_and(|a| a + RECORDER_LAG >= seq);
-            Ok(answer.filter(|_| recorder_close))
+            // Lockstep with the recorder too: it may trail by a batch or two, never more. Its
+            // acknowledgements (one a batch) are read only when it might be too far behind.
+            let recorder_close =
+                |acked: Option<u64>| seq < RECORDER_LAG || acked.is_some_and(|a| a + RECORDER_LAG >= seq);
+            if !recorder_close(acked) {
+                drain_acks(&acks, node.run_tag, &mut acked)?;
+            }
+            Ok(answer.filter(|_| recorder_close(acked)))
         })?;
         // Without a command the controller (or the noise injector before it) stopped; with
         // one, the recorder fell behind.

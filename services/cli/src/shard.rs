@@ -82,8 +82,12 @@ const NEUTRAL_OPTIONS: [&str; 3] = ["--shard", "--out", "--jobs"];
 
 /// This process's arguments as a shard records them.
 pub fn recorded_command() -> Vec<String> {
+    recorded(std::env::args().skip(1))
+}
+
+/// `args` less the options that change no result, either spelling (`--out DIR`, `--out=DIR`).
+fn recorded(mut args: impl Iterator<Item = String>) -> Vec<String> {
     let mut kept = Vec::new();
-    let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         if NEUTRAL_OPTIONS.contains(&arg.as_str()) {
             args.next();
@@ -234,6 +238,13 @@ mod tests {
                 assert_eq!(owners, 1, "episode {i} of {n} parts");
             }
         }
+    }
+
+    #[test]
+    fn a_part_records_its_command_without_what_changes_no_result() {
+        let args = "sweep --exp exp1 --shard 2/3 --out=parts/2 --jobs 4 --runs 10 --json --config c.toml";
+        let kept = recorded(args.split(' ').map(String::from));
+        assert_eq!(kept, ["sweep", "--exp", "exp1", "--runs", "10", "--config", "c.toml"]);
     }
 
     #[test]
