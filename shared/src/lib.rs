@@ -20,6 +20,7 @@ pub mod runtime;
 pub mod scenario;
 pub mod service;
 pub mod task;
+pub mod ticker;
 pub mod transport;
 pub mod validate;
 
