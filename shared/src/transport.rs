@@ -4,12 +4,13 @@
 //!
 //! Every consumer owns one event service (`inhand/<run>/wake/<component>`); producers notify it
 //! after each send, so a waiting process blocks on a single listener instead of polling.
-//! Generic over the service type: `ipc::Service` between processes, `local::Service` in one
-//! process. All runs of one user share one iceoryx2 domain, `inhand_<uid>_` in /dev/shm and
-//! `/dev/shm/inhand-iceoryx2-<uid>/` for node and service records (in memory: iceoryx2 fsyncs
-//! every record it writes, which on a disk costs a run's start-up tens of milliseconds): a prefix per run would leave
-//! iceoryx2's persistent per-domain node counter behind in /dev/shm after every run, and one
-//! domain for all users would lock out all but the first (its directory is 0750).
+//! Generic over the service type: inhand's `FutexIpc` or iceoryx2's `ipc::Service` between
+//! processes (`crate::service`), `local::Service` in one process. All runs of one user share
+//! one iceoryx2 domain, `inhand_<uid>_` in /dev/shm and `/dev/shm/inhand-iceoryx2-<uid>/` for
+//! node and service records (in memory: iceoryx2 fsyncs every record it writes, which on a
+//! disk costs a run's start-up tens of milliseconds). A prefix per run would leave iceoryx2's
+//! persistent per-domain node counter behind in /dev/shm after every run, and one domain for
+//! all users would lock out all but the first (its directory is 0750).
 
 pub use crate::component::{Component, Engine, process_names};
 use crate::frames::{FrameHeader, JointCommand, SimState};

@@ -1,13 +1,15 @@
 //! Core placement. The launcher names each component's core in its environment; the
-//! component moves there once its ports are up, so that start-up runs on every core. The lockstep loop is serial — simulator, noise injector, controller,
-//! simulator — so by default (`--placement core`) a run's control path (simulator, noise injector, controller) shares one core: each
-//! hand-over is then a context switch on a running core, where waking a process on an idle
-//! core of a virtual machine costs tens of microseconds. The recorder, woken once a batch, goes
-//! to another core if one is idle, else it shares the loop's. A run holds its core with a lock file for its whole length, so
-//! that parallel runs (a sweep's jobs, two terminals) take different cores; when every core is
-//! held, a run goes unpinned. `split` keeps the earlier placement (the control path on the last
-//! core, the recorder on the first; in real time the simulator alone on the last); `free`
-//! leaves it all to the scheduler.
+//! component moves there once its ports are up, so that start-up runs on every core.
+//!
+//! The lockstep loop is serial — simulator, noise injector, controller, simulator — so by
+//! default (`--placement core`) a run's control path shares one core: each hand-over is then
+//! a context switch on a running core, where waking a process on an idle core of a virtual
+//! machine costs tens of microseconds. The recorder, woken once a batch, goes to another core
+//! if one is idle, else it shares the loop's. A run holds its core with a lock file for its
+//! whole length, so that parallel runs (a sweep's jobs, two terminals) take different cores;
+//! when every core is held, a run goes unpinned. `split` keeps the earlier placement (the
+//! control path on the last core, the recorder on the first; in real time the simulator alone
+//! on the last); `free` leaves it all to the scheduler.
 
 use inhand_shared::{Component, Placement, Run};
 use std::fs::File;
