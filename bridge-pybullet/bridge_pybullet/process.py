@@ -30,8 +30,6 @@ class Episode:
         self.step_s = scenario["step_s"]
         self.run_tag = run_tag
         self.seq = 0
-        self.state = frames.SimState()
-        self.truth = frames.GroundTruth()
 
     def phase_at(self, seq):
         p = self.phases
@@ -44,23 +42,22 @@ class Episode:
         return frames.PHASE_MANIPULATE
 
     def observe(self):
-        """The sensed state and ground truth of the current step (reused frame objects)."""
-        return self.observe_into(self.state, self.truth)
+        """The sensed state and ground truth of the current step, as new frames."""
+        return self.observe_into(frames.SimState(), frames.GroundTruth())
 
     def observe_into(self, state, truth):
         """Writes the current step's sensed state and ground truth into `state` and `truth`
         (zeroed frames: the loop's loaned samples, written in place)."""
-        self.state, self.truth = state, truth
         header = frames.FrameHeader(
             seq=self.seq,
             sim_time_ns=round(self.seq * self.step_s * 1e9),
             run_tag=self.run_tag,
             phase=self.phase_at(self.seq),
         )
-        self.scene.sense(self.state, self.truth)
-        self.state.header = header
-        self.truth.header = header
-        return self.state, self.truth
+        self.scene.sense(state, truth)
+        state.header = header
+        truth.header = header
+        return state, truth
 
     def advance(self, targets):
         was = self.phase_at(self.seq)

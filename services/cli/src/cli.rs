@@ -456,11 +456,7 @@ fn export_mcap(run_dir: &std::path::Path, out: Option<&std::path::Path>) -> anyh
 
 /// How a study's episodes are to be had: a part of them (`--shard`), merged parts, or all.
 fn batch_of(shard: Option<crate::shard::Shard>, merged: Option<Merged>) -> Batch {
-    match (merged, shard) {
-        (Some(m), _) => Batch::Merged { results: m.results, wall_s: m.wall_s },
-        (None, Some(shard)) => Batch::Part(shard),
-        (None, None) => Batch::All,
-    }
+    merged.map(Batch::Merged).or(shard.map(Batch::Part)).unwrap_or_default()
 }
 
 /// What a study that ran only its part says.
@@ -485,7 +481,7 @@ fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         keep_logs: args.keep_logs,
     };
     plan.episode_settings().resolve().map_err(|e| BadInput(e.to_string()))?;
-    let Some(report) = crate::sweep::run_batch(&plan, &batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
+    let Some(report) = crate::sweep::run_batch(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
         part_written(args.shard, &plan.out);
         return Ok(());
     };
@@ -592,7 +588,7 @@ fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         base_file: args.config,
         map: !args.no_map,
     };
-    let Some(report) = crate::ablate::run(&plan, &batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
+    let Some(report) = crate::ablate::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
         part_written(args.shard, &plan.out);
         return Ok(());
     };
@@ -681,8 +677,7 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
             let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
             let plan =
                 crate::bench::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
-            let Some(report) =
-                crate::bench::objects::run(&plan, &batch_of(shard, merged)).map_err(user_or_run_error)?
+            let Some(report) = crate::bench::objects::run(&plan, batch_of(shard, merged)).map_err(user_or_run_error)?
             else {
                 part_written(shard, &out);
                 return Ok(());

@@ -81,10 +81,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(None));
     let started = Instant::now();
     // Held until the run's processes have ended (this function returns).
-    let cores = match run.placement() {
-        inhand_shared::Placement::Core => crate::placement::Cores::take(),
-        _ => None,
-    };
+    let cores = crate::placement::Cores::take(run.placement());
     let args = run.to_args();
     let (done_tx, done_rx) = mpsc::channel();
     let mut pids = Vec::new();
@@ -93,7 +90,8 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         command.args(&program.args_before).args(&args).args(&program.args_after);
         command.envs(program.env.iter().map(|(k, v)| (k, v)));
         command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped());
-        crate::placement::place(&mut command, crate::placement::core_of(run, cores.as_ref(), program.component));
+        let core = crate::placement::core_of(run.placement(), run.options.realtime, cores.as_ref(), program.component);
+        crate::placement::place(&mut command, core);
         let mut child = command
             .spawn()
             .map_err(|e| LaunchError::Spawn { binary: name_of(program.component).into(), message: e.to_string() })?;
@@ -166,9 +164,10 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
             exit.error(cause, name_of(cause.component()), run.options.peer_timeout_ms)
         })
     };
-    tracing::info!(wall_s = started.elapsed().as_secs_f64(), "run ended");
+    let wall_s = started.elapsed().as_secs_f64();
+    tracing::info!(wall_s, "run ended");
     drop(cores);
-    write_usage(&run.out, started.elapsed().as_secs_f64(), &usages);
+    write_usage(&run.out, wall_s, &usages);
     if let Some(failure) = failure {
         let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(Some(&run.run_id)));
         // A dead recorder wrote no summary: the recorder's library makes it from the log it

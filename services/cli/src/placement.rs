@@ -11,7 +11,7 @@
 //! control path on the last core, the recorder on the first; in real time the simulator alone
 //! on the last); `free` leaves it all to the scheduler.
 
-use inhand_shared::{Component, Placement, Run};
+use inhand_shared::{Component, Placement};
 use std::fs::File;
 use std::os::fd::AsRawFd;
 use std::path::PathBuf;
@@ -36,6 +36,11 @@ pub fn allowed_cores() -> Vec<usize> {
 /// The core of the control path with `split`: the last one.
 pub fn control_core() -> usize {
     allowed_cores().last().copied().unwrap_or(0)
+}
+
+/// The recorder's core with `split`: the first one.
+fn first_core() -> usize {
+    allowed_cores().first().copied().unwrap_or(0)
 }
 
 /// A core held for one run: the lock on its file is released when this drops (or the process
@@ -85,23 +90,27 @@ pub struct Cores {
 }
 
 impl Cores {
-    /// A core for the control path and, if one is idle, another for the recorder.
-    pub fn take() -> Option<Self> {
+    /// With `core` placement, a core for the control path and, if one is idle, another for the
+    /// recorder; `None` for the other placements, or when every core is held.
+    pub fn take(placement: Placement) -> Option<Self> {
+        if placement != Placement::Core {
+            return None;
+        }
         let lease = CoreLease::take()?;
         let recorder = lease.idle_other().unwrap_or(lease.core);
         Some(Self { lease, recorder })
     }
 }
 
-/// The core each component of `run` goes on, given the cores its launcher took (if any).
-pub fn core_of(run: &Run, cores: Option<&Cores>, component: Component) -> Option<usize> {
-    match run.placement() {
+/// The core `component` goes on under `placement`, given the cores taken for it (if any).
+pub fn core_of(placement: Placement, realtime: bool, cores: Option<&Cores>, component: Component) -> Option<usize> {
+    match placement {
         Placement::Free => None,
         Placement::Core => cores.map(|c| if component == Component::Recorder { c.recorder } else { c.lease.core }),
         Placement::Split => Some(match component {
-            Component::Recorder => allowed_cores().first().copied().unwrap_or(0),
+            Component::Recorder => first_core(),
             Component::Simulator => control_core(),
-            _ if run.options.realtime => allowed_cores().first().copied().unwrap_or(0),
+            _ if realtime => first_core(),
             _ => control_core(),
         }),
     }

@@ -49,15 +49,15 @@ impl Shard {
 }
 
 /// How a study gets its episodes' results.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub enum Batch {
     /// Runs them all here.
     #[default]
     All,
     /// Runs one part and writes it to the study's `shard.json`; the study stops there.
     Part(Shard),
-    /// Runs none: the results of merged parts, in the study's order, and the parts' wall time.
-    Merged { results: Vec<EpisodeResult>, wall_s: f64 },
+    /// Runs none: the results of merged parts.
+    Merged(Merged),
 }
 
 /// `DIR/shard.json`: one part's results.
@@ -103,7 +103,14 @@ fn recorded(mut args: impl Iterator<Item = String>) -> Vec<String> {
 #[derive(Debug)]
 pub struct StudyResults {
     pub results: Vec<EpisodeResult>,
-    pub merged_wall_s: Option<f64>,
+    merged_wall_s: Option<f64>,
+}
+
+impl StudyResults {
+    /// The study's wall time: since `started`, or the merged parts' together.
+    pub fn wall_s(&self, started: std::time::Instant) -> f64 {
+        self.merged_wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64())
+    }
 }
 
 /// The results of a study's `launches` as `batch` says: `None` after running a part (its
@@ -112,12 +119,12 @@ pub fn run_study(
     launches: &[RunOptions],
     jobs: usize,
     label: &str,
-    batch: &Batch,
+    batch: Batch,
     out: &Path,
 ) -> Result<Option<StudyResults>, LaunchError> {
     match batch {
         Batch::All => Ok(Some(StudyResults { results: run_all(launches, jobs, label)?, merged_wall_s: None })),
-        Batch::Merged { results, wall_s } => {
+        Batch::Merged(Merged { results, wall_s, .. }) => {
             if results.len() != launches.len() {
                 return Err(LaunchError::BadInput(format!(
                     "merge: the parts hold {} episodes, the study has {}",
@@ -125,7 +132,7 @@ pub fn run_study(
                     launches.len()
                 )));
             }
-            Ok(Some(StudyResults { results: results.clone(), merged_wall_s: Some(*wall_s) }))
+            Ok(Some(StudyResults { results, merged_wall_s: Some(wall_s) }))
         }
         Batch::Part(shard) => {
             let started = std::time::Instant::now();

@@ -207,7 +207,6 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let mut realtime = summary::RealtimeTally::default();
     let mut rejected = summary::Rejected::default();
     let realtime_run = run.options.realtime;
-    let mut written: Option<FrameHeader> = None;
     let finished = loop {
         let timeout = if next == 0 { run.startup_timeout() } else { run.peer_timeout() };
         let waited = wait_until(&wake, timeout, || -> Result<Option<bool>, RecorderError> {
@@ -223,6 +222,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
                 reports.take(tag)?;
             }
             let mut progressed = None;
+            let mut written: Option<FrameHeader> = None;
             loop {
                 // In real time a command may never come for a state: once two later states
                 // are in, the cycle is written without it — or, if a starved recorder's
@@ -265,7 +265,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
                 }
             }
             // One flush and one acknowledgement for all the cycles this wake-up wrote.
-            if let Some(header) = written.take() {
+            if let Some(header) = written {
                 log.flush()?;
                 acks.send(FrameHeader { send_time_ns: monotonic_ns(), ..header })?;
             }

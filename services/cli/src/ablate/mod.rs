@@ -12,7 +12,7 @@ mod plot;
 use crate::launcher::LaunchError;
 use crate::report::{PAPER_FINGER_COLLISIONS, PAPER_GRASP_FAILURES, PAPER_SUCCESS_RATE, PAPER_SURFACE_CHANGES};
 use crate::settings::Settings;
-use crate::shard::{Batch, StudyResults, run_study};
+use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
 use inhand_shared::config::{Preset, Reference};
@@ -216,7 +216,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
 
 /// Runs every variant's sweeps as one batch under one progress bar; writes `ablation.json`,
 /// `ablation.md`, `ablation.svg` and each sweep's own outputs.
-pub fn run(plan: &AblationPlan, batch: &Batch) -> Result<Option<AblationReport>, LaunchError> {
+pub fn run(plan: &AblationPlan, batch: Batch) -> Result<Option<AblationReport>, LaunchError> {
     if plan.map && !matches!(batch, Batch::All) {
         return Err(LaunchError::BadInput(
             "--shard: the friction map is not sharded; run the shards with --no-map (and the map alone)".into(),
@@ -231,11 +231,10 @@ pub fn run(plan: &AblationPlan, batch: &Batch) -> Result<Option<AblationReport>,
         }
     }
     let all: Vec<_> = launches.iter().flatten().cloned().collect();
-    let Some(StudyResults { results, merged_wall_s }) = run_study(&all, plan.jobs, "ablation", batch, &plan.out)?
-    else {
+    let Some(study) = run_study(&all, plan.jobs, "ablation", batch, &plan.out)? else {
         return Ok(None);
     };
-    let wall_s = || merged_wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64());
+    let (results, wall_s) = (&study.results, || study.wall_s(started));
     let mut rows = Vec::new();
     let mut offset = 0;
     let mut sweeps_done = launches.iter();

@@ -28,11 +28,11 @@ pub mod plot;
 use crate::launcher::{LaunchError, batch_run};
 use inhand_recorder::Percentiles;
 use inhand_recorder::read_log;
-use inhand_shared::EpisodeArgs;
 use inhand_shared::Placement;
 use inhand_shared::RunOptions;
 use inhand_shared::run::fresh_run_id;
 use inhand_shared::service::Events;
+use inhand_shared::{Component, EpisodeArgs};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -169,13 +169,8 @@ pub fn latency(
 
     // The baselines, one after the other, with nothing else running; pinned, both ends
     // share the control path's core.
-    let lease = (placement == Placement::Core).then(crate::placement::CoreLease::take).flatten();
-    let core = match placement {
-        Placement::Core => lease.as_ref().map(|l| l.core),
-        Placement::Split => Some(crate::placement::control_core()),
-        Placement::Free => None,
-    };
-    if let Some(core) = core {
+    let cores = crate::placement::Cores::take(placement);
+    if let Some(core) = crate::placement::core_of(placement, false, cores.as_ref(), Component::Simulator) {
         crate::placement::pin(0, core).map_err(|e| BenchError::Other(e.to_string()))?;
     }
     let name = format!("{}pp", fresh_run_id());

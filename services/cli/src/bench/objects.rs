@@ -19,7 +19,7 @@ use super::objects_plot;
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
-use crate::shard::{Batch, StudyResults, run_study};
+use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, Rate};
 use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
@@ -240,7 +240,7 @@ fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, 
         .collect()
 }
 
-pub fn run(plan: &ObjectsPlan, batch: &Batch) -> Result<Option<ObjectsReport>, LaunchError> {
+pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, LaunchError> {
     let started = std::time::Instant::now();
     let fail = |path: &Path, e: std::io::Error| LaunchError::BadInput(format!("{}: {e}", path.display()));
     let draws = draw(plan.n, plan.seed);
@@ -259,11 +259,12 @@ pub fn run(plan: &ObjectsPlan, batch: &Batch) -> Result<Option<ObjectsReport>, L
     if let Some(settings) = &compare_settings {
         all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
-    let Some(StudyResults { results, merged_wall_s }) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
+    let Some(study) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
         return Ok(None);
     };
+    let results = study.results.as_slice();
     // Logs of the episodes that succeeded are left out (about 4 MB each).
-    for (launch, result) in all.iter().zip(&results) {
+    for (launch, result) in all.iter().zip(results) {
         if result.success() {
             let _ = std::fs::remove_file(launch.out_dir().join("episode.log"));
         }
@@ -294,7 +295,7 @@ pub fn run(plan: &ObjectsPlan, batch: &Batch) -> Result<Option<ObjectsReport>, L
         compare_rates: compare_settings.as_ref().map(|s| rates(name(s), &rows, |r| r.compare.as_ref())),
         objects: rows,
         episodes: all.len(),
-        wall_s: merged_wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64()),
+        wall_s: study.wall_s(started),
     };
     let json = plan.out.join("objects.json");
     let text = serde_json::to_string_pretty(&report).expect("the report serialises");

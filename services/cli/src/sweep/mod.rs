@@ -8,7 +8,7 @@ pub mod stats;
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
-use crate::shard::{Batch, StudyResults, run_study};
+use crate::shard::{Batch, run_study};
 use inhand_shared::RunOptions;
 use inhand_shared::config::Reference;
 use serde::{Deserialize, Serialize};
@@ -201,20 +201,18 @@ pub fn launches(plan: &SweepPlan) -> Result<Vec<RunOptions>, LaunchError> {
 
 /// Runs the sweep and writes `sweep.json` and its plots into the plan's directory.
 pub fn run(plan: &SweepPlan) -> Result<SweepReport, LaunchError> {
-    Ok(run_batch(plan, &Batch::All)?.expect("a whole sweep has a report"))
+    Ok(run_batch(plan, Batch::All)?.expect("a whole sweep has a report"))
 }
 
 /// Runs the sweep, a part of it (`None`: the part's results are in its `shard.json`), or
 /// reports on merged parts.
-pub fn run_batch(plan: &SweepPlan, batch: &Batch) -> Result<Option<SweepReport>, LaunchError> {
+pub fn run_batch(plan: &SweepPlan, batch: Batch) -> Result<Option<SweepReport>, LaunchError> {
     let started = std::time::Instant::now();
     let launches = launches(plan)?;
-    let Some(StudyResults { results, merged_wall_s: wall_s }) =
-        run_study(&launches, plan.jobs, plan.exp.name(), batch, &plan.out)?
-    else {
+    let Some(study) = run_study(&launches, plan.jobs, plan.exp.name(), batch, &plan.out)? else {
         return Ok(None);
     };
-    let report = report_of(plan, &launches, &results, wall_s.unwrap_or_else(|| started.elapsed().as_secs_f64()));
+    let report = report_of(plan, &launches, &study.results, study.wall_s(started));
     write(&report, &plan.out)?;
     Ok(Some(report))
 }
