@@ -1,4 +1,5 @@
-"""`python -m bridge_pybullet`: the same command line as every component binary (see
+"""`python -m bridge_pybullet`: the bridge's simulator process, PyBullet (`--sim pybullet`, the
+default) or MuJoCo (`--sim mujoco`), with the same command line as every component binary (see
 `inhand-sim-rapier --help`), plus `--inhand`, the inhand binary that describes the episode."""
 
 import argparse
@@ -8,7 +9,8 @@ import shutil
 import subprocess
 import sys
 
-BINARY = "bridge-pybullet"
+from . import engines
+from .engines import ENGINES, SIMULATORS
 
 
 class BadInput(Exception):
@@ -35,7 +37,7 @@ SCENE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed
 
 def parser(contract):
     """The command line of every component, built from the contract's run options, plus `--inhand`."""
-    p = argparse.ArgumentParser(prog=BINARY, description=__doc__)
+    p = argparse.ArgumentParser(prog="bridge_pybullet", description=__doc__)
     for option in contract["run_options"]:
         flag = option["flag"]
         if option["takes_value"]:
@@ -51,8 +53,8 @@ def parse(argv, contract):
     args = parser(contract).parse_args(argv)
     if args.run_id is None:
         raise BadInput("--run-id is required: every component of one run must be given the same id")
-    if args.sim != "pybullet":
-        raise BadInput(f"--sim {args.sim}: this process is the pybullet engine")
+    if args.sim not in ENGINES:
+        raise BadInput(f"--sim {args.sim}: the bridge's engines are {', '.join(ENGINES)}")
     try:
         args.peer_timeout_ms, args.startup_timeout_ms = int(args.peer_timeout_ms), int(args.startup_timeout_ms)
     except ValueError as e:
@@ -115,17 +117,25 @@ def exit_code(error):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    # Where the contract comes from, and the engine that names this process in messages, are
+    # the options read before the contract.
+    early = argparse.ArgumentParser(add_help=False)
+    early.add_argument("--inhand")
+    early.add_argument("--sim", default="pybullet")
+    known = early.parse_known_args(argv)[0]
+    binary = SIMULATORS.get(known.sim, SIMULATORS["pybullet"])
     try:
-        # Where the contract comes from is the one option read before the contract.
-        early = argparse.ArgumentParser(add_help=False)
-        early.add_argument("--inhand")
-        inhand = find_inhand(early.parse_known_args(argv)[0].inhand)
+        inhand = find_inhand(known.inhand)
         contract = inhand_json(inhand, ["contract", "--json"])
         args = parse(argv, contract)
         if args.realtime:
-            raise BadInput("--realtime: the PyBullet bridge steps in lockstep only (use --sim rapier)")
+            raise BadInput(f"--realtime: {binary} steps in lockstep only (use --sim rapier)")
+        try:
+            engines.scene_class(args.sim)  # a missing engine is named before any port opens
+        except engines.MissingEngine as e:
+            raise BadInput(str(e)) from e
         scenario = scenario_of(args, inhand, contract)
-        from . import process  # PyBullet and iceoryx2 load only for a real run
+        from . import process  # the engine and iceoryx2 load only for a real run
 
         if os.environ.get("INHAND_BRIDGE_PROFILE"):
             import cProfile
@@ -136,9 +146,9 @@ def main(argv=None):
         else:
             cycles = process.run(scenario, args)
     except Exception as e:  # noqa: BLE001 - one line naming the cause, never a traceback
-        print(f"{BINARY}: error: {e}", file=sys.stderr)
+        print(f"{binary}: error: {e}", file=sys.stderr)
         return exit_code(e)
-    print(f"{BINARY}: episode done, {cycles} cycles", file=sys.stderr)
+    print(f"{binary}: episode done, {cycles} cycles", file=sys.stderr)
     return 0
 
 

@@ -1,4 +1,5 @@
-"""The simulator's side of the lockstep protocol, as `sim-rapier/src/process.rs` speaks it:
+"""The simulator's side of the lockstep protocol, as `sim-rapier/src/process.rs` speaks it, for
+either engine of the bridge:
 publish ground truth then state `k`, wait for the command answering `k` (and the recorder no
 more than RECORDER_LAG cycles behind), ring the recorder after every RECORDER_BATCH-th command,
 step. At the last state, wait for the
@@ -9,7 +10,7 @@ import os
 import time
 
 from . import frames
-from .scene import Scene
+from .engines import scene_class
 from .transport import (
     BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, RECORDER_BATCH, RECORDER_LAG, SENSED_STATE, SIM_STATE,
     SIMULATOR_REJECTIONS, Node, settle,
@@ -22,10 +23,11 @@ class SimulatorError(Exception):
 
 
 class Episode:
-    """One episode in PyBullet: time, phases (from the scenario's step boundaries) and frames."""
+    """One episode in one of the bridge's engines: time, phases (from the scenario's step
+    boundaries) and frames."""
 
-    def __init__(self, scenario, run_tag):
-        self.scene = Scene(scenario)
+    def __init__(self, scenario, run_tag, engine="pybullet"):
+        self.scene = scene_class(engine)(scenario)
         self.phases = scenario["phases"]
         self.step_s = scenario["step_s"]
         self.run_tag = run_tag
@@ -118,7 +120,7 @@ def _lockstep(node, scenario, args, filter_):
     truths = node.outbox(GROUND_TRUTH, frames.GroundTruth, ["recorder"])
     rejections = node.outbox(SIMULATOR_REJECTIONS, frames.RejectionReport, ["recorder"])
     states = node.outbox(SIM_STATE, frames.SimState, ["noise", "recorder"])
-    episode = Episode(scenario, node.run_tag)
+    episode = Episode(scenario, node.run_tag, args.sim)
     _wait_for_peers(node, wake, args.startup_timeout_ms / 1000)
     settle()
     recorder = node.notifier("recorder")

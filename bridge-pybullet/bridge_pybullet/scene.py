@@ -13,17 +13,17 @@ Equivalences with rapier, and where the engines differ:
 - Collision filtering: each finger collides with the object and the other fingers, never with
   itself or the palm (their capsules overlap at the joints), as in rapier.
 - Tactile: the touching contacts (normal force > 0) of each distal link with the object, force
-  summed, location force-weighted, in the palm frame.
+  summed, location force-weighted, in the palm frame (`tactile.py`, shared with MuJoCo).
 - Solver: Bullet's own, with substeps (SUBSTEPS below); rapier's settings are its own.
 """
 
-import math
 import os
 import tempfile
 
 import pybullet as pb
 
 from . import frames
+from .tactile import Fingertips, collision_bit
 
 # Bullet's multibody solver (PGS) is not stable for a 30 g object squeezed at 2 N in 1 ms
 # steps: the grasp chatters and blows up within 0.1 s of release at 8 or even 50 iterations
@@ -188,14 +188,24 @@ class Scene:
             pb.removeConstraint(self.fixed_constraint, physicsClientId=c)
             self.fixed_constraint = None
 
+    @property
+    def object_fixed(self):
+        return self.fixed_constraint is not None
+
+    def object_position(self):
+        return list(pb.getBasePositionAndOrientation(self.object, physicsClientId=self.client)[0])
+
     def command(self, targets):
         self.targets = list(targets)
+
+    def physics_step(self):
+        pb.stepSimulation(physicsClientId=self.client)
+        self._joint_states = None
 
     def step(self):
         """Applies the servos for the current targets and advances one step."""
         self.apply_servos()
-        pb.stepSimulation(physicsClientId=self.client)
-        self._joint_states = None
+        self.physics_step()
 
     def apply_servos(self):
         """Sets every joint's servo for the current targets (see the module's notes)."""
@@ -235,7 +245,7 @@ class Scene:
         c = self.client
         position, orientation = pb.getBasePositionAndOrientation(self.object, physicsClientId=c)
         inverse_rotation = pb.invertTransform((0, 0, 0), orientation)[1]
-        tips = [[0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]] for _ in range(frames.FINGERS)]
+        tips = Fingertips()
         non_tip = 0
         for contact in pb.getContactPoints(self.hand, self.object, physicsClientId=c):
             force = contact[9]
@@ -247,37 +257,18 @@ class Scene:
                 if self.link_finger.get(link) is not None:
                     non_tip |= 1 << self.link_finger[link]
                 continue
-            tip = tips[finger]
-            tip[0] += force
-            for axis in range(3):
-                # Midway between the two bodies' points; the normal on the object points at the hand.
-                tip[1][axis] += 0.5 * (contact[5][axis] + contact[6][axis]) * force
-                tip[2][axis] += contact[7][axis] * force
+            # Midway between the two bodies' points; the normal on the object points at the hand.
+            a, b = contact[5], contact[6]
+            tips.add(finger, force, [0.5 * (a[k] + b[k]) for k in range(3)], contact[7])
         collisions = 0
         for contact in pb.getContactPoints(self.hand, self.hand, physicsClientId=c):
-            if contact[9] <= 0.0:
-                continue
-            i, j = self.link_finger.get(contact[3]), self.link_finger.get(contact[4])
-            if i is not None and j is not None and i != j:
-                i, j = min(i, j), max(i, j)
-                collisions |= 1 << (i * frames.FINGERS + j)
-        for f, (force, weighted_point, weighted_normal) in enumerate(tips):
-            sensed, true = state.fingertips[f], truth.contacts[f]
-            if force <= 0.0:
-                sensed.location_palm_m[:] = (0.0, 0.0, 0.0)
-                sensed.force_n, sensed.in_contact = 0.0, 0
-                true.point_world_m[:] = true.normal_world[:] = true.normal_object[:] = (0.0, 0.0, 0.0)
-                true.force_n, true.in_contact = 0.0, 0
-                continue
-            point = [x / force for x in weighted_point]
-            length = math.sqrt(sum(n * n for n in weighted_normal)) or 1.0
-            normal = [n / length for n in weighted_normal]
-            sensed.location_palm_m[:] = self.to_palm(point)
-            sensed.force_n, sensed.in_contact = force, 1
-            true.point_world_m[:] = point
-            true.normal_world[:] = normal
-            true.normal_object[:] = pb.multiplyTransforms((0, 0, 0), inverse_rotation, normal, (0, 0, 0, 1))[0]
-            true.force_n, true.in_contact = force, 1
+            if contact[9] > 0.0:
+                collisions |= collision_bit(self.link_finger.get(contact[3]), self.link_finger.get(contact[4]))
+
+        def to_object(normal):
+            return pb.multiplyTransforms((0, 0, 0), inverse_rotation, normal, (0, 0, 0, 1))[0]
+
+        tips.write(state, truth, self.to_palm, to_object)
         state.joint_angles_rad[:] = self.joint_angles()
         palm_position, palm_orientation = pb.multiplyTransforms(*self.world_to_palm, position, orientation)
         state.object_pose_palm.position_m[:] = palm_position
@@ -289,7 +280,7 @@ class Scene:
         truth.object_angular_velocity_rad_s[:] = angular
         truth.finger_collisions = collisions
         truth.non_tip_object_contacts = non_tip
-        truth.object_fixed = int(self.fixed_constraint is not None)
+        truth.object_fixed = int(self.object_fixed)
 
     def close(self):
         if self.client is not None and pb.isConnected(self.client):

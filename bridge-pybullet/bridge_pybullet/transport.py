@@ -26,9 +26,8 @@ DEAD_PEER_CHECK_S = 0.2
 # walks one counter per id.
 EVENT_ID_MAX_VALUE = 1
 COMPONENTS = ("simulator", "noise", "controller", "recorder")
-ENGINE = "pybullet"
 BINARIES = {
-    "simulator": "bridge-pybullet",
+    "simulator": "bridge-pybullet or bridge-mujoco",
     "noise": "inhand-noise",
     "controller": "inhand-controller",
     "recorder": "inhand-recorder",

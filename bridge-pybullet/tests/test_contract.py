@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from bridge_pybullet import __main__ as cli
-from bridge_pybullet import frames, transport
+from bridge_pybullet import engines, frames, transport
 
 from conftest import run_json
 
@@ -57,9 +57,11 @@ def test_service_attributes_and_dead_peer_checks(inhand):
 def test_process_names_rejection_keys_and_exit_codes(inhand):
     c = contract(inhand)
     assert tuple(x["name"] for x in c["components"]) == transport.COMPONENTS
-    assert transport.ENGINE in c["engines"]
+    assert set(engines.ENGINES) < set(c["engines"])
     for component in c["components"]:
-        assert transport.BINARIES[component["name"]] == component["process"][transport.ENGINE]
+        for engine in engines.ENGINES:
+            expected = engines.SIMULATORS[engine] if component["name"] == "simulator" else transport.BINARIES[component["name"]]
+            assert component["process"][engine] == expected
     assert tuple(c["rejection_keys"]) == frames.REJECTION_KEYS
     assert c["exit_codes"] == cli.EXIT_CODES
 

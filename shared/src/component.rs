@@ -35,21 +35,24 @@ impl Component {
     }
 }
 
-/// The simulator processes: rapier3d (`inhand-sim-rapier`) or PyBullet (`bridge-pybullet`).
+/// The simulator processes: rapier3d (`inhand-sim-rapier`), or PyBullet (`bridge-pybullet`)
+/// and MuJoCo (`bridge-mujoco`), the two engines of the Python bridge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Engine {
     Rapier,
     Pybullet,
+    Mujoco,
 }
 
 impl Engine {
-    pub const ALL: [Engine; 2] = [Engine::Rapier, Engine::Pybullet];
+    pub const ALL: [Engine; 3] = [Engine::Rapier, Engine::Pybullet, Engine::Mujoco];
 
     pub fn name(self) -> &'static str {
         match self {
             Engine::Rapier => "rapier",
             Engine::Pybullet => "pybullet",
+            Engine::Mujoco => "mujoco",
         }
     }
 
@@ -58,7 +61,13 @@ impl Engine {
         match self {
             Engine::Rapier => "inhand-sim-rapier",
             Engine::Pybullet => "bridge-pybullet",
+            Engine::Mujoco => "bridge-mujoco",
         }
+    }
+
+    /// Whether this engine runs in the Python bridge (lockstep only, socket events).
+    pub fn is_python(self) -> bool {
+        self != Engine::Rapier
     }
 }
 

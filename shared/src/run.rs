@@ -108,7 +108,7 @@ pub struct RunOptions {
     pub spin: bool,
     /// The wake-up events of the run's processes: `futex` (a semaphore in shared memory; the
     /// default with rapier) or `socket` (iceoryx2's standard `ipc` service, which the Python
-    /// bridge speaks; the default and the only choice with PyBullet).
+    /// bridge speaks; the default and the only choice with PyBullet and MuJoCo).
     #[arg(long, value_enum)]
     pub events: Option<Events>,
     /// Where the launcher puts the run's processes (components ignore it): `core`, the control
@@ -216,8 +216,8 @@ pub enum RunError {
     BadRate(f64),
     #[error("--rate applies only with --realtime")]
     RateWithoutRealtime,
-    #[error("--realtime: the PyBullet bridge steps in lockstep only (use --sim rapier for real time)")]
-    RealtimeOnPybullet,
+    #[error("--realtime: {0} steps in lockstep only (use --sim rapier for real time)")]
+    RealtimeOnPython(&'static str),
     #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
     FutexWithPython(&'static str),
 }
@@ -325,10 +325,10 @@ impl RunOptions {
         if !self.realtime && self.rate != RunOptions::default().rate {
             return Err(RunError::RateWithoutRealtime);
         }
-        if self.realtime && self.sim == Engine::Pybullet {
-            return Err(RunError::RealtimeOnPybullet);
+        if self.realtime && self.sim.is_python() {
+            return Err(RunError::RealtimeOnPython(self.sim.process_name()));
         }
-        if self.events == Some(Events::Futex) && self.sim != Engine::Rapier {
+        if self.events == Some(Events::Futex) && self.sim.is_python() {
             return Err(RunError::FutexWithPython(self.sim.process_name()));
         }
         let run_id = match &self.run_id {
@@ -426,7 +426,7 @@ impl Run {
     pub fn events(&self) -> Events {
         self.options.events.unwrap_or(match self.sim() {
             Engine::Rapier => Events::Futex,
-            Engine::Pybullet => Events::Socket,
+            Engine::Pybullet | Engine::Mujoco => Events::Socket,
         })
     }
 
@@ -516,7 +516,7 @@ mod tests {
             ],
         );
         let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
-        let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet)];
+        let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet), Just(Engine::Mujoco)];
         let placement = prop_oneof![Just(Placement::Core), Just(Placement::Split), Just(Placement::Free)];
         let events = prop_oneof![Just(Events::Futex), Just(Events::Socket)];
         let fault = prop_oneof![
@@ -610,6 +610,7 @@ mod tests {
         assert!(bad(|o| o.rate = 0.5).starts_with("--rate 0.5"));
         assert!(bad(|o| o.rate = 500.0).contains("only with --realtime"));
         assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Pybullet)).contains("lockstep only"));
+        assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Mujoco)).contains("bridge-mujoco steps in lockstep only"));
         assert!(bad(|o| o.peer_timeout_ms = 0).contains("--peer-timeout-ms"));
         assert!(bad(|o| o.run_id = Some("a/b".into())).contains("run id"));
         assert!(bad(|o| o.episode.pos_noise = f64::NAN).contains("--pos-noise"));

@@ -545,7 +545,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
                 .map_err(|e| BadInput(e.to_string()))?;
         }
     }
-    crate::launcher::require_bridge().map_err(user_or_run_error)?;
+    crate::launcher::require_bridge(inhand_shared::Engine::Pybullet).map_err(user_or_run_error)?;
     std::fs::create_dir_all(&args.out).map_err(|e| BadInput(format!("--out {}: {e}", args.out.display())))?;
     let plan = crate::crossval::CrossvalPlan {
         out: args.out.clone(),

@@ -24,9 +24,9 @@ pub enum LaunchError {
     )]
     MissingBinary { binary: String, dir: String },
     #[error(
-        "--sim pybullet: the PyBullet bridge's Python environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
+        "--sim {sim}: the Python bridge's environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
     )]
-    NoBridgeEnv { python: String },
+    NoBridgeEnv { sim: &'static str, python: String },
     #[error("could not start {binary}: {message}")]
     Spawn { binary: String, message: String },
     #[error("{binary} failed ({status}): {message}")]
@@ -195,18 +195,18 @@ struct Program {
 }
 
 /// The bridge's package and Python, or the error naming the command that sets them up.
-pub fn require_bridge() -> Result<crate::bridge::Bridge, LaunchError> {
+pub fn require_bridge(sim: Engine) -> Result<crate::bridge::Bridge, LaunchError> {
     let bridge = crate::bridge::locate();
     if bridge.python.is_file() {
         Ok(bridge)
     } else {
-        Err(LaunchError::NoBridgeEnv { python: bridge.python.display().to_string() })
+        Err(LaunchError::NoBridgeEnv { sim: sim.name(), python: bridge.python.display().to_string() })
     }
 }
 
 fn program(component: Component, sim: Engine) -> Result<Program, LaunchError> {
-    if component == Component::Simulator && sim == Engine::Pybullet {
-        let bridge = require_bridge()?;
+    if component == Component::Simulator && sim.is_python() {
+        let bridge = require_bridge(sim)?;
         return Ok(Program {
             component,
             path: bridge.python,

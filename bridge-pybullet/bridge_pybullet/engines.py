@@ -1,0 +1,28 @@
+"""The bridge's two physics engines, one scene class each, with the same interface (see
+`scene.py` for PyBullet's and `mujoco_scene.py` for MuJoCo's). Each engine's library loads only
+when a run asks for it."""
+
+ENGINES = ("pybullet", "mujoco")
+# Each engine's simulator process, as `inhand contract` names it.
+SIMULATORS = {engine: f"bridge-{engine}" for engine in ENGINES}
+
+
+class MissingEngine(Exception):
+    pass
+
+
+def scene_class(engine):
+    """The Scene class of `engine`; a missing library names the command that installs it."""
+    try:
+        if engine == "pybullet":
+            from .scene import Scene
+        elif engine == "mujoco":
+            from .mujoco_scene import Scene
+        else:
+            raise MissingEngine(f"--sim {engine}: the bridge's engines are {', '.join(ENGINES)}")
+    except ImportError as e:
+        raise MissingEngine(
+            f"--sim {engine}: {e.name} is not installed in the bridge's environment: "
+            "set it up with: bash scripts/setup-bridge.sh"
+        ) from e
+    return Scene
