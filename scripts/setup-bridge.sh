@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Sets up the PyBullet bridge's Python environment, bridge-pybullet/.venv, with the pinned
-# requirements (pybullet, the iceoryx2 wheel of the Rust crate's version, numpy, pytest, the
+# Sets up the Python bridge's environment, bridge-pybullet/.venv, with the pinned
+# requirements (pybullet, mujoco-core, the iceoryx2 wheel of the Rust crate's version, numpy, pytest, the
 # mcap reader) and the bridge itself installed in it (`python -m bridge_pybullet` then works from anywhere).
 # Idempotent: it does nothing when the environment matches requirements.txt already.
 set -euo pipefail
@@ -17,5 +17,5 @@ rm -rf .venv
 site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 pwd > "$site/bridge_pybullet.pth"
 cp requirements.txt "$stamp"
-(cd / && "$OLDPWD/.venv/bin/python" -c 'import bridge_pybullet.frames, pybullet, iceoryx2' >/dev/null)
+(cd / && "$OLDPWD/.venv/bin/python" -c 'import bridge_pybullet.frames, pybullet, mujoco, iceoryx2' >/dev/null)
 echo "bridge-pybullet/.venv ready"

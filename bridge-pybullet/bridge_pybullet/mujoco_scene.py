@@ -182,9 +182,12 @@ class Scene:
         body = spec.worldbody.add_body(name="object", pos=pose["position_m"], quat=wxyz(pose["orientation_xyzw"]))
         body.add_freejoint(name="object")
         object_geom(body, scenario["object"])
+        # The weld's anchor at the object's origin, its relative pose the start's (a zero
+        # quaternion: the pose in the model's reference configuration), torque scale 1.
+        weld = [0.0] * 10 + [1.0]
         spec.add_equality(
             name="grasp", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1="object",
-            solref=WELD_SOLREF,
+            data=weld + [0.0] * (mujoco.mjNEQDATA - len(weld)), solref=WELD_SOLREF, solimp=CONTACT_SOLIMP,
         )
         return spec
 

@@ -1,7 +1,10 @@
 """The bridge's side of the protocol: the command filter rejects what the Rust simulator's
 rejects, counted the same way; the phases follow the scenario's step boundaries."""
 
+import pytest
+
 from bridge_pybullet import frames
+from bridge_pybullet.engines import ENGINES
 from bridge_pybullet.process import CommandFilter, Episode
 
 
@@ -37,9 +40,10 @@ def test_the_command_filter_admits_only_sound_commands_of_this_cycle(scenario_of
     assert {key: getattr(report, key) for key in frames.REJECTION_KEYS} == f.counts
 
 
-def test_phases_follow_the_scenarios_step_boundaries(scenario_of):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_phases_follow_the_scenarios_step_boundaries(scenario_of, engine):
     scenario = scenario_of("sphere", "rotate-y")
-    episode = Episode(scenario, run_tag=1)
+    episode = Episode(scenario, run_tag=1, engine=engine)
     try:
         p = scenario["phases"]
         assert (p["grasp_end"], p["stabilise_end"]) == (600, 1000)
@@ -56,9 +60,9 @@ def test_phases_follow_the_scenarios_step_boundaries(scenario_of):
         # The object is released as the grasp phase ends, not before.
         episode.seq = p["grasp_end"] - 2
         episode.advance(scenario["initial_joint_angles_rad"])
-        assert episode.scene.fixed_constraint is not None
+        assert episode.scene.object_fixed
         episode.advance(scenario["initial_joint_angles_rad"])
-        assert episode.scene.fixed_constraint is None
+        assert not episode.scene.object_fixed
         state, truth = episode.observe()
         assert state.header.seq == p["grasp_end"] and state.header.phase == frames.PHASE_STABILISE
         assert state.header.sim_time_ns == p["grasp_end"] * 1_000_000 and truth.object_fixed == 0

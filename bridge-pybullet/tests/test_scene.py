@@ -1,25 +1,26 @@
-"""Physical behaviour of the PyBullet scene against what rapier's does: servos as rapier's
-overdamped spring-damper, the object fixed in the grasp and free after it, touching contacts
-only, on the object's surface, and no contact between links the filter keeps apart."""
+"""Physical behaviour of the bridge's scenes, PyBullet's and MuJoCo's, against what rapier's
+does: servos as rapier's overdamped spring-damper, the object fixed in the grasp and free after
+it, touching contacts only, on the object's surface, and no contact between links the filter
+keeps apart. Every test runs on both engines."""
 
 import math
 
-import pybullet as pb
+import numpy as np
 import pytest
 
 from bridge_pybullet import frames
-from bridge_pybullet.scene import Scene
+from bridge_pybullet.engines import ENGINES, scene_class
 
 FF_ABDUCTION = 5  # FFJ4
 FLEXION = (6, 7, 8, 10, 11, 12, 14, 15, 16)  # J3, J2, J1 of the first, middle and ring fingers
 
 
-@pytest.fixture
-def scene_of(scenario_of):
+@pytest.fixture(params=ENGINES)
+def scene_of(scenario_of, request):
     made = []
 
     def make(obj="cylinder", gravity="axis"):
-        made.append(Scene(scenario_of(obj, gravity=gravity)))
+        made.append(scene_class(request.param)(scenario_of(obj, gravity=gravity)))
         return made[-1]
 
     yield make
@@ -48,7 +49,9 @@ def closed(scene, by):
 
 
 def test_a_free_joint_follows_its_target_as_rapiers_overdamped_servo(scene_of):
-    scene = scene_of()
+    # Without gravity: on the links it leaves rapier's spring servo, and MuJoCo's (the same
+    # law), a steady offset of a few milliradians, which Bullet's velocity servo does not have.
+    scene = scene_of(gravity="0,0,0")
     q0 = scene.joint_angles()[FF_ABDUCTION]
     targets = list(scene.scenario["initial_joint_angles_rad"])
     targets[FF_ABDUCTION] = q0 + 0.1
@@ -75,10 +78,10 @@ def test_the_initial_posture_holds_and_nothing_touches(scene_of):
 @pytest.mark.parametrize("obj", ["cylinder", "sphere", "box"])
 def test_fingertips_pressing_on_the_fixed_object_report_touches_on_its_surface(scene_of, obj):
     scene = scene_of(obj)
-    start = pb.getBasePositionAndOrientation(scene.object, physicsClientId=scene.client)[0]
+    start = scene.object_position()
     steps(scene, closed(scene, 0.25), 300)
     state, truth = sensed(scene)
-    now = pb.getBasePositionAndOrientation(scene.object, physicsClientId=scene.client)[0]
+    now = scene.object_position()
     assert math.dist(start, now) < 1e-4, "the object is fixed through the grasp"
     assert truth.object_fixed == 1
     touching = [f for f in range(frames.FINGERS) if state.fingertips[f].in_contact]
@@ -105,7 +108,14 @@ def test_fingertips_pressing_on_the_fixed_object_report_touches_on_its_surface(s
         alignment = sum(n * x / norm for n, x in zip(contact.normal_world, outward))
         assert alignment > 0.9, (f, list(contact.normal_world), outward)
         # The palm-frame location is the same point.
-        back = pb.multiplyTransforms(scene.palm_position, scene.palm_orientation, state.fingertips[f].location_palm_m, (0, 0, 0, 1))[0]
+        palm = scene.scenario["palm_in_world"]
+        x, y, z, w = palm["orientation_xyzw"]
+        rotation = np.array([
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ])
+        back = rotation @ np.array(state.fingertips[f].location_palm_m) + np.array(palm["position_m"])
         assert math.dist(back, p) < 1e-6
 
 

@@ -49,9 +49,10 @@ pub enum Command {
     /// Rerun the paper's evaluation (Fig. 7–12) and write DIR/report.md with its figures,
     /// the measured figures beside the paper's.
     Report(ReportCommand),
-    /// The same episodes (default: sphere, cylinder, box × translate-y, rotate-y, one seed) on
-    /// rapier and on PyBullet; writes DIR/crossval.json (both summaries, the trajectories'
-    /// difference, contact forces, loop rates) and an overlaid trajectory plot per episode.
+    /// The same episodes (default: sphere, cylinder, box × translate-y, rotate-y, figure-eight,
+    /// one seed) on rapier, PyBullet and MuJoCo; writes DIR/crossval.json (every summary, each
+    /// pair's trajectory difference, contact forces, loop rates, the odd one out) and an
+    /// overlaid trajectory plot per episode.
     Crossval(CrossvalCommand),
     /// Re-run a recorded episode deterministically: `--controller` feeds its sensed states to
     /// today's controller and compares the commands bit for bit (writes RUN_DIR/replay.json,
@@ -339,6 +340,9 @@ pub struct CrossvalCommand {
     /// Motions, comma-separated or repeated.
     #[arg(long = "motion", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
     pub motions: Vec<String>,
+    /// Engines, comma-separated or repeated (at least two).
+    #[arg(long = "engines", value_delimiter = ',', value_enum, default_values_t = inhand_shared::Engine::ALL)]
+    pub engines: Vec<inhand_shared::Engine>,
     /// The seed of every episode.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -545,12 +549,26 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
                 .map_err(|e| BadInput(e.to_string()))?;
         }
     }
-    crate::launcher::require_bridge(inhand_shared::Engine::Pybullet).map_err(user_or_run_error)?;
+    let mut engines = Vec::new();
+    for engine in &args.engines {
+        if !engines.contains(engine) {
+            engines.push(*engine);
+        }
+    }
+    if engines.len() < 2 {
+        return Err(
+            BadInput(format!("--engines: {} engine(s) given; crossval compares two or more", engines.len())).into()
+        );
+    }
+    if let Some(&python) = engines.iter().find(|e| e.is_python()) {
+        crate::launcher::require_bridge(python).map_err(user_or_run_error)?;
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| BadInput(format!("--out {}: {e}", args.out.display())))?;
     let plan = crate::crossval::CrossvalPlan {
         out: args.out.clone(),
         objects: args.objects,
         motions: args.motions,
+        engines,
         seed: args.seed,
         settings: args.settings,
         jobs: args.jobs as usize,
