@@ -1,8 +1,9 @@
-"""`python -m bridge_pybullet.bench`: the bridge's simulator step alone (no IPC), with the hand
+"""`python -m bridge_pybullet.bench`: an engine's simulator step alone (no IPC), with the hand
 pressing on each preset object held fixed, as `cargo bench --bench sim_step` measures rapier's:
-servos + physics + tactile sensing, and Bullet's `stepSimulation` on its own beside it.
+servos + physics + tactile sensing, and the engine's physics step on its own beside it
+(Bullet's `stepSimulation`, MuJoCo's `mj_step` over its substeps).
 
-    bridge-pybullet/.venv/bin/python -m bridge_pybullet.bench [--steps N] [--inhand PATH] [--json]
+    bridge-pybullet/.venv/bin/python -m bridge_pybullet.bench [--sim pybullet|mujoco] [--steps N] [--inhand PATH] [--json]
 """
 
 import argparse
@@ -10,11 +11,9 @@ import json
 import statistics
 import time
 
-import pybullet as pb
-
 from . import frames
 from .__main__ import find_inhand, inhand_json
-from .scene import Scene
+from .engines import ENGINES, scene_class
 
 # The first, middle and ring fingers' J3, J2, J1 and the thumb's THJ2: closing these presses
 # every fingertip on the object.
@@ -25,8 +24,8 @@ def median_us(samples_ns):
     return statistics.median(samples_ns) / 1000
 
 
-def bench_object(scenario, steps):
-    scene = Scene(scenario)
+def bench_object(engine, scenario, steps):
+    scene = scene_class(engine)(scenario)
     try:
         targets = list(scenario["initial_joint_angles_rad"])
         for k in CLOSING:
@@ -41,7 +40,7 @@ def bench_object(scenario, steps):
             scene.command(targets)
             scene.apply_servos()
             t1 = time.perf_counter_ns()
-            pb.stepSimulation(physicsClientId=scene.client)
+            scene.physics_step()
             t2 = time.perf_counter_ns()
             scene.sense(state, truth)
             whole.append(time.perf_counter_ns() - t0)
@@ -57,6 +56,7 @@ def bench_object(scenario, steps):
 
 def main(argv=None):
     p = argparse.ArgumentParser(prog="bridge_pybullet.bench", description=__doc__)
+    p.add_argument("--sim", choices=ENGINES, default="pybullet")
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--inhand")
     p.add_argument("--json", action="store_true")
@@ -64,8 +64,9 @@ def main(argv=None):
     inhand = find_inhand(args.inhand)
     results = {}
     for obj in ("sphere", "cylinder", "box"):
-        results[obj] = bench_object(inhand_json(inhand, ["scene", "--object", obj]), args.steps)
-    print(f"{'object':<10} {'step p50 (µs)':>14} {'stepSimulation p50 (µs)':>24} {'touching':>9}")
+        results[obj] = bench_object(args.sim, inhand_json(inhand, ["scene", "--object", obj]), args.steps)
+    print(f"{args.sim}:")
+    print(f"{'object':<10} {'step p50 (µs)':>14} {'physics step p50 (µs)':>24} {'touching':>9}")
     for obj, r in results.items():
         print(f"{obj:<10} {r['step_p50_us']:>14.0f} {r['physics_only_p50_us']:>24.0f} {r['touching']:>9}")
     if args.json:

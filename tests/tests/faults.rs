@@ -29,7 +29,7 @@ fn kill_mid_episode(victim: &str, realtime: bool) {
     kill_mid_episode_on(victim, realtime, "rapier");
 }
 
-/// As [`kill_mid_episode`], on the simulator `sim` (the PyBullet bridge runs as `python`).
+/// As [`kill_mid_episode`], on the simulator `sim` (the bridge's engines run as `python`).
 fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
     let out = fresh_dir("kill");
     let run_id = inhand_tests::run_id("kill");
@@ -51,7 +51,7 @@ fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
         assert!(started.elapsed() < Duration::from_secs(60), "the episode never started");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let pids = children_named(run.id(), if victim == "bridge-pybullet" { "python" } else { victim });
+    let pids = children_named(run.id(), if victim.starts_with("bridge-") { "python" } else { victim });
     assert_eq!(pids.len(), 1, "one {victim} process");
     // SAFETY: kill(2) on a process the launcher under test started.
     unsafe { libc::kill(pids[0] as i32, libc::SIGKILL) };
@@ -96,6 +96,11 @@ fn any_component_of_a_pybullet_run_killed_mid_episode_ends_it_within_two_seconds
 }
 
 #[test]
+fn the_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
+    kill_mid_episode_on("bridge-mujoco", false, "mujoco");
+}
+
+#[test]
 fn bad_input_starts_no_process() {
     let out = fresh_dir("bad");
     for args in [
@@ -107,7 +112,7 @@ fn bad_input_starts_no_process() {
         vec!["run", "--run-id", "has/slash"],
         vec!["run", "--run-id", "a-run-id-far-longer-than-forty-characters-is-refused"],
         vec!["run", "--seed", "-1"],
-        vec!["run", "--sim", "mujoco"],
+        vec!["run", "--sim", "gazebo"],
         vec!["run", "--peer-timeout-ms", "x"],
         vec!["run", "--realtime", "--rate", "0"],
         vec!["run", "--realtime", "--rate", "inf"],

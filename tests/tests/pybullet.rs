@@ -57,11 +57,12 @@ fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
     assert_eq!(summaries[0]["success"], true, "{}", summaries[0]);
 }
 
-/// Both engines succeed on the default episodes with the same blind controller (it never
-/// learns which object, engine or friction model it holds), their object trajectories agree
-/// within the paper's tracking bound, and crossval.json has the shape.
+/// Every engine succeeds on the translations and rotations of the default episodes with the
+/// same blind controller (it never learns which object, engine or friction model it holds), the
+/// figure eight is reported for each, rapier's and MuJoCo's trajectories agree within 10 % of
+/// the motion's scale there, and crossval.json has the shape.
 #[test]
-fn crossval_runs_both_engines_on_the_default_episodes() {
+fn crossval_runs_three_engines_on_the_default_episodes() {
     let out = fresh_dir("crossval");
     let output =
         Command::new(binary("inhand")).args(["crossval", "--out", out.to_str().unwrap(), "--json"]).output().unwrap();
@@ -69,28 +70,51 @@ fn crossval_runs_both_engines_on_the_default_episodes() {
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("crossval.json")).unwrap()).unwrap();
     assert_eq!(written, report);
+    let engines = ["rapier", "pybullet", "mujoco"];
+    assert_eq!(report["engines"], serde_json::json!(engines));
     let episodes = report["episodes"].as_array().unwrap();
-    assert_eq!(episodes.len(), 6);
-    assert_eq!(report["both_successful"], 6, "{}", String::from_utf8_lossy(&output.stderr));
+    assert_eq!(episodes.len(), 9, "3 objects × translate-y, rotate-y, figure-eight");
+    let stderr = String::from_utf8_lossy(&output.stderr);
     for e in episodes {
         let what = format!("{} {}", e["object"], e["motion"]);
-        assert_eq!(e["rapier"]["sim"], "rapier", "{what}");
-        assert_eq!(e["pybullet"]["sim"], "pybullet", "{what}");
-        assert_eq!(e["rapier"]["object"], e["object"], "{what}");
-        let max = e["trajectory_diff_max_ratio"].as_f64().unwrap();
-        let rms = e["trajectory_diff_rms_ratio"].as_f64().unwrap();
-        assert!(0.0 < rms && rms <= max && max < 0.2, "{what}: {max} {rms}");
-        let forces = &e["force_stats"];
-        for engine in ["rapier", "pybullet"] {
-            let total = forces[engine]["mean_total_n"].as_f64().unwrap();
+        let runs = e["runs"].as_array().unwrap();
+        let pairs = e["pairs"].as_array().unwrap();
+        assert_eq!(runs.len(), 3, "{what}");
+        assert_eq!(pairs.len(), 3, "{what}");
+        let figure_eight = e["motion"] == "figure-eight";
+        for (run, engine) in runs.iter().zip(engines) {
+            assert_eq!(run["engine"], engine, "{what}");
+            // The figure eight is reported for every engine; PyBullet may lose the cylinder's.
+            assert_eq!(run["summary"]["sim"], engine, "{what} {engine}: {}", run["error"]);
+            assert_eq!(run["summary"]["object"], e["object"], "{what}");
+            if !figure_eight || engine != "pybullet" {
+                assert_eq!(run["summary"]["success"], true, "{what} {engine}: {stderr}");
+            }
+            let forces = &run["forces"];
+            let total = forces["mean_total_n"].as_f64().unwrap();
             let per_finger: f64 =
-                forces[engine]["mean_per_finger_n"].as_array().unwrap().iter().map(|f| f.as_f64().unwrap()).sum();
+                forces["mean_per_finger_n"].as_array().unwrap().iter().map(|f| f.as_f64().unwrap()).sum();
             assert!(total > 1.0 && (total - per_finger).abs() < 1e-6, "{what} {engine}: {forces}");
-            assert!(e["cycles_per_s"][engine].as_f64().unwrap() > 100.0, "{what}");
+            assert!(run["cycles_per_s"].as_f64().unwrap() > 100.0, "{what} {engine}");
+        }
+        for pair in pairs {
+            let max = pair["trajectory_diff_max_ratio"].as_f64().unwrap();
+            let rms = pair["trajectory_diff_rms_ratio"].as_f64().unwrap();
+            assert!(0.0 < rms && rms <= max, "{what} {}: {max} {rms}", pair["engines"]);
+            if !figure_eight {
+                assert!(max < 0.2, "{what} {}: {max}", pair["engines"]);
+            }
+        }
+        // The rapier-MuJoCo pair is the second.
+        assert_eq!(pairs[1]["engines"], serde_json::json!(["rapier", "mujoco"]));
+        if !figure_eight {
+            assert!(pairs[1]["trajectory_diff_max_ratio"].as_f64().unwrap() < 0.1, "{what}: {}", pairs[1]);
         }
         let stem = format!("{}-{}", e["object"].as_str().unwrap(), e["motion"].as_str().unwrap());
         assert!(std::fs::metadata(out.join(format!("{stem}.svg"))).unwrap().len() > 1000, "{stem}.svg");
     }
+    assert_eq!(report["successful"][0], 9, "rapier: {stderr}");
+    assert_eq!(report["successful"][2], 9, "mujoco: {stderr}");
     std::fs::remove_dir_all(out).unwrap();
 }
 
