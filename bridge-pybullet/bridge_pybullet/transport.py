@@ -22,9 +22,9 @@ MAX_PUBLISHERS = 1
 MAX_SUBSCRIBERS = 4
 HISTORY_SIZE = 0
 DEAD_PEER_CHECK_S = 0.2
-# The largest event id of a wake-up event (frames 0, the Rust components' ticks 1): a wait
-# walks one counter per id.
-EVENT_ID_MAX_VALUE = 1
+# The largest event id of a wake-up event (every notification carries 0): a wait walks one
+# counter per id.
+EVENT_ID_MAX_VALUE = 0
 COMPONENTS = ("simulator", "noise", "controller", "recorder")
 BINARIES = {
     "simulator": "bridge-pybullet or bridge-mujoco",

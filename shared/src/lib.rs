@@ -7,6 +7,7 @@ pub mod config;
 pub mod contract;
 pub mod exit;
 pub mod frames;
+pub mod futex_event;
 pub mod gravity;
 pub mod hand;
 pub mod layout;
@@ -20,7 +21,6 @@ pub mod runtime;
 pub mod scenario;
 pub mod service;
 pub mod task;
-pub mod ticker;
 pub mod transport;
 pub mod validate;
 

@@ -1,16 +1,15 @@
 //! inhand's own iceoryx2 service type for runs of Rust processes: iceoryx2's `ipc` service in
-//! every part but the wake-up event, which is a process-shared semaphore in shared memory
-//! (a futex) instead of a Unix datagram socket per listener.
+//! every part but the wake-up event, which is a futex in shared memory instead of a Unix
+//! datagram socket per listener.
 //!
 //! Why: with the socket, every wake-up costs a `sendto`, a `recvfrom` that drains the socket
 //! until `EAGAIN`, and around each timed wait a `setsockopt` and `fcntl`s that re-arm its
 //! timeout and blocking mode — about 35 system calls per control cycle of which 4 are
-//! wake-ups. A semaphore post wakes a sleeper with one `futex` call, and only when one sleeps.
+//! wake-ups. A futex notification wakes a sleeper with one `futex` call, and only when one
+//! sleeps.
 //!
-//! iceoryx2's semaphore trigger waits with a timeout by polling (spin, yield, sleep), so the
-//! components never wait with a timeout on it: they block, and a ticker thread per component
-//! rings its own listener every few hundred milliseconds so that a silent or dead peer is still
-//! noticed ([`crate::transport::Wake`]).
+//! The futex is inhand's own trigger under iceoryx2's event ([`crate::futex_event`]): a
+//! counter in the event's shared memory, waited on with `FUTEX_WAIT` and a real timeout.
 //!
 //! iceoryx2's Python binding speaks only the `ipc` service: a run with a Python simulator uses
 //! `ipc` throughout ([`Events`]). Both types share the static storage, the shared memory and
@@ -23,7 +22,7 @@ use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
 use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
 use iceoryx2_cal::*;
 
-/// iceoryx2's `ipc` service with its events on a shared-memory semaphore.
+/// iceoryx2's `ipc` service with its events on a futex in shared memory.
 #[derive(Debug, Clone)]
 pub struct FutexIpc {}
 
@@ -39,7 +38,7 @@ impl iceoryx2::service::Service for FutexIpc {
     type ResizableSharedMemory = resizable_shared_memory::recommended::Ipc<PoolAllocator>;
     type Connection = zero_copy_connection::recommended::Ipc;
     // The one difference from `ipc::Service`.
-    type Event = event::SemaphoreShmCountingBitSet;
+    type Event = crate::futex_event::FutexEvent;
     type Monitoring = monitoring::recommended::Ipc;
     type Reactor = reactor::recommended::Ipc;
     type ArcThreadSafetyPolicy<T: Send + Debug + Abandonable> = arc_sync_policy::single_threaded::SingleThreaded<T>;

@@ -17,7 +17,6 @@ use crate::frames::{FrameHeader, JointCommand, SimState};
 pub use crate::ports::TransportError;
 use crate::ports::{Publish, Receive, Waiter};
 use crate::run::{Run, validate_run_id};
-pub use crate::ticker::{EVENT_ID_MAX_VALUE, TICK, TICK_EVENT, Ticker};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::node::NodeView;
@@ -170,15 +169,16 @@ pub struct Inbox<S: Service, T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<S, T, ()>,
 }
 
-/// The component's own wake-up listener. It blocks without a timeout (a timed wait on the
-/// futex events polls) and is rung every [`TICK`] by its [`Ticker`], so that a wait still ends
-/// when no peer speaks.
+/// The largest event id of a wake-up event: every notification carries id 0, and a wait walks
+/// one counter per id (iceoryx2's default, 255, costs each wake-up about a microsecond).
+pub const EVENT_ID_MAX_VALUE: usize = 0;
+
+/// The component's own wake-up listener.
 pub struct Wake<S: Service> {
     listener: Listener<S>,
     spin: bool,
     run_id: String,
     sim: Engine,
-    _ticker: Option<Ticker>,
 }
 
 /// Wakes one component without a frame.
@@ -310,16 +310,11 @@ impl<S: Service> RunNode<S> {
         Ok((config.number_of_publishers(), config.number_of_subscribers()))
     }
 
-    /// This component's wake-up listener, and (unless spinning) its ticker.
+    /// This component's wake-up listener.
     pub fn wake(&self, component: Component) -> Result<Wake<S>, TransportError> {
         let event = self.event(component)?;
         let listener = event.listener_builder().create().map_err(iox(format!("listener of {}", component.name())))?;
-        let ticker = if self.spin {
-            None
-        } else {
-            Some(Ticker::start::<S>(&self.run_id, component.name(), &wake_topic(component))?)
-        };
-        Ok(Wake { listener, spin: self.spin, run_id: self.run_id.clone(), sim: self.sim, _ticker: ticker })
+        Ok(Wake { listener, spin: self.spin, run_id: self.run_id.clone(), sim: self.sim })
     }
 }
 
@@ -353,19 +348,19 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inbox<S, T> {
 }
 
 impl<S: Service> Wake<S> {
-    /// Blocks until a producer notifies this component or the next tick (at most [`TICK`]
-    /// later; `timeout` is the caller's, who looks at the clock). Spinning, it only drains what
-    /// notifications there are and returns at once.
-    pub fn wait(&self, _timeout: Duration) -> Result<Woken, TransportError> {
-        let mut frames = false;
-        let mut seen = |id: EventId| frames |= id.as_value() != TICK_EVENT;
+    /// Blocks until a producer notifies this component or `timeout` passes (both event types
+    /// sleep in the kernel: a futex or a socket). Spinning, it only drains what notifications
+    /// there are and returns at once.
+    pub fn wait(&self, timeout: Duration) -> Result<Woken, TransportError> {
+        let mut notified = false;
+        let mut seen = |_: EventId| notified = true;
         if self.spin {
             std::hint::spin_loop();
             self.listener.try_wait(|a| seen(a.id)).map_err(iox("wait"))?;
         } else {
-            self.listener.blocking_wait(|a| seen(a.id)).map_err(iox("wait"))?;
+            self.listener.timed_wait(|a| seen(a.id), timeout).map_err(iox("wait"))?;
         }
-        Ok(if frames { Woken::Notified } else { Woken::TimedOut })
+        Ok(if notified { Woken::Notified } else { Woken::TimedOut })
     }
 
     /// Forgets the notifications that have come (a consumer that reads on its own schedule).

@@ -6,7 +6,7 @@
 
 use iceoryx2::prelude::*;
 use inhand_shared::frames::{FrameHeader, JointCommand, Pose, SimState};
-use inhand_shared::transport::{Ticker, TransportError, inhand_config, monotonic_ns};
+use inhand_shared::transport::{TransportError, inhand_config, monotonic_ns};
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::Path;
@@ -55,14 +55,13 @@ fn pong_frame(ping: &SimState) -> JointCommand {
 }
 
 /// One side's iceoryx2 ports: it publishes `T` and wakes the other side, and receives `R`.
-/// It waits as the loop's components do: blocking on its event, rung by a ticker too.
+/// It waits as the loop's components do: a timed wait on its event.
 struct Side<S: Service, T: std::fmt::Debug + ZeroCopySend + 'static, R: std::fmt::Debug + ZeroCopySend + 'static> {
     _node: Node<S>,
     publisher: iceoryx2::port::publisher::Publisher<S, T, ()>,
     subscriber: iceoryx2::port::subscriber::Subscriber<S, R, ()>,
     notifier: iceoryx2::port::notifier::Notifier<S>,
     listener: iceoryx2::port::listener::Listener<S>,
-    _ticker: Option<Ticker>,
     spin: bool,
 }
 
@@ -110,13 +109,12 @@ impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt
             .listener_builder()
             .create()
             .map_err(iox("listener"))?;
-        let ticker = if spin { None } else { Some(Ticker::start::<S>(name, receive, &format!("{receive}_wake"))?) };
-        Ok(Self { _node: node, publisher, subscriber, notifier, listener, _ticker: ticker, spin })
+        Ok(Self { _node: node, publisher, subscriber, notifier, listener, spin })
     }
 
-    /// Until a notification or a tick.
+    /// Until a notification, or the dead-peer check's interval, as the components wait.
     fn wait(&self) -> Result<(), PingPongError> {
-        self.listener.blocking_wait(|_| {}).map(|_| ()).map_err(iox("wait"))
+        self.listener.timed_wait(|_| {}, inhand_shared::runtime::DEAD_PEER_CHECK).map(|_| ()).map_err(iox("wait"))
     }
 
     fn send(&self, frame: T) -> Result<(), PingPongError> {
