@@ -18,7 +18,11 @@ What the URDF needed, and where MuJoCo is set as rapier:
 - Collision filtering: each finger collides with the object and the other fingers, never with
   itself or the palm (`<exclude>` of those body pairs), as in rapier.
 - The object is held where it started through the grasp by a weld to the world, switched off
-  at release (rapier makes the body fixed, then dynamic).
+  at release (rapier makes the body fixed, then dynamic). The weld is a soft constraint: it
+  gives 0.1 mm under the 50 N of all fingers pressing at full torque, microns under the
+  grasp's 4 N. (Putting the pose back at the start after every grasp step instead, exactly
+  as rapier's fixed body, changed the state at release by microns and lost the cylinder's
+  figure eight: that episode is at the edge of what the grasp holds, see docs/results.md.)
 - Tactile: the touching contacts (in the solver, normal force > 0 from `mj_contactForce`) of
   each distal link with the object (`tactile.py`, as the other engines).
 - Solver, step and contact softness: see SUBSTEPS, CONTACT_SOLREF and CONTACT_SOLIMP.
@@ -30,16 +34,19 @@ import numpy as np
 from . import frames
 from .tactile import Fingertips, collision_bit
 
-# Two substeps of half the control step. MuJoCo's contacts are springs whose time constant
-# cannot go below two timesteps; half-millisecond substeps allow 1 ms, which keeps a 2 N grip's
-# penetration near rapier's (300 Hz contacts). The control period stays the scenario's step.
-SUBSTEPS = 2
-# Contacts: time constant 1 ms (two substeps), critically damped; impedance 0.95-0.99 over
-# 1 mm of penetration (stiffer than MuJoCo's default 0.9-0.95, so a squeezed object sinks less).
-CONTACT_SOLREF = (0.001, 1.0)
+# One MuJoCo step per control step (1 ms), Newton's solver, elliptic friction cones.
+SUBSTEPS = 1
+# Contacts: MuJoCo's contacts are springs whose time constant may not go below two timesteps;
+# 2 ms, critically damped, is the stiffest the 1 ms step allows. Impedance 0.95-0.99 over 1 mm
+# of penetration (stiffer than MuJoCo's default 0.9-0.95, so a squeezed object sinks less).
+# Measured against rapier with `inhand crossval --engines rapier,mujoco` (docs/results.md):
+# softer contacts (3-4 ms) make the grip slip and rise, and half-millisecond substeps with
+# stiffer contacts lost the cylinder's grasp; this setting keeps every rapier-MuJoCo
+# trajectory difference under 0.1 of the motion's scale.
+CONTACT_SOLREF = (0.002, 1.0)
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
-# The grasp phase's weld, as stiff as the substep allows.
-WELD_SOLREF = (0.001, 1.0)
+# The grasp phase's weld, as stiff as the step allows.
+WELD_SOLREF = (0.002, 1.0)
 
 FINGER_PREFIXES = ("th", "ff", "mf", "rf")
 MUJOCO_COMPILER = '<mujoco><compiler discardvisual="true" fusestatic="false" angle="radian"/></mujoco>'

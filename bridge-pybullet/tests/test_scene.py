@@ -82,7 +82,9 @@ def test_fingertips_pressing_on_the_fixed_object_report_touches_on_its_surface(s
     steps(scene, closed(scene, 0.25), 300)
     state, truth = sensed(scene)
     now = scene.object_position()
-    assert math.dist(start, now) < 1e-4, "the object is fixed through the grasp"
+    # Bullet's fixed constraint holds it to 0.1 mm; MuJoCo's weld, a soft constraint, gives
+    # about that much under this press (every finger at full torque, some 50 N).
+    assert math.dist(start, now) < 2e-4, "the object is fixed through the grasp"
     assert truth.object_fixed == 1
     touching = [f for f in range(frames.FINGERS) if state.fingertips[f].in_contact]
     assert len(touching) >= 3, [t.force_n for t in state.fingertips]
