@@ -40,9 +40,10 @@ SUBSTEPS = 1
 # 2 ms, critically damped, is the stiffest the 1 ms step allows. Impedance 0.95-0.99 over 1 mm
 # of penetration (stiffer than MuJoCo's default 0.9-0.95, so a squeezed object sinks less).
 # Measured against rapier with `inhand crossval --engines rapier,mujoco` (docs/results.md):
-# softer contacts (3-4 ms) make the grip slip and rise, and half-millisecond substeps with
-# stiffer contacts lost the cylinder's grasp; this setting keeps every rapier-MuJoCo
-# trajectory difference under 0.1 of the motion's scale.
+# softer contacts (3-4 ms) make the grip slip and rise, and substeps with stiffer contacts
+# drift off rapier (2 x 0.5 ms, 1 ms contacts) or lose the cylinder's grasp (4 x 0.25 ms,
+# 0.5 ms contacts); this setting keeps every rapier-MuJoCo trajectory difference under 0.1
+# of the motion's scale.
 CONTACT_SOLREF = (0.002, 1.0)
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 # The grasp phase's weld, as stiff as the step allows.

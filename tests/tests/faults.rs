@@ -125,6 +125,8 @@ fn bad_input_starts_no_process() {
         vec!["sweep", "--exp", "exp1", "--runs", "0"],
         vec!["sweep", "--exp", "exp1", "--jobs", "0"],
         vec!["report", "--runs", "0"],
+        vec!["crossval", "--engines", "rapier,rapier"],
+        vec!["crossval", "--engines", "gazebo,rapier"],
         vec!["bench", "latency", "--cycles", "10"],
     ] {
         let output = Command::new(binary("inhand")).args(&args).arg("--out").arg(&out).output().unwrap();

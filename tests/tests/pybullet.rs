@@ -60,7 +60,7 @@ fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
 /// Every engine succeeds on the translations and rotations of the default episodes with the
 /// same blind controller (it never learns which object, engine or friction model it holds), the
 /// figure eight is reported for each, rapier's and MuJoCo's trajectories agree within 10 % of
-/// the motion's scale there, and crossval.json has the shape.
+/// the motion's scale in every episode, and crossval.json has the shape.
 #[test]
 fn crossval_runs_three_engines_on_the_default_episodes() {
     let out = fresh_dir("crossval");
@@ -105,11 +105,11 @@ fn crossval_runs_three_engines_on_the_default_episodes() {
                 assert!(max < 0.2, "{what} {}: {max}", pair["engines"]);
             }
         }
-        // The rapier-MuJoCo pair is the second.
+        // The rapier-MuJoCo pair is the second: the two soft-contact engines agree everywhere.
         assert_eq!(pairs[1]["engines"], serde_json::json!(["rapier", "mujoco"]));
-        if !figure_eight {
-            assert!(pairs[1]["trajectory_diff_max_ratio"].as_f64().unwrap() < 0.1, "{what}: {}", pairs[1]);
-        }
+        assert!(pairs[1]["trajectory_diff_max_ratio"].as_f64().unwrap() < 0.1, "{what}: {}", pairs[1]);
+        // When one engine is the odd one out, it is the rigid-contact one.
+        assert!(e["odd_one_out"].is_null() || e["odd_one_out"] == "pybullet", "{what}: {}", e["odd_one_out"]);
         let stem = format!("{}-{}", e["object"].as_str().unwrap(), e["motion"].as_str().unwrap());
         assert!(std::fs::metadata(out.join(format!("{stem}.svg"))).unwrap().len() > 1000, "{stem}.svg");
     }
