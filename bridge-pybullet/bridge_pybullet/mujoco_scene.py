@@ -3,9 +3,9 @@
 prints.
 
 What the URDF needed, and where MuJoCo is set as rapier:
-- The URDF gets a `<mujoco><compiler discardvisual="true" fusestatic="false"/></mujoco>`
-  element: no visual geoms, and the palm kept as a body of its own (it is placed at the
-  scenario's palm pose). MuJoCo reads the URDF's capsules, joints, limits and inertias as
+- The URDF gets a `<mujoco><compiler discardvisual="true" fusestatic="false"
+  angle="radian"/></mujoco>` element: no visual geoms, the palm kept as a body of its own (it
+  is placed at the scenario's palm pose), angles in radians as URDF has them. MuJoCo reads the URDF's capsules, joints, limits and inertias as
   they are. The URDF's joint damping (0.05) is set to 0: rapier's URDF loader ignores it, and
   the servo's damper is the only damping there.
 - Servos: rapier's force-based motor, tau = K (q* - q) - D q' clamped at `max_torque`, is
