@@ -6,9 +6,10 @@
 //! blocking wait on it can sleep forever. iceoryx2's notifier skips the trigger while the
 //! event's state says "notified"; when a notification lands between the listener's emptying
 //! of the trigger and its next wait, the state can say "notified" while the trigger holds
-//! nothing, and every later notification is skipped (seen here as a simulator that stopped
-//! answering in one run in a few hundred, right after the recorder's acknowledgement and a
-//! command arrived together). This trigger closes both holes: its timed wait is a real
+//! nothing, and every later notification is skipped. (Seen here in 1 of 10 runs of the
+//! crossval test: a simulator asleep in the semaphore's `sem_wait` while its ticker rang every
+//! 100 ms, one cycle after the recorder's acknowledgement and a command arrived together.)
+//! This trigger closes both holes: its timed wait is a real
 //! `FUTEX_WAIT` with a timeout, and a notification is taken only by a wait, never thrown away
 //! when the listener empties the trigger, so that a wait after it returns at once.
 
