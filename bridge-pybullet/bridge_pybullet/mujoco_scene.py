@@ -122,7 +122,6 @@ class Scene:
             g: self.geom_finger[g] for g in range(m.ngeom)
             if (name(mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g]) or "").endswith("distal")
         }
-        self.geom_finger[self.object_geom] = None
         palm = scenario["palm_in_world"]
         self.palm_position = np.array(palm["position_m"])
         self.palm_rotation = np.zeros(9)
@@ -130,8 +129,10 @@ class Scene:
         self.palm_rotation = self.palm_rotation.reshape(3, 3)
         self.palm_quat_inverse = np.zeros(4)
         mujoco.mju_negQuat(self.palm_quat_inverse, np.array(wxyz(palm["orientation_xyzw"])))
+        # Scratch arrays for the per-step conversions (MuJoCo's functions write into them).
         self._force = np.zeros(6)
         self._quat = np.zeros(4)
+        self._inverse = np.zeros(4)
         self._vector = np.zeros(3)
         self.targets = list(scenario["initial_joint_angles_rad"])
         self.data.qpos[self.qpos_of_joints] = self.targets
@@ -259,11 +260,10 @@ class Scene:
                 collisions |= collision_bit(self.geom_finger[g1], self.geom_finger[g2])
         position = d.qpos[self.object_qpos:self.object_qpos + 3]
         orientation = d.qpos[self.object_qpos + 3:self.object_qpos + 7]
-        inverse = np.zeros(4)
-        mujoco.mju_negQuat(inverse, orientation)
+        mujoco.mju_negQuat(self._inverse, orientation)
 
         def to_object(vector):
-            mujoco.mju_rotVecQuat(self._vector, np.asarray(vector, dtype=float), inverse)
+            mujoco.mju_rotVecQuat(self._vector, np.asarray(vector, dtype=float), self._inverse)
             return self._vector.tolist()
 
         tips.write(state, truth, self.to_palm, to_object)

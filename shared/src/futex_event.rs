@@ -51,16 +51,26 @@ fn futex(word: &AtomicU32, op: libc::c_int, value: u32, timeout: Option<&libc::t
     unsafe { libc::syscall(libc::SYS_futex, word.as_ptr(), op, value, timeout, core::ptr::null::<u32>(), 0) }
 }
 
-/// A notifier's side: counts the notification and wakes a sleeping listener.
+/// The trigger's state as one process maps it: both sides hold one.
 #[derive(Debug)]
-pub struct FutexNotifier {
-    mgmt: NonNull<FutexMgmt>,
+struct MgmtRef(NonNull<FutexMgmt>);
+
+// SAFETY: a pointer to atomics in shared memory that the event's handle keeps mapped for as
+// long as the notifier or listener that holds it lives.
+unsafe impl Send for MgmtRef {}
+// SAFETY: as above; every access is atomic.
+unsafe impl Sync for MgmtRef {}
+
+impl MgmtRef {
+    fn get(&self) -> &FutexMgmt {
+        // SAFETY: see the type's Send.
+        unsafe { self.0.as_ref() }
+    }
 }
 
-// SAFETY: the pointer is to atomics in shared memory that the event's handle keeps mapped.
-unsafe impl Send for FutexNotifier {}
-// SAFETY: as above.
-unsafe impl Sync for FutexNotifier {}
+/// A notifier's side: counts the notification and wakes a sleeping listener.
+#[derive(Debug)]
+pub struct FutexNotifier(MgmtRef);
 
 impl Abandonable for FutexNotifier {
     unsafe fn abandon_in_place(_this: NonNull<Self>) {}
@@ -68,12 +78,11 @@ impl Abandonable for FutexNotifier {
 
 impl HandlerInterface<RelocatableCountingBitSet, FutexMgmt, Storage> for FutexNotifier {
     fn open(_name: &FileName, _config: &Configuration, mgmt: &FutexMgmt) -> Result<Self, NotifierOpenError> {
-        Ok(Self { mgmt: NonNull::from(mgmt) })
+        Ok(Self(MgmtRef(NonNull::from(mgmt))))
     }
 
     fn notify(&self) -> Result<(), NotifierNotifyError> {
-        // SAFETY: see the type's Send.
-        let mgmt = unsafe { self.mgmt.as_ref() };
+        let mgmt = self.0.get();
         mgmt.posted.fetch_add(1, Ordering::SeqCst);
         // Paired with the listener's store to `sleeping` and load of `posted`: one of the two
         // sees the other's write, so a listener never sleeps through this notification.
@@ -86,14 +95,7 @@ impl HandlerInterface<RelocatableCountingBitSet, FutexMgmt, Storage> for FutexNo
 
 /// The listener's side.
 #[derive(Debug)]
-pub struct FutexWaiter {
-    mgmt: NonNull<FutexMgmt>,
-}
-
-// SAFETY: as for the notifier.
-unsafe impl Send for FutexWaiter {}
-// SAFETY: as above.
-unsafe impl Sync for FutexWaiter {}
+pub struct FutexWaiter(MgmtRef);
 
 impl Abandonable for FutexWaiter {
     unsafe fn abandon_in_place(_this: NonNull<Self>) {}
@@ -101,8 +103,7 @@ impl Abandonable for FutexWaiter {
 
 impl FutexWaiter {
     fn mgmt(&self) -> &FutexMgmt {
-        // SAFETY: see the notifier's Send.
-        unsafe { self.mgmt.as_ref() }
+        self.0.get()
     }
 
     /// Takes the notifications given so far, or sleeps until one comes or `timeout` passes
@@ -145,7 +146,7 @@ impl WaiterInterface<RelocatableCountingBitSet, FutexMgmt, Storage> for FutexWai
         mgmt: &mut MaybeUninit<FutexMgmt>,
     ) -> Result<Self, ListenerCreateError> {
         let mgmt = mgmt.write(FutexMgmt { posted: AtomicU32::new(0), sleeping: AtomicU32::new(0) });
-        Ok(Self { mgmt: NonNull::from(mgmt) })
+        Ok(Self(MgmtRef(NonNull::from(mgmt))))
     }
 
     fn try_wait(&self) -> Result<(), ListenerWaitError> {

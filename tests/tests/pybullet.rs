@@ -2,7 +2,9 @@
 //! same frames and lockstep protocol, a second physics engine. Needs the bridge's Python
 //! environment (`bash scripts/setup-bridge.sh`; `scripts/test.sh` runs it first).
 
-use inhand_tests::{SHORT_CYCLES, binary, fresh_dir, inhand_run, json_of, short_config, summary_of, without_wall_time};
+mod bridge_engine;
+
+use inhand_tests::{binary, fresh_dir, inhand_run, json_of, short_config, summary_of, without_wall_time};
 use std::process::Command;
 
 #[test]
@@ -147,58 +149,15 @@ fn a_missing_bridge_environment_names_the_command_that_sets_it_up() {
 /// joints hold their last targets), and the episode still succeeds.
 #[test]
 fn the_bridge_holds_through_corrupt_commands_and_counts_them() {
-    for (fault, counter) in [("nan-command", "non_finite"), ("out-of-range-command", "out_of_range")] {
-        let out = fresh_dir("pyfault");
-        let config = short_config();
-        let args = ["--sim", "pybullet", "--motion", "rotate-y", "--inject-fault", fault, "--config"];
-        let summary = summary_of(&inhand_run(&[&args[..], &[config.to_str().unwrap()]].concat(), &out));
-        let counted = summary["rejected"]["simulator_commands"][counter].as_u64().unwrap();
-        // One every 100 cycles from the first, as the Rust simulator counts them.
-        assert_eq!(counted, SHORT_CYCLES / 100, "{fault}: {summary}");
-        assert!(
-            summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2,
-            "{fault}: {summary}"
-        );
-        std::fs::remove_dir_all(out).unwrap();
-    }
+    bridge_engine::holds_through_corrupt_commands_and_counts_them("pybullet");
 }
 
 #[test]
 fn real_time_on_pybullet_is_refused_before_anything_starts() {
-    let out = fresh_dir("pyrealtime");
-    let output = Command::new(binary("inhand"))
-        .args(["run", "--sim", "pybullet", "--realtime", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert!(stderr.lines().last().unwrap().contains("lockstep only"), "{stderr}");
-    assert!(!out.join("episode.log").exists(), "nothing started");
-    std::fs::remove_dir_all(out).unwrap();
+    bridge_engine::real_time_is_refused_before_anything_starts("pybullet", "lockstep only");
 }
 
 #[test]
 fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
-    let run_id = inhand_tests::run_id("pyold");
-    let old = inhand_tests::OldPeer::hold(&run_id);
-    let bridge = inhand_cli::bridge::locate();
-    let out = fresh_dir("pyold");
-    let output = Command::new(&bridge.python)
-        .args(["-m", "bridge_pybullet", "--run-id", &run_id, "--out", out.to_str().unwrap()])
-        .args(["--inhand", binary("inhand").to_str().unwrap(), "--startup-timeout-ms", "2000"])
-        .env("PYTHONPATH", &bridge.package_dir)
-        .output()
-        .unwrap();
-    drop(old);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    // The exit status says what kind of failure it was, as every component's does.
-    assert_eq!(output.status.code(), Some(i32::from(inhand_shared::exit::ExitKind::LayoutMismatch.code())), "{stderr}");
-    let error = stderr.lines().last().unwrap();
-    assert!(error.starts_with("bridge-pybullet: error: frame layout mismatch"), "{error}");
-    assert!(
-        error.contains("inhand.SimState.v3 (400 bytes, align 8)")
-            && error.contains("inhand.SimState.v1 (392 bytes, align 8)"),
-        "{error}"
-    );
-    std::fs::remove_dir_all(out).ok();
+    bridge_engine::refuses_a_peer_of_another_frame_version_naming_both("pybullet");
 }
