@@ -76,6 +76,19 @@ pub struct ControllerConfig {
     pub grip_hold_s: f64,
     pub slip_distance_m: f64,
     pub slip_window_s: f64,
+    /// The state estimators for sensors as real hands have them: a fingertip reading the
+    /// sensor flags invalid (a dropout) holds the contact's last state instead of ending it,
+    /// and the object pose is estimated from the fingertips' kinematics between and through
+    /// the delay of the pose samples, corrected by each sample at its own time. `false` takes
+    /// every reading as it arrives, as the paper does.
+    pub estimate_state: bool,
+    /// Time constant over which the pose estimate takes in the pose samples (white tracker
+    /// noise is averaged over it); 0 takes each sample whole.
+    pub pose_filter_s: f64,
+    /// The tactile delay the force gains are set for: when the readings arrive later (the
+    /// measured mean age of the tactile samples plus a cycle), k_P^f is scaled by
+    /// r = this / delay and k_I^f by r², so that the force loop stays stable. 0: never scaled.
+    pub delay_reference_s: f64,
 }
 
 impl Default for ControllerConfig {
@@ -102,6 +115,9 @@ impl Default for ControllerConfig {
             grip_hold_s: 1.0,
             slip_distance_m: 0.0005,
             slip_window_s: 0.02,
+            estimate_state: true,
+            pose_filter_s: 0.05,
+            delay_reference_s: 0.002,
         }
     }
 }
@@ -159,6 +175,9 @@ impl Preset {
                     contact_filter_s: 0.0,
                     force_filter_s: 0.0,
                     grip_rise_n_per_s: 0.0,
+                    estimate_state: false,
+                    pose_filter_s: 0.0,
+                    delay_reference_s: 0.0,
                     ..ControllerConfig::default()
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
@@ -237,12 +256,27 @@ pub struct SensingConfig {
     pub contact_threshold_n: f64,
     /// A reported contact ends only below threshold − hysteresis.
     pub contact_hysteresis_n: f64,
-    /// Probability per fingertip and cycle that its reading drops out.
+    /// Probability per fingertip and cycle that a dropout starts (its samples are flagged
+    /// invalid). Set this or `dropout_fraction`, not both.
     pub dropout_probability: f64,
-    /// Cycles a dropout lasts.
+    /// Cycles a dropout lasts, when no burst range is set.
     pub dropout_cycles: u32,
-    /// Cycles the tactile readings and the pose estimate arrive late.
-    pub latency_cycles: u32,
+    /// Share of the time each fingertip's readings are lost (0 … 0.5); the start probability
+    /// per cycle follows from it and the bursts' mean length: p = f / (L̄·(1 − f)).
+    pub dropout_fraction: f64,
+    /// Dropout bursts last a whole number of cycles drawn uniformly from this range,
+    /// seconds (both 0: `dropout_cycles`).
+    pub dropout_burst_min_s: f64,
+    pub dropout_burst_max_s: f64,
+    /// Rate at which the fingertips are sampled (locations and forces), hertz; 0 = every
+    /// control cycle. Between samples the last one is held.
+    pub tactile_rate_hz: f64,
+    /// Delay from a tactile sample to its arrival, seconds, rounded up to whole cycles.
+    pub tactile_latency_s: f64,
+    /// Rate of the object pose estimate, hertz; 0 = every control cycle.
+    pub pose_rate_hz: f64,
+    /// Delay from a pose sample to its arrival, seconds, rounded up to whole cycles.
+    pub pose_latency_s: f64,
     /// σ of the object position estimate per axis, metres (as from vision).
     pub pose_position_sigma_m: f64,
     /// σ of the object orientation estimate per axis (a small rotation vector), radians.
@@ -265,7 +299,13 @@ impl Default for SensingConfig {
             contact_hysteresis_n: 0.0,
             dropout_probability: 0.0,
             dropout_cycles: 1,
-            latency_cycles: 0,
+            dropout_fraction: 0.0,
+            dropout_burst_min_s: 0.0,
+            dropout_burst_max_s: 0.0,
+            tactile_rate_hz: 0.0,
+            tactile_latency_s: 0.0,
+            pose_rate_hz: 0.0,
+            pose_latency_s: 0.0,
             pose_position_sigma_m: 0.0,
             pose_orientation_sigma_rad: 0.0,
         }
@@ -288,6 +328,10 @@ pub enum SensorPreset {
     /// A XELA uSkin-like fingertip: 3-axis taxels about 4.7 mm apart, force to about 0.1 N,
     /// read at 100 Hz.
     Uskin,
+    /// A hand as it is built: the BioTac-like fingertips (100 Hz, 10 ms late) with 5 % of
+    /// their samples lost in bursts of 1–20 ms, and a camera's pose tracker (30 Hz, 40 ms
+    /// late, 1 mm / 0.01 rad of white noise per sample).
+    Realistic,
 }
 
 impl SensorPreset {
@@ -297,6 +341,7 @@ impl SensorPreset {
             SensorPreset::Paper => "paper",
             SensorPreset::Biotac => "biotac",
             SensorPreset::Uskin => "uskin",
+            SensorPreset::Realistic => "realistic",
         }
     }
 
@@ -321,7 +366,8 @@ impl SensorPreset {
                 bias_force_gain: 0.05,
                 contact_threshold_n: 0.05,
                 contact_hysteresis_n: 0.02,
-                latency_cycles: 10,
+                tactile_rate_hz: 100.0,
+                tactile_latency_s: 0.01,
                 ..base
             },
             SensorPreset::Uskin => SensingConfig {
@@ -333,8 +379,19 @@ impl SensorPreset {
                 force_resolution_n: 0.01,
                 contact_threshold_n: 0.1,
                 contact_hysteresis_n: 0.04,
-                latency_cycles: 10,
+                tactile_rate_hz: 100.0,
+                tactile_latency_s: 0.01,
                 ..base
+            },
+            SensorPreset::Realistic => SensingConfig {
+                pose_rate_hz: 30.0,
+                pose_latency_s: 0.04,
+                pose_position_sigma_m: 0.001,
+                pose_orientation_sigma_rad: 0.01,
+                dropout_fraction: 0.05,
+                dropout_burst_min_s: 0.001,
+                dropout_burst_max_s: 0.02,
+                ..SensorPreset::Biotac.sensing()
             },
         }
     }
@@ -432,7 +489,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 43] = [
+        let checks: [(&str, f64, f64, f64); 51] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -453,6 +510,8 @@ impl InhandConfig {
             ("controller.grip_hold_s", c.grip_hold_s, 0.0, 60.0),
             ("controller.slip_distance_m", c.slip_distance_m, 1e-5, 0.02),
             ("controller.slip_window_s", c.slip_window_s, 1e-3, 1.0),
+            ("controller.pose_filter_s", c.pose_filter_s, 0.0, 10.0),
+            ("controller.delay_reference_s", c.delay_reference_s, 0.0, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
@@ -473,7 +532,13 @@ impl InhandConfig {
             ("sensing.contact_hysteresis_n", s.contact_hysteresis_n, 0.0, 2.0),
             ("sensing.dropout_probability", s.dropout_probability, 0.0, 1.0),
             ("sensing.dropout_cycles", f64::from(s.dropout_cycles), 1.0, 10_000.0),
-            ("sensing.latency_cycles", f64::from(s.latency_cycles), 0.0, 1000.0),
+            ("sensing.dropout_fraction", s.dropout_fraction, 0.0, 0.5),
+            ("sensing.dropout_burst_min_s", s.dropout_burst_min_s, 0.0, 10.0),
+            ("sensing.dropout_burst_max_s", s.dropout_burst_max_s, 0.0, 10.0),
+            ("sensing.tactile_rate_hz", s.tactile_rate_hz, 0.0, 100_000.0),
+            ("sensing.tactile_latency_s", s.tactile_latency_s, 0.0, 1.0),
+            ("sensing.pose_rate_hz", s.pose_rate_hz, 0.0, 100_000.0),
+            ("sensing.pose_latency_s", s.pose_latency_s, 0.0, 1.0),
             ("sensing.pose_position_sigma_m", s.pose_position_sigma_m, 0.0, 0.02),
             ("sensing.pose_orientation_sigma_rad", s.pose_orientation_sigma_rad, 0.0, 0.5),
         ];
@@ -493,6 +558,23 @@ impl InhandConfig {
                 "sensing.contact_hysteresis_n = {} must be below sensing.contact_threshold_n = {}",
                 s.contact_hysteresis_n, s.contact_threshold_n
             ));
+        }
+        if s.dropout_fraction > 0.0 && s.dropout_probability > 0.0 {
+            return Err(format!(
+                "sensing.dropout_fraction = {} and sensing.dropout_probability = {}: set one of them",
+                s.dropout_fraction, s.dropout_probability
+            ));
+        }
+        if s.dropout_burst_max_s < s.dropout_burst_min_s {
+            return Err(format!(
+                "sensing.dropout_burst_max_s = {} is below sensing.dropout_burst_min_s = {}",
+                s.dropout_burst_max_s, s.dropout_burst_min_s
+            ));
+        }
+        for (key, rate) in [("tactile_rate_hz", s.tactile_rate_hz), ("pose_rate_hz", s.pose_rate_hz)] {
+            if rate > 0.0 && rate < 0.5 {
+                return Err(format!("sensing.{key} = {rate} is below 0.5 Hz (0 means every cycle)"));
+            }
         }
         if t.reference == Reference::Step && t.step_settle_s > t.motion_s + t.hold_s {
             return Err(format!(
@@ -587,7 +669,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 43, "every numeric key of the config was tried");
+        assert_eq!(checked, 51, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }
@@ -599,6 +681,7 @@ mod tests {
         assert_eq!((c.opposition_blend, c.min_fingertip_distance_m), (0.0, 0.0));
         assert_eq!((c.contact_filter_s, c.force_filter_s), (0.0, 0.0));
         assert_eq!(c.grip_rise_n_per_s, 0.0);
+        assert_eq!((c.estimate_state, c.pose_filter_s, c.delay_reference_s), (false, 0.0, 0.0));
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -607,6 +690,9 @@ mod tests {
             contact_filter_s: inhand.controller.contact_filter_s,
             force_filter_s: inhand.controller.force_filter_s,
             grip_rise_n_per_s: inhand.controller.grip_rise_n_per_s,
+            estimate_state: inhand.controller.estimate_state,
+            pose_filter_s: inhand.controller.pose_filter_s,
+            delay_reference_s: inhand.controller.delay_reference_s,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);

@@ -16,7 +16,7 @@ pub const FINGERS: usize = 4;
 pub const JOINTS: usize = 17;
 
 /// Version of the frame layouts; part of every type name.
-pub const FRAME_VERSION: u32 = 3;
+pub const FRAME_VERSION: u32 = 4;
 
 /// The episode phase a frame belongs to (paper §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -58,7 +58,7 @@ impl Phase {
 
 /// Carried by every frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.FrameHeader.v3")]
+#[type_name("inhand.FrameHeader.v4")]
 #[repr(C)]
 pub struct FrameHeader {
     /// Control cycle this frame belongs to; a command answers the state of the same `seq`.
@@ -80,7 +80,7 @@ pub struct FrameHeader {
 
 /// A rigid pose: position and unit quaternion.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.Pose.v3")]
+#[type_name("inhand.Pose.v4")]
 #[repr(C)]
 pub struct Pose {
     pub position_m: [f64; 3],
@@ -94,7 +94,7 @@ impl Pose {
 
 /// What one tactile fingertip reports.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.FingertipContact.v3")]
+#[type_name("inhand.FingertipContact.v4")]
 #[repr(C)]
 pub struct FingertipContact {
     /// Contact location (force-weighted over the patch) in the palm frame.
@@ -117,7 +117,7 @@ impl FingertipContact {
 /// What the hand senses: published by the simulator, noised by the noise injector, read by
 /// the controller. Contains nothing about the object but its pose.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.SimState.v3")]
+#[type_name("inhand.SimState.v4")]
 #[repr(C)]
 pub struct SimState {
     pub header: FrameHeader,
@@ -126,11 +126,39 @@ pub struct SimState {
     pub fingertips: [FingertipContact; FINGERS],
     /// Object pose in the palm frame (from vision in a real setup).
     pub object_pose_palm: Pose,
+    /// Simulation time at which the fingertip readings were sampled (a tactile driver's
+    /// time stamp): the state's own time from the simulator, earlier once the noise injector
+    /// models the sensor's rate and latency.
+    pub tactile_time_ns: u64,
+    /// Simulation time at which the object pose was sampled (a pose tracker's time stamp).
+    pub pose_time_ns: u64,
+}
+
+/// Set in a sensed state's header flags when fingertip `i`'s reading is invalid (the sensor
+/// flagged its sample, a dropout): its contact fields say nothing, not "no contact".
+pub const fn state_flag_tip_invalid(finger: usize) -> u32 {
+    1 << finger
+}
+/// Set in a sensed state's header flags when the object pose is invalid (no sample yet).
+pub const STATE_FLAG_POSE_INVALID: u32 = 1 << FINGERS;
+/// Every validity bit of a sensed state.
+pub const STATE_FLAGS_INVALID: u32 = (1 << (FINGERS + 1)) - 1;
+
+impl SimState {
+    /// Whether fingertip `finger`'s reading is valid (a dropout makes it invalid).
+    pub fn tip_valid(&self, finger: usize) -> bool {
+        self.header.flags & state_flag_tip_invalid(finger) == 0
+    }
+
+    /// Whether the object pose is valid.
+    pub fn pose_valid(&self) -> bool {
+        self.header.flags & STATE_FLAG_POSE_INVALID == 0
+    }
 }
 
 /// One fingertip's true contact, as the simulator knows it.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.TrueContact.v3")]
+#[type_name("inhand.TrueContact.v4")]
 #[repr(C)]
 pub struct TrueContact {
     /// Force-weighted contact point in the world frame.
@@ -157,7 +185,7 @@ impl TrueContact {
 
 /// Simulator ground truth for the recorder only: never subscribed to on the control path.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.GroundTruth.v3")]
+#[type_name("inhand.GroundTruth.v4")]
 #[repr(C)]
 pub struct GroundTruth {
     pub header: FrameHeader,
@@ -192,7 +220,7 @@ pub const COMMAND_FLAG_HELD: u32 = 1 << 2;
 
 /// The controller's answer to one [`SimState`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.JointCommand.v3")]
+#[type_name("inhand.JointCommand.v4")]
 #[repr(C)]
 pub struct JointCommand {
     pub header: FrameHeader,
@@ -207,7 +235,7 @@ pub struct JointCommand {
 /// end, to the recorder, which writes it into `summary.json`. The simulator sends its own
 /// before the last state, the controller after it.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
-#[type_name("inhand.RejectionReport.v3")]
+#[type_name("inhand.RejectionReport.v4")]
 #[repr(C)]
 pub struct RejectionReport {
     pub header: FrameHeader,
@@ -239,8 +267,8 @@ const _: () = {
     assert!(size_of::<Pose>() == 56 && align_of::<Pose>() == 8);
     assert!(size_of::<FingertipContact>() == 40);
     assert!(size_of::<TrueContact>() == 88);
-    assert!(size_of::<SimState>() == 48 + 8 * JOINTS + 40 * FINGERS + 56);
-    assert!(size_of::<SimState>() == 400 && align_of::<SimState>() == 8);
+    assert!(size_of::<SimState>() == 48 + 8 * JOINTS + 40 * FINGERS + 56 + 16);
+    assert!(size_of::<SimState>() == 416 && align_of::<SimState>() == 8);
     assert!(size_of::<GroundTruth>() == 48 + 56 + 48 + 88 * FINGERS + 32);
     assert!(size_of::<JointCommand>() == 48 + 8 * JOINTS + 56 + 8 * FINGERS);
     assert!(size_of::<JointCommand>() == 272 && align_of::<JointCommand>() == 8);

@@ -206,6 +206,8 @@ mod tests {
             joint_angles_rad: [0.1 * seq as f64; 17],
             fingertips: [FingertipContact::NONE; 4],
             object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
         };
         let truth = GroundTruth {
             header,

@@ -114,6 +114,16 @@ pub fn check_state(state: &SimState) -> Result<(), Rejection> {
     let pose = &state.object_pose_palm;
     finite(pose.position_m.iter().chain(&pose.orientation_xyzw).copied(), "object_pose_palm")?;
     unit_quaternion(&pose.orientation_xyzw, "object_pose_palm.orientation_xyzw")?;
+    // A sample cannot be taken after the state it arrives in.
+    if state.tactile_time_ns > state.header.sim_time_ns {
+        return Err(Rejection::OutOfRange("tactile_time_ns"));
+    }
+    if state.pose_time_ns > state.header.sim_time_ns {
+        return Err(Rejection::OutOfRange("pose_time_ns"));
+    }
+    if state.header.flags & !crate::frames::STATE_FLAGS_INVALID != 0 {
+        return Err(Rejection::OutOfRange("header.flags"));
+    }
     for tip in &state.fingertips[..FINGERS] {
         finite(tip.location_palm_m.iter().copied().chain([tip.force_n]), "fingertips")?;
         if tip.in_contact > 1 {
@@ -153,6 +163,8 @@ mod tests {
             joint_angles_rad: [0.1; JOINTS],
             fingertips: [tip; FINGERS],
             object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
         }
     }
 
@@ -174,6 +186,13 @@ mod tests {
         let mut s = state();
         s.object_pose_palm.orientation_xyzw = [0.0, 0.0, 0.0, 2.0];
         assert!(matches!(check_state(&s), Err(Rejection::OutOfRange(_))));
+        let mut s = state();
+        s.header.sim_time_ns = 10;
+        s.pose_time_ns = 11;
+        assert_eq!(check_state(&s), Err(Rejection::OutOfRange("pose_time_ns")));
+        let mut s = state();
+        s.header.flags = 1 << 7;
+        assert_eq!(check_state(&s), Err(Rejection::OutOfRange("header.flags")));
     }
 
     #[test]

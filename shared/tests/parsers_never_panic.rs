@@ -126,6 +126,8 @@ mod frames {
                 joint_angles_rad: q,
                 fingertips,
                 object_pose_palm: Pose { position_m: [0.0; 3], orientation_xyzw: quaternion },
+                tactile_time_ns: 0,
+                pose_time_ns: 0,
             };
             if check_state(&state).is_ok() {
                 prop_assert!(q.iter().all(|v| v.is_finite()));

@@ -58,6 +58,8 @@ impl Simulation {
             joint_angles_rad: sensed.joint_angles_rad,
             fingertips: sensed.fingertips,
             object_pose_palm: sensed.object_pose_palm,
+            tactile_time_ns: header.sim_time_ns,
+            pose_time_ns: header.sim_time_ns,
         };
         (state, GroundTruth { header, ..sensed.truth })
     }

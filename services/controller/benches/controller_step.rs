@@ -29,6 +29,8 @@ fn grasp_state(hand: &HandModel) -> SimState {
         joint_angles_rad: q,
         fingertips,
         object_pose_palm: object,
+        tactile_time_ns: 1_500_000_000,
+        pose_time_ns: 1_500_000_000,
     }
 }
 

@@ -26,8 +26,11 @@ impl ForceIntegrator {
 
 /// Eq. 6 for one finger. `position_step_m` is the planner's `Δp_i`, `force_error_n` is
 /// `f_i(planned) − f_i(measured)` and `direction` the planned unit force direction `f̂_i`.
+/// `force_gain_scale` r scales k_P^f by r and k_I^f by r² (see
+/// `ControllerConfig::delay_reference_s`).
 pub fn composite_step(
     gains: &ControllerConfig,
+    force_gain_scale: f64,
     position_step_m: &Vector3<f64>,
     force_error_n: f64,
     direction: &Vector3<f64>,
@@ -35,7 +38,8 @@ pub fn composite_step(
     dt_s: f64,
 ) -> Vector3<f64> {
     let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
-    let force_correction = gains.kp_force * force_error_n + gains.ki_force_per_s * integral;
+    let r = force_gain_scale;
+    let force_correction = r * gains.kp_force * force_error_n + r * r * gains.ki_force_per_s * integral;
     position_step_m * gains.kp_position + direction * (gains.k_stiff_m_per_n * force_correction)
 }
 
@@ -58,7 +62,7 @@ mod tests {
         let mut force = 0.0;
         for _ in 0..steps {
             let position_step = -direction * pull_m;
-            let u = composite_step(gains, &position_step, desired_n - force, &direction, &mut integrator, dt);
+            let u = composite_step(gains, 1.0, &position_step, desired_n - force, &direction, &mut integrator, dt);
             lead += u.dot(&direction);
             force = (k_contact * lead).max(0.0);
         }
@@ -92,7 +96,7 @@ mod tests {
         let mut integrator = ForceIntegrator::default();
         for _ in 0..1_000_000 {
             // A fingertip in the air: the force error never shrinks.
-            composite_step(&gains, &Vector3::zeros(), 1.0, &Vector3::y(), &mut integrator, 0.001);
+            composite_step(&gains, 1.0, &Vector3::zeros(), 1.0, &Vector3::y(), &mut integrator, 0.001);
         }
         assert_eq!(integrator.integral_n_s, gains.force_integral_limit_n_s);
     }
@@ -102,7 +106,7 @@ mod tests {
         let gains = ControllerConfig { kp_position: 0.5, ..ControllerConfig::default() };
         let mut integrator = ForceIntegrator::default();
         let dp = Vector3::new(0.001, -0.002, 0.0005);
-        let u = composite_step(&gains, &dp, 0.0, &Vector3::y(), &mut integrator, 0.001);
+        let u = composite_step(&gains, 1.0, &dp, 0.0, &Vector3::y(), &mut integrator, 0.001);
         assert!((u - dp * 0.5).norm() < 1e-15);
     }
 }

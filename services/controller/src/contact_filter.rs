@@ -5,15 +5,19 @@
 //! micro-manipulation assumption), so its location is filtered there and carried along with
 //! the measured object pose; the force magnitude is filtered in time. A first-order filter
 //! with time constant τ at step dt cuts white noise's σ by about √(dt / 2τ). A contact that
-//! starts (or starts again) begins from its first reading.
+//! starts (or starts again) begins from its first reading. A reading the sensor flagged
+//! invalid (a dropout) is no news: the contact keeps its filtered state and stays touching
+//! (with no filter, its last valid reading); only a valid reading of no contact ends it.
 
 use inhand_shared::frames::{FINGERS, FingertipContact};
 use nalgebra::{Isometry3, Point3};
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ContactFilter {
     /// Filtered location in the object frame and filtered force, per touching finger.
     state: [Option<(Point3<f64>, f64)>; FINGERS],
+    /// The last valid reading of each finger, for invalid ones.
+    last_valid: [FingertipContact; FINGERS],
 }
 
 /// The weight of a new reading in a first-order filter with time constant `tau_s`.
@@ -21,11 +25,23 @@ fn weight(dt_s: f64, tau_s: f64) -> f64 {
     if tau_s <= 0.0 { 1.0 } else { dt_s / (tau_s + dt_s) }
 }
 
+impl Default for ContactFilter {
+    fn default() -> Self {
+        Self { state: [None; FINGERS], last_valid: [FingertipContact::NONE; FINGERS] }
+    }
+}
+
 impl ContactFilter {
+    /// Whether finger `i` had a contact after the last update.
+    pub fn touching(&self, i: usize) -> bool {
+        self.state[i].is_some()
+    }
+
     /// Filters this cycle's readings; `object` is the measured object pose (palm frame).
     pub fn update(
         &mut self,
         readings: &[FingertipContact; FINGERS],
+        valid: &[bool; FINGERS],
         object: &Isometry3<f64>,
         dt_s: f64,
         location_tau_s: f64,
@@ -34,6 +50,19 @@ impl ContactFilter {
         let (a_location, a_force) = (weight(dt_s, location_tau_s), weight(dt_s, force_tau_s));
         let mut filtered = *readings;
         for (i, reading) in readings.iter().enumerate() {
+            if !valid[i] {
+                filtered[i] = self.last_valid[i];
+                if let Some((location, force)) = self.state[i].filter(|_| self.last_valid[i].touching()) {
+                    if location_tau_s > 0.0 {
+                        filtered[i].location_palm_m = (object * location).coords.into();
+                    }
+                    if force_tau_s > 0.0 {
+                        filtered[i].force_n = force;
+                    }
+                }
+                continue;
+            }
+            self.last_valid[i] = *reading;
             if !reading.touching() {
                 self.state[i] = None;
                 continue;
@@ -71,7 +100,7 @@ mod tests {
         let readings = [contact(Point3::new(0.01, 0.02, 0.03), 0.7); FINGERS];
         let object = Isometry3::translation(0.0, 0.05, 0.1);
         for _ in 0..3 {
-            let out = filter.update(&readings, &object, 0.001, 0.0, 0.0);
+            let out = filter.update(&readings, &[true; FINGERS], &object, 0.001, 0.0, 0.0);
             for i in 0..FINGERS {
                 assert_eq!(out[i].location_palm_m, readings[i].location_palm_m);
                 assert_eq!(out[i].force_n, 0.7);
@@ -91,7 +120,7 @@ mod tests {
                 Translation3::new(0.01 * t, 0.05, 0.1),
                 UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.4 * t),
             );
-            let out = filter.update(&[contact(object * on_object, 1.0); FINGERS], &object, 0.001, 0.5, 0.0);
+            let out = filter.update(&[contact(object * on_object, 1.0); FINGERS], &[true; FINGERS], &object, 0.001, 0.5, 0.0);
             let error = (Vector3::from(out[0].location_palm_m) - (object * on_object).coords).norm();
             assert!(error < 1e-12, "step {k}: {error}");
         }
@@ -107,7 +136,7 @@ mod tests {
         let mut outputs = Vec::new();
         for k in 0..20_000 {
             let reading = contact(Point3::new(0.0, 0.0, 0.0), 1.0 + noise.sample(&mut rng));
-            let out = filter.update(&[reading; FINGERS], &object, dt, 0.0, tau);
+            let out = filter.update(&[reading; FINGERS], &[true; FINGERS], &object, dt, 0.0, tau);
             if k > 1000 {
                 outputs.push(out[0].force_n);
             }
@@ -124,12 +153,39 @@ mod tests {
         let mut filter = ContactFilter::default();
         let object = Isometry3::identity();
         let at = |x: f64| [contact(Point3::new(x, 0.0, 0.0), 1.0); FINGERS];
-        filter.update(&at(0.0), &object, 0.001, 1.0, 1.0);
+        let all = [true; FINGERS];
+        filter.update(&at(0.0), &all, &object, 0.001, 1.0, 1.0);
         let mut lost = at(0.0);
         lost[0].in_contact = 0;
-        filter.update(&lost, &object, 0.001, 1.0, 1.0);
-        let out = filter.update(&at(0.02), &object, 0.001, 1.0, 1.0);
+        filter.update(&lost, &all, &object, 0.001, 1.0, 1.0);
+        let out = filter.update(&at(0.02), &all, &object, 0.001, 1.0, 1.0);
         assert_eq!(out[0].location_palm_m[0], 0.02);
         assert!(out[1].location_palm_m[0] < 0.001, "finger 1 kept its history");
+    }
+
+    #[test]
+    fn an_invalid_reading_is_never_a_lost_contact() {
+        let object = Isometry3::identity();
+        for tau in [0.0, 0.1] {
+            let mut filter = ContactFilter::default();
+            let touching = [contact(Point3::new(0.01, 0.0, 0.0), 0.8); FINGERS];
+            filter.update(&touching, &[true; FINGERS], &object, 0.001, tau, tau);
+            // A dropout: the sensor flags the sample and reports nothing.
+            let mut dropped = touching;
+            dropped[2] = FingertipContact::NONE;
+            let valid = [true, true, false, true];
+            for _ in 0..20 {
+                let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau);
+                assert!(out[2].touching(), "τ {tau}: an invalid sample keeps the contact");
+                assert_eq!(out[2].force_n, 0.8);
+                assert_eq!(out[2].location_palm_m, [0.01, 0.0, 0.0]);
+            }
+            // A valid reading of no contact ends it.
+            let out = filter.update(&dropped, &[true; FINGERS], &object, 0.001, tau, tau);
+            assert!(!out[2].touching());
+            // An invalid sample of a finger that was not touching stays not touching.
+            let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau);
+            assert!(!out[2].touching());
+        }
     }
 }

@@ -89,6 +89,8 @@ mod tests {
             joint_angles_rad: q,
             fingertips: [FingertipContact::NONE; 4],
             object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
         }
     }
 

@@ -12,6 +12,7 @@ mod force_planner;
 mod grip;
 mod guard;
 mod player;
+mod pose_estimator;
 mod position_planner;
 mod process;
 
@@ -19,6 +20,7 @@ pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
 pub use player::{CommandPlayer, PlayError};
+pub use pose_estimator::PoseEstimator;
 pub use process::ControllerStage;
 
 use composite::{ForceIntegrator, composite_step};
@@ -48,6 +50,10 @@ pub struct Controller {
     manipulate_start: Option<(u64, Isometry3<f64>)>,
     /// The joint targets of the last command: each cycle moves them by the IK's step.
     targets: Option<[f64; JOINTS]>,
+    /// The object pose between and through the delay of its samples.
+    estimator: PoseEstimator,
+    /// Running mean of the tactile samples' age when they are used, seconds.
+    tactile_age_s: Option<f64>,
 }
 
 impl Controller {
@@ -63,7 +69,41 @@ impl Controller {
             hold_pose: None,
             manipulate_start: None,
             targets: None,
+            estimator: PoseEstimator::default(),
+            tactile_age_s: None,
         }
+    }
+
+    /// The object pose to act on: the estimator's, or the sensed one as it arrives.
+    fn object_pose(&mut self, state: &SimState, phase: Phase, tip_links: &[Isometry3<f64>; FINGERS]) -> Isometry3<f64> {
+        let sensed = state.object_pose_palm.to_isometry();
+        if !self.config.estimate_state {
+            return sensed;
+        }
+        // Only a released object moves with the fingertips.
+        let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
+        let touching: Vec<(usize, Isometry3<f64>)> = (0..FINGERS)
+            .filter(|&i| released && self.filter.touching(i))
+            .map(|i| (i, tip_links[i]))
+            .collect();
+        self.estimator.predict(state.header.sim_time_ns, &touching);
+        if state.pose_valid() {
+            self.estimator.correct(state.pose_time_ns, &sensed, self.config.pose_filter_s);
+        }
+        self.estimator.estimate().unwrap_or(sensed)
+    }
+
+    /// The share of the force gains this cycle's tactile delay allows (1 without scaling).
+    fn force_gain_scale(&mut self, state: &SimState) -> f64 {
+        if self.config.delay_reference_s <= 0.0 {
+            return 1.0;
+        }
+        let age_s = state.header.sim_time_ns.saturating_sub(state.tactile_time_ns) as f64 * 1e-9;
+        // The mean age of a held sample is its latency plus half its interval.
+        let mean = self.tactile_age_s.get_or_insert(age_s);
+        *mean += (age_s - *mean) * 0.01;
+        let delay_s = *mean + self.timing.step_s;
+        (self.config.delay_reference_s / delay_s).min(1.0)
     }
 
     /// The reference object pose (palm frame) for a state, or `None` while grasping.
@@ -84,18 +124,23 @@ impl Controller {
     pub fn step(&mut self, state: &SimState) -> JointCommand {
         let q = state.joint_angles_rad;
         let phase = state.header.phase().unwrap_or(Phase::Grasp);
-        let object = state.object_pose_palm.to_isometry();
+        let tip_links: [Isometry3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].forward(&q).tip());
+        let object = self.object_pose(state, phase, &tip_links);
         let reference = self.reference(phase, state.header.sim_time_ns, &object);
         let dt_s = self.timing.step_s;
         let (location_tau, force_tau) = (self.config.contact_filter_s, self.config.force_filter_s);
-        let sensed = self.filter.update(&state.fingertips, &object, dt_s, location_tau, force_tau);
+        let valid: [bool; FINGERS] = std::array::from_fn(|i| !self.config.estimate_state || state.tip_valid(i));
+        let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, location_tau, force_tau);
 
         // Each finger acts at its contact or, without one, at its fingertip's centre.
         let touching: [bool; FINGERS] = std::array::from_fn(|i| sensed[i].touching());
-        let tip_links: [Isometry3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].forward(&q).tip());
         let tips: [Point3<f64>; FINGERS] = std::array::from_fn(|i| tip_links[i] * self.hand.chains[i].tip_centre);
         let points: [Point3<f64>; FINGERS] =
             std::array::from_fn(|i| if touching[i] { Point3::from(sensed[i].location_palm_m) } else { tips[i] });
+        if self.config.estimate_state {
+            self.estimator.hold((0..FINGERS).filter(|&i| touching[i]).map(|i| (points[i], tip_links[i], i)).collect());
+        }
+        let gain_scale = self.force_gain_scale(state);
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
         if matches!(phase, Phase::Stabilise | Phase::Manipulate) {
             let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
@@ -119,7 +164,15 @@ impl Controller {
                 };
                 let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
                 let direction = plan.directions[i];
-                composite_step(&self.config, &position_step, force_error, &direction, &mut self.integrators[i], dt_s)
+                composite_step(
+                    &self.config,
+                    gain_scale,
+                    &position_step,
+                    force_error,
+                    &direction,
+                    &mut self.integrators[i],
+                    dt_s,
+                )
             } else {
                 // No contact: close along the opposition axis; the force integral waits.
                 approach_direction(i, &points) * (self.config.approach_speed_m_s * dt_s)

@@ -120,6 +120,8 @@ mod tests {
             joint_angles_rad: HandModel::shadow().joint_limits().map(|(lo, hi)| (lo + hi) / 2.0),
             fingertips: [tip; 4],
             object_pose_palm: Pose { position_m: [0.011, -0.05, 0.115], ..Pose::IDENTITY },
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
         }
     }
 

@@ -34,6 +34,8 @@ fn state(
             _reserved: 0,
         }),
         object_pose_palm: Pose::from_isometry(&(mount.inverse() * Isometry3::identity())),
+        tactile_time_ns: t_ns,
+        pose_time_ns: t_ns,
     }
 }
 

@@ -91,6 +91,8 @@ fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
                     _reserved: 0,
                 }),
                 object_pose_palm: object,
+                tactile_time_ns: k * 1_000_000,
+                pose_time_ns: k * 1_000_000,
             };
             controller.step(&state)
         })

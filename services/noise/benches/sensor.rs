@@ -24,6 +24,8 @@ fn grasping() -> SimState {
             _reserved: 0,
         }),
         object_pose_palm: Pose::IDENTITY,
+        tactile_time_ns: 0,
+        pose_time_ns: 0,
     }
 }
 
@@ -36,7 +38,10 @@ fn bench(c: &mut Criterion) {
         force_resolution_n: 0.01,
         dropout_probability: 0.01,
         dropout_cycles: 5,
-        latency_cycles: 10,
+        tactile_rate_hz: 100.0,
+        tactile_latency_s: 0.01,
+        pose_rate_hz: 30.0,
+        pose_latency_s: 0.04,
         pose_position_sigma_m: 0.001,
         pose_orientation_sigma_rad: 0.01,
         ..SensorPreset::Paper.sensing()

@@ -85,6 +85,8 @@ mod tests {
             joint_angles_rad: [0.3; 17],
             fingertips: [touching, touching, FingertipContact::NONE, touching],
             object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
         }
     }
 

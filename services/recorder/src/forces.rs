@@ -128,6 +128,8 @@ mod tests {
             joint_angles_rad: [0.0; 17],
             fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
             object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
         };
         let command = JointCommand {
             header,

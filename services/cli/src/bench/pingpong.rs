@@ -42,6 +42,8 @@ fn ping_frame(seq: u64) -> SimState {
         joint_angles_rad: [0.0; 17],
         fingertips: [inhand_shared::frames::FingertipContact::NONE; 4],
         object_pose_palm: Pose::IDENTITY,
+        tactile_time_ns: 0,
+        pose_time_ns: 0,
     }
 }
 

@@ -29,10 +29,19 @@ pub enum Experiment {
     TactelPitch,
     /// Contact reported above 0.05 … 0.5 N, no other noise.
     Threshold,
-    /// Each fingertip's reading missing in 1 … 10 % of the cycles, no other noise.
+    /// Each fingertip's readings lost 1 … 10 % of the time, in bursts of 1–20 ms (uniform),
+    /// no other noise.
     Dropout,
     /// Readings and pose 2 … 20 ms late, no other noise.
     Latency,
+    /// Fingertips sampled at 1000 … 50 Hz, no other noise.
+    TactileRate,
+    /// Fingertips sampled at 100 Hz, 0 … 50 ms late, no other noise.
+    TactileLatency,
+    /// Object pose sampled at 1000 … 10 Hz, no other noise.
+    PoseRate,
+    /// Object pose sampled at 30 Hz, 0 … 100 ms late, no other noise.
+    PoseLatency,
     /// Object pose estimate noise 0.5 … 5 mm and 0.005 … 0.05 rad per axis, no other noise.
     PoseNoise,
 }
@@ -58,12 +67,20 @@ impl Experiment {
             Self::Dropout => "dropout",
             Self::Latency => "latency",
             Self::PoseNoise => "pose-noise",
+            Self::TactileRate => "tactile-rate",
+            Self::TactileLatency => "tactile-latency",
+            Self::PoseRate => "pose-rate",
+            Self::PoseLatency => "pose-latency",
         }
     }
 
     /// The ten levels.
     pub fn levels(self) -> Vec<Level> {
         const TAUS_S: [f64; 10] = [0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0];
+        const TACTILE_HZ: [f64; 10] = [1000.0, 500.0, 333.0, 250.0, 200.0, 150.0, 125.0, 100.0, 75.0, 50.0];
+        const TACTILE_LATENCY_MS: [f64; 10] = [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0];
+        const POSE_HZ: [f64; 10] = [1000.0, 500.0, 200.0, 100.0, 60.0, 50.0, 30.0, 20.0, 15.0, 10.0];
+        const POSE_LATENCY_MS: [f64; 10] = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 100.0];
         (1..=10)
             .map(|k| {
                 let step = k as f64 / 10.0;
@@ -83,8 +100,41 @@ impl Experiment {
                     },
                     Self::TactelPitch => sensed("tactel_pitch_m", float(step * 0.01), step * 10.0),
                     Self::Threshold => sensed("contact_threshold_n", float(step * 0.5), step * 0.5),
-                    Self::Dropout => sensed("dropout_probability", float(step * 0.1), step * 10.0),
-                    Self::Latency => sensed("latency_cycles", toml::Value::Integer(2 * k as i64), (2 * k) as f64),
+                    Self::Dropout => Level {
+                        noise: (0.0, 0.0),
+                        sensing: vec![
+                            ("dropout_fraction", float(step * 0.1)),
+                            ("dropout_burst_min_s", float(0.001)),
+                            ("dropout_burst_max_s", float(0.02)),
+                        ],
+                        swept: step * 10.0,
+                    },
+                    Self::Latency => Level {
+                        noise: (0.0, 0.0),
+                        sensing: vec![
+                            ("tactile_latency_s", float(0.002 * k as f64)),
+                            ("pose_latency_s", float(0.002 * k as f64)),
+                        ],
+                        swept: (2 * k) as f64,
+                    },
+                    Self::TactileRate => sensed("tactile_rate_hz", float(TACTILE_HZ[k - 1]), TACTILE_HZ[k - 1]),
+                    Self::TactileLatency => Level {
+                        noise: (0.0, 0.0),
+                        sensing: vec![
+                            ("tactile_rate_hz", float(100.0)),
+                            ("tactile_latency_s", float(TACTILE_LATENCY_MS[k - 1] / 1000.0)),
+                        ],
+                        swept: TACTILE_LATENCY_MS[k - 1],
+                    },
+                    Self::PoseRate => sensed("pose_rate_hz", float(POSE_HZ[k - 1]), POSE_HZ[k - 1]),
+                    Self::PoseLatency => Level {
+                        noise: (0.0, 0.0),
+                        sensing: vec![
+                            ("pose_rate_hz", float(30.0)),
+                            ("pose_latency_s", float(POSE_LATENCY_MS[k - 1] / 1000.0)),
+                        ],
+                        swept: POSE_LATENCY_MS[k - 1],
+                    },
                     Self::PoseNoise => Level {
                         noise: (0.0, 0.0),
                         sensing: vec![
@@ -114,9 +164,13 @@ impl Experiment {
             Self::Correlation => "correlation time τ (ms), σ_p = 0.5 cm, σ_f = 0.3 N",
             Self::TactelPitch => "tactel pitch (mm)",
             Self::Threshold => "contact detection threshold (N)",
-            Self::Dropout => "dropout rate (% of cycles)",
-            Self::Latency => "latency (ms)",
+            Self::Dropout => "time lost to dropouts (%), bursts of 1–20 ms",
+            Self::Latency => "latency of readings and pose (ms)",
             Self::PoseNoise => "pose noise σ (mm; ×0.01 rad)",
+            Self::TactileRate => "tactile sample rate (Hz)",
+            Self::TactileLatency => "tactile latency (ms), 100 Hz",
+            Self::PoseRate => "pose sample rate (Hz)",
+            Self::PoseLatency => "pose latency (ms), 30 Hz",
         }
     }
 }

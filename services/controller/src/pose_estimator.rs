@@ -1,0 +1,239 @@
+//! The object pose between and through the delay of pose samples: a camera's tracker gives the
+//! pose late and seldom, the joint encoders give the fingertips every cycle. Under the paper's
+//! fixed-contact assumption a held object moves as the fingertips that hold it, so the
+//! estimator integrates that motion (the *odometry*: each cycle, the rigid motion that best
+//! carries the touching fingertips' contact points from where they were to where the
+//! kinematics puts them now, by Kabsch's method) and keeps a correction that maps odometry
+//! to the tracker's frame. A sample taken at time `t_s` is compared with the estimate
+//! replayed at `t_s` (the correction applied to the odometry recorded then), and the
+//! correction moves a share `L = 1 − exp(−Δt/τ)` of the way to it, `Δt` the time since the
+//! previous sample and τ `pose_filter_s`: the late sample's information is carried to now by
+//! the fingertips' motion since, and white tracker noise is averaged over τ.
+//!
+//! It reads no object shape, size or mass: only the fingertips' kinematics, the sensed
+//! contact points and the tracker's pose.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use std::collections::VecDeque;
+
+/// Odometry is kept this long, for samples this late (the config's latency bound).
+const HISTORY_NS: u64 = 1_100_000_000;
+/// A rigid fit that turns more than this in one cycle, or leaves a contact further than
+/// `MAX_RESIDUAL_M` from where its fingertip carried it, is not a held object's motion.
+const MAX_TURN_PER_CYCLE_RAD: f64 = 0.05;
+const MAX_RESIDUAL_M: f64 = 0.002;
+
+#[derive(Debug, Clone)]
+pub struct PoseEstimator {
+    /// The object's motion integrated from the fingertips, an arbitrary frame.
+    odometry: Isometry3<f64>,
+    /// (time, odometry) per cycle, oldest first.
+    history: VecDeque<(u64, Isometry3<f64>)>,
+    /// Maps odometry to the palm frame; `None` before the first valid sample.
+    correction: Option<Isometry3<f64>>,
+    last_sample_ns: Option<u64>,
+    /// The contact points (palm frame) and fingertip links of the previous cycle.
+    previous: Option<Vec<(Point3<f64>, Isometry3<f64>, usize)>>,
+}
+
+impl Default for PoseEstimator {
+    fn default() -> Self {
+        Self {
+            odometry: Isometry3::identity(),
+            history: VecDeque::new(),
+            correction: None,
+            last_sample_ns: None,
+            previous: None,
+        }
+    }
+}
+
+impl PoseEstimator {
+    /// Carries the object with the fingertips for one cycle: `tips` lists the fingertip link
+    /// (now) of each finger touching a released object. The fingers that touched last cycle
+    /// too carry their contact points; fewer than three: the object is taken to stand still.
+    pub fn predict(&mut self, time_ns: u64, tips: &[(usize, Isometry3<f64>)]) {
+        if let Some(previous) = &self.previous {
+            // Pairs of (contact then, contact carried by its fingertip to now).
+            let pairs: Vec<(Point3<f64>, Point3<f64>)> = tips
+                .iter()
+                .filter_map(|(i, tip)| {
+                    let (p, tip_then, _) = previous.iter().find(|(_, _, j)| j == i)?;
+                    Some((*p, tip * tip_then.inverse() * p))
+                })
+                .collect();
+            if pairs.len() >= 3
+                && let Some(motion) = rigid_fit(&pairs)
+            {
+                // The motion is in the palm frame: express it in odometry's frame.
+                let to_palm = self.correction.unwrap_or_else(Isometry3::identity);
+                self.odometry = to_palm.inverse() * motion * to_palm * self.odometry;
+                // Products of unit quaternions drift off unit length over many cycles.
+                self.odometry.rotation.renormalize_fast();
+            }
+        }
+        self.previous = None;
+        self.history.push_back((time_ns, self.odometry));
+        while self.history.front().is_some_and(|(t, _)| time_ns.saturating_sub(*t) > HISTORY_NS) {
+            self.history.pop_front();
+        }
+    }
+
+    /// This cycle's contacts (palm frame) and fingertip links, which the next prediction
+    /// carries along.
+    pub fn hold(&mut self, contacts: Vec<(Point3<f64>, Isometry3<f64>, usize)>) {
+        self.previous = (contacts.len() >= 3).then_some(contacts);
+    }
+
+    /// Takes a valid pose sample taken at `sample_ns`; a sample already taken is ignored.
+    pub fn correct(&mut self, sample_ns: u64, sample: &Isometry3<f64>, filter_s: f64) {
+        if self.last_sample_ns.is_some_and(|t| sample_ns <= t) {
+            return;
+        }
+        let then = self.odometry_at(sample_ns);
+        let target = sample * then.inverse();
+        let share = match (self.correction, self.last_sample_ns) {
+            (Some(_), Some(last)) if filter_s > 0.0 => 1.0 - (-((sample_ns - last) as f64 * 1e-9) / filter_s).exp(),
+            _ => 1.0,
+        };
+        self.correction = Some(match self.correction {
+            Some(current) if share < 1.0 => current.lerp_slerp(&target, share),
+            _ => target,
+        });
+        self.last_sample_ns = Some(sample_ns);
+    }
+
+    /// The estimate now, or `None` before the first valid sample.
+    pub fn estimate(&self) -> Option<Isometry3<f64>> {
+        self.correction.map(|c| c * self.odometry)
+    }
+
+    /// The odometry recorded at `time_ns` (the nearest cycle at or before it).
+    fn odometry_at(&self, time_ns: u64) -> Isometry3<f64> {
+        self.history.iter().rev().find(|(t, _)| *t <= time_ns).or(self.history.front()).map_or(self.odometry, |h| h.1)
+    }
+}
+
+/// The rigid motion carrying each pair's first point onto its second, least squares
+/// (Kabsch); `None` when the points do not determine a rotation.
+fn rigid_fit(pairs: &[(Point3<f64>, Point3<f64>)]) -> Option<Isometry3<f64>> {
+    let n = pairs.len() as f64;
+    let from_mean = pairs.iter().fold(Vector3::zeros(), |a, (p, _)| a + p.coords) / n;
+    let to_mean = pairs.iter().fold(Vector3::zeros(), |a, (_, q)| a + q.coords) / n;
+    let mut covariance = Matrix3::zeros();
+    for (p, q) in pairs {
+        covariance += (q.coords - to_mean) * (p.coords - from_mean).transpose();
+    }
+    let svd = covariance.svd(true, true);
+    let (u, v_t) = (svd.u?, svd.v_t?);
+    if svd.singular_values[1] < 1e-12 * svd.singular_values[0].max(1e-30) {
+        return None; // collinear points: a turn about their line is undetermined
+    }
+    let mut d = Matrix3::identity();
+    d[(2, 2)] = (u * v_t).determinant().signum();
+    let rotation = UnitQuaternion::from_matrix(&(u * d * v_t));
+    let translation = to_mean - rotation * from_mean;
+    let motion = Isometry3::from_parts(Translation3::from(translation), rotation);
+    // Fingertips move millimetres per cycle at most: a larger fit is a bad one.
+    let plausible = translation.iter().all(|v| v.is_finite())
+        && rotation.coords.iter().all(|v| v.is_finite())
+        && rotation.angle() < MAX_TURN_PER_CYCLE_RAD
+        && pairs.iter().all(|(p, q)| (motion * p - q).norm() < MAX_RESIDUAL_M);
+    plausible.then_some(motion)
+}
+
+#[cfg(test)]
+mod tests {
+    //! Under the fixed-contact assumption the estimate follows the object through the delay
+    //! of its samples; noisy samples are averaged; collinear contacts fit nothing.
+    use super::*;
+
+    /// An object translating and turning; four contact points fixed on it and fingertip links
+    /// that carry them.
+    fn object_at(t: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(0.0, 0.005 * (t * 2.0).sin(), 0.1 + 0.002 * t),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.2 * (t * 1.5).sin()),
+        )
+    }
+
+    const ON_OBJECT: [[f64; 3]; 4] = [[0.0, 0.015, 0.0], [0.0, -0.015, 0.02], [0.0, -0.015, 0.0], [0.0, -0.015, -0.02]];
+
+    /// The contacts on the object at `t` and fingertip links that move rigidly with it (no
+    /// rolling, no sliding).
+    fn held(t: f64) -> Vec<(Point3<f64>, Isometry3<f64>, usize)> {
+        let object = object_at(t);
+        (0..4).map(|i| (object * Point3::from(ON_OBJECT[i]), object * Isometry3::translation(0.01, 0.0, 0.0), i)).collect()
+    }
+
+    fn tips(t: f64) -> Vec<(usize, Isometry3<f64>)> {
+        held(t).into_iter().map(|(_, tip, i)| (i, tip)).collect()
+    }
+
+    #[test]
+    fn the_estimate_follows_the_object_through_a_40_ms_delay_of_30_hz_samples() {
+        let mut estimator = PoseEstimator::default();
+        let mut worst: f64 = 0.0;
+        for k in 0..3000u64 {
+            let t = k as f64 * 1e-3;
+            estimator.predict(k * 1_000_000, &tips(t));
+            // The tracker: a sample every 33.3 ms, each arriving 40 ms late.
+            if k >= 40 {
+                let taken = ((k - 40) as f64 / 33.333).floor() * 33.333;
+                let taken = taken.ceil() as u64;
+                estimator.correct(taken * 1_000_000, &object_at(taken as f64 * 1e-3), 0.0);
+            }
+            // Contact points as this cycle's estimate places them: the true ones here.
+            estimator.hold(held(t));
+            if k >= 100 {
+                let estimate = estimator.estimate().expect("sampled");
+                let error = (estimate.translation.vector - object_at(t).translation.vector).norm();
+                let angle = (estimate.rotation.inverse() * object_at(t).rotation).angle();
+                worst = worst.max(error).max(angle * 0.01);
+            }
+        }
+        // Bound: exact but for rounding, where the tracker's pose is 40–73 ms old.
+        assert!(worst < 1e-9, "worst error {worst} m");
+    }
+
+    #[test]
+    fn without_the_fingertips_the_estimate_is_the_last_sample() {
+        let mut estimator = PoseEstimator::default();
+        estimator.predict(0, &[]);
+        assert!(estimator.estimate().is_none());
+        let sample = object_at(0.3);
+        estimator.correct(0, &sample, 0.05);
+        estimator.predict(1_000_000, &[]);
+        assert!((estimator.estimate().unwrap().translation.vector - sample.translation.vector).norm() < 1e-15);
+    }
+
+    #[test]
+    fn the_filter_averages_white_tracker_noise() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let noise = Normal::new(0.0, 0.001).unwrap();
+        let mut estimator = PoseEstimator::default();
+        let mut errors = Vec::new();
+        let still = Isometry3::translation(0.0, 0.0, 0.1);
+        for k in 0..30_000u64 {
+            estimator.predict(k * 1_000_000, &[]);
+            if k % 33 == 0 {
+                let noisy = Translation3::new(noise.sample(&mut rng), noise.sample(&mut rng), 0.0) * still;
+                estimator.correct(k * 1_000_000, &noisy, 0.1);
+            }
+            if k > 1000 {
+                errors.push(estimator.estimate().unwrap().translation.vector.x - still.translation.vector.x);
+            }
+        }
+        let sigma = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        // L = 1 − exp(−0.033/0.1) = 0.28: σ·√(L/(2 − L)) = 0.4 mm.
+        assert!(sigma < 0.5e-3, "σ {sigma}");
+    }
+
+    #[test]
+    fn collinear_points_fit_no_rotation() {
+        let line: Vec<_> = (0..3).map(|k| (Point3::new(k as f64, 0.0, 0.0), Point3::new(k as f64, 0.0, 0.0))).collect();
+        assert!(rigid_fit(&line).is_none());
+    }
+}
