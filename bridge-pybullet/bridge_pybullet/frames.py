@@ -8,7 +8,7 @@ when a service is opened.
 
 import ctypes
 
-FRAME_VERSION = 3
+FRAME_VERSION = 4
 FINGERS = 4
 JOINTS = 17
 
@@ -67,8 +67,20 @@ class SimState(ctypes.Structure):
         ("joint_angles_rad", f64 * JOINTS),
         ("fingertips", FingertipContact * FINGERS),
         ("object_pose_palm", Pose),
+        # When the fingertips and the pose were sampled (simulation time): the state's own
+        # time from a simulator, earlier once the noise injector models the sensors' timing.
+        ("tactile_time_ns", u64),
+        ("pose_time_ns", u64),
     ]
     type_name = _versioned("SimState")
+
+
+def state_flag_tip_invalid(finger):
+    """A sensed state's header flag: fingertip `finger`'s reading is invalid (a dropout)."""
+    return 1 << finger
+
+
+STATE_FLAG_POSE_INVALID = 1 << FINGERS
 
 
 class GroundTruth(ctypes.Structure):

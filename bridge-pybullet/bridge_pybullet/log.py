@@ -26,7 +26,7 @@ import numpy as np
 from . import frames
 
 LOG_MAGIC = b"INHNDLOG"
-LOG_VERSION = 4
+LOG_VERSION = 5
 
 TRUTH = np.dtype(frames.GroundTruth)
 STATE = np.dtype(frames.SimState)

@@ -58,6 +58,9 @@ class Episode:
         )
         self.scene.sense(state, truth)
         state.header = header
+        # The simulator's readings are of this instant.
+        state.tactile_time_ns = header.sim_time_ns
+        state.pose_time_ns = header.sim_time_ns
         truth.header = header
         return state, truth
 

@@ -20,6 +20,9 @@ def test_frames_phases_and_flags(inhand):
     assert c["frame_version"] == frames.FRAME_VERSION
     assert frames.check_layout(c["layout"]) == []
     assert c["phases"] == frames.PHASES
+    tips = [c["state_flags"][f"{f}_invalid"] for f in ("thumb", "first", "middle", "ring")]
+    assert tips == [frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)]
+    assert c["state_flags"]["pose_invalid"] == frames.STATE_FLAG_POSE_INVALID
     assert c["iceoryx2_version"] == __import__("importlib.metadata").metadata.version("iceoryx2")
 
 

@@ -33,12 +33,12 @@ def test_a_changed_layout_is_named_with_both_sides(layout):
     sim["size"] = 392
     sim["fields"][1]["offset"] = 40
     problems = frames.check_layout(moved)
-    assert any("SimState.size: bridge 400, inhand 392" in p for p in problems), problems
+    assert any("SimState.size: bridge 416, inhand 392" in p for p in problems), problems
     assert any(p.startswith("SimState fields") for p in problems)
 
     older = copy.deepcopy(layout)
     older["frame_version"] = 1
-    assert any("bridge speaks v3, inhand speaks v1" in p for p in frames.check_layout(older))
+    assert any("bridge speaks v4, inhand speaks v1" in p for p in frames.check_layout(older))
 
 
 def test_a_frame_type_missing_on_either_side_is_reported(layout):
@@ -46,5 +46,5 @@ def test_a_frame_type_missing_on_either_side_is_reported(layout):
     fewer["types"] = [t for t in fewer["types"] if t["name"] != "GroundTruth"]
     assert any("GroundTruth: inhand has no such frame type" in p for p in frames.check_layout(fewer))
     more = copy.deepcopy(layout)
-    more["types"].append({"name": "Extra", "type_name": "inhand.Extra.v3", "size": 8, "align": 8, "fields": []})
+    more["types"].append({"name": "Extra", "type_name": "inhand.Extra.v4", "size": 8, "align": 8, "fields": []})
     assert any("Extra: the bridge has no mirror" in p for p in frames.check_layout(more))

@@ -43,7 +43,7 @@ def test_a_stream_of_another_layout_is_refused_naming_both():
         with pytest.raises(transport.LayoutMismatch) as refused:
             ours.pubsub(transport.SIM_STATE, frames.SimState)
         message = str(refused.value)
-        assert "inhand.SimState.v3 (400 bytes, align 8)" in message
+        assert "inhand.SimState.v4 (416 bytes, align 8)" in message
         assert "inhand.SimState.v1 (392 bytes, align 8)" in message
     finally:
         ours.close()

@@ -116,7 +116,7 @@ impl Default for ControllerConfig {
             slip_distance_m: 0.0005,
             slip_window_s: 0.02,
             estimate_state: true,
-            pose_filter_s: 0.05,
+            pose_filter_s: 0.5,
             delay_reference_s: 0.002,
         }
     }

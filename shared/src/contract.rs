@@ -5,7 +5,10 @@
 
 use crate::component::{Component, Engine};
 use crate::exit::ExitKind;
-use crate::frames::{COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, COMMAND_FLAG_NO_POSITIVE_FORCES, Phase};
+use crate::frames::{
+    COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, Phase, STATE_FLAG_POSE_INVALID,
+    state_flag_tip_invalid,
+};
 use crate::layout::{ProtocolLayout, protocol_layout};
 use crate::transport::{self, topic};
 use crate::validate::RejectCounts;
@@ -43,6 +46,8 @@ pub struct Contract {
     pub phases: BTreeMap<&'static str, u32>,
     /// Command header flag name → bit.
     pub command_flags: BTreeMap<&'static str, u32>,
+    /// Sensed-state header flag name → bit: the validity bits (set = invalid).
+    pub state_flags: BTreeMap<&'static str, u32>,
     pub components: Vec<ComponentContract>,
     pub engines: Vec<&'static str>,
     /// The keys of a rejection count, in the order of the report frame's fields.
@@ -129,6 +134,11 @@ pub fn contract() -> Contract {
             ("held", COMMAND_FLAG_HELD),
         ]
         .into(),
+        state_flags: ["thumb_invalid", "first_invalid", "middle_invalid", "ring_invalid"]
+            .into_iter()
+            .zip((0..FINGERS).map(state_flag_tip_invalid))
+            .chain([("pose_invalid", STATE_FLAG_POSE_INVALID)])
+            .collect(),
         components: Component::ALL
             .into_iter()
             .map(|c| ComponentContract {

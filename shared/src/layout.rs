@@ -100,7 +100,7 @@ pub fn protocol_layout() -> ProtocolLayout {
             type_layout!(Pose, is_frame: false, [position_m, orientation_xyzw]),
             type_layout!(FingertipContact, is_frame: false, [location_palm_m, force_n, in_contact, _reserved]),
             type_layout!(TrueContact, is_frame: false, [point_world_m, normal_world, normal_object, force_n, in_contact, _reserved]),
-            type_layout!(SimState, is_frame: true, [header, joint_angles_rad, fingertips, object_pose_palm]),
+            type_layout!(SimState, is_frame: true, [header, joint_angles_rad, fingertips, object_pose_palm, tactile_time_ns, pose_time_ns]),
             type_layout!(GroundTruth, is_frame: true, [
                 header, object_pose_world, object_linear_velocity_m_s, object_angular_velocity_rad_s,
                 contacts, finger_collisions, non_tip_object_contacts, object_fixed, late_commands, deadline_misses,
@@ -146,7 +146,7 @@ mod tests {
         let layout = protocol_layout();
         let sim = layout.types.iter().find(|t| t.name == "SimState").unwrap();
         let types: Vec<&str> = sim.fields.iter().map(|f| f.type_name.as_str()).collect();
-        assert_eq!(types, ["FrameHeader", "[f64; 17]", "[FingertipContact; 4]", "Pose"]);
+        assert_eq!(types, ["FrameHeader", "[f64; 17]", "[FingertipContact; 4]", "Pose", "u64", "u64"]);
         let header = layout.types.iter().find(|t| t.name == "FrameHeader").unwrap();
         assert_eq!(header.fields[0].type_name, "u64");
         assert_eq!(header.fields[5].type_name, "u32");

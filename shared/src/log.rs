@@ -18,7 +18,7 @@ use std::path::Path;
 
 pub const LOG_MAGIC: &[u8; 8] = b"INHNDLOG";
 /// Bump when [`LogHeader`] or [`LogRecord`] change.
-pub const LOG_VERSION: u32 = 4;
+pub const LOG_VERSION: u32 = 5;
 /// No record is this large; a larger length prefix is garbage.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
 

@@ -111,7 +111,7 @@ fn a_peer_of_another_frame_version_is_refused_with_both_versions_named() {
     let error = stderr.lines().last().unwrap();
     assert!(error.contains("frame layout mismatch"), "{stderr}");
     assert!(
-        error.contains("inhand.SimState.v1 (392 bytes") && error.contains("inhand.SimState.v3 (400 bytes"),
+        error.contains("inhand.SimState.v1 (392 bytes") && error.contains("inhand.SimState.v4 (416 bytes"),
         "{error}"
     );
     std::fs::remove_dir_all(out).ok();

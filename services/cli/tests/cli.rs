@@ -82,10 +82,10 @@ fn layout_json_lists_every_frame_with_its_fields() {
         .collect();
     assert_eq!(
         frames,
-        ["inhand.SimState.v3", "inhand.GroundTruth.v3", "inhand.JointCommand.v3", "inhand.RejectionReport.v3"]
+        ["inhand.SimState.v4", "inhand.GroundTruth.v4", "inhand.JointCommand.v4", "inhand.RejectionReport.v4"]
     );
     let sim = layout["types"].as_array().unwrap().iter().find(|t| t["name"] == "SimState").unwrap();
-    assert_eq!(sim["size"], 400);
+    assert_eq!(sim["size"], 416);
     assert_eq!(sim["fields"][1]["name"], "joint_angles_rad");
     assert_eq!(sim["fields"][1]["offset"], 48);
 }

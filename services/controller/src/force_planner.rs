@@ -87,6 +87,58 @@ pub fn directions(
     Some((centroid, dirs))
 }
 
+/// The vector of the null space of `f_hat` closest to `ones` (its projection).
+fn closest_to_equal(
+    f_hat: &SMatrix<f64, 3, FINGERS>,
+    ones: &SVector<f64, FINGERS>,
+) -> Result<SVector<f64, FINGERS>, NoForcePlan> {
+    // Row space of F̂ from its SVD; the null space is its orthogonal complement. Unused
+    // contacts have zero columns, so they stay out of the row space and get zero force.
+    let svd = f_hat.try_svd(false, true, 1e-14, 200).ok_or(NoForcePlan::NoPositiveSolution)?;
+    let v_t = svd.v_t.expect("requested V^T");
+    let tolerance = 1e-9 * svd.singular_values.max().max(1.0);
+    let mut magnitudes = *ones;
+    for (k, sigma) in svd.singular_values.iter().enumerate() {
+        if *sigma > tolerance {
+            let row = v_t.row(k).transpose();
+            magnitudes -= row * row.dot(ones);
+        }
+    }
+    Ok(magnitudes)
+}
+
+/// Below this smallest-to-largest singular value ratio the directions count as coplanar;
+/// above `COPLANAR_UNTIL` as spanning space; between, the two plans are blended.
+const COPLANAR_BELOW: f64 = 0.002;
+const COPLANAR_UNTIL: f64 = 0.01;
+
+/// Near-coplanar directions (the thumb opposing three fingers in a row) make the null space
+/// jump: exactly coplanar, it has one dimension more, and the closest-to-equal magnitudes
+/// differ (the middle finger's by a factor of three at the default blend) for an offset of
+/// a tenth of a millimetre. Below `COPLANAR_BELOW` the directions are planned as if they lay
+/// in their best plane; between the bounds the two plans blend, so that the magnitudes are
+/// continuous in the contacts. The net force then keeps an out-of-plane part of at most
+/// `COPLANAR_UNTIL` of the grip, only in near-coplanar grasps.
+fn continuous_near_coplanar(
+    f_hat: &SMatrix<f64, 3, FINGERS>,
+    ones: &SVector<f64, FINGERS>,
+    spatial: SVector<f64, FINGERS>,
+) -> Result<SVector<f64, FINGERS>, NoForcePlan> {
+    let svd = f_hat.try_svd(true, false, 1e-14, 200).ok_or(NoForcePlan::NoPositiveSolution)?;
+    let u = svd.u.expect("requested U");
+    let (k_min, smallest) = svd.singular_values.argmin();
+    let ratio = smallest / svd.singular_values.max().max(1e-300);
+    if ratio >= COPLANAR_UNTIL {
+        return Ok(spatial);
+    }
+    let normal = u.column(k_min).into_owned();
+    let flattened = f_hat - normal * (normal.transpose() * f_hat);
+    let planar = closest_to_equal(&flattened, ones)?;
+    let t = ((ratio - COPLANAR_BELOW) / (COPLANAR_UNTIL - COPLANAR_BELOW)).clamp(0.0, 1.0);
+    let weight = t * t * (3.0 - 2.0 * t); // smoothstep: 0 when coplanar, 1 when spatial
+    Ok(spatial * weight + planar * (1.0 - weight))
+}
+
 fn strictly_positive(magnitudes: &SVector<f64, FINGERS>, used: &[bool; FINGERS]) -> bool {
     let largest = magnitudes.max();
     largest.is_finite()
@@ -107,18 +159,10 @@ pub fn plan_forces(
     }
     let (centroid, dirs) = directions(points, used, opposition_blend).ok_or(NoForcePlan::TooFewContacts)?;
     let f_hat = SMatrix::<f64, 3, FINGERS>::from_columns(&dirs);
-    // Row space of F̂ from its SVD; the null space is its orthogonal complement. Unused
-    // contacts have zero columns, so they stay out of the row space and get zero force.
-    let svd = f_hat.try_svd(false, true, 1e-14, 200).ok_or(NoForcePlan::NoPositiveSolution)?;
-    let v_t = svd.v_t.expect("requested V^T");
-    let tolerance = 1e-9 * svd.singular_values.max().max(1.0);
     let ones = SVector::<f64, FINGERS>::from_fn(|i, _| if used[i] { 1.0 } else { 0.0 });
-    let mut magnitudes = ones;
-    for (k, sigma) in svd.singular_values.iter().enumerate() {
-        if *sigma > tolerance {
-            let row = v_t.row(k).transpose();
-            magnitudes -= row * row.dot(&ones);
-        }
+    let mut magnitudes = closest_to_equal(&f_hat, &ones)?;
+    if opposition_blend > 0.0 {
+        magnitudes = continuous_near_coplanar(&f_hat, &ones, magnitudes)?;
     }
     if !strictly_positive(&magnitudes, used) && opposition_blend == 0.0 {
         // The distance-proportional solution, positive by construction for the paper's directions.
@@ -279,7 +323,10 @@ mod tests {
         for blend in [0.5, 0.9, 1.0] {
             let plan = plan_forces(&grasp(), &ALL, 1.0, blend).expect("opposing contacts have a plan");
             let (force, _) = net_force_and_moment(&plan, &grasp());
-            assert!(force.norm() < 1e-12, "blend {blend}: net force {force}");
+            // The grasp is near-coplanar: its out-of-plane part is planned continuously, at the
+            // cost of a net force below `COPLANAR_UNTIL` of the forces' sum.
+            let total: f64 = plan.magnitudes_n.iter().sum();
+            assert!(force.norm() < COPLANAR_UNTIL * total, "blend {blend}: net force {force}");
             assert!(plan.magnitudes_n.iter().all(|f| *f > 0.0));
             // The thumb carries what the fingers do together.
             let fingers: f64 = plan.magnitudes_n[1..].iter().sum();
@@ -292,5 +339,49 @@ mod tests {
         for d in &plan.directions[1..] {
             assert!((d + axis).norm() < 1e-12);
         }
+    }
+
+    /// The thumb opposing three fingers in a row, all four in one plane (x = 0.011).
+    fn coplanar_grasp() -> [Point3<f64>; FINGERS] {
+        [
+            Point3::new(0.011, -0.062, 0.105),
+            Point3::new(0.011, -0.036, 0.126),
+            Point3::new(0.011, -0.036, 0.105),
+            Point3::new(0.011, -0.036, 0.084),
+        ]
+    }
+
+    #[test]
+    fn magnitudes_are_continuous_under_a_tenth_of_a_millimetre_near_coplanar_contacts() {
+        let base = coplanar_grasp();
+        let plan = |points: &[Point3<f64>; FINGERS]| plan_forces(points, &[true; FINGERS], 1.0, 0.9).unwrap();
+        let reference = plan(&base);
+        let mut worst: f64 = 0.0;
+        for finger in 0..FINGERS {
+            for offset in [Vector3::x(), Vector3::y(), Vector3::z(), Vector3::new(1.0, 1.0, 1.0).normalize()] {
+                for sign in [1.0, -1.0] {
+                    let mut points = base;
+                    points[finger] += offset * (sign * 1e-4);
+                    let moved = plan(&points);
+                    for i in 0..FINGERS {
+                        worst = worst.max((moved.magnitudes_n[i] - reference.magnitudes_n[i]).abs());
+                    }
+                    // What continuity costs: a net force of at most a few percent of the grip.
+                    let (force, _) = net_force_and_moment(&moved, &points);
+                    assert!(force.norm() < 0.05 * 4.0, "net force {force}");
+                }
+            }
+        }
+        // 0.1 mm is 0.5 % of the grasp's 2 cm: the forces move by about as much, not 0.47 N.
+        assert!(worst < 0.02, "a magnitude jumped by {worst} N");
+    }
+
+    #[test]
+    fn spatial_grasps_keep_an_exactly_zero_net_force() {
+        // The middle finger 2 cm out of the others' plane.
+        let mut points = coplanar_grasp();
+        points[2].x += 0.02;
+        let plan = plan_forces(&points, &[true; FINGERS], 1.0, 0.9).unwrap();
+        assert!(net_force_and_moment(&plan, &points).0.norm() < 1e-12);
     }
 }

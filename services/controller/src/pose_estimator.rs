@@ -1,14 +1,15 @@
 //! The object pose between and through the delay of pose samples: a camera's tracker gives the
 //! pose late and seldom, the joint encoders give the fingertips every cycle. Under the paper's
 //! fixed-contact assumption a held object moves as the fingertips that hold it, so the
-//! estimator integrates that motion (the *odometry*: each cycle, the rigid motion that best
-//! carries the touching fingertips' contact points from where they were to where the
-//! kinematics puts them now, by Kabsch's method) and keeps a correction that maps odometry
-//! to the tracker's frame. A sample taken at time `t_s` is compared with the estimate
-//! replayed at `t_s` (the correction applied to the odometry recorded then), and the
-//! correction moves a share `L = 1 − exp(−Δt/τ)` of the way to it, `Δt` the time since the
-//! previous sample and τ `pose_filter_s`: the late sample's information is carried to now by
-//! the fingertips' motion since, and white tracker noise is averaged over τ.
+//! estimator integrates that motion (the *odometry* `A`, in the palm frame: each cycle, the
+//! rigid motion that best carries the touching fingertips' contact points from where they
+//! were to where the kinematics puts them now, by Kabsch's method, composed onto the last).
+//! The estimate is anchored at the last sample's time `t_a` with a filtered pose `P̂_a`: now
+//! it is `A(now)·A(t_a)⁻¹·P̂_a`. A sample taken at `t_s` is compared with the estimate replayed
+//! at `t_s` (`A(t_s)·A(t_a)⁻¹·P̂_a`, from the recorded odometry), the new anchor moves a share
+//! `L = 1 − exp(−Δt/τ)` of the way from it to the sample, `Δt` the time since the previous
+//! sample and τ `pose_filter_s`: the late sample's information is carried to now by the
+//! fingertips' motion since, and white tracker noise is averaged over τ.
 //!
 //! It reads no object shape, size or mass: only the fingertips' kinematics, the sensed
 //! contact points and the tracker's pose.
@@ -25,12 +26,13 @@ const MAX_RESIDUAL_M: f64 = 0.002;
 
 #[derive(Debug, Clone)]
 pub struct PoseEstimator {
-    /// The object's motion integrated from the fingertips, an arbitrary frame.
+    /// The object's motion integrated from the fingertips, palm frame.
     odometry: Isometry3<f64>,
     /// (time, odometry) per cycle, oldest first.
     history: VecDeque<(u64, Isometry3<f64>)>,
-    /// Maps odometry to the palm frame; `None` before the first valid sample.
-    correction: Option<Isometry3<f64>>,
+    /// The anchor: odometry at the last sample's time and the filtered pose then; `None`
+    /// before the first valid sample.
+    anchor: Option<(Isometry3<f64>, Isometry3<f64>)>,
     last_sample_ns: Option<u64>,
     /// The contact points (palm frame) and fingertip links of the previous cycle.
     previous: Option<Vec<(Point3<f64>, Isometry3<f64>, usize)>>,
@@ -41,7 +43,7 @@ impl Default for PoseEstimator {
         Self {
             odometry: Isometry3::identity(),
             history: VecDeque::new(),
-            correction: None,
+            anchor: None,
             last_sample_ns: None,
             previous: None,
         }
@@ -65,9 +67,7 @@ impl PoseEstimator {
             if pairs.len() >= 3
                 && let Some(motion) = rigid_fit(&pairs)
             {
-                // The motion is in the palm frame: express it in odometry's frame.
-                let to_palm = self.correction.unwrap_or_else(Isometry3::identity);
-                self.odometry = to_palm.inverse() * motion * to_palm * self.odometry;
+                self.odometry = motion * self.odometry;
                 // Products of unit quaternions drift off unit length over many cycles.
                 self.odometry.rotation.renormalize_fast();
             }
@@ -91,21 +91,22 @@ impl PoseEstimator {
             return;
         }
         let then = self.odometry_at(sample_ns);
-        let target = sample * then.inverse();
-        let share = match (self.correction, self.last_sample_ns) {
+        let replayed = self.anchor.map(|(odometry, pose)| then * odometry.inverse() * pose);
+        let share = match (replayed, self.last_sample_ns) {
             (Some(_), Some(last)) if filter_s > 0.0 => 1.0 - (-((sample_ns - last) as f64 * 1e-9) / filter_s).exp(),
             _ => 1.0,
         };
-        self.correction = Some(match self.correction {
-            Some(current) if share < 1.0 => current.lerp_slerp(&target, share),
-            _ => target,
-        });
+        let pose = match replayed {
+            Some(replayed) if share < 1.0 => replayed.lerp_slerp(sample, share),
+            _ => *sample,
+        };
+        self.anchor = Some((then, pose));
         self.last_sample_ns = Some(sample_ns);
     }
 
     /// The estimate now, or `None` before the first valid sample.
     pub fn estimate(&self) -> Option<Isometry3<f64>> {
-        self.correction.map(|c| c * self.odometry)
+        self.anchor.map(|(odometry, pose)| self.odometry * odometry.inverse() * pose)
     }
 
     /// The odometry recorded at `time_ns` (the nearest cycle at or before it).

@@ -40,8 +40,14 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
 }
 
 /// Inhand's five changes, each one key.
-const CHANGES: [&str; 5] =
-    ["opposition_blend", "min_fingertip_distance_m", "contact_filter_s", "force_filter_s", "grip_rise_n_per_s"];
+const CHANGES: [&str; 6] = [
+    "opposition_blend",
+    "min_fingertip_distance_m",
+    "contact_filter_s",
+    "force_filter_s",
+    "grip_rise_n_per_s",
+    "estimate_state",
+];
 
 /// Sets `key` of `to` to its value in `from`.
 fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
@@ -51,6 +57,12 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
         "contact_filter_s" => to.contact_filter_s = from.contact_filter_s,
         "force_filter_s" => to.force_filter_s = from.force_filter_s,
         "grip_rise_n_per_s" => to.grip_rise_n_per_s = from.grip_rise_n_per_s,
+        // The state estimators come with their filter and the delay-scaled force gains.
+        "estimate_state" => {
+            to.estimate_state = from.estimate_state;
+            to.pose_filter_s = from.pose_filter_s;
+            to.delay_reference_s = from.delay_reference_s;
+        }
         _ => unreachable!("{key} is not a change"),
     }
 }
@@ -117,7 +129,7 @@ fn each_change_is_switched_by_its_one_key() {
         assert!(!same(&commands(&one), &baseline), "{key} alone changes nothing");
         copy_key(key, &inhand, &mut all);
     }
-    // All five over the paper's controller are inhand's controller, nothing else.
+    // All six over the paper's controller are inhand's controller, nothing else.
     assert_eq!(all, inhand);
     assert!(same(&commands(&all), &commands(&inhand)));
 }

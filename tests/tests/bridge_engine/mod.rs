@@ -58,7 +58,7 @@ pub fn refuses_a_peer_of_another_frame_version_naming_both(sim: &str) {
     let error = stderr.lines().last().unwrap();
     assert!(error.starts_with(&format!("bridge-{sim}: error: frame layout mismatch")), "{error}");
     assert!(
-        error.contains("inhand.SimState.v3 (400 bytes, align 8)")
+        error.contains("inhand.SimState.v4 (416 bytes, align 8)")
             && error.contains("inhand.SimState.v1 (392 bytes, align 8)"),
         "{error}"
     );
