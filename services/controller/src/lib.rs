@@ -82,10 +82,8 @@ impl Controller {
         }
         // Only a released object moves with the fingertips.
         let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
-        let touching: Vec<(usize, Isometry3<f64>)> = (0..FINGERS)
-            .filter(|&i| released && self.filter.touching(i))
-            .map(|i| (i, tip_links[i]))
-            .collect();
+        let touching: Vec<(usize, Isometry3<f64>)> =
+            (0..FINGERS).filter(|&i| released && self.filter.touching(i)).map(|i| (i, tip_links[i])).collect();
         self.estimator.predict(state.header.sim_time_ns, &touching);
         if state.pose_valid() {
             self.estimator.correct(state.pose_time_ns, &sensed, self.config.pose_filter_s);

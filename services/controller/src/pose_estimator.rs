@@ -24,6 +24,9 @@ const HISTORY_NS: u64 = 1_100_000_000;
 const MAX_TURN_PER_CYCLE_RAD: f64 = 0.05;
 const MAX_RESIDUAL_M: f64 = 0.002;
 
+/// A contact (palm frame), its fingertip's link and the finger.
+pub type HeldContact = (Point3<f64>, Isometry3<f64>, usize);
+
 #[derive(Debug, Clone)]
 pub struct PoseEstimator {
     /// The object's motion integrated from the fingertips, palm frame.
@@ -35,7 +38,7 @@ pub struct PoseEstimator {
     anchor: Option<(Isometry3<f64>, Isometry3<f64>)>,
     last_sample_ns: Option<u64>,
     /// The contact points (palm frame) and fingertip links of the previous cycle.
-    previous: Option<Vec<(Point3<f64>, Isometry3<f64>, usize)>>,
+    previous: Option<Vec<HeldContact>>,
 }
 
 impl Default for PoseEstimator {
@@ -81,7 +84,7 @@ impl PoseEstimator {
 
     /// This cycle's contacts (palm frame) and fingertip links, which the next prediction
     /// carries along.
-    pub fn hold(&mut self, contacts: Vec<(Point3<f64>, Isometry3<f64>, usize)>) {
+    pub fn hold(&mut self, contacts: Vec<HeldContact>) {
         self.previous = (contacts.len() >= 3).then_some(contacts);
     }
 
@@ -164,7 +167,9 @@ mod tests {
     /// rolling, no sliding).
     fn held(t: f64) -> Vec<(Point3<f64>, Isometry3<f64>, usize)> {
         let object = object_at(t);
-        (0..4).map(|i| (object * Point3::from(ON_OBJECT[i]), object * Isometry3::translation(0.01, 0.0, 0.0), i)).collect()
+        (0..4)
+            .map(|i| (object * Point3::from(ON_OBJECT[i]), object * Isometry3::translation(0.01, 0.0, 0.0), i))
+            .collect()
     }
 
     fn tips(t: f64) -> Vec<(usize, Isometry3<f64>)> {

@@ -12,7 +12,9 @@ use crate::latency::SampledStream;
 use crate::ou::Noise;
 use crate::tactels::{TactelGrid, sense_in_palm};
 use inhand_shared::config::SensingConfig;
-use inhand_shared::frames::{FINGERS, FingertipContact, Pose, STATE_FLAG_POSE_INVALID, SimState, state_flag_tip_invalid};
+use inhand_shared::frames::{
+    FINGERS, FingertipContact, Pose, STATE_FLAG_POSE_INVALID, SimState, state_flag_tip_invalid,
+};
 use inhand_shared::hand::HandModel;
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
@@ -326,7 +328,7 @@ mod tests {
             if k < 40 {
                 assert!(!s.pose_valid(), "cycle {k}: no pose yet");
             } else {
-                let sampled = [0u64, 34, 67, 100, 134, 167].into_iter().filter(|c| c + 40 <= k).last().unwrap();
+                let sampled = [0u64, 34, 67, 100, 134, 167].into_iter().rfind(|c| c + 40 <= k).unwrap();
                 assert!(s.pose_valid());
                 assert_eq!(s.object_pose_palm, moving(sampled).object_pose_palm, "cycle {k}");
                 assert_eq!(s.pose_time_ns, sampled * 1_000_000, "cycle {k}");
