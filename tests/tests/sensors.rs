@@ -22,6 +22,14 @@ fn a_sensor_preset_is_run_and_recorded() {
     assert_eq!(flagged["pos_noise_m"], 0.001);
     assert_eq!(flagged["sensing"]["position_sigma_m"], 0.001);
     assert_eq!(flagged["sensing"]["correlation_time_s"], 0.05);
+    // The realistic sensor: the fingertips' and the tracker's own timing, recorded.
+    let realistic =
+        json_of(&inhand_run(&["--sensor", "realistic", "--object", "sphere", "--config", short.to_str().unwrap()], &out));
+    assert_eq!(realistic["sensor"], "realistic");
+    let sensing = &realistic["sensing"];
+    assert_eq!((sensing["tactile_rate_hz"].as_f64(), sensing["tactile_latency_s"].as_f64()), (Some(100.0), Some(0.01)));
+    assert_eq!((sensing["pose_rate_hz"].as_f64(), sensing["pose_latency_s"].as_f64()), (Some(30.0), Some(0.04)));
+    assert_eq!(sensing["dropout_fraction"], 0.05);
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -35,14 +43,15 @@ fn a_sensor_sweep_writes_each_levels_config_and_swept_value() {
     for (k, level) in levels.iter().enumerate() {
         let p = 0.01 * (k + 1) as f64;
         assert!((level["swept"].as_f64().unwrap() - 100.0 * p).abs() < 1e-9, "{level}");
-        assert_eq!(level["sensing"][0][0], "dropout_probability");
+        assert_eq!(level["sensing"][0][0], "dropout_fraction");
         assert!((level["sensing"][0][1].as_f64().unwrap() - p).abs() < 1e-12);
         let file = out.join("configs").join(format!("level-{:02}.toml", k + 1));
         let text = std::fs::read_to_string(&file).unwrap();
-        assert!(text.contains("dropout_probability") && text.contains("motion_s = 0.3"), "{text}");
+        assert!(text.contains("dropout_fraction") && text.contains("motion_s = 0.3"), "{text}");
         let summary = out.join(format!("level-{:02}", k + 1)).join("run-01").join("summary.json");
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-        assert!((summary["sensing"]["dropout_probability"].as_f64().unwrap() - p).abs() < 1e-12);
+        assert!((summary["sensing"]["dropout_fraction"].as_f64().unwrap() - p).abs() < 1e-12);
+        assert_eq!(summary["sensing"]["dropout_burst_max_s"], 0.02, "bursts of 1–20 ms");
     }
     std::fs::remove_dir_all(&out).ok();
 }
