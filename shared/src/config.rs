@@ -117,7 +117,7 @@ impl Default for ControllerConfig {
             slip_window_s: 0.02,
             estimate_state: true,
             pose_filter_s: 0.5,
-            delay_reference_s: 0.002,
+            delay_reference_s: 0.003,
         }
     }
 }

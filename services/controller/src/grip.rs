@@ -62,7 +62,8 @@ impl GripAdapter {
     }
 
     /// One cycle of a released object. Returns whether a window just ended with slip.
-    pub fn update(&mut self, config: &ControllerConfig, now: &Contacts, dt_s: f64) -> bool {
+    /// `noise_m` widens the slip distance by what the pose's noise alone can move it.
+    pub fn update(&mut self, config: &ControllerConfig, now: &Contacts, dt_s: f64, noise_m: f64) -> bool {
         if config.grip_rise_n_per_s <= 0.0 {
             return false;
         }
@@ -71,7 +72,8 @@ impl GripAdapter {
         *cycles += 1;
         let mut slip = false;
         if *cycles >= window_cycles {
-            slip = now.slides_since(start).iter().flatten().any(|s| s.norm() > config.slip_distance_m);
+            let threshold = config.slip_distance_m + noise_m;
+            slip = now.slides_since(start).iter().flatten().any(|s| s.norm() > threshold);
             self.window = Some((*now, 0));
         }
         if slip {
@@ -125,7 +127,7 @@ mod tests {
             for _ in 0..cycles {
                 self.object_z_m -= slide + carry;
                 self.tips_z_m -= carry;
-                slips += self.adapter.update(&self.config, &self.contacts(), 0.001) as u32;
+                slips += self.adapter.update(&self.config, &self.contacts(), 0.001, 0.0) as u32;
             }
             slips
         }
@@ -160,7 +162,7 @@ mod tests {
                 pivot,
             );
             let contacts = Contacts { locations: [Some(pivot); FINGERS], object: turn, tips: [turn; FINGERS] };
-            assert!(!adapter.update(&config, &contacts, 0.001), "cycle {k}");
+            assert!(!adapter.update(&config, &contacts, 0.001, 0.0), "cycle {k}");
         }
     }
 

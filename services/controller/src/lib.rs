@@ -54,6 +54,36 @@ pub struct Controller {
     estimator: PoseEstimator,
     /// Running mean of the tactile samples' age when they are used, seconds.
     tactile_age_s: Option<f64>,
+    /// The pose tracker's noise, measured while the object is fixed (the grasp phase).
+    tracker_noise: TrackerNoise,
+}
+
+/// The spread of the pose samples about their mean while the object stands still: the
+/// tracker's own noise, in metres per axis (Welford's running variance).
+#[derive(Debug, Clone, Default)]
+struct TrackerNoise {
+    samples: u64,
+    last_ns: Option<u64>,
+    mean: Vector3<f64>,
+    sum_sq: Vector3<f64>,
+}
+
+impl TrackerNoise {
+    fn add(&mut self, time_ns: u64, position: &Vector3<f64>) {
+        if self.last_ns.is_some_and(|t| time_ns <= t) {
+            return;
+        }
+        self.last_ns = Some(time_ns);
+        self.samples += 1;
+        let delta = position - self.mean;
+        self.mean += delta / self.samples as f64;
+        self.sum_sq += delta.component_mul(&(position - self.mean));
+    }
+
+    /// σ per axis (the mean of the three), 0 before two samples.
+    fn sigma_m(&self) -> f64 {
+        if self.samples < 2 { 0.0 } else { (self.sum_sq.sum() / (3.0 * (self.samples - 1) as f64)).sqrt() }
+    }
 }
 
 impl Controller {
@@ -71,6 +101,7 @@ impl Controller {
             targets: None,
             estimator: PoseEstimator::default(),
             tactile_age_s: None,
+            tracker_noise: TrackerNoise::default(),
         }
     }
 
@@ -85,6 +116,9 @@ impl Controller {
         let touching: Vec<(usize, Isometry3<f64>)> =
             (0..FINGERS).filter(|&i| released && self.filter.touching(i)).map(|i| (i, tip_links[i])).collect();
         self.estimator.predict(state.header.sim_time_ns, &touching);
+        if state.pose_valid() && phase == Phase::Grasp {
+            self.tracker_noise.add(state.pose_time_ns, &sensed.translation.vector);
+        }
         if state.pose_valid() {
             self.estimator.correct(state.pose_time_ns, &sensed, self.config.pose_filter_s);
         }
@@ -142,7 +176,19 @@ impl Controller {
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
         if matches!(phase, Phase::Stabilise | Phase::Manipulate) {
             let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
-            self.grip.update(&self.config, &Contacts { locations, object, tips: tip_links }, dt_s);
+            // Slip is judged against the last sample carried by the kinematics (the sensed pose
+            // itself when it comes every cycle): the filtered estimate follows the fingertips
+            // and would hide a slide. A noisy tracker widens the slip distance by 3σ of the
+            // difference of two samples, so that its noise alone is not slip.
+            let (slip_pose, noise_m) = match self.config.estimate_state {
+                true => (
+                    self.estimator.carried_sample().unwrap_or(object),
+                    3.0 * std::f64::consts::SQRT_2 * 3f64.sqrt() * self.tracker_noise.sigma_m(),
+                ),
+                false => (object, 0.0),
+            };
+            let contacts = Contacts { locations, object: slip_pose, tips: tip_links };
+            self.grip.update(&self.config, &contacts, dt_s, noise_m);
         }
         let grip_n = self.grip.grip_n();
         let mut flags = 0;

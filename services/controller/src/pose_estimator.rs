@@ -37,6 +37,8 @@ pub struct PoseEstimator {
     /// before the first valid sample.
     anchor: Option<(Isometry3<f64>, Isometry3<f64>)>,
     last_sample_ns: Option<u64>,
+    /// The last sample as it came, with the odometry at its time.
+    last_sample: Option<(Isometry3<f64>, Isometry3<f64>)>,
     /// The contact points (palm frame) and fingertip links of the previous cycle.
     previous: Option<Vec<HeldContact>>,
 }
@@ -48,6 +50,7 @@ impl Default for PoseEstimator {
             history: VecDeque::new(),
             anchor: None,
             last_sample_ns: None,
+            last_sample: None,
             previous: None,
         }
     }
@@ -104,12 +107,19 @@ impl PoseEstimator {
             _ => *sample,
         };
         self.anchor = Some((then, pose));
+        self.last_sample = Some((then, *sample));
         self.last_sample_ns = Some(sample_ns);
     }
 
     /// The estimate now, or `None` before the first valid sample.
     pub fn estimate(&self) -> Option<Isometry3<f64>> {
         self.anchor.map(|(odometry, pose)| self.odometry * odometry.inverse() * pose)
+    }
+
+    /// The last sample carried to now by the fingertips' motion since it was taken, unfiltered:
+    /// what slip is judged against (with samples of every cycle, the sensed pose itself).
+    pub fn carried_sample(&self) -> Option<Isometry3<f64>> {
+        self.last_sample.map(|(odometry, pose)| self.odometry * odometry.inverse() * pose)
     }
 
     /// The odometry recorded at `time_ns` (the nearest cycle at or before it).
