@@ -83,7 +83,9 @@ pub struct ControllerConfig {
     /// every reading as it arrives, as the paper does.
     pub estimate_state: bool,
     /// Time constant over which the pose estimate takes in the pose samples (white tracker
-    /// noise is averaged over it); 0 takes each sample whole.
+    /// noise is averaged over it), for a tracker of 1 mm of noise; the controller measures its
+    /// tracker's noise while the object is fixed and scales this in proportion (up to 1 mm), so
+    /// that a noise-free tracker's samples are taken whole. 0 takes each sample whole.
     pub pose_filter_s: f64,
     /// The tactile delay the force gains are set for: when the readings arrive later (the
     /// measured mean age of the tactile samples plus a cycle), k_P^f is scaled by

@@ -265,8 +265,10 @@ pub enum PeerTransport {
 pub struct SweepCommand {
     /// Exp1: σ_f = 0, σ_p = 0.1 … 1.0 cm; Exp2: σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N; the sensor
     /// models: correlation (τ 5 ms … 1 s at the paper's σ), tactel-pitch (1 … 10 mm),
-    /// threshold (0.05 … 0.5 N), dropout (1 … 10 % of cycles), latency (2 … 20 ms),
-    /// pose-noise (0.5 … 5 mm and 0.005 … 0.05 rad).
+    /// threshold (0.05 … 0.5 N), dropout (1 … 10 % of the time in bursts of 1–20 ms),
+    /// latency (2 … 20 ms), pose-noise (0.5 … 5 mm and 0.005 … 0.05 rad); the sensors' timing:
+    /// tactile-rate (1000 … 50 Hz), tactile-latency (0 … 50 ms at 100 Hz), pose-rate
+    /// (1000 … 10 Hz), pose-latency (0 … 100 ms at 30 Hz).
     #[arg(long, value_enum)]
     pub exp: Experiment,
     /// Episodes per noise level, each with its own seed.

@@ -58,6 +58,9 @@ pub struct Controller {
     tracker_noise: TrackerNoise,
 }
 
+/// The tracker noise `pose_filter_s` is set for.
+const TRACKER_NOISE_REFERENCE_M: f64 = 0.001;
+
 /// The spread of the pose samples about their mean while the object stands still: the
 /// tracker's own noise, in metres per axis (Welford's running variance).
 #[derive(Debug, Clone, Default)]
@@ -120,9 +123,15 @@ impl Controller {
             self.tracker_noise.add(state.pose_time_ns, &sensed.translation.vector);
         }
         if state.pose_valid() {
-            self.estimator.correct(state.pose_time_ns, &sensed, self.config.pose_filter_s);
+            self.estimator.correct(state.pose_time_ns, &sensed, self.pose_filter_s());
         }
         self.estimator.estimate().unwrap_or(sensed)
+    }
+
+    /// The pose filter's time constant for this tracker: `pose_filter_s` for one of 1 mm of
+    /// noise, in proportion for others, so that a noise-free tracker's samples are taken whole.
+    fn pose_filter_s(&self) -> f64 {
+        self.config.pose_filter_s * (self.tracker_noise.sigma_m() / TRACKER_NOISE_REFERENCE_M).min(1.0)
     }
 
     /// The share of the force gains this cycle's tactile delay allows (1 without scaling).
