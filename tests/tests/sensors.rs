@@ -23,8 +23,10 @@ fn a_sensor_preset_is_run_and_recorded() {
     assert_eq!(flagged["sensing"]["position_sigma_m"], 0.001);
     assert_eq!(flagged["sensing"]["correlation_time_s"], 0.05);
     // The realistic sensor: the fingertips' and the tracker's own timing, recorded.
-    let realistic =
-        json_of(&inhand_run(&["--sensor", "realistic", "--object", "sphere", "--config", short.to_str().unwrap()], &out));
+    let realistic = json_of(&inhand_run(
+        &["--sensor", "realistic", "--object", "sphere", "--config", short.to_str().unwrap()],
+        &out,
+    ));
     assert_eq!(realistic["sensor"], "realistic");
     let sensing = &realistic["sensing"];
     assert_eq!((sensing["tactile_rate_hz"].as_f64(), sensing["tactile_latency_s"].as_f64()), (Some(100.0), Some(0.01)));
@@ -53,5 +55,16 @@ fn a_sensor_sweep_writes_each_levels_config_and_swept_value() {
         assert!((summary["sensing"]["dropout_fraction"].as_f64().unwrap() - p).abs() < 1e-12);
         assert_eq!(summary["sensing"]["dropout_burst_max_s"], 0.02, "bursts of 1–20 ms");
     }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn the_default_episode_holds_under_the_realistic_sensor_within_the_bound() {
+    // 100 Hz fingertips 10 ms late with 5 % of their samples lost, a 30 Hz tracker 40 ms late
+    // with 1 mm of noise: the contact-state and pose estimators carry the grasp through.
+    let out = fresh_dir("realistic");
+    let summary = json_of(&inhand_run(&["--sensor", "realistic"], &out));
+    assert_eq!(summary["success"], true, "{summary}");
+    assert!(summary["max_tracking_error_ratio"].as_f64().unwrap() <= 0.2, "{summary}");
     std::fs::remove_dir_all(&out).ok();
 }
