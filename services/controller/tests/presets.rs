@@ -1,10 +1,12 @@
 //! The paper preset runs the paper's planner exactly (eq. 3–5: centroid directions, zero net
 //! force, zero moment), and each of inhand's changes is switched by its one key: over the
-//! paper preset, setting one key changes the commands and setting all five gives inhand's.
+//! paper preset, setting one key changes the commands and setting all six gives inhand's.
 
 use inhand_controller::{Controller, plan_forces};
 use inhand_shared::config::{ControllerConfig, InhandConfig, Preset};
-use inhand_shared::frames::{FINGERS, FingertipContact, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState};
+use inhand_shared::frames::{
+    FINGERS, FingertipContact, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState, state_flag_tip_invalid,
+};
 use inhand_shared::hand::{HandModel, grasp_contacts, palm_in_world, pregrasp_posture};
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -68,8 +70,9 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
 }
 
 /// The commands answering a sequence of noisy readings of a grasp whose first and middle
-/// fingertips are close together (so that the spacing guard has something to do) and whose
-/// object slides (so that the adaptive grip has).
+/// fingertips are close together (so that the spacing guard has something to do), whose
+/// object slides (so that the adaptive grip has) and whose middle fingertip's sensor drops
+/// a sample now and then (so that the state estimators have).
 fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
     let (mut q, contacts) = grasp();
     // The first finger turned towards the middle one: their tips 2 cm apart.
@@ -88,18 +91,21 @@ fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
             let object = object_at(k);
             // A deterministic wobble of a millimetre and a tenth of a newton.
             let wobble = |i: usize| ((k * 7 + i as u64 * 3) % 5) as f64 - 2.0;
+            let dropped = k % 7 == 3;
             let state = SimState {
                 header: FrameHeader {
                     seq: k,
                     sim_time_ns: k * 1_000_000,
                     phase: Phase::Stabilise as u32,
+                    flags: if dropped { state_flag_tip_invalid(2) } else { 0 },
                     ..FrameHeader::ZERO
                 },
                 joint_angles_rad: q,
                 fingertips: std::array::from_fn(|i| FingertipContact {
                     location_palm_m: (contacts[i].coords + Vector3::repeat(0.0005 * wobble(i))).into(),
                     force_n: 0.8 + 0.05 * wobble(i),
-                    in_contact: 1,
+                    // An invalid sample reads as no contact, as the noise injector sends it.
+                    in_contact: u32::from(!(dropped && i == 2)),
                     _reserved: 0,
                 }),
                 object_pose_palm: object,

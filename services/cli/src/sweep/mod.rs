@@ -90,6 +90,17 @@ impl Experiment {
                     swept,
                 };
                 let float = toml::Value::Float;
+                // A stream (`tactile` or `pose`) at a rate, `latency_ms` late.
+                let late = |stream: &str, rate_hz: f64, latency_ms: f64| Level {
+                    noise: (0.0, 0.0),
+                    sensing: match stream {
+                        "tactile" => {
+                            vec![("tactile_rate_hz", float(rate_hz)), ("tactile_latency_s", float(latency_ms / 1e3))]
+                        }
+                        _ => vec![("pose_rate_hz", float(rate_hz)), ("pose_latency_s", float(latency_ms / 1e3))],
+                    },
+                    swept: latency_ms,
+                };
                 match self {
                     Self::Exp1 => Level { noise: (step * 0.01, 0.0), sensing: vec![], swept: step },
                     Self::Exp2 => Level { noise: (0.005, step), sensing: vec![], swept: step },
@@ -118,23 +129,9 @@ impl Experiment {
                         swept: (2 * k) as f64,
                     },
                     Self::TactileRate => sensed("tactile_rate_hz", float(TACTILE_HZ[k - 1]), TACTILE_HZ[k - 1]),
-                    Self::TactileLatency => Level {
-                        noise: (0.0, 0.0),
-                        sensing: vec![
-                            ("tactile_rate_hz", float(100.0)),
-                            ("tactile_latency_s", float(TACTILE_LATENCY_MS[k - 1] / 1000.0)),
-                        ],
-                        swept: TACTILE_LATENCY_MS[k - 1],
-                    },
+                    Self::TactileLatency => late("tactile", 100.0, TACTILE_LATENCY_MS[k - 1]),
                     Self::PoseRate => sensed("pose_rate_hz", float(POSE_HZ[k - 1]), POSE_HZ[k - 1]),
-                    Self::PoseLatency => Level {
-                        noise: (0.0, 0.0),
-                        sensing: vec![
-                            ("pose_rate_hz", float(30.0)),
-                            ("pose_latency_s", float(POSE_LATENCY_MS[k - 1] / 1000.0)),
-                        ],
-                        swept: POSE_LATENCY_MS[k - 1],
-                    },
+                    Self::PoseLatency => late("pose", 30.0, POSE_LATENCY_MS[k - 1]),
                     Self::PoseNoise => Level {
                         noise: (0.0, 0.0),
                         sensing: vec![
