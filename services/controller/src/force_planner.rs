@@ -87,57 +87,53 @@ pub fn directions(
     Some((centroid, dirs))
 }
 
-/// The vector of the null space of `f_hat` closest to `ones` (its projection).
+/// The vector of the null space of `f_hat` closest to `ones` (its projection) and, when the
+/// directions are near coplanar, the same in their best plane blended in (see
+/// `COPLANAR_BELOW`). One SVD serves both.
 fn closest_to_equal(
     f_hat: &SMatrix<f64, 3, FINGERS>,
     ones: &SVector<f64, FINGERS>,
+    continuous: bool,
 ) -> Result<SVector<f64, FINGERS>, NoForcePlan> {
     // Row space of F̂ from its SVD; the null space is its orthogonal complement. Unused
     // contacts have zero columns, so they stay out of the row space and get zero force.
     let svd = f_hat.try_svd(false, true, 1e-14, 200).ok_or(NoForcePlan::NoPositiveSolution)?;
     let v_t = svd.v_t.expect("requested V^T");
-    let tolerance = 1e-9 * svd.singular_values.max().max(1.0);
-    let mut magnitudes = *ones;
-    for (k, sigma) in svd.singular_values.iter().enumerate() {
-        if *sigma > tolerance {
+    let sigma = svd.singular_values;
+    let tolerance = 1e-9 * sigma.max().max(1.0);
+    let (k_min, smallest) = sigma.argmin();
+    let project = |skip: Option<usize>| {
+        let mut magnitudes = *ones;
+        for k in (0..sigma.len()).filter(|&k| sigma[k] > tolerance && Some(k) != skip) {
             let row = v_t.row(k).transpose();
             magnitudes -= row * row.dot(ones);
         }
+        magnitudes
+    };
+    let spatial = project(None);
+    let ratio = smallest / sigma.max().max(1e-300);
+    if !continuous || ratio >= COPLANAR_UNTIL {
+        return Ok(spatial);
     }
-    Ok(magnitudes)
+    // Flattened onto their best plane, F̂ loses its smallest singular direction.
+    let planar = project(Some(k_min));
+    let t = ((ratio - COPLANAR_BELOW) / (COPLANAR_UNTIL - COPLANAR_BELOW)).clamp(0.0, 1.0);
+    let weight = t * t * (3.0 - 2.0 * t); // smoothstep: 0 when coplanar, 1 when spatial
+    Ok(spatial * weight + planar * (1.0 - weight))
 }
 
 /// Below this smallest-to-largest singular value ratio the directions count as coplanar;
 /// above `COPLANAR_UNTIL` as spanning space; between, the two plans are blended.
-const COPLANAR_BELOW: f64 = 0.002;
-const COPLANAR_UNTIL: f64 = 0.01;
-
+///
 /// Near-coplanar directions (the thumb opposing three fingers in a row) make the null space
 /// jump: exactly coplanar, it has one dimension more, and the closest-to-equal magnitudes
 /// differ (the middle finger's by a factor of three at the default blend) for an offset of
 /// a tenth of a millimetre. Below `COPLANAR_BELOW` the directions are planned as if they lay
 /// in their best plane; between the bounds the two plans blend, so that the magnitudes are
 /// continuous in the contacts. The net force then keeps an out-of-plane part of at most
-/// `COPLANAR_UNTIL` of the grip, only in near-coplanar grasps.
-fn continuous_near_coplanar(
-    f_hat: &SMatrix<f64, 3, FINGERS>,
-    ones: &SVector<f64, FINGERS>,
-    spatial: SVector<f64, FINGERS>,
-) -> Result<SVector<f64, FINGERS>, NoForcePlan> {
-    let svd = f_hat.try_svd(true, false, 1e-14, 200).ok_or(NoForcePlan::NoPositiveSolution)?;
-    let u = svd.u.expect("requested U");
-    let (k_min, smallest) = svd.singular_values.argmin();
-    let ratio = smallest / svd.singular_values.max().max(1e-300);
-    if ratio >= COPLANAR_UNTIL {
-        return Ok(spatial);
-    }
-    let normal = u.column(k_min).into_owned();
-    let flattened = f_hat - normal * (normal.transpose() * f_hat);
-    let planar = closest_to_equal(&flattened, ones)?;
-    let t = ((ratio - COPLANAR_BELOW) / (COPLANAR_UNTIL - COPLANAR_BELOW)).clamp(0.0, 1.0);
-    let weight = t * t * (3.0 - 2.0 * t); // smoothstep: 0 when coplanar, 1 when spatial
-    Ok(spatial * weight + planar * (1.0 - weight))
-}
+/// `COPLANAR_UNTIL` of the forces' sum, only in near-coplanar grasps.
+const COPLANAR_BELOW: f64 = 0.002;
+const COPLANAR_UNTIL: f64 = 0.01;
 
 fn strictly_positive(magnitudes: &SVector<f64, FINGERS>, used: &[bool; FINGERS]) -> bool {
     let largest = magnitudes.max();
@@ -160,10 +156,8 @@ pub fn plan_forces(
     let (centroid, dirs) = directions(points, used, opposition_blend).ok_or(NoForcePlan::TooFewContacts)?;
     let f_hat = SMatrix::<f64, 3, FINGERS>::from_columns(&dirs);
     let ones = SVector::<f64, FINGERS>::from_fn(|i, _| if used[i] { 1.0 } else { 0.0 });
-    let mut magnitudes = closest_to_equal(&f_hat, &ones)?;
-    if opposition_blend > 0.0 {
-        magnitudes = continuous_near_coplanar(&f_hat, &ones, magnitudes)?;
-    }
+    // The paper's directions (blend 0) are planned exactly; the blended ones continuously.
+    let mut magnitudes = closest_to_equal(&f_hat, &ones, opposition_blend > 0.0)?;
     if !strictly_positive(&magnitudes, used) && opposition_blend == 0.0 {
         // The distance-proportional solution, positive by construction for the paper's directions.
         magnitudes = SVector::from_fn(|i, _| if used[i] { (centroid - points[i]).norm() } else { 0.0 });

@@ -116,8 +116,7 @@ impl Controller {
         }
         // Only a released object moves with the fingertips.
         let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
-        let touching: Vec<(usize, Isometry3<f64>)> =
-            (0..FINGERS).filter(|&i| released && self.filter.touching(i)).map(|i| (i, tip_links[i])).collect();
+        let touching = std::array::from_fn(|i| (released && self.filter.touching(i)).then_some(tip_links[i]));
         self.estimator.predict(state.header.sim_time_ns, &touching);
         if state.pose_valid() && phase == Phase::Grasp {
             self.tracker_noise.add(state.pose_time_ns, &sensed.translation.vector);
@@ -179,7 +178,7 @@ impl Controller {
         let points: [Point3<f64>; FINGERS] =
             std::array::from_fn(|i| if touching[i] { Point3::from(sensed[i].location_palm_m) } else { tips[i] });
         if self.config.estimate_state {
-            self.estimator.hold((0..FINGERS).filter(|&i| touching[i]).map(|i| (points[i], tip_links[i], i)).collect());
+            self.estimator.hold(std::array::from_fn(|i| touching[i].then_some((points[i], tip_links[i]))));
         }
         let gain_scale = self.force_gain_scale(state);
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.

@@ -14,7 +14,8 @@
 //! It reads no object shape, size or mass: only the fingertips' kinematics, the sensed
 //! contact points and the tracker's pose.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use inhand_shared::frames::FINGERS;
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::collections::VecDeque;
 
 /// Odometry is kept this long, for samples this late (the config's latency bound).
@@ -24,8 +25,8 @@ const HISTORY_NS: u64 = 1_100_000_000;
 const MAX_TURN_PER_CYCLE_RAD: f64 = 0.05;
 const MAX_RESIDUAL_M: f64 = 0.002;
 
-/// A contact (palm frame), its fingertip's link and the finger.
-pub type HeldContact = (Point3<f64>, Isometry3<f64>, usize);
+/// Per finger, its contact (palm frame) and its fingertip's link, when touching.
+pub type HeldContacts = [Option<(Point3<f64>, Isometry3<f64>)>; FINGERS];
 
 #[derive(Debug, Clone)]
 pub struct PoseEstimator {
@@ -40,7 +41,7 @@ pub struct PoseEstimator {
     /// The last sample as it came, with the odometry at its time.
     last_sample: Option<(Isometry3<f64>, Isometry3<f64>)>,
     /// The contact points (palm frame) and fingertip links of the previous cycle.
-    previous: Option<Vec<HeldContact>>,
+    previous: HeldContacts,
 }
 
 impl Default for PoseEstimator {
@@ -51,7 +52,7 @@ impl Default for PoseEstimator {
             anchor: None,
             last_sample_ns: None,
             last_sample: None,
-            previous: None,
+            previous: [None; FINGERS],
         }
     }
 }
@@ -60,25 +61,24 @@ impl PoseEstimator {
     /// Carries the object with the fingertips for one cycle: `tips` lists the fingertip link
     /// (now) of each finger touching a released object. The fingers that touched last cycle
     /// too carry their contact points; fewer than three: the object is taken to stand still.
-    pub fn predict(&mut self, time_ns: u64, tips: &[(usize, Isometry3<f64>)]) {
-        if let Some(previous) = &self.previous {
-            // Pairs of (contact then, contact carried by its fingertip to now).
-            let pairs: Vec<(Point3<f64>, Point3<f64>)> = tips
-                .iter()
-                .filter_map(|(i, tip)| {
-                    let (p, tip_then, _) = previous.iter().find(|(_, _, j)| j == i)?;
-                    Some((*p, tip * tip_then.inverse() * p))
-                })
-                .collect();
-            if pairs.len() >= 3
-                && let Some(motion) = rigid_fit(&pairs)
-            {
-                self.odometry = motion * self.odometry;
-                // Products of unit quaternions drift off unit length over many cycles.
-                self.odometry.rotation.renormalize_fast();
+    pub fn predict(&mut self, time_ns: u64, tips: &[Option<Isometry3<f64>>; FINGERS]) {
+        // Pairs of (contact then, contact carried by its fingertip to now).
+        let mut pairs = [(Point3::origin(), Point3::origin()); FINGERS];
+        let mut n = 0;
+        for (i, tip) in tips.iter().enumerate() {
+            if let (Some(tip), Some((p, tip_then))) = (tip, &self.previous[i]) {
+                pairs[n] = (*p, tip * tip_then.inverse() * p);
+                n += 1;
             }
         }
-        self.previous = None;
+        if n >= 3
+            && let Some(motion) = rigid_fit(&pairs[..n])
+        {
+            self.odometry = motion * self.odometry;
+            // Products of unit quaternions drift off unit length over many cycles.
+            self.odometry.rotation.renormalize_fast();
+        }
+        self.previous = [None; FINGERS];
         self.history.push_back((time_ns, self.odometry));
         while self.history.front().is_some_and(|(t, _)| time_ns.saturating_sub(*t) > HISTORY_NS) {
             self.history.pop_front();
@@ -87,8 +87,8 @@ impl PoseEstimator {
 
     /// This cycle's contacts (palm frame) and fingertip links, which the next prediction
     /// carries along.
-    pub fn hold(&mut self, contacts: Vec<HeldContact>) {
-        self.previous = (contacts.len() >= 3).then_some(contacts);
+    pub fn hold(&mut self, contacts: HeldContacts) {
+        self.previous = contacts;
     }
 
     /// Takes a valid pose sample taken at `sample_ns`; a sample already taken is ignored.
@@ -145,7 +145,8 @@ fn rigid_fit(pairs: &[(Point3<f64>, Point3<f64>)]) -> Option<Isometry3<f64>> {
     }
     let mut d = Matrix3::identity();
     d[(2, 2)] = (u * v_t).determinant().signum();
-    let rotation = UnitQuaternion::from_matrix(&(u * d * v_t));
+    // U·D·Vᵀ is orthonormal by construction: converted directly, not iterated.
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(u * d * v_t));
     let translation = to_mean - rotation * from_mean;
     let motion = Isometry3::from_parts(Translation3::from(translation), rotation);
     // Fingertips move millimetres per cycle at most: a larger fit is a bad one.
@@ -175,15 +176,14 @@ mod tests {
 
     /// The contacts on the object at `t` and fingertip links that move rigidly with it (no
     /// rolling, no sliding).
-    fn held(t: f64) -> Vec<(Point3<f64>, Isometry3<f64>, usize)> {
+    fn held(t: f64) -> HeldContacts {
         let object = object_at(t);
-        (0..4)
-            .map(|i| (object * Point3::from(ON_OBJECT[i]), object * Isometry3::translation(0.01, 0.0, 0.0), i))
-            .collect()
+        let tip = object * Isometry3::translation(0.01, 0.0, 0.0);
+        std::array::from_fn(|i| Some((object * Point3::from(ON_OBJECT[i]), tip)))
     }
 
-    fn tips(t: f64) -> Vec<(usize, Isometry3<f64>)> {
-        held(t).into_iter().map(|(_, tip, i)| (i, tip)).collect()
+    fn tips(t: f64) -> [Option<Isometry3<f64>>; FINGERS] {
+        held(t).map(|h| h.map(|(_, tip)| tip))
     }
 
     #[test]
@@ -215,11 +215,11 @@ mod tests {
     #[test]
     fn without_the_fingertips_the_estimate_is_the_last_sample() {
         let mut estimator = PoseEstimator::default();
-        estimator.predict(0, &[]);
+        estimator.predict(0, &[None; FINGERS]);
         assert!(estimator.estimate().is_none());
         let sample = object_at(0.3);
         estimator.correct(0, &sample, 0.05);
-        estimator.predict(1_000_000, &[]);
+        estimator.predict(1_000_000, &[None; FINGERS]);
         assert!((estimator.estimate().unwrap().translation.vector - sample.translation.vector).norm() < 1e-15);
     }
 
@@ -233,7 +233,7 @@ mod tests {
         let mut errors = Vec::new();
         let still = Isometry3::translation(0.0, 0.0, 0.1);
         for k in 0..30_000u64 {
-            estimator.predict(k * 1_000_000, &[]);
+            estimator.predict(k * 1_000_000, &[None; FINGERS]);
             if k % 33 == 0 {
                 let noisy = Translation3::new(noise.sample(&mut rng), noise.sample(&mut rng), 0.0) * still;
                 estimator.correct(k * 1_000_000, &noisy, 0.1);
