@@ -51,8 +51,9 @@ impl ContactFilter {
         let mut filtered = *readings;
         for (i, reading) in readings.iter().enumerate() {
             if !valid[i] {
+                // A filter state exists exactly while the last valid reading touched.
                 filtered[i] = self.last_valid[i];
-                if let Some((location, force)) = self.state[i].filter(|_| self.last_valid[i].touching()) {
+                if let Some((location, force)) = self.state[i] {
                     if location_tau_s > 0.0 {
                         filtered[i].location_palm_m = (object * location).coords.into();
                     }

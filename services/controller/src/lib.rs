@@ -20,7 +20,6 @@ pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
 pub use player::{CommandPlayer, PlayError};
-pub use pose_estimator::PoseEstimator;
 pub use process::ControllerStage;
 
 use composite::{ForceIntegrator, composite_step};
@@ -33,6 +32,7 @@ use inhand_shared::frames::{
 use inhand_shared::hand::{HandModel, palm_in_world};
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Point3, Vector3};
+use pose_estimator::PoseEstimator;
 
 /// The controller of one episode.
 #[derive(Debug, Clone)]
@@ -81,6 +81,12 @@ impl TrackerNoise {
         let delta = position - self.mean;
         self.mean += delta / self.samples as f64;
         self.sum_sq += delta.component_mul(&(position - self.mean));
+    }
+
+    /// How far two samples' difference may move a point from noise alone: 3σ of the norm of
+    /// a 3-D difference of two samples (3·√6·σ).
+    fn slip_margin_m(&self) -> f64 {
+        3.0 * 6f64.sqrt() * self.sigma_m()
     }
 
     /// σ per axis (the mean of the three), 0 before two samples.
@@ -188,12 +194,10 @@ impl Controller {
             // itself when it comes every cycle): the filtered estimate follows the fingertips
             // and would hide a slide. A noisy tracker widens the slip distance by 3σ of the
             // difference of two samples, so that its noise alone is not slip.
-            let (slip_pose, noise_m) = match self.config.estimate_state {
-                true => (
-                    self.estimator.carried_sample().unwrap_or(object),
-                    3.0 * std::f64::consts::SQRT_2 * 3f64.sqrt() * self.tracker_noise.sigma_m(),
-                ),
-                false => (object, 0.0),
+            let (slip_pose, noise_m) = if self.config.estimate_state {
+                (self.estimator.carried_sample().unwrap_or(object), self.tracker_noise.slip_margin_m())
+            } else {
+                (object, 0.0)
             };
             let contacts = Contacts { locations, object: slip_pose, tips: tip_links };
             self.grip.update(&self.config, &contacts, dt_s, noise_m);

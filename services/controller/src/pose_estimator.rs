@@ -28,32 +28,38 @@ const MAX_RESIDUAL_M: f64 = 0.002;
 /// Per finger, its contact (palm frame) and its fingertip's link, when touching.
 pub type HeldContacts = [Option<(Point3<f64>, Isometry3<f64>)>; FINGERS];
 
+/// The last pose sample: its time, the odometry then, the sample as it came and the filtered
+/// pose then (the estimate's anchor).
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    time_ns: u64,
+    odometry: Isometry3<f64>,
+    sample: Isometry3<f64>,
+    filtered: Isometry3<f64>,
+}
+
+impl Anchor {
+    /// `pose`, taken at the anchor's time, carried to the time of `odometry`.
+    fn carry(&self, odometry: &Isometry3<f64>, pose: &Isometry3<f64>) -> Isometry3<f64> {
+        odometry * self.odometry.inverse() * pose
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct PoseEstimator {
     /// The object's motion integrated from the fingertips, palm frame.
     odometry: Isometry3<f64>,
     /// (time, odometry) per cycle, oldest first.
     history: VecDeque<(u64, Isometry3<f64>)>,
-    /// The anchor: odometry at the last sample's time and the filtered pose then; `None`
-    /// before the first valid sample.
-    anchor: Option<(Isometry3<f64>, Isometry3<f64>)>,
-    last_sample_ns: Option<u64>,
-    /// The last sample as it came, with the odometry at its time.
-    last_sample: Option<(Isometry3<f64>, Isometry3<f64>)>,
+    /// The last sample; `None` before the first valid one.
+    anchor: Option<Anchor>,
     /// The contact points (palm frame) and fingertip links of the previous cycle.
     previous: HeldContacts,
 }
 
 impl Default for PoseEstimator {
     fn default() -> Self {
-        Self {
-            odometry: Isometry3::identity(),
-            history: VecDeque::new(),
-            anchor: None,
-            last_sample_ns: None,
-            last_sample: None,
-            previous: [None; FINGERS],
-        }
+        Self { odometry: Isometry3::identity(), history: VecDeque::new(), anchor: None, previous: [None; FINGERS] }
     }
 }
 
@@ -93,33 +99,30 @@ impl PoseEstimator {
 
     /// Takes a valid pose sample taken at `sample_ns`; a sample already taken is ignored.
     pub fn correct(&mut self, sample_ns: u64, sample: &Isometry3<f64>, filter_s: f64) {
-        if self.last_sample_ns.is_some_and(|t| sample_ns <= t) {
+        if self.anchor.is_some_and(|a| sample_ns <= a.time_ns) {
             return;
         }
         let then = self.odometry_at(sample_ns);
-        let replayed = self.anchor.map(|(odometry, pose)| then * odometry.inverse() * pose);
-        let share = match (replayed, self.last_sample_ns) {
-            (Some(_), Some(last)) if filter_s > 0.0 => 1.0 - (-((sample_ns - last) as f64 * 1e-9) / filter_s).exp(),
-            _ => 1.0,
-        };
-        let pose = match replayed {
-            Some(replayed) if share < 1.0 => replayed.lerp_slerp(sample, share),
+        let filtered = match self.anchor {
+            Some(last) if filter_s > 0.0 => {
+                let replayed = last.carry(&then, &last.filtered);
+                let share = 1.0 - (-((sample_ns - last.time_ns) as f64 * 1e-9) / filter_s).exp();
+                replayed.lerp_slerp(sample, share)
+            }
             _ => *sample,
         };
-        self.anchor = Some((then, pose));
-        self.last_sample = Some((then, *sample));
-        self.last_sample_ns = Some(sample_ns);
+        self.anchor = Some(Anchor { time_ns: sample_ns, odometry: then, sample: *sample, filtered });
     }
 
     /// The estimate now, or `None` before the first valid sample.
     pub fn estimate(&self) -> Option<Isometry3<f64>> {
-        self.anchor.map(|(odometry, pose)| self.odometry * odometry.inverse() * pose)
+        self.anchor.map(|a| a.carry(&self.odometry, &a.filtered))
     }
 
     /// The last sample carried to now by the fingertips' motion since it was taken, unfiltered:
     /// what slip is judged against (with samples of every cycle, the sensed pose itself).
     pub fn carried_sample(&self) -> Option<Isometry3<f64>> {
-        self.last_sample.map(|(odometry, pose)| self.odometry * odometry.inverse() * pose)
+        self.anchor.map(|a| a.carry(&self.odometry, &a.sample))
     }
 
     /// The odometry recorded at `time_ns` (the nearest cycle at or before it).

@@ -57,9 +57,16 @@ impl<T: Copy> SampledStream<T> {
         self.held
     }
 
-    /// The first sample taken, while nothing has arrived yet.
-    pub fn first_in_flight(&self) -> Option<(u64, T)> {
-        self.in_flight.front().map(|&(_, time, value)| (time, value))
+    /// What the stream delivers in cycle `k` and whether it has arrived: until the first
+    /// sample arrives, the first one taken stands in (`false`). Cycle 0 must have pushed one.
+    pub fn deliver_or_first(&mut self, k: u64) -> ((u64, T), bool) {
+        match self.deliver(k) {
+            Some(arrived) => (arrived, true),
+            None => {
+                let &(_, time, value) = self.in_flight.front().expect("cycle 0 takes a sample");
+                ((time, value), false)
+            }
+        }
     }
 }
 

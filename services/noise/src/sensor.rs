@@ -13,7 +13,7 @@ use crate::ou::Noise;
 use crate::tactels::{TactelGrid, sense_in_palm};
 use inhand_shared::config::SensingConfig;
 use inhand_shared::frames::{
-    FINGERS, FingertipContact, Pose, STATE_FLAG_POSE_INVALID, SimState, state_flag_tip_invalid,
+    FINGERS, FingertipContact, Pose, STATE_FLAG_POSE_INVALID, STATE_FLAGS_INVALID, SimState, state_flag_tip_invalid,
 };
 use inhand_shared::hand::HandModel;
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -160,18 +160,11 @@ impl SensorModel {
         }
 
         let mut sensed = *state;
-        let mut flags = 0;
         // Until a stream's first sample arrives, its first one stands in, flagged invalid.
-        let ((tactile_time_ns, (fingertips, tips_invalid)), tactile_late) = match self.tactile.deliver(k) {
-            Some(arrived) => (arrived, false),
-            None => (self.tactile.first_in_flight().expect("cycle 0 takes a sample"), true),
-        };
-        flags |= if tactile_late { (0..FINGERS).map(state_flag_tip_invalid).sum() } else { tips_invalid };
-        let ((pose_time_ns, pose), pose_late) = match self.pose.deliver(k) {
-            Some(arrived) => (arrived, false),
-            None => (self.pose.first_in_flight().expect("cycle 0 takes a sample"), true),
-        };
-        if pose_late {
+        let ((tactile_time_ns, (fingertips, tips_invalid)), tactile_arrived) = self.tactile.deliver_or_first(k);
+        let ((pose_time_ns, pose), pose_arrived) = self.pose.deliver_or_first(k);
+        let mut flags = if tactile_arrived { tips_invalid } else { STATE_FLAGS_INVALID & !STATE_FLAG_POSE_INVALID };
+        if !pose_arrived {
             flags |= STATE_FLAG_POSE_INVALID;
         }
         sensed.fingertips = fingertips;

@@ -90,15 +90,10 @@ impl Experiment {
                     swept,
                 };
                 let float = toml::Value::Float;
-                // A stream (`tactile` or `pose`) at a rate, `latency_ms` late.
-                let late = |stream: &str, rate_hz: f64, latency_ms: f64| Level {
+                // A stream at a rate (its key), `latency_ms` late (its key).
+                let late = |rate_key: &'static str, rate_hz: f64, latency_key: &'static str, latency_ms: f64| Level {
                     noise: (0.0, 0.0),
-                    sensing: match stream {
-                        "tactile" => {
-                            vec![("tactile_rate_hz", float(rate_hz)), ("tactile_latency_s", float(latency_ms / 1e3))]
-                        }
-                        _ => vec![("pose_rate_hz", float(rate_hz)), ("pose_latency_s", float(latency_ms / 1e3))],
-                    },
+                    sensing: vec![(rate_key, float(rate_hz)), (latency_key, float(latency_ms / 1e3))],
                     swept: latency_ms,
                 };
                 match self {
@@ -129,9 +124,11 @@ impl Experiment {
                         swept: (2 * k) as f64,
                     },
                     Self::TactileRate => sensed("tactile_rate_hz", float(TACTILE_HZ[k - 1]), TACTILE_HZ[k - 1]),
-                    Self::TactileLatency => late("tactile", 100.0, TACTILE_LATENCY_MS[k - 1]),
+                    Self::TactileLatency => {
+                        late("tactile_rate_hz", 100.0, "tactile_latency_s", TACTILE_LATENCY_MS[k - 1])
+                    }
                     Self::PoseRate => sensed("pose_rate_hz", float(POSE_HZ[k - 1]), POSE_HZ[k - 1]),
-                    Self::PoseLatency => late("pose", 30.0, POSE_LATENCY_MS[k - 1]),
+                    Self::PoseLatency => late("pose_rate_hz", 30.0, "pose_latency_s", POSE_LATENCY_MS[k - 1]),
                     Self::PoseNoise => Level {
                         noise: (0.0, 0.0),
                         sensing: vec![
