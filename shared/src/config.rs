@@ -91,6 +91,13 @@ pub struct ControllerConfig {
     /// measured mean age of the tactile samples plus a cycle), k_P^f is scaled by
     /// r = this / delay and k_I^f by r², so that the force loop stays stable. 0: never scaled.
     pub delay_reference_s: f64,
+    /// How much faster than the reference itself moves them the position branch may move the
+    /// contacts (m/s) while the tactile readings are later than `delay_reference_s`: the force
+    /// loop, slowed for the delay, can follow the fingertips only that fast (a step reference
+    /// otherwise moves them 5 mm in 30 ms and opens the grip before a reading shows it). All
+    /// contacts' steps are scaled alike, so the object's motion keeps its direction. 0: never
+    /// limited.
+    pub late_contact_speed_m_s: f64,
 }
 
 impl Default for ControllerConfig {
@@ -118,8 +125,9 @@ impl Default for ControllerConfig {
             slip_distance_m: 0.0005,
             slip_window_s: 0.02,
             estimate_state: true,
-            pose_filter_s: 0.5,
+            pose_filter_s: 1.0,
             delay_reference_s: 0.003,
+            late_contact_speed_m_s: 0.02,
         }
     }
 }
@@ -180,6 +188,7 @@ impl Preset {
                     estimate_state: false,
                     pose_filter_s: 0.0,
                     delay_reference_s: 0.0,
+                    late_contact_speed_m_s: 0.0,
                     ..ControllerConfig::default()
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
@@ -491,7 +500,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 51] = [
+        let checks: [(&str, f64, f64, f64); 52] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -514,6 +523,7 @@ impl InhandConfig {
             ("controller.slip_window_s", c.slip_window_s, 1e-3, 1.0),
             ("controller.pose_filter_s", c.pose_filter_s, 0.0, 10.0),
             ("controller.delay_reference_s", c.delay_reference_s, 0.0, 1.0),
+            ("controller.late_contact_speed_m_s", c.late_contact_speed_m_s, 0.0, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
@@ -671,7 +681,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 51, "every numeric key of the config was tried");
+        assert_eq!(checked, 52, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }
@@ -684,6 +694,7 @@ mod tests {
         assert_eq!((c.contact_filter_s, c.force_filter_s), (0.0, 0.0));
         assert_eq!(c.grip_rise_n_per_s, 0.0);
         assert_eq!((c.estimate_state, c.pose_filter_s, c.delay_reference_s), (false, 0.0, 0.0));
+        assert_eq!(c.late_contact_speed_m_s, 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -695,6 +706,7 @@ mod tests {
             estimate_state: inhand.controller.estimate_state,
             pose_filter_s: inhand.controller.pose_filter_s,
             delay_reference_s: inhand.controller.delay_reference_s,
+            late_contact_speed_m_s: inhand.controller.late_contact_speed_m_s,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);

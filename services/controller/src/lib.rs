@@ -48,10 +48,14 @@ pub struct Controller {
     hold_pose: Option<Isometry3<f64>>,
     /// Sim time and world pose at the start of the manipulate phase.
     manipulate_start: Option<(u64, Isometry3<f64>)>,
+    /// The last cycle's reference and its phase: how fast the reference itself moves.
+    last_reference: Option<(Phase, Isometry3<f64>)>,
     /// The joint targets of the last command: each cycle moves them by the IK's step.
     targets: Option<[f64; JOINTS]>,
     /// The object pose between and through the delay of its samples.
     estimator: PoseEstimator,
+    /// The last tactile sample's time and the running mean of the samples' spacing, seconds.
+    tactile_interval: Option<(u64, f64)>,
     /// Running mean of the tactile samples' age when they are used, seconds.
     tactile_age_s: Option<f64>,
     /// The pose tracker's noise, measured while the object is fixed (the grasp phase).
@@ -107,9 +111,11 @@ impl Controller {
             filter: ContactFilter::default(),
             hold_pose: None,
             manipulate_start: None,
+            last_reference: None,
             targets: None,
             estimator: PoseEstimator::default(),
             tactile_age_s: None,
+            tactile_interval: None,
             tracker_noise: TrackerNoise::default(),
         }
     }
@@ -152,6 +158,26 @@ impl Controller {
         (self.config.delay_reference_s / delay_s).min(1.0)
     }
 
+    /// The contact location filter's time constant for this sensor: `contact_filter_s` for
+    /// readings of every cycle; a sensor sampled every T holds each noisy sample for T/dt
+    /// cycles, so fewer independent samples fall in the filter: it is lengthened by √(T/dt),
+    /// a compromise between the noise left and the lag behind a rolling contact.
+    fn contact_filter_s(&mut self, state: &SimState) -> f64 {
+        let dt_s = self.timing.step_s;
+        if !self.config.estimate_state {
+            return self.config.contact_filter_s;
+        }
+        let (last_ns, interval_s) = self.tactile_interval.get_or_insert((state.tactile_time_ns, dt_s));
+        if state.tactile_time_ns > *last_ns {
+            let spacing_s = (state.tactile_time_ns - *last_ns) as f64 * 1e-9;
+            *interval_s += (spacing_s - *interval_s) * 0.1;
+            *last_ns = state.tactile_time_ns;
+        }
+        let cycles = *interval_s / dt_s;
+        // Readings of every cycle (to rounding) keep the configured filter exactly.
+        if cycles < 1.5 { self.config.contact_filter_s } else { self.config.contact_filter_s * cycles.sqrt() }
+    }
+
     /// The reference object pose (palm frame) for a state, or `None` while grasping.
     fn reference(&mut self, phase: Phase, sim_time_ns: u64, object: &Isometry3<f64>) -> Option<Isometry3<f64>> {
         match phase {
@@ -174,7 +200,7 @@ impl Controller {
         let object = self.object_pose(state, phase, &tip_links);
         let reference = self.reference(phase, state.header.sim_time_ns, &object);
         let dt_s = self.timing.step_s;
-        let (location_tau, force_tau) = (self.config.contact_filter_s, self.config.force_filter_s);
+        let (location_tau, force_tau) = (self.contact_filter_s(state), self.config.force_filter_s);
         let valid: [bool; FINGERS] = std::array::from_fn(|i| !self.config.estimate_state || state.tip_valid(i));
         let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, location_tau, force_tau);
 
@@ -210,14 +236,32 @@ impl Controller {
             equal_forces(&points, grip_n, blend)
         });
 
+        // Eq. 2 per contact: the step that carries it with the object to the reference.
+        let mut position_steps: [Vector3<f64>; FINGERS] = std::array::from_fn(|i| match &reference {
+            Some(target) if touching[i] => position_planner::contact_step(&object, target, &points[i]),
+            _ => Vector3::zeros(),
+        });
+        // The reference's own motion this cycle at the contacts (a jump between phases, or a
+        // step's, is no speed): the limit lets it pass and bounds what is added to it.
+        let previous_reference = self.last_reference.take().filter(|(p, _)| *p == phase).map(|(_, r)| r);
+        self.last_reference = reference.map(|r| (phase, r));
+        if gain_scale < 1.0 && self.config.late_contact_speed_m_s > 0.0 {
+            let reference_step_m = match (previous_reference, reference) {
+                (Some(before), Some(now)) => (0..FINGERS)
+                    .filter(|&i| touching[i])
+                    .map(|i| position_planner::contact_step(&before, &now, &points[i]).norm())
+                    .fold(0.0, f64::max),
+                _ => 0.0,
+            };
+            let allowed_m = self.config.late_contact_speed_m_s * dt_s + reference_step_m;
+            limit_contact_speed(&mut position_steps, allowed_m / self.config.kp_position);
+        }
+
         // Eq. 6 per finger: this cycle's fingertip motion.
         let mut steps = [Vector3::zeros(); FINGERS];
         for i in 0..FINGERS {
             steps[i] = if touching[i] {
-                let position_step = match &reference {
-                    Some(target) => position_planner::contact_step(&object, target, &points[i]),
-                    None => Vector3::zeros(),
-                };
+                let position_step = position_steps[i];
                 let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
                 let direction = plan.directions[i];
                 composite_step(
@@ -262,6 +306,14 @@ impl Controller {
             reference_pose_palm: Pose::from_isometry(&reference.unwrap_or(object)),
             planned_force_n: plan.magnitudes_n,
         }
+    }
+}
+
+/// Scales every step alike so that none is longer than `max_m` (no limit when 0).
+fn limit_contact_speed(steps: &mut [Vector3<f64>; FINGERS], max_m: f64) {
+    let longest = steps.iter().map(|s| s.norm()).fold(0.0, f64::max);
+    if max_m > 0.0 && longest > max_m {
+        steps.iter_mut().for_each(|s| *s *= max_m / longest);
     }
 }
 

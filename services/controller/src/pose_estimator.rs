@@ -8,7 +8,8 @@
 //! it is `A(now)·A(t_a)⁻¹·P̂_a`. A sample taken at `t_s` is compared with the estimate replayed
 //! at `t_s` (`A(t_s)·A(t_a)⁻¹·P̂_a`, from the recorded odometry), the new anchor moves a share
 //! `L = 1 − exp(−Δt/τ)` of the way from it to the sample, `Δt` the time since the previous
-//! sample and τ `pose_filter_s`: the late sample's information is carried to now by the
+//! sample and τ `pose_filter_s` (the n-th sample at least 1/n, so that the first samples are
+//! averaged whole): the late sample's information is carried to now by the
 //! fingertips' motion since, and white tracker noise is averaged over τ.
 //!
 //! It reads no object shape, size or mass: only the fingertips' kinematics, the sensed
@@ -53,13 +54,21 @@ pub struct PoseEstimator {
     history: VecDeque<(u64, Isometry3<f64>)>,
     /// The last sample; `None` before the first valid one.
     anchor: Option<Anchor>,
+    /// Valid samples taken so far.
+    samples: u32,
     /// The contact points (palm frame) and fingertip links of the previous cycle.
     previous: HeldContacts,
 }
 
 impl Default for PoseEstimator {
     fn default() -> Self {
-        Self { odometry: Isometry3::identity(), history: VecDeque::new(), anchor: None, previous: [None; FINGERS] }
+        Self {
+            odometry: Isometry3::identity(),
+            history: VecDeque::new(),
+            anchor: None,
+            samples: 0,
+            previous: [None; FINGERS],
+        }
     }
 }
 
@@ -103,11 +112,15 @@ impl PoseEstimator {
             return;
         }
         let then = self.odometry_at(sample_ns);
+        self.samples += 1;
         let filtered = match self.anchor {
             Some(last) if filter_s > 0.0 => {
                 let replayed = last.carry(&then, &last.filtered);
-                let share = 1.0 - (-((sample_ns - last.time_ns) as f64 * 1e-9) / filter_s).exp();
-                replayed.lerp_slerp(sample, share)
+                // The first samples are averaged whole (the n-th weighs 1/n) until the filter's
+                // own share is the larger: the estimate then starts from their mean, not from
+                // the first sample's noise.
+                let fading = 1.0 - (-((sample_ns - last.time_ns) as f64 * 1e-9) / filter_s).exp();
+                replayed.lerp_slerp(sample, fading.max(1.0 / self.samples as f64))
             }
             _ => *sample,
         };
@@ -248,6 +261,21 @@ mod tests {
         let sigma = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
         // L = 1 − exp(−0.033/0.1) = 0.28: σ·√(L/(2 − L)) = 0.4 mm.
         assert!(sigma < 0.5e-3, "σ {sigma}");
+    }
+
+    #[test]
+    fn the_first_samples_are_averaged_whole() {
+        // With a filter far longer than the samples' spacing, the estimate of a still object
+        // is their mean, not the first sample weighed down by the filter.
+        let mut estimator = PoseEstimator::default();
+        let offsets = [0.002, -0.001, 0.0005, 0.0015, -0.002, 0.001];
+        for (k, x) in offsets.iter().enumerate() {
+            let t = k as u64 * 33_000_000;
+            estimator.predict(t, &[None; FINGERS]);
+            estimator.correct(t, &Isometry3::translation(*x, 0.0, 0.1), 5.0);
+        }
+        let mean = offsets.iter().sum::<f64>() / offsets.len() as f64;
+        assert!((estimator.estimate().unwrap().translation.vector.x - mean).abs() < 1e-12);
     }
 
     #[test]

@@ -59,11 +59,13 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
         "contact_filter_s" => to.contact_filter_s = from.contact_filter_s,
         "force_filter_s" => to.force_filter_s = from.force_filter_s,
         "grip_rise_n_per_s" => to.grip_rise_n_per_s = from.grip_rise_n_per_s,
-        // The state estimators come with their filter and the delay-scaled force gains.
+        // The state estimators come with their filter, the delay-scaled force gains and the
+        // speed limit under late readings.
         "estimate_state" => {
             to.estimate_state = from.estimate_state;
             to.pose_filter_s = from.pose_filter_s;
             to.delay_reference_s = from.delay_reference_s;
+            to.late_contact_speed_m_s = from.late_contact_speed_m_s;
         }
         _ => unreachable!("{key} is not a change"),
     }

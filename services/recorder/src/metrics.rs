@@ -10,7 +10,6 @@
 
 use inhand_shared::config::TimingConfig;
 use inhand_shared::frames::{FINGERS, GroundTruth, JointCommand, Phase};
-use inhand_shared::hand::palm_in_world;
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
@@ -73,7 +72,9 @@ pub struct EpisodeMetrics {
     /// before tracking errors count.
     window: (usize, usize),
     tracking_from: u64,
-    start_world: Option<Isometry3<f64>>,
+    timing: TimingConfig,
+    /// The object's true pose and the sim time when the manipulation began.
+    start: Option<(Isometry3<f64>, u64)>,
     manipulate_cycles: u64,
     errors: Vec<f64>,
     last_error_vector: f64,
@@ -131,6 +132,7 @@ impl EpisodeMetrics {
             task: Some(task),
             window: (cycles(GRASP_WINDOW_BEFORE_S).max(1.0) as usize, cycles(GRASP_WINDOW_AFTER_S).max(1.0) as usize),
             tracking_from: cycles(task.tracking_from_s(timing)) as u64,
+            timing: timing.clone(),
             ..Self::default()
         }
     }
@@ -196,16 +198,21 @@ impl EpisodeMetrics {
             self.grasp_sample(phase, touches);
         }
         if phase == Some(Phase::Manipulate) {
-            self.manipulate_sample(truth, command, touching);
+            self.manipulate_sample(truth, touching);
         }
     }
 
-    /// The errors, drift, loss and surface checks of one manipulate step.
-    fn manipulate_sample(&mut self, truth: &GroundTruth, command: &JointCommand, touching: usize) {
+    /// The errors, drift, loss and surface checks of one manipulate step. The reference is the
+    /// task's motion from where the object truly was when the manipulation began: the
+    /// controller's own reference starts from its estimate of that pose, whose error is the
+    /// tracker's, not the manipulation's.
+    fn manipulate_sample(&mut self, truth: &GroundTruth, touching: usize) {
         let task = self.task.expect("constructed with a task");
         let object = truth.object_pose_world.to_isometry();
-        let start = *self.start_world.get_or_insert(object);
-        let reference = palm_in_world() * command.reference_pose_palm.to_isometry();
+        let now_ns = truth.header.sim_time_ns;
+        let (start, start_ns) = *self.start.get_or_insert((object, now_ns));
+        let t = now_ns.saturating_sub(start_ns) as f64 * 1e-9;
+        let reference = task.reference_world(&start, t, &self.timing);
         let (error, commanded, drift) = if task.is_rotation() {
             let achieved = object.rotation * start.rotation.inverse();
             let wanted = reference.rotation * start.rotation.inverse();
@@ -254,9 +261,7 @@ impl EpisodeMetrics {
             (self.errors.iter().map(|e| e * e).sum::<f64>() / self.errors.len() as f64).sqrt()
         };
         let task = self.task.expect("constructed with a task");
-        // A motion that ends where it started (the figure eight) is judged against its scale,
-        // also when its reference ends microns off the start: the controller takes the start
-        // from the sensed pose, which a chattering engine (PyBullet) moves by that much.
+        // A motion that ends where it started (the figure eight) is judged against its scale.
         let denominator = if self.last_commanded > 0.5 * task.scale() { self.last_commanded } else { task.scale() };
         let final_error_ratio = self.last_error_vector / denominator;
         let manipulated = self.manipulate_cycles > 0;
@@ -290,12 +295,21 @@ impl EpisodeMetrics {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use inhand_shared::config::Reference;
     use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Pose, TrueContact};
+    use inhand_shared::hand::palm_in_world;
     use nalgebra::{Isometry3, Translation3};
 
-    /// One manipulate step: the object at `object_y`, the reference at `reference_y` (world).
-    fn step(metrics: &mut EpisodeMetrics, seq: u64, object_y: f64, reference_y: f64) {
-        let header = FrameHeader { seq, phase: Phase::Manipulate as u32, ..FrameHeader::ZERO };
+    /// One manipulate step at `time_s`: the object at `object_y`, the controller's reference at
+    /// `reference_y` (world).
+    fn step(metrics: &mut EpisodeMetrics, time_s: f64, object_y: f64, reference_y: f64) {
+        let sim_time_ns = (time_s * 1e9) as u64;
+        let header = FrameHeader {
+            seq: sim_time_ns / 1_000_000,
+            sim_time_ns,
+            phase: Phase::Manipulate as u32,
+            ..FrameHeader::ZERO
+        };
         let at = |y: f64| Isometry3::from_parts(Translation3::new(0.0, y, 0.0), Default::default());
         let touching = TrueContact { in_contact: 1, normal_object: [0.0, 1.0, 0.0], ..TrueContact::NONE };
         let truth = GroundTruth {
@@ -330,24 +344,42 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_closed_motion_is_judged_against_its_scale_even_when_its_reference_ends_microns_off() {
-        let task = Task::FigureEight;
-        for reference_end in [0.0, 1e-5] {
-            let mut metrics = EpisodeMetrics::new(task, &TimingConfig::default());
-            step(&mut metrics, 0, 0.0, 0.0);
-            step(&mut metrics, 1, 0.0005, reference_end);
-            let expected = (0.0005 - reference_end) / task.scale();
-            let got = metrics.outcome().final_error_ratio;
-            assert!((got - expected).abs() < 1e-9, "reference ends {reference_end}: {got} vs {expected}");
-        }
+    fn step_timing() -> TimingConfig {
+        TimingConfig { reference: Reference::Step, step_settle_s: 0.0, ..TimingConfig::default() }
     }
 
     #[test]
-    fn an_open_motion_is_judged_against_what_it_commanded() {
-        let mut metrics = EpisodeMetrics::new(Task::TranslateY, &TimingConfig::default());
-        step(&mut metrics, 0, 0.0, 0.0);
-        step(&mut metrics, 1, 0.0045, 0.005);
+    fn a_closed_motion_is_judged_against_its_scale() {
+        let (task, timing) = (Task::FigureEight, TimingConfig::default());
+        let mut metrics = EpisodeMetrics::new(task, &timing);
+        step(&mut metrics, 1.0, 0.002, 0.002);
+        // The eight's reference is back at the start at its end; the object is 0.5 mm off.
+        step(&mut metrics, 1.0 + timing.figure_eight_s, 0.0025, 0.002);
+        let got = metrics.outcome().final_error_ratio;
+        assert!((got - 0.0005 / task.scale()).abs() < 1e-9, "{got}");
+    }
+
+    #[test]
+    fn an_open_motion_is_judged_against_the_tasks_motion_from_the_true_start() {
+        let mut metrics = EpisodeMetrics::new(Task::TranslateY, &step_timing());
+        step(&mut metrics, 1.0, 0.001, 0.006);
+        step(&mut metrics, 1.5, 0.0055, 0.006);
         assert!((metrics.outcome().final_error_ratio - 0.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_controllers_estimate_of_the_start_does_not_count() {
+        // The same motion of the object under two controllers whose references start 1 mm
+        // apart (each from its own estimate of the start): the same errors.
+        let outcome = |estimate_offset_m: f64| {
+            let mut metrics = EpisodeMetrics::new(Task::TranslateY, &step_timing());
+            for (k, y) in [0.0, 0.002, 0.004, 0.0049].into_iter().enumerate() {
+                step(&mut metrics, 1.0 + 0.1 * k as f64, y, 0.005 + estimate_offset_m);
+            }
+            metrics.outcome()
+        };
+        let (a, b) = (outcome(0.0), outcome(0.001));
+        assert_eq!(a, b);
+        assert!((a.final_error_ratio - 0.02).abs() < 1e-9, "{}", a.final_error_ratio);
     }
 }
