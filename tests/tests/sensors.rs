@@ -61,11 +61,28 @@ fn a_sensor_sweep_writes_each_levels_config_and_swept_value() {
 #[test]
 fn the_box_is_translated_under_the_realistic_sensor_within_the_bound() {
     // 100 Hz fingertips 10 ms late with 5 % of their samples lost, a 30 Hz tracker 40 ms late
-    // with 1 mm of noise: the contact-state and pose estimators carry the grasp through (the
-    // default cylinder ends at 0.207 of its motion, just above the bound: docs/sensors.md).
+    // with 1 mm of noise: the contact-state and pose estimators carry the grasp through.
     let out = fresh_dir("realistic");
     let summary = json_of(&inhand_run(&["--sensor", "realistic", "--object", "box"], &out));
     assert_eq!(summary["success"], true, "{summary}");
     assert!(summary["max_tracking_error_ratio"].as_f64().unwrap() <= 0.2, "{summary}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_step_under_late_readings_holds_only_with_the_contacts_speed_bounded() {
+    // The whole 5 mm at once, 10 ms-late 100 Hz readings: unbounded, the fingertips move the
+    // 5 mm in about 30 ms and the grip opens before a reading shows it (the object is lost);
+    // bounded to 20 mm/s beyond the reference's own speed, the same episode holds.
+    let out = fresh_dir("late-step");
+    let unbounded = out.join("unbounded.toml");
+    std::fs::write(&unbounded, "[controller]\nlate_contact_speed_m_s = 0.0\n").unwrap();
+    let args = ["--sensor", "realistic", "--reference", "step", "--pos-noise", "0.001", "--seed", "1000"];
+    let bounded = json_of(&inhand_run(&args, &out.join("bounded")));
+    assert_eq!(bounded["success"], true, "{bounded}");
+    let mut loose = args.to_vec();
+    loose.extend(["--config", unbounded.to_str().unwrap()]);
+    let lost = json_of(&inhand_run(&loose, &out.join("loose")));
+    assert_eq!(lost["failure"], "object_lost", "{lost}");
     std::fs::remove_dir_all(&out).ok();
 }

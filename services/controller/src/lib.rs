@@ -333,3 +333,42 @@ fn equal_forces(points: &[Point3<f64>; FINGERS], grip_force_n: f64, blend: f64) 
         directions(points, &[true; FINGERS], blend).unwrap_or((Point3::origin(), [Vector3::zeros(); FINGERS]));
     ForcePlan { directions: dirs, magnitudes_n: [grip_force_n; FINGERS], centroid }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The contact filter's time constant follows the tactile samples' spacing.
+    use super::*;
+
+    fn filter_after(spacing_ms: u64, config: ControllerConfig) -> f64 {
+        let mut controller = Controller::new(HandModel::shadow(), config, TimingConfig::default(), Task::TranslateY);
+        let mut tau = 0.0;
+        for k in 0..1000u64 {
+            let t_ns = k * 1_000_000;
+            let header = FrameHeader { seq: k, sim_time_ns: t_ns, ..FrameHeader::ZERO };
+            let state = SimState {
+                header,
+                joint_angles_rad: [0.0; JOINTS],
+                fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+                object_pose_palm: Pose::IDENTITY,
+                // Samples taken every `spacing_ms`, each held until the next.
+                tactile_time_ns: t_ns / (spacing_ms * 1_000_000) * spacing_ms * 1_000_000,
+                pose_time_ns: t_ns,
+            };
+            tau = controller.contact_filter_s(&state);
+        }
+        tau
+    }
+
+    #[test]
+    fn the_contact_filter_lengthens_by_the_root_of_the_sample_spacing() {
+        let config = ControllerConfig::default();
+        // Readings every cycle: the configured filter, to the bit.
+        assert_eq!(filter_after(1, config.clone()), config.contact_filter_s);
+        // A 100 Hz sensor: √10 longer, once the spacing is measured.
+        let slow = filter_after(10, config.clone());
+        assert!((slow / config.contact_filter_s - 10f64.sqrt()).abs() < 0.01, "{slow}");
+        // The paper's reading: the configured filter whatever the sensor.
+        let paper = ControllerConfig { estimate_state: false, ..config.clone() };
+        assert_eq!(filter_after(10, paper), config.contact_filter_s);
+    }
+}

@@ -90,6 +90,7 @@ impl Experiment {
                     swept,
                 };
                 let float = toml::Value::Float;
+                let white = || vec![("correlation_time_s", float(0.0))];
                 // A stream at a rate (its key), `latency_ms` late (its key).
                 let late = |rate_key: &'static str, rate_hz: f64, latency_key: &'static str, latency_ms: f64| Level {
                     noise: (0.0, 0.0),
@@ -97,8 +98,10 @@ impl Experiment {
                     swept: latency_ms,
                 };
                 match self {
-                    Self::Exp1 => Level { noise: (step * 0.01, 0.0), sensing: vec![], swept: step },
-                    Self::Exp2 => Level { noise: (0.005, step), sensing: vec![], swept: step },
+                    // The paper's experiments' noise is white: a sensor's own correlation
+                    // (the BioTac-like one's 50 ms) is not theirs.
+                    Self::Exp1 => Level { noise: (step * 0.01, 0.0), sensing: white(), swept: step },
+                    Self::Exp2 => Level { noise: (0.005, step), sensing: white(), swept: step },
                     Self::Correlation => Level {
                         noise: (0.005, 0.3),
                         sensing: vec![("correlation_time_s", float(TAUS_S[k - 1]))],
