@@ -213,8 +213,9 @@ impl Controller {
             self.estimator.hold(std::array::from_fn(|i| touching[i].then_some((points[i], tip_links[i]))));
         }
         let gain_scale = self.force_gain_scale(state);
+        let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
-        if matches!(phase, Phase::Stabilise | Phase::Manipulate) {
+        if released {
             let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
             // Slip is judged against the last sample carried by the kinematics (the sensed pose
             // itself when it comes every cycle): the filtered estimate follows the fingertips
@@ -274,8 +275,17 @@ impl Controller {
                     dt_s,
                 )
             } else {
-                // No contact: close along the opposition axis; the force integral waits.
-                approach_direction(i, &points) * (self.config.approach_speed_m_s * dt_s)
+                // No contact: close along the opposition axis; the force integral waits. Once
+                // released, a late sensor's no-contact reading lasts a whole sample, and one
+                // made by force noise would push the object at full speed for all of it: the
+                // closing slows with the force loop (√ of its gain scale, 1 with readings of
+                // this cycle).
+                let speed = if released {
+                    self.config.approach_speed_m_s * gain_scale.sqrt()
+                } else {
+                    self.config.approach_speed_m_s
+                };
+                approach_direction(i, &points) * (speed * dt_s)
             };
         }
         if self.config.min_fingertip_distance_m > 0.0 {
@@ -357,6 +367,41 @@ mod tests {
             tau = controller.contact_filter_s(&state);
         }
         tau
+    }
+
+    /// How far one cycle moves the joint targets of a released hand touching nothing, its
+    /// tactile sample `age_ms` old.
+    fn approach_after(age_ms: u64) -> f64 {
+        let hand = HandModel::shadow();
+        // Every joint mid-range, away from the limits the targets are clamped to.
+        let mut q = [0.0; JOINTS];
+        for joint in hand.chains.iter().flat_map(|c| c.joints.iter()) {
+            q[joint.index] = 0.5 * (joint.lower_rad + joint.upper_rad);
+        }
+        let mut controller =
+            Controller::new(hand, ControllerConfig::default(), TimingConfig::default(), Task::TranslateY);
+        let t_ns = 2_000_000_000;
+        let header = FrameHeader { seq: 2000, sim_time_ns: t_ns, phase: Phase::Manipulate as u32, ..FrameHeader::ZERO };
+        let state = SimState {
+            header,
+            joint_angles_rad: q,
+            fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+            object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: t_ns - age_ms * 1_000_000,
+            pose_time_ns: t_ns,
+        };
+        let command = controller.step(&state);
+        command.target_joint_angles_rad.iter().zip(&q).map(|(t, q)| (t - q).powi(2)).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn a_released_finger_closes_slower_when_its_readings_are_late() {
+        // Readings of this cycle: full speed. 15 ms late: the force loop's gains are scaled
+        // by r = 3 ms / 16 ms, the closing by √r.
+        let (fresh, late) = (approach_after(0), approach_after(15));
+        let expected = (0.003f64 / 0.016).sqrt();
+        assert!(fresh > 0.0);
+        assert!((late / fresh - expected).abs() < 0.02, "{late} / {fresh} vs {expected}");
     }
 
     #[test]
