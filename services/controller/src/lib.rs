@@ -54,10 +54,8 @@ pub struct Controller {
     targets: Option<[f64; JOINTS]>,
     /// The object pose between and through the delay of its samples.
     estimator: PoseEstimator,
-    /// The last tactile sample's time and the running mean of the samples' spacing, seconds.
-    tactile_interval: Option<(u64, f64)>,
-    /// Running mean of the tactile samples' age when they are used, seconds.
-    tactile_age_s: Option<f64>,
+    /// How old the tactile samples are when used, and how far apart they come.
+    tactile_timing: TactileTiming,
     /// The pose tracker's noise, measured while the object is fixed (the grasp phase).
     tracker_noise: TrackerNoise,
 }
@@ -99,6 +97,40 @@ impl TrackerNoise {
     }
 }
 
+/// The tactile stream's timing as the controller sees it: running means of the samples' age
+/// when used and of their spacing, from the frames' `tactile_time_ns`.
+#[derive(Debug, Clone, Default)]
+struct TactileTiming {
+    /// Mean age, seconds: a held sample's latency plus half its interval.
+    age_s: Option<f64>,
+    /// The last sample's time and the mean spacing of samples, seconds.
+    spacing: Option<(u64, f64)>,
+}
+
+impl TactileTiming {
+    fn observe(&mut self, state: &SimState, dt_s: f64) {
+        let age_s = state.header.sim_time_ns.saturating_sub(state.tactile_time_ns) as f64 * 1e-9;
+        let mean = self.age_s.get_or_insert(age_s);
+        *mean += (age_s - *mean) * 0.01;
+        let (last_ns, spacing_s) = self.spacing.get_or_insert((state.tactile_time_ns, dt_s));
+        if state.tactile_time_ns > *last_ns {
+            let new_s = (state.tactile_time_ns - *last_ns) as f64 * 1e-9;
+            *spacing_s += (new_s - *spacing_s) * 0.1;
+            *last_ns = state.tactile_time_ns;
+        }
+    }
+
+    /// The mean age, 0 before the first observation.
+    fn age_s(&self) -> f64 {
+        self.age_s.unwrap_or(0.0)
+    }
+
+    /// The mean spacing in cycles of `dt_s`, 1 before the first observation.
+    fn spacing_cycles(&self, dt_s: f64) -> f64 {
+        self.spacing.map_or(1.0, |(_, s)| s / dt_s)
+    }
+}
+
 impl Controller {
     pub fn new(hand: HandModel, config: ControllerConfig, timing: TimingConfig, task: Task) -> Self {
         Self {
@@ -114,20 +146,24 @@ impl Controller {
             last_reference: None,
             targets: None,
             estimator: PoseEstimator::default(),
-            tactile_age_s: None,
-            tactile_interval: None,
+            tactile_timing: TactileTiming::default(),
             tracker_noise: TrackerNoise::default(),
         }
     }
 
     /// The object pose to act on: the estimator's, or the sensed one as it arrives.
-    fn object_pose(&mut self, state: &SimState, phase: Phase, tip_links: &[Isometry3<f64>; FINGERS]) -> Isometry3<f64> {
+    /// Only a `released` object moves with the fingertips.
+    fn object_pose(
+        &mut self,
+        state: &SimState,
+        phase: Phase,
+        released: bool,
+        tip_links: &[Isometry3<f64>; FINGERS],
+    ) -> Isometry3<f64> {
         let sensed = state.object_pose_palm.to_isometry();
         if !self.config.estimate_state {
             return sensed;
         }
-        // Only a released object moves with the fingertips.
-        let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
         let touching = std::array::from_fn(|i| (released && self.filter.touching(i)).then_some(tip_links[i]));
         self.estimator.predict(state.header.sim_time_ns, &touching);
         if state.pose_valid() && phase == Phase::Grasp {
@@ -145,16 +181,12 @@ impl Controller {
         self.config.pose_filter_s * (self.tracker_noise.sigma_m() / TRACKER_NOISE_REFERENCE_M).min(1.0)
     }
 
-    /// The share of the force gains this cycle's tactile delay allows (1 without scaling).
-    fn force_gain_scale(&mut self, state: &SimState) -> f64 {
+    /// The share of the force gains the tactile delay allows (1 without scaling).
+    fn force_gain_scale(&self) -> f64 {
         if self.config.delay_reference_s <= 0.0 {
             return 1.0;
         }
-        let age_s = state.header.sim_time_ns.saturating_sub(state.tactile_time_ns) as f64 * 1e-9;
-        // The mean age of a held sample is its latency plus half its interval.
-        let mean = self.tactile_age_s.get_or_insert(age_s);
-        *mean += (age_s - *mean) * 0.01;
-        let delay_s = *mean + self.timing.step_s;
+        let delay_s = self.tactile_timing.age_s() + self.timing.step_s;
         (self.config.delay_reference_s / delay_s).min(1.0)
     }
 
@@ -162,20 +194,14 @@ impl Controller {
     /// readings of every cycle; a sensor sampled every T holds each noisy sample for T/dt
     /// cycles, so fewer independent samples fall in the filter: it is lengthened by √(T/dt),
     /// a compromise between the noise left and the lag behind a rolling contact.
-    fn contact_filter_s(&mut self, state: &SimState) -> f64 {
-        let dt_s = self.timing.step_s;
-        if !self.config.estimate_state {
-            return self.config.contact_filter_s;
-        }
-        let (last_ns, interval_s) = self.tactile_interval.get_or_insert((state.tactile_time_ns, dt_s));
-        if state.tactile_time_ns > *last_ns {
-            let spacing_s = (state.tactile_time_ns - *last_ns) as f64 * 1e-9;
-            *interval_s += (spacing_s - *interval_s) * 0.1;
-            *last_ns = state.tactile_time_ns;
-        }
-        let cycles = *interval_s / dt_s;
+    fn contact_filter_s(&self) -> f64 {
+        let cycles = self.tactile_timing.spacing_cycles(self.timing.step_s);
         // Readings of every cycle (to rounding) keep the configured filter exactly.
-        if cycles < 1.5 { self.config.contact_filter_s } else { self.config.contact_filter_s * cycles.sqrt() }
+        if !self.config.estimate_state || cycles < 1.5 {
+            self.config.contact_filter_s
+        } else {
+            self.config.contact_filter_s * cycles.sqrt()
+        }
     }
 
     /// The reference object pose (palm frame) for a state, or `None` while grasping.
@@ -197,10 +223,13 @@ impl Controller {
         let q = state.joint_angles_rad;
         let phase = state.header.phase().unwrap_or(Phase::Grasp);
         let tip_links: [Isometry3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].forward(&q).tip());
-        let object = self.object_pose(state, phase, &tip_links);
+        // Released, the object is no longer fixed: it moves with the fingertips and may slip.
+        let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
+        let object = self.object_pose(state, phase, released, &tip_links);
         let reference = self.reference(phase, state.header.sim_time_ns, &object);
         let dt_s = self.timing.step_s;
-        let (location_tau, force_tau) = (self.contact_filter_s(state), self.config.force_filter_s);
+        self.tactile_timing.observe(state, dt_s);
+        let (location_tau, force_tau) = (self.contact_filter_s(), self.config.force_filter_s);
         let valid: [bool; FINGERS] = std::array::from_fn(|i| !self.config.estimate_state || state.tip_valid(i));
         let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, location_tau, force_tau);
 
@@ -212,8 +241,7 @@ impl Controller {
         if self.config.estimate_state {
             self.estimator.hold(std::array::from_fn(|i| touching[i].then_some((points[i], tip_links[i]))));
         }
-        let gain_scale = self.force_gain_scale(state);
-        let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
+        let gain_scale = self.force_gain_scale();
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
         if released {
             let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
@@ -364,7 +392,8 @@ mod tests {
                 tactile_time_ns: t_ns / (spacing_ms * 1_000_000) * spacing_ms * 1_000_000,
                 pose_time_ns: t_ns,
             };
-            tau = controller.contact_filter_s(&state);
+            controller.tactile_timing.observe(&state, 0.001);
+            tau = controller.contact_filter_s();
         }
         tau
     }

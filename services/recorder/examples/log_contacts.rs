@@ -1,13 +1,12 @@
 //! Prints the true and sensed contacts of a recorded episode every N steps between two steps:
 //! `cargo run --release -p inhand-recorder --example log_contacts -- runs/x/episode.log 500 700 10`
-use inhand_recorder::read_log;
+#[path = "common/args.rs"]
+mod args;
+use args::LogRange;
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let log = read_log(std::path::Path::new(&args[1])).unwrap();
-    let from: usize = args.get(2).map_or(0, |a| a.parse().unwrap());
-    let to: usize = args.get(3).map_or(usize::MAX, |a| a.parse().unwrap());
-    let every: usize = args.get(4).map_or(10, |a| a.parse().unwrap());
-    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| *k >= from && *k < to && k % every == 0) {
+    let range = LogRange::from_args();
+    let log = &range.log;
+    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| range.shows(*k)) {
         let truth: Vec<String> = r
             .truth
             .contacts

@@ -1,16 +1,15 @@
 //! Prints, every N steps between two steps, each true contact's point and normal in the object
 //! frame, the non-fingertip contacts and the object's velocity:
 //! `cargo run --release -p inhand-recorder --example log_detail -- runs/x/episode.log 500 700 1`
-use inhand_recorder::read_log;
+#[path = "common/args.rs"]
+mod args;
+use args::LogRange;
 use nalgebra::{Point3, Vector3};
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let log = read_log(std::path::Path::new(&args[1])).unwrap();
-    let from: usize = args.get(2).map_or(0, |a| a.parse().unwrap());
-    let to: usize = args.get(3).map_or(usize::MAX, |a| a.parse().unwrap());
-    let every: usize = args.get(4).map_or(10, |a| a.parse().unwrap());
+    let range = LogRange::from_args();
+    let log = &range.log;
     let limits = inhand_shared::hand::HandModel::shadow().joint_limits();
-    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| *k >= from && *k < to && k % every == 0) {
+    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| range.shows(*k)) {
         let object = r.truth.object_pose_world.to_isometry();
         let contacts: Vec<String> = r
             .truth

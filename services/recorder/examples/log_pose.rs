@@ -2,19 +2,18 @@
 //! reference, all in the palm frame (mm), every N steps between two steps; then the sensed
 //! pose's mean error over the samples of each phase:
 //! `cargo run --release -p inhand-recorder --example log_pose -- runs/x/episode.log 0 3000 100`
-use inhand_recorder::read_log;
+#[path = "common/args.rs"]
+mod args;
+use args::LogRange;
 use inhand_shared::hand::palm_in_world;
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let log = read_log(std::path::Path::new(&args[1])).unwrap();
-    let from: usize = args.get(2).map_or(0, |a| a.parse().unwrap());
-    let to: usize = args.get(3).map_or(usize::MAX, |a| a.parse().unwrap());
-    let every: usize = args.get(4).map_or(10, |a| a.parse().unwrap());
+    let range = LogRange::from_args();
+    let log = &range.log;
     let palm = palm_in_world().inverse();
     let mm = |v: nalgebra::Vector3<f64>| [v.x * 1e3, v.y * 1e3, v.z * 1e3];
     let mut sums = [(nalgebra::Vector3::zeros(), 0u32); 5];
     let mut last_sample = None;
-    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| *k >= from && *k < to) {
+    for (k, r) in log.records.iter().enumerate().filter(|(k, _)| *k >= range.from && *k < range.to) {
         let truth = palm * r.truth.object_pose_world.to_isometry();
         let sensed = r.sensed.object_pose_palm.to_isometry();
         let phase = r.truth.header.phase as usize;
@@ -26,7 +25,7 @@ fn main() {
             sums[phase.min(4)].0 += sensed.translation.vector - then.translation.vector;
             sums[phase.min(4)].1 += 1;
         }
-        if k % every == 0 {
+        if range.shows(k) {
             let reference = r.command.map(|c| c.reference_pose_palm.to_isometry().translation.vector);
             println!(
                 "{k:5} phase {phase} true {:.2?} sensed {:.2?} reference {:.2?}",
