@@ -98,6 +98,18 @@ pub struct ControllerConfig {
     /// contacts' steps are scaled alike, so the object's motion keeps its direction. 0: never
     /// limited.
     pub late_contact_speed_m_s: f64,
+    /// Whether eq. 6's force branch may move the object: `true` removes from the released
+    /// object's force-branch motions their common rigid motion (a translation and a turn of
+    /// the contacts, least squares), so that the force loop only squeezes and the position
+    /// branch alone moves the object (opposite fingers' force integrals otherwise hold a
+    /// position error between them); `false` adds each finger's force branch as it is, as the
+    /// paper does.
+    pub internal_force_branch: bool,
+    /// How long a contact that ended is remembered (s): one that starts again within it
+    /// resumes from its filtered location instead of its first reading (force noise dipping
+    /// under the sensor's threshold for a sample ends a contact, and each new start took a
+    /// reading with the full location noise). 0: every start from its first reading.
+    pub contact_memory_s: f64,
 }
 
 impl Default for ControllerConfig {
@@ -128,6 +140,8 @@ impl Default for ControllerConfig {
             pose_filter_s: 1.0,
             delay_reference_s: 0.003,
             late_contact_speed_m_s: 0.02,
+            internal_force_branch: true,
+            contact_memory_s: 0.05,
         }
     }
 }
@@ -189,6 +203,8 @@ impl Preset {
                     pose_filter_s: 0.0,
                     delay_reference_s: 0.0,
                     late_contact_speed_m_s: 0.0,
+                    internal_force_branch: false,
+                    contact_memory_s: 0.0,
                     ..ControllerConfig::default()
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
@@ -500,7 +516,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 52] = [
+        let checks: [(&str, f64, f64, f64); 53] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -524,6 +540,7 @@ impl InhandConfig {
             ("controller.pose_filter_s", c.pose_filter_s, 0.0, 10.0),
             ("controller.delay_reference_s", c.delay_reference_s, 0.0, 1.0),
             ("controller.late_contact_speed_m_s", c.late_contact_speed_m_s, 0.0, 1.0),
+            ("controller.contact_memory_s", c.contact_memory_s, 0.0, 10.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
@@ -681,7 +698,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 52, "every numeric key of the config was tried");
+        assert_eq!(checked, 53, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }
@@ -695,6 +712,8 @@ mod tests {
         assert_eq!(c.grip_rise_n_per_s, 0.0);
         assert_eq!((c.estimate_state, c.pose_filter_s, c.delay_reference_s), (false, 0.0, 0.0));
         assert_eq!(c.late_contact_speed_m_s, 0.0);
+        assert!(!c.internal_force_branch);
+        assert_eq!(c.contact_memory_s, 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -707,6 +726,8 @@ mod tests {
             pose_filter_s: inhand.controller.pose_filter_s,
             delay_reference_s: inhand.controller.delay_reference_s,
             late_contact_speed_m_s: inhand.controller.late_contact_speed_m_s,
+            internal_force_branch: inhand.controller.internal_force_branch,
+            contact_memory_s: inhand.controller.contact_memory_s,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);

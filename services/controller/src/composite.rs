@@ -24,10 +24,12 @@ impl ForceIntegrator {
     }
 }
 
-/// Eq. 6 for one finger. `position_step_m` is the planner's `Δp_i`, `force_error_n` is
+/// Eq. 6 for one finger (the controller adds the two branches itself, so that the force
+/// branch's rigid part can be removed in between; the tests drive the law whole). `position_step_m` is the planner's `Δp_i`, `force_error_n` is
 /// `f_i(planned) − f_i(measured)` and `direction` the planned unit force direction `f̂_i`.
 /// `force_gain_scale` r scales k_P^f by r and k_I^f by r² (see
 /// `ControllerConfig::delay_reference_s`).
+#[cfg(test)]
 pub fn composite_step(
     gains: &ControllerConfig,
     force_gain_scale: f64,
@@ -37,10 +39,24 @@ pub fn composite_step(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
+    position_step_m * gains.kp_position
+        + force_branch_step(gains, force_gain_scale, force_error_n, direction, integrator, dt_s)
+}
+
+/// Eq. 6's force branch alone: `k_stiff·(k_P^f·Δf_i + k_I^f·∫Δf_i)·f̂_i`, gains scaled as in
+/// [`composite_step`].
+pub fn force_branch_step(
+    gains: &ControllerConfig,
+    force_gain_scale: f64,
+    force_error_n: f64,
+    direction: &Vector3<f64>,
+    integrator: &mut ForceIntegrator,
+    dt_s: f64,
+) -> Vector3<f64> {
     let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
     let r = force_gain_scale;
     let force_correction = r * gains.kp_force * force_error_n + r * r * gains.ki_force_per_s * integral;
-    position_step_m * gains.kp_position + direction * (gains.k_stiff_m_per_n * force_correction)
+    direction * (gains.k_stiff_m_per_n * force_correction)
 }
 
 #[cfg(test)]

@@ -8,6 +8,9 @@
 //! starts (or starts again) begins from its first reading. A reading the sensor flagged
 //! invalid (a dropout) is no news: the contact keeps its filtered state and stays touching
 //! (with no filter, its last valid reading); only a valid reading of no contact ends it.
+//! A contact that ends and starts again within `memory_s` (force noise dipping under the
+//! sensor's threshold for a sample) resumes from its filtered location, not from one noisy
+//! reading: the location is where the fingertip still is on the object.
 
 use inhand_shared::frames::{FINGERS, FingertipContact};
 use nalgebra::{Isometry3, Point3};
@@ -18,6 +21,8 @@ pub struct ContactFilter {
     state: [Option<(Point3<f64>, f64)>; FINGERS],
     /// The last valid reading of each finger, for invalid ones.
     last_valid: [FingertipContact; FINGERS],
+    /// A contact that just ended: its filtered location (object frame) and the time since.
+    ended: [Option<(Point3<f64>, f64)>; FINGERS],
 }
 
 /// The weight of a new reading in a first-order filter with time constant `tau_s`.
@@ -27,7 +32,7 @@ fn weight(dt_s: f64, tau_s: f64) -> f64 {
 
 impl Default for ContactFilter {
     fn default() -> Self {
-        Self { state: [None; FINGERS], last_valid: [FingertipContact::NONE; FINGERS] }
+        Self { state: [None; FINGERS], last_valid: [FingertipContact::NONE; FINGERS], ended: [None; FINGERS] }
     }
 }
 
@@ -37,7 +42,9 @@ impl ContactFilter {
         self.state[i].is_some()
     }
 
-    /// Filters this cycle's readings; `object` is the measured object pose (palm frame).
+    /// Filters this cycle's readings; `object` is the measured object pose (palm frame);
+    /// `memory_s` how long an ended contact's location is kept for it to resume (0: never).
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         readings: &[FingertipContact; FINGERS],
@@ -46,10 +53,17 @@ impl ContactFilter {
         dt_s: f64,
         location_tau_s: f64,
         force_tau_s: f64,
+        memory_s: f64,
     ) -> [FingertipContact; FINGERS] {
         let (a_location, a_force) = (weight(dt_s, location_tau_s), weight(dt_s, force_tau_s));
         let mut filtered = *readings;
         for (i, reading) in readings.iter().enumerate() {
+            if let Some((_, age_s)) = &mut self.ended[i] {
+                *age_s += dt_s;
+            }
+            if self.ended[i].is_some_and(|(_, age_s)| age_s > memory_s) {
+                self.ended[i] = None;
+            }
             if !valid[i] {
                 // A filter state exists exactly while the last valid reading touched.
                 filtered[i] = self.last_valid[i];
@@ -65,11 +79,14 @@ impl ContactFilter {
             }
             self.last_valid[i] = *reading;
             if !reading.touching() {
-                self.state[i] = None;
+                if let Some((location, _)) = self.state[i].take() {
+                    self.ended[i] = Some((location, 0.0));
+                }
                 continue;
             }
             let location = object.inverse_transform_point(&Point3::from(reading.location_palm_m));
-            let (mean_location, mean_force) = self.state[i].get_or_insert((location, reading.force_n));
+            let start = self.ended[i].take().map_or(location, |(remembered, _)| remembered);
+            let (mean_location, mean_force) = self.state[i].get_or_insert((start, reading.force_n));
             *mean_location += (location - *mean_location) * a_location;
             *mean_force += (reading.force_n - *mean_force) * a_force;
             // A zero time constant passes the reading on bit for bit (the paper's controller).
@@ -101,7 +118,7 @@ mod tests {
         let readings = [contact(Point3::new(0.01, 0.02, 0.03), 0.7); FINGERS];
         let object = Isometry3::translation(0.0, 0.05, 0.1);
         for _ in 0..3 {
-            let out = filter.update(&readings, &[true; FINGERS], &object, 0.001, 0.0, 0.0);
+            let out = filter.update(&readings, &[true; FINGERS], &object, 0.001, 0.0, 0.0, 0.0);
             for i in 0..FINGERS {
                 assert_eq!(out[i].location_palm_m, readings[i].location_palm_m);
                 assert_eq!(out[i].force_n, 0.7);
@@ -122,7 +139,7 @@ mod tests {
                 UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.4 * t),
             );
             let out =
-                filter.update(&[contact(object * on_object, 1.0); FINGERS], &[true; FINGERS], &object, 0.001, 0.5, 0.0);
+                filter.update(&[contact(object * on_object, 1.0); FINGERS], &[true; FINGERS], &object, 0.001, 0.5, 0.0, 0.0);
             let error = (Vector3::from(out[0].location_palm_m) - (object * on_object).coords).norm();
             assert!(error < 1e-12, "step {k}: {error}");
         }
@@ -138,7 +155,7 @@ mod tests {
         let mut outputs = Vec::new();
         for k in 0..20_000 {
             let reading = contact(Point3::new(0.0, 0.0, 0.0), 1.0 + noise.sample(&mut rng));
-            let out = filter.update(&[reading; FINGERS], &[true; FINGERS], &object, dt, 0.0, tau);
+            let out = filter.update(&[reading; FINGERS], &[true; FINGERS], &object, dt, 0.0, tau, 0.0);
             if k > 1000 {
                 outputs.push(out[0].force_n);
             }
@@ -156,13 +173,35 @@ mod tests {
         let object = Isometry3::identity();
         let at = |x: f64| [contact(Point3::new(x, 0.0, 0.0), 1.0); FINGERS];
         let all = [true; FINGERS];
-        filter.update(&at(0.0), &all, &object, 0.001, 1.0, 1.0);
+        filter.update(&at(0.0), &all, &object, 0.001, 1.0, 1.0, 0.0);
         let mut lost = at(0.0);
         lost[0].in_contact = 0;
-        filter.update(&lost, &all, &object, 0.001, 1.0, 1.0);
-        let out = filter.update(&at(0.02), &all, &object, 0.001, 1.0, 1.0);
+        filter.update(&lost, &all, &object, 0.001, 1.0, 1.0, 0.0);
+        let out = filter.update(&at(0.02), &all, &object, 0.001, 1.0, 1.0, 0.0);
         assert_eq!(out[0].location_palm_m[0], 0.02);
         assert!(out[1].location_palm_m[0] < 0.001, "finger 1 kept its history");
+    }
+
+    #[test]
+    fn a_contact_that_resumes_within_the_memory_keeps_its_filtered_location() {
+        let object = Isometry3::identity();
+        let at = |x: f64| [contact(Point3::new(x, 0.0, 0.0), 1.0); FINGERS];
+        let all = [true; FINGERS];
+        let mut lost = at(0.0);
+        lost[0].in_contact = 0;
+        for (gap, memory_s, expected) in [(10, 0.05, 0.0), (60, 0.05, 0.02), (1, 0.0, 0.02)] {
+            let mut filter = ContactFilter::default();
+            // Long time constants: the resumed state is visible whole in the first output.
+            filter.update(&at(0.0), &all, &object, 0.001, 1e9, 1.0, memory_s);
+            for _ in 0..gap {
+                let out = filter.update(&lost, &all, &object, 0.001, 1e9, 1.0, memory_s);
+                assert!(!out[0].touching(), "a valid reading of no contact ends it");
+            }
+            // The contact starts again 2 cm away (one noisy reading).
+            let out = filter.update(&at(0.02), &all, &object, 0.001, 1e9, 1.0, memory_s);
+            let x = out[0].location_palm_m[0];
+            assert!((x - expected).abs() < 1e-9, "gap {gap} ms, memory {memory_s} s: {x}");
+        }
     }
 
     #[test]
@@ -171,22 +210,22 @@ mod tests {
         for tau in [0.0, 0.1] {
             let mut filter = ContactFilter::default();
             let touching = [contact(Point3::new(0.01, 0.0, 0.0), 0.8); FINGERS];
-            filter.update(&touching, &[true; FINGERS], &object, 0.001, tau, tau);
+            filter.update(&touching, &[true; FINGERS], &object, 0.001, tau, tau, 0.0);
             // A dropout: the sensor flags the sample and reports nothing.
             let mut dropped = touching;
             dropped[2] = FingertipContact::NONE;
             let valid = [true, true, false, true];
             for _ in 0..20 {
-                let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau);
+                let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau, 0.0);
                 assert!(out[2].touching(), "τ {tau}: an invalid sample keeps the contact");
                 assert_eq!(out[2].force_n, 0.8);
                 assert_eq!(out[2].location_palm_m, [0.01, 0.0, 0.0]);
             }
             // A valid reading of no contact ends it.
-            let out = filter.update(&dropped, &[true; FINGERS], &object, 0.001, tau, tau);
+            let out = filter.update(&dropped, &[true; FINGERS], &object, 0.001, tau, tau, 0.0);
             assert!(!out[2].touching());
             // An invalid sample of a finger that was not touching stays not touching.
-            let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau);
+            let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau, 0.0);
             assert!(!out[2].touching());
         }
     }

@@ -61,9 +61,17 @@ impl GripAdapter {
         self.grip_n
     }
 
-    /// One cycle of a released object. Returns whether a window just ended with slip.
+    /// One cycle of a released object. Returns whether a window just ended with slip, or
+    /// `seen_elsewhere` (slip another check saw this cycle) raised the grip.
     /// `noise_m` widens the slip distance by what the pose's noise alone can move it.
-    pub fn update(&mut self, config: &ControllerConfig, now: &Contacts, dt_s: f64, noise_m: f64) -> bool {
+    pub fn update(
+        &mut self,
+        config: &ControllerConfig,
+        now: &Contacts,
+        dt_s: f64,
+        noise_m: f64,
+        seen_elsewhere: bool,
+    ) -> bool {
         if config.grip_rise_n_per_s <= 0.0 {
             return false;
         }
@@ -76,6 +84,7 @@ impl GripAdapter {
             slip = now.slides_since(start).iter().flatten().any(|s| s.norm() > threshold);
             self.window = Some((*now, 0));
         }
+        slip |= seen_elsewhere;
         if slip {
             self.held_s = 0.0;
             self.grip_n = (self.grip_n + config.grip_rise_n_per_s * config.slip_window_s).min(config.grip_max_n);
@@ -127,7 +136,7 @@ mod tests {
             for _ in 0..cycles {
                 self.object_z_m -= slide + carry;
                 self.tips_z_m -= carry;
-                slips += self.adapter.update(&self.config, &self.contacts(), 0.001, 0.0) as u32;
+                slips += self.adapter.update(&self.config, &self.contacts(), 0.001, 0.0, false) as u32;
             }
             slips
         }
@@ -162,7 +171,7 @@ mod tests {
                 pivot,
             );
             let contacts = Contacts { locations: [Some(pivot); FINGERS], object: turn, tips: [turn; FINGERS] };
-            assert!(!adapter.update(&config, &contacts, 0.001, 0.0), "cycle {k}");
+            assert!(!adapter.update(&config, &contacts, 0.001, 0.0, false), "cycle {k}");
         }
     }
 

@@ -11,10 +11,12 @@ mod finger_spacing;
 mod force_planner;
 mod grip;
 mod guard;
+mod internal_motion;
 mod player;
 mod pose_estimator;
 mod position_planner;
 mod process;
+mod tracker_slip;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
@@ -22,7 +24,7 @@ pub use guard::GuardedController;
 pub use player::{CommandPlayer, PlayError};
 pub use process::ControllerStage;
 
-use composite::{ForceIntegrator, composite_step};
+use composite::{ForceIntegrator, force_branch_step};
 use contact_filter::ContactFilter;
 use force_planner::directions;
 use inhand_shared::config::{ControllerConfig, TimingConfig};
@@ -33,6 +35,7 @@ use inhand_shared::hand::{HandModel, palm_in_world};
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Point3, Vector3};
 use pose_estimator::PoseEstimator;
+use tracker_slip::TrackerSlip;
 
 /// The controller of one episode.
 #[derive(Debug, Clone)]
@@ -58,6 +61,7 @@ pub struct Controller {
     tactile_timing: TactileTiming,
     /// The pose tracker's noise, measured while the object is fixed (the grasp phase).
     tracker_noise: TrackerNoise,
+    tracker_slip: TrackerSlip,
 }
 
 /// The tracker noise `pose_filter_s` is set for.
@@ -148,6 +152,7 @@ impl Controller {
             estimator: PoseEstimator::default(),
             tactile_timing: TactileTiming::default(),
             tracker_noise: TrackerNoise::default(),
+            tracker_slip: TrackerSlip::default(),
         }
     }
 
@@ -204,6 +209,14 @@ impl Controller {
         }
     }
 
+    /// How long an ended contact is remembered: `contact_memory_s` for a sensor sampled
+    /// slower than the cycle, none for one read every cycle (its no-contact reading lasts a
+    /// cycle, and a restarted filter averages a cycle's samples within milliseconds).
+    fn contact_memory_s(&self) -> f64 {
+        let slow = self.tactile_timing.spacing_cycles(self.timing.step_s) >= 1.5;
+        if self.config.estimate_state && slow { self.config.contact_memory_s } else { 0.0 }
+    }
+
     /// The reference object pose (palm frame) for a state, or `None` while grasping.
     fn reference(&mut self, phase: Phase, sim_time_ns: u64, object: &Isometry3<f64>) -> Option<Isometry3<f64>> {
         match phase {
@@ -231,7 +244,8 @@ impl Controller {
         self.tactile_timing.observe(state, dt_s);
         let (location_tau, force_tau) = (self.contact_filter_s(), self.config.force_filter_s);
         let valid: [bool; FINGERS] = std::array::from_fn(|i| !self.config.estimate_state || state.tip_valid(i));
-        let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, location_tau, force_tau);
+        let memory_s = self.contact_memory_s();
+        let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, location_tau, force_tau, memory_s);
 
         // Each finger acts at its contact or, without one, at its fingertip's centre.
         let touching: [bool; FINGERS] = std::array::from_fn(|i| sensed[i].touching());
@@ -254,8 +268,21 @@ impl Controller {
             } else {
                 (object, 0.0)
             };
+            // A noisy tracker's slip shows only in the mean of several samples.
+            let sigma_m = self.tracker_noise.sigma_m();
+            let seen_by_tracker = self.config.estimate_state
+                && sigma_m > 0.0
+                && state.pose_valid()
+                && self.tracker_slip.add(
+                    state.pose_time_ns,
+                    &state.object_pose_palm.to_isometry(),
+                    &self.estimator,
+                    &locations,
+                    self.config.slip_distance_m,
+                    sigma_m,
+                );
             let contacts = Contacts { locations, object: slip_pose, tips: tip_links };
-            self.grip.update(&self.config, &contacts, dt_s, noise_m);
+            self.grip.update(&self.config, &contacts, dt_s, noise_m, seen_by_tracker);
         }
         let grip_n = self.grip.grip_n();
         let mut flags = 0;
@@ -287,21 +314,30 @@ impl Controller {
         }
 
         // Eq. 6 per finger: this cycle's fingertip motion.
+        let mut force_steps = [Vector3::zeros(); FINGERS];
+        for i in 0..FINGERS {
+            if touching[i] {
+                let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
+                force_steps[i] = force_branch_step(
+                    &self.config,
+                    gain_scale,
+                    force_error,
+                    &plan.directions[i],
+                    &mut self.integrators[i],
+                    dt_s,
+                );
+            }
+        }
+        // A released object is moved by the position branch alone; the force branch squeezes.
+        // Only with readings of this cycle: under late ones (r < 1) it was measured to cost
+        // more than it gave (docs/design.md).
+        if released && self.config.internal_force_branch && gain_scale >= 1.0 {
+            internal_motion::remove_rigid_motion(&points, &mut force_steps, &touching);
+        }
         let mut steps = [Vector3::zeros(); FINGERS];
         for i in 0..FINGERS {
             steps[i] = if touching[i] {
-                let position_step = position_steps[i];
-                let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
-                let direction = plan.directions[i];
-                composite_step(
-                    &self.config,
-                    gain_scale,
-                    &position_step,
-                    force_error,
-                    &direction,
-                    &mut self.integrators[i],
-                    dt_s,
-                )
+                position_steps[i] * self.config.kp_position + force_steps[i]
             } else {
                 // No contact: close along the opposition axis; the force integral waits. Once
                 // released, a late sensor's no-contact reading lasts a whole sample, and one

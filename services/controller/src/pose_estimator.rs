@@ -138,6 +138,11 @@ impl PoseEstimator {
         self.anchor.map(|a| a.carry(&self.odometry, &a.sample))
     }
 
+    /// `pose`, as it was at `time_ns`, carried to now by the fingertips' motion since.
+    pub fn carry_to_now(&self, time_ns: u64, pose: &Isometry3<f64>) -> Isometry3<f64> {
+        self.odometry * self.odometry_at(time_ns).inverse() * pose
+    }
+
     /// The odometry recorded at `time_ns` (the nearest cycle at or before it).
     fn odometry_at(&self, time_ns: u64) -> Isometry3<f64> {
         self.history.iter().rev().find(|(t, _)| *t <= time_ns).or(self.history.front()).map_or(self.odometry, |h| h.1)

@@ -41,14 +41,15 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
     assert!((plan.magnitudes_n.iter().sum::<f64>() / n - paper.grip_force_n).abs() < 1e-12);
 }
 
-/// Inhand's five changes, each one key.
-const CHANGES: [&str; 6] = [
+/// Inhand's changes, each one key.
+const CHANGES: [&str; 7] = [
     "opposition_blend",
     "min_fingertip_distance_m",
     "contact_filter_s",
     "force_filter_s",
     "grip_rise_n_per_s",
     "estimate_state",
+    "internal_force_branch",
 ];
 
 /// Sets `key` of `to` to its value in `from`.
@@ -66,7 +67,9 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
             to.pose_filter_s = from.pose_filter_s;
             to.delay_reference_s = from.delay_reference_s;
             to.late_contact_speed_m_s = from.late_contact_speed_m_s;
+            to.contact_memory_s = from.contact_memory_s;
         }
+        "internal_force_branch" => to.internal_force_branch = from.internal_force_branch,
         _ => unreachable!("{key} is not a change"),
     }
 }
@@ -137,7 +140,7 @@ fn each_change_is_switched_by_its_one_key() {
         assert!(!same(&commands(&one), &baseline), "{key} alone changes nothing");
         copy_key(key, &inhand, &mut all);
     }
-    // All six over the paper's controller are inhand's controller, nothing else.
+    // All of them over the paper's controller are inhand's controller, nothing else.
     assert_eq!(all, inhand);
     assert!(same(&commands(&all), &commands(&inhand)));
 }

@@ -1,5 +1,5 @@
-//! Prints, every N steps between two steps, each true contact's point and normal in the object
-//! frame, the non-fingertip contacts and the object's velocity:
+//! Prints, every N steps between two steps, the object's position error (world and object frame), each true
+//! contact's point and normal in the object frame, the non-fingertip contacts and the object's velocity:
 //! `cargo run --release -p inhand-recorder --example log_detail -- runs/x/episode.log 500 700 1`
 #[path = "common/args.rs"]
 mod args;
@@ -23,6 +23,7 @@ fn main() {
             .collect();
         let reference = r.command.map(|c| inhand_shared::hand::palm_in_world() * c.reference_pose_palm.to_isometry());
         let error = reference.map_or(Vector3::zeros(), |rf| (object.translation.vector - rf.translation.vector) * 1e3);
+        let error_object = object.rotation.inverse() * error;
         let v = Vector3::from(r.truth.object_linear_velocity_m_s) * 1e3;
         let w = Vector3::from(r.truth.object_angular_velocity_rad_s);
         let (joint, margin) = (0..limits.len())
@@ -33,12 +34,15 @@ fn main() {
             .fold((0, f64::MAX), |a, b| if b.1 < a.1 { b } else { a });
         let forces: Vec<String> = r.truth.contacts.iter().map(|c| format!("{:.2}", c.force_n)).collect();
         let plan = r.command.map(|c| c.planned_force_n).unwrap_or_default();
-        let grip = plan.iter().sum::<f64>() / plan.len() as f64;
+        let plan: Vec<String> = plan.iter().map(|f| format!("{f:.2}")).collect();
         println!(
-            "{k:5} err {:.2},{:.2},{:.2} mm v {:.0},{:.0},{:.0} mm/s w {:.2},{:.2},{:.2} f {forces:?} limit j{joint} {margin:.3} flags {} nontip {:04b} grip {grip:.2} {contacts:?}",
+            "{k:5} err {:.2},{:.2},{:.2} mm (object frame {:.2},{:.2},{:.2}) v {:.0},{:.0},{:.0} mm/s w {:.2},{:.2},{:.2} f {forces:?} limit j{joint} {margin:.3} flags {} nontip {:04b} plan {plan:?} {contacts:?}",
             error.x,
             error.y,
             error.z,
+            error_object.x,
+            error_object.y,
+            error_object.z,
             v.x,
             v.y,
             v.z,
