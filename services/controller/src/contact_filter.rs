@@ -138,8 +138,15 @@ mod tests {
                 Translation3::new(0.01 * t, 0.05, 0.1),
                 UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.4 * t),
             );
-            let out =
-                filter.update(&[contact(object * on_object, 1.0); FINGERS], &[true; FINGERS], &object, 0.001, 0.5, 0.0, 0.0);
+            let out = filter.update(
+                &[contact(object * on_object, 1.0); FINGERS],
+                &[true; FINGERS],
+                &object,
+                0.001,
+                0.5,
+                0.0,
+                0.0,
+            );
             let error = (Vector3::from(out[0].location_palm_m) - (object * on_object).coords).norm();
             assert!(error < 1e-12, "step {k}: {error}");
         }

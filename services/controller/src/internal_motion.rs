@@ -65,7 +65,8 @@ mod tests {
     use nalgebra::UnitQuaternion;
 
     /// The thumb opposing three fingers in a row, as on the cylinder.
-    const POINTS: [[f64; 3]; FINGERS] = [[0.0, -0.014, 0.0], [0.0, 0.014, 0.033], [0.0, 0.014, 0.0], [0.0, 0.014, -0.033]];
+    const POINTS: [[f64; 3]; FINGERS] =
+        [[0.0, -0.014, 0.0], [0.0, 0.014, 0.033], [0.0, 0.014, 0.0], [0.0, 0.014, -0.033]];
 
     fn points() -> [Point3<f64>; FINGERS] {
         POINTS.map(Point3::from)
@@ -90,7 +91,12 @@ mod tests {
     fn a_squeeze_is_kept_and_moves_the_contacts_centroid_nowhere() {
         let p = points();
         // The thumb pushes in along +y, each finger along −y.
-        let squeeze = [Vector3::new(0.0, 3e-5, 0.0), Vector3::new(0.0, -1e-5, 0.0), Vector3::new(0.0, -1e-5, 0.0), Vector3::new(0.0, -1e-5, 0.0)];
+        let squeeze = [
+            Vector3::new(0.0, 3e-5, 0.0),
+            Vector3::new(0.0, -1e-5, 0.0),
+            Vector3::new(0.0, -1e-5, 0.0),
+            Vector3::new(0.0, -1e-5, 0.0),
+        ];
         let mut motions = squeeze;
         remove_rigid_motion(&p, &mut motions, &[true; FINGERS]);
         assert!(motions.iter().zip(&squeeze).all(|(m, s)| (m - s).norm() < 1e-15), "{motions:?}");
@@ -108,7 +114,12 @@ mod tests {
     fn two_contacts_keep_the_motion_along_their_line_and_lone_ones_all() {
         let p = points();
         let included = [true, false, true, false];
-        let mut motions = [Vector3::new(1e-5, 2e-5, 0.0), Vector3::new(0.0, 0.0, 9e-5), Vector3::new(-1e-5, -2e-5, 3e-5), Vector3::zeros()];
+        let mut motions = [
+            Vector3::new(1e-5, 2e-5, 0.0),
+            Vector3::new(0.0, 0.0, 9e-5),
+            Vector3::new(-1e-5, -2e-5, 3e-5),
+            Vector3::zeros(),
+        ];
         let before = motions;
         remove_rigid_motion(&p, &mut motions, &included);
         // The thumb and the middle finger lie along y: only the y-motions that close the gap stay.

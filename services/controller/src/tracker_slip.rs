@@ -93,7 +93,8 @@ mod tests {
         for k in 1..300 {
             let t = k as f64 / 30.0;
             let z = if t > 5.0 { slide_m_s * (t - 5.0) } else { 0.0 };
-            let pose = Isometry3::translation(noise.sample(&mut rng), noise.sample(&mut rng), z + noise.sample(&mut rng));
+            let pose =
+                Isometry3::translation(noise.sample(&mut rng), noise.sample(&mut rng), z + noise.sample(&mut rng));
             if slip.add((t * 1e9) as u64, &pose, &estimator, &contacts, 0.0005, 0.001) {
                 return Some(t);
             }
