@@ -100,10 +100,11 @@ pub struct ControllerConfig {
     pub late_contact_speed_m_s: f64,
     /// Whether eq. 6's force branch may move the object: `true` removes from the released
     /// object's force-branch motions their common rigid motion (a translation and a turn of
-    /// the contacts, least squares), so that the force loop only squeezes and the position
-    /// branch alone moves the object (opposite fingers' force integrals otherwise hold a
-    /// position error between them); `false` adds each finger's force branch as it is, as the
-    /// paper does.
+    /// the contacts, least squares), while the readings are of this cycle, so that the force
+    /// loop only squeezes and the position branch alone moves the object (opposite fingers'
+    /// force integrals otherwise hold a position error between them); `false` (both presets)
+    /// adds each finger's force branch as it is, as the paper does. An option: it loses the
+    /// noisy figure eights (docs/design.md).
     pub internal_force_branch: bool,
     /// How long a contact that ended is remembered (s): one that starts again within it
     /// resumes from its filtered location instead of its first reading (force noise dipping
@@ -140,7 +141,7 @@ impl Default for ControllerConfig {
             pose_filter_s: 1.0,
             delay_reference_s: 0.003,
             late_contact_speed_m_s: 0.02,
-            internal_force_branch: true,
+            internal_force_branch: false,
             contact_memory_s: 0.05,
         }
     }
@@ -203,7 +204,6 @@ impl Preset {
                     pose_filter_s: 0.0,
                     delay_reference_s: 0.0,
                     late_contact_speed_m_s: 0.0,
-                    internal_force_branch: false,
                     contact_memory_s: 0.0,
                     ..ControllerConfig::default()
                 },
@@ -712,7 +712,8 @@ mod tests {
         assert_eq!(c.grip_rise_n_per_s, 0.0);
         assert_eq!((c.estimate_state, c.pose_filter_s, c.delay_reference_s), (false, 0.0, 0.0));
         assert_eq!(c.late_contact_speed_m_s, 0.0);
-        assert!(!c.internal_force_branch);
+        // Off in both: it is an option, measured in docs/design.md.
+        assert!(!c.internal_force_branch && !inhand.controller.internal_force_branch);
         assert_eq!(c.contact_memory_s, 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
@@ -726,7 +727,6 @@ mod tests {
             pose_filter_s: inhand.controller.pose_filter_s,
             delay_reference_s: inhand.controller.delay_reference_s,
             late_contact_speed_m_s: inhand.controller.late_contact_speed_m_s,
-            internal_force_branch: inhand.controller.internal_force_branch,
             contact_memory_s: inhand.controller.contact_memory_s,
             ..c.clone()
         };

@@ -72,6 +72,7 @@ const TRACKER_NOISE_REFERENCE_M: f64 = 0.001;
 #[derive(Debug, Clone, Default)]
 struct TrackerNoise {
     samples: u64,
+    first_ns: Option<u64>,
     last_ns: Option<u64>,
     mean: Vector3<f64>,
     sum_sq: Vector3<f64>,
@@ -82,6 +83,7 @@ impl TrackerNoise {
         if self.last_ns.is_some_and(|t| time_ns <= t) {
             return;
         }
+        self.first_ns.get_or_insert(time_ns);
         self.last_ns = Some(time_ns);
         self.samples += 1;
         let delta = position - self.mean;
@@ -93,6 +95,17 @@ impl TrackerNoise {
     /// a 3-D difference of two samples (3·√6·σ).
     fn slip_margin_m(&self) -> f64 {
         3.0 * 6f64.sqrt() * self.sigma_m()
+    }
+
+    /// Whether the samples came further apart than 1.5 cycles of `dt_s` (a tracker slower than
+    /// the control loop); false before two samples.
+    fn slower_than_cycle(&self, dt_s: f64) -> bool {
+        match (self.first_ns, self.last_ns) {
+            (Some(first), Some(last)) if self.samples >= 2 => {
+                (last - first) as f64 * 1e-9 / (self.samples - 1) as f64 > 1.5 * dt_s
+            }
+            _ => false,
+        }
     }
 
     /// σ per axis (the mean of the three), 0 before two samples.
@@ -268,10 +281,11 @@ impl Controller {
             } else {
                 (object, 0.0)
             };
-            // A noisy tracker's slip shows only in the mean of several samples.
+            // A slow, noisy tracker's slip shows only in the mean of several samples.
             let sigma_m = self.tracker_noise.sigma_m();
             let seen_by_tracker = self.config.estimate_state
                 && sigma_m > 0.0
+                && self.tracker_noise.slower_than_cycle(dt_s)
                 && state.pose_valid()
                 && self.tracker_slip.add(
                     state.pose_time_ns,
@@ -410,12 +424,19 @@ fn equal_forces(points: &[Point3<f64>; FINGERS], grip_force_n: f64, blend: f64) 
 
 #[cfg(test)]
 mod tests {
-    //! The contact filter's time constant follows the tactile samples' spacing.
+    //! The contact filter's time constant and the contact memory follow the tactile samples'
+    //! spacing; a released finger's closing follows their age.
     use super::*;
 
     fn filter_after(spacing_ms: u64, config: ControllerConfig) -> f64 {
+        timing_after(spacing_ms, config).0
+    }
+
+    /// The contact filter's time constant and the contact memory after 1 s of tactile samples
+    /// taken every `spacing_ms`.
+    fn timing_after(spacing_ms: u64, config: ControllerConfig) -> (f64, f64) {
         let mut controller = Controller::new(HandModel::shadow(), config, TimingConfig::default(), Task::TranslateY);
-        let mut tau = 0.0;
+        let (mut tau, mut memory) = (0.0, 0.0);
         for k in 0..1000u64 {
             let t_ns = k * 1_000_000;
             let header = FrameHeader { seq: k, sim_time_ns: t_ns, ..FrameHeader::ZERO };
@@ -429,9 +450,9 @@ mod tests {
                 pose_time_ns: t_ns,
             };
             controller.tactile_timing.observe(&state, 0.001);
-            tau = controller.contact_filter_s();
+            (tau, memory) = (controller.contact_filter_s(), controller.contact_memory_s());
         }
-        tau
+        (tau, memory)
     }
 
     /// How far one cycle moves the joint targets of a released hand touching nothing, its
@@ -480,5 +501,14 @@ mod tests {
         // The paper's reading: the configured filter whatever the sensor.
         let paper = ControllerConfig { estimate_state: false, ..config.clone() };
         assert_eq!(filter_after(10, paper), config.contact_filter_s);
+    }
+
+    #[test]
+    fn ended_contacts_are_remembered_only_for_sensors_slower_than_the_cycle() {
+        let config = ControllerConfig::default();
+        assert_eq!(timing_after(1, config.clone()).1, 0.0);
+        assert_eq!(timing_after(10, config.clone()).1, config.contact_memory_s);
+        let paper = ControllerConfig { estimate_state: false, ..config.clone() };
+        assert_eq!(timing_after(10, paper).1, 0.0);
     }
 }

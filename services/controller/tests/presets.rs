@@ -42,14 +42,13 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
 }
 
 /// Inhand's changes, each one key.
-const CHANGES: [&str; 7] = [
+const CHANGES: [&str; 6] = [
     "opposition_blend",
     "min_fingertip_distance_m",
     "contact_filter_s",
     "force_filter_s",
     "grip_rise_n_per_s",
     "estimate_state",
-    "internal_force_branch",
 ];
 
 /// Sets `key` of `to` to its value in `from`.
@@ -69,7 +68,6 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
             to.late_contact_speed_m_s = from.late_contact_speed_m_s;
             to.contact_memory_s = from.contact_memory_s;
         }
-        "internal_force_branch" => to.internal_force_branch = from.internal_force_branch,
         _ => unreachable!("{key} is not a change"),
     }
 }
