@@ -24,27 +24,11 @@ impl ForceIntegrator {
     }
 }
 
-/// Eq. 6 for one finger (the controller adds the two branches itself, so that the force
-/// branch's rigid part can be removed in between; the tests drive the law whole). `position_step_m` is the planner's `Δp_i`, `force_error_n` is
-/// `f_i(planned) − f_i(measured)` and `direction` the planned unit force direction `f̂_i`.
-/// `force_gain_scale` r scales k_P^f by r and k_I^f by r² (see
-/// `ControllerConfig::delay_reference_s`).
-#[cfg(test)]
-pub fn composite_step(
-    gains: &ControllerConfig,
-    force_gain_scale: f64,
-    position_step_m: &Vector3<f64>,
-    force_error_n: f64,
-    direction: &Vector3<f64>,
-    integrator: &mut ForceIntegrator,
-    dt_s: f64,
-) -> Vector3<f64> {
-    position_step_m * gains.kp_position
-        + force_branch_step(gains, force_gain_scale, force_error_n, direction, integrator, dt_s)
-}
-
-/// Eq. 6's force branch alone: `k_stiff·(k_P^f·Δf_i + k_I^f·∫Δf_i)·f̂_i`, gains scaled as in
-/// [`composite_step`].
+/// Eq. 6's force branch for one finger: `k_stiff·(k_P^f·Δf_i + k_I^f·∫Δf_i)·f̂_i`, where
+/// `force_error_n` is `f_i(planned) − f_i(measured)` and `direction` the planned unit force
+/// direction `f̂_i`. `force_gain_scale` r scales k_P^f by r and k_I^f by r² (see
+/// `ControllerConfig::delay_reference_s`). The controller adds `k_P^p·Δp_i` itself, so that
+/// the force branch's rigid part can be removed in between.
 pub fn force_branch_step(
     gains: &ControllerConfig,
     force_gain_scale: f64,
@@ -65,6 +49,20 @@ mod tests {
     //! also while the position branch pulls the other way, where the P branch alone leaves an
     //! error; the integral stays bounded when no force can be built.
     use super::*;
+
+    /// Eq. 6 whole for one finger, as the controller adds it.
+    fn composite_step(
+        gains: &ControllerConfig,
+        force_gain_scale: f64,
+        position_step_m: &Vector3<f64>,
+        force_error_n: f64,
+        direction: &Vector3<f64>,
+        integrator: &mut ForceIntegrator,
+        dt_s: f64,
+    ) -> Vector3<f64> {
+        position_step_m * gains.kp_position
+            + force_branch_step(gains, force_gain_scale, force_error_n, direction, integrator, dt_s)
+    }
 
     /// A fingertip pressed on a rigid surface through position servos of stiffness
     /// `k_contact` (N/m): each cycle the target moves by `u`, the force is the stiffness times

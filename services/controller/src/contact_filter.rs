@@ -25,6 +25,15 @@ pub struct ContactFilter {
     ended: [Option<(Point3<f64>, f64)>; FINGERS],
 }
 
+/// The filter's times, seconds: the location's and the force's time constants (0: the raw
+/// reading), and how long an ended contact's location is kept for it to resume (0: never).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterTimes {
+    pub location_s: f64,
+    pub force_s: f64,
+    pub memory_s: f64,
+}
+
 /// The weight of a new reading in a first-order filter with time constant `tau_s`.
 fn weight(dt_s: f64, tau_s: f64) -> f64 {
     if tau_s <= 0.0 { 1.0 } else { dt_s / (tau_s + dt_s) }
@@ -42,19 +51,16 @@ impl ContactFilter {
         self.state[i].is_some()
     }
 
-    /// Filters this cycle's readings; `object` is the measured object pose (palm frame);
-    /// `memory_s` how long an ended contact's location is kept for it to resume (0: never).
-    #[allow(clippy::too_many_arguments)]
+    /// Filters this cycle's readings; `object` is the measured object pose (palm frame).
     pub fn update(
         &mut self,
         readings: &[FingertipContact; FINGERS],
         valid: &[bool; FINGERS],
         object: &Isometry3<f64>,
         dt_s: f64,
-        location_tau_s: f64,
-        force_tau_s: f64,
-        memory_s: f64,
+        times: FilterTimes,
     ) -> [FingertipContact; FINGERS] {
+        let FilterTimes { location_s: location_tau_s, force_s: force_tau_s, memory_s } = times;
         let (a_location, a_force) = (weight(dt_s, location_tau_s), weight(dt_s, force_tau_s));
         let mut filtered = *readings;
         for (i, reading) in readings.iter().enumerate() {
@@ -108,6 +114,10 @@ mod tests {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
 
+    fn times(location_s: f64, force_s: f64, memory_s: f64) -> FilterTimes {
+        FilterTimes { location_s, force_s, memory_s }
+    }
+
     fn contact(location: Point3<f64>, force_n: f64) -> FingertipContact {
         FingertipContact { location_palm_m: location.coords.into(), force_n, in_contact: 1, _reserved: 0 }
     }
@@ -118,7 +128,7 @@ mod tests {
         let readings = [contact(Point3::new(0.01, 0.02, 0.03), 0.7); FINGERS];
         let object = Isometry3::translation(0.0, 0.05, 0.1);
         for _ in 0..3 {
-            let out = filter.update(&readings, &[true; FINGERS], &object, 0.001, 0.0, 0.0, 0.0);
+            let out = filter.update(&readings, &[true; FINGERS], &object, 0.001, times(0.0, 0.0, 0.0));
             for i in 0..FINGERS {
                 assert_eq!(out[i].location_palm_m, readings[i].location_palm_m);
                 assert_eq!(out[i].force_n, 0.7);
@@ -143,9 +153,7 @@ mod tests {
                 &[true; FINGERS],
                 &object,
                 0.001,
-                0.5,
-                0.0,
-                0.0,
+                times(0.5, 0.0, 0.0),
             );
             let error = (Vector3::from(out[0].location_palm_m) - (object * on_object).coords).norm();
             assert!(error < 1e-12, "step {k}: {error}");
@@ -162,7 +170,7 @@ mod tests {
         let mut outputs = Vec::new();
         for k in 0..20_000 {
             let reading = contact(Point3::new(0.0, 0.0, 0.0), 1.0 + noise.sample(&mut rng));
-            let out = filter.update(&[reading; FINGERS], &[true; FINGERS], &object, dt, 0.0, tau, 0.0);
+            let out = filter.update(&[reading; FINGERS], &[true; FINGERS], &object, dt, times(0.0, tau, 0.0));
             if k > 1000 {
                 outputs.push(out[0].force_n);
             }
@@ -180,11 +188,11 @@ mod tests {
         let object = Isometry3::identity();
         let at = |x: f64| [contact(Point3::new(x, 0.0, 0.0), 1.0); FINGERS];
         let all = [true; FINGERS];
-        filter.update(&at(0.0), &all, &object, 0.001, 1.0, 1.0, 0.0);
+        filter.update(&at(0.0), &all, &object, 0.001, times(1.0, 1.0, 0.0));
         let mut lost = at(0.0);
         lost[0].in_contact = 0;
-        filter.update(&lost, &all, &object, 0.001, 1.0, 1.0, 0.0);
-        let out = filter.update(&at(0.02), &all, &object, 0.001, 1.0, 1.0, 0.0);
+        filter.update(&lost, &all, &object, 0.001, times(1.0, 1.0, 0.0));
+        let out = filter.update(&at(0.02), &all, &object, 0.001, times(1.0, 1.0, 0.0));
         assert_eq!(out[0].location_palm_m[0], 0.02);
         assert!(out[1].location_palm_m[0] < 0.001, "finger 1 kept its history");
     }
@@ -199,13 +207,13 @@ mod tests {
         for (gap, memory_s, expected) in [(10, 0.05, 0.0), (60, 0.05, 0.02), (1, 0.0, 0.02)] {
             let mut filter = ContactFilter::default();
             // Long time constants: the resumed state is visible whole in the first output.
-            filter.update(&at(0.0), &all, &object, 0.001, 1e9, 1.0, memory_s);
+            filter.update(&at(0.0), &all, &object, 0.001, times(1e9, 1.0, memory_s));
             for _ in 0..gap {
-                let out = filter.update(&lost, &all, &object, 0.001, 1e9, 1.0, memory_s);
+                let out = filter.update(&lost, &all, &object, 0.001, times(1e9, 1.0, memory_s));
                 assert!(!out[0].touching(), "a valid reading of no contact ends it");
             }
             // The contact starts again 2 cm away (one noisy reading).
-            let out = filter.update(&at(0.02), &all, &object, 0.001, 1e9, 1.0, memory_s);
+            let out = filter.update(&at(0.02), &all, &object, 0.001, times(1e9, 1.0, memory_s));
             let x = out[0].location_palm_m[0];
             assert!((x - expected).abs() < 1e-9, "gap {gap} ms, memory {memory_s} s: {x}");
         }
@@ -217,22 +225,22 @@ mod tests {
         for tau in [0.0, 0.1] {
             let mut filter = ContactFilter::default();
             let touching = [contact(Point3::new(0.01, 0.0, 0.0), 0.8); FINGERS];
-            filter.update(&touching, &[true; FINGERS], &object, 0.001, tau, tau, 0.0);
+            filter.update(&touching, &[true; FINGERS], &object, 0.001, times(tau, tau, 0.0));
             // A dropout: the sensor flags the sample and reports nothing.
             let mut dropped = touching;
             dropped[2] = FingertipContact::NONE;
             let valid = [true, true, false, true];
             for _ in 0..20 {
-                let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau, 0.0);
+                let out = filter.update(&dropped, &valid, &object, 0.001, times(tau, tau, 0.0));
                 assert!(out[2].touching(), "τ {tau}: an invalid sample keeps the contact");
                 assert_eq!(out[2].force_n, 0.8);
                 assert_eq!(out[2].location_palm_m, [0.01, 0.0, 0.0]);
             }
             // A valid reading of no contact ends it.
-            let out = filter.update(&dropped, &[true; FINGERS], &object, 0.001, tau, tau, 0.0);
+            let out = filter.update(&dropped, &[true; FINGERS], &object, 0.001, times(tau, tau, 0.0));
             assert!(!out[2].touching());
             // An invalid sample of a finger that was not touching stays not touching.
-            let out = filter.update(&dropped, &valid, &object, 0.001, tau, tau, 0.0);
+            let out = filter.update(&dropped, &valid, &object, 0.001, times(tau, tau, 0.0));
             assert!(!out[2].touching());
         }
     }

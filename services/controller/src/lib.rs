@@ -25,7 +25,7 @@ pub use player::{CommandPlayer, PlayError};
 pub use process::ControllerStage;
 
 use composite::{ForceIntegrator, force_branch_step};
-use contact_filter::ContactFilter;
+use contact_filter::{ContactFilter, FilterTimes};
 use force_planner::directions;
 use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{
@@ -66,6 +66,9 @@ pub struct Controller {
 
 /// The tracker noise `pose_filter_s` is set for.
 const TRACKER_NOISE_REFERENCE_M: f64 = 0.001;
+/// A stream whose samples come further apart than this many cycles is slower than the
+/// control loop (below it, readings of every cycle up to rounding).
+const SLOWER_THAN_CYCLE: f64 = 1.5;
 
 /// The spread of the pose samples about their mean while the object stands still: the
 /// tracker's own noise, in metres per axis (Welford's running variance).
@@ -97,12 +100,12 @@ impl TrackerNoise {
         3.0 * 6f64.sqrt() * self.sigma_m()
     }
 
-    /// Whether the samples came further apart than 1.5 cycles of `dt_s` (a tracker slower than
-    /// the control loop); false before two samples.
+    /// Whether the samples came further apart than `SLOWER_THAN_CYCLE` cycles of `dt_s` (a
+    /// tracker slower than the control loop); false before two samples.
     fn slower_than_cycle(&self, dt_s: f64) -> bool {
         match (self.first_ns, self.last_ns) {
             (Some(first), Some(last)) if self.samples >= 2 => {
-                (last - first) as f64 * 1e-9 / (self.samples - 1) as f64 > 1.5 * dt_s
+                (last - first) as f64 * 1e-9 / (self.samples - 1) as f64 > SLOWER_THAN_CYCLE * dt_s
             }
             _ => false,
         }
@@ -145,6 +148,11 @@ impl TactileTiming {
     /// The mean spacing in cycles of `dt_s`, 1 before the first observation.
     fn spacing_cycles(&self, dt_s: f64) -> f64 {
         self.spacing.map_or(1.0, |(_, s)| s / dt_s)
+    }
+
+    /// Whether the samples come slower than the control loop.
+    fn slower_than_cycle(&self, dt_s: f64) -> bool {
+        self.spacing_cycles(dt_s) >= SLOWER_THAN_CYCLE
     }
 }
 
@@ -213,12 +221,12 @@ impl Controller {
     /// cycles, so fewer independent samples fall in the filter: it is lengthened by √(T/dt),
     /// a compromise between the noise left and the lag behind a rolling contact.
     fn contact_filter_s(&self) -> f64 {
-        let cycles = self.tactile_timing.spacing_cycles(self.timing.step_s);
+        let dt_s = self.timing.step_s;
         // Readings of every cycle (to rounding) keep the configured filter exactly.
-        if !self.config.estimate_state || cycles < 1.5 {
-            self.config.contact_filter_s
+        if self.config.estimate_state && self.tactile_timing.slower_than_cycle(dt_s) {
+            self.config.contact_filter_s * self.tactile_timing.spacing_cycles(dt_s).sqrt()
         } else {
-            self.config.contact_filter_s * cycles.sqrt()
+            self.config.contact_filter_s
         }
     }
 
@@ -226,7 +234,7 @@ impl Controller {
     /// slower than the cycle, none for one read every cycle (its no-contact reading lasts a
     /// cycle, and a restarted filter averages a cycle's samples within milliseconds).
     fn contact_memory_s(&self) -> f64 {
-        let slow = self.tactile_timing.spacing_cycles(self.timing.step_s) >= 1.5;
+        let slow = self.tactile_timing.slower_than_cycle(self.timing.step_s);
         if self.config.estimate_state && slow { self.config.contact_memory_s } else { 0.0 }
     }
 
@@ -255,10 +263,13 @@ impl Controller {
         let reference = self.reference(phase, state.header.sim_time_ns, &object);
         let dt_s = self.timing.step_s;
         self.tactile_timing.observe(state, dt_s);
-        let (location_tau, force_tau) = (self.contact_filter_s(), self.config.force_filter_s);
+        let times = FilterTimes {
+            location_s: self.contact_filter_s(),
+            force_s: self.config.force_filter_s,
+            memory_s: self.contact_memory_s(),
+        };
         let valid: [bool; FINGERS] = std::array::from_fn(|i| !self.config.estimate_state || state.tip_valid(i));
-        let memory_s = self.contact_memory_s();
-        let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, location_tau, force_tau, memory_s);
+        let sensed = self.filter.update(&state.fingertips, &valid, &object, dt_s, times);
 
         // Each finger acts at its contact or, without one, at its fingertip's centre.
         let touching: [bool; FINGERS] = std::array::from_fn(|i| sensed[i].touching());
