@@ -111,6 +111,15 @@ pub struct ControllerConfig {
     /// under the sensor's threshold for a sample ends a contact, and each new start took a
     /// reading with the full location noise). 0: every start from its first reading.
     pub contact_memory_s: f64,
+    /// How fast a redundant finger (the thumb: five DoFs for a contact point) turns in the
+    /// null space of its contact's Jacobian, away from a posture where the contact cannot be
+    /// moved one way (rad/s, at a singular posture; less as its mobility nears the floor).
+    /// There the damped least squares drops that part of every step: a thumb that a move left
+    /// in such a posture held the object off its target for the rest of the episode. 0: off.
+    pub null_space_rate_rad_s: f64,
+    /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
+    /// which the null-space turn acts.
+    pub mobility_floor_m_per_rad: f64,
 }
 
 impl Default for ControllerConfig {
@@ -143,6 +152,8 @@ impl Default for ControllerConfig {
             late_contact_speed_m_s: 0.02,
             internal_force_branch: false,
             contact_memory_s: 0.05,
+            null_space_rate_rad_s: 1.0,
+            mobility_floor_m_per_rad: 0.02,
         }
     }
 }
@@ -205,6 +216,7 @@ impl Preset {
                     delay_reference_s: 0.0,
                     late_contact_speed_m_s: 0.0,
                     contact_memory_s: 0.0,
+                    null_space_rate_rad_s: 0.0,
                     ..ControllerConfig::default()
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
@@ -516,7 +528,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 53] = [
+        let checks: [(&str, f64, f64, f64); 55] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -541,6 +553,8 @@ impl InhandConfig {
             ("controller.delay_reference_s", c.delay_reference_s, 0.0, 1.0),
             ("controller.late_contact_speed_m_s", c.late_contact_speed_m_s, 0.0, 1.0),
             ("controller.contact_memory_s", c.contact_memory_s, 0.0, 10.0),
+            ("controller.null_space_rate_rad_s", c.null_space_rate_rad_s, 0.0, 10.0),
+            ("controller.mobility_floor_m_per_rad", c.mobility_floor_m_per_rad, 1e-4, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),
@@ -698,7 +712,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 53, "every numeric key of the config was tried");
+        assert_eq!(checked, 55, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
     }
@@ -715,6 +729,7 @@ mod tests {
         // Off in both: it is an option, measured in docs/design.md.
         assert!(!c.internal_force_branch && !inhand.controller.internal_force_branch);
         assert_eq!(c.contact_memory_s, 0.0);
+        assert_eq!(c.null_space_rate_rad_s, 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -728,6 +743,7 @@ mod tests {
             delay_reference_s: inhand.controller.delay_reference_s,
             late_contact_speed_m_s: inhand.controller.late_contact_speed_m_s,
             contact_memory_s: inhand.controller.contact_memory_s,
+            null_space_rate_rad_s: inhand.controller.null_space_rate_rad_s,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);

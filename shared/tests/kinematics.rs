@@ -183,3 +183,42 @@ fn the_shipped_urdf_file_matches_the_embedded_one() {
     let from_file = HandModel::from_urdf_file(std::path::Path::new(inhand_shared::hand::HAND_URDF_PATH)).unwrap();
     assert_eq!(from_file.joint_limits(), HandModel::shadow().joint_limits());
 }
+
+/// A thumb posture a cylinder's translation left the thumb in (rapier, 100 Hz fingertips):
+/// its contact point cannot be moved one way at all, so the damped least squares ignored
+/// that part of every step and the object stayed 0.5 mm off its target.
+const SINGULAR_THUMB: [f64; 5] = [1.013694, 1.146080, 0.0000294, -0.140681, 0.261407];
+const SINGULAR_THUMB_CONTACT: [f64; 3] = [0.010471, -0.052866, 0.106195];
+
+#[test]
+fn the_mobility_direction_leaves_a_singular_posture_without_moving_the_point() {
+    let hand = HandModel::shadow();
+    let thumb = hand.chain(Finger::Thumb);
+    let mut q = [0.0; JOINTS];
+    for (k, joint) in thumb.joints.iter().enumerate() {
+        q[joint.index] = SINGULAR_THUMB[k];
+    }
+    let start = Point3::from(SINGULAR_THUMB_CONTACT);
+    assert!(thumb.point_mobility(&q, &start) < 1e-4, "the posture is singular for this point");
+    // Steps of at most 0.5 mrad along the direction, the point carried with the fingertip.
+    let mut point = start;
+    for _ in 0..100 {
+        let direction = thumb.mobility_direction(&q, &point, 0.002, 0.02);
+        let tip = thumb.forward(&q).tip();
+        for (d, dof) in thumb.dofs.iter().enumerate() {
+            for &k in &dof.joints {
+                q[thumb.joints[k].index] += direction[d] * 5e-4;
+            }
+        }
+        point = thumb.forward(&q).tip() * tip.inverse() * point;
+    }
+    let mobility = thumb.point_mobility(&q, &point);
+    // 0.05 rad of posture: a hundred times the mobility (it grows about linearly, 1 mm/rad
+    // per 0.05 rad here), while the point moves only to second order.
+    assert!(mobility > 100.0 * 8.7e-6, "mobility {mobility} m/rad after 100 steps");
+    assert!((point - start).norm() < 5e-5, "the point moved {} mm", (point - start).norm() * 1e3);
+    // A finger without redundancy (three DoFs for a point) gets no direction.
+    let first = hand.chain(Finger::First);
+    let tip = first.tip_centre(&q);
+    assert_eq!(first.mobility_direction(&q, &tip, 0.002, 1.0).norm(), 0.0);
+}

@@ -31,7 +31,7 @@ use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{
     COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
-use inhand_shared::hand::{HandModel, palm_in_world};
+use inhand_shared::hand::{DofVector, HandModel, palm_in_world};
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Point3, Vector3};
 use pose_estimator::PoseEstimator;
@@ -387,12 +387,21 @@ impl Controller {
         for (i, chain) in self.hand.chains.iter().enumerate() {
             let now = chain.dof_values(&q);
             let step = chain.ik_step(&q, &points[i], &steps[i], self.config.ik_damping_m);
+            // A redundant finger turns, without moving its contact, away from a posture where
+            // its contact cannot be moved one way (zero for the others and above the floor).
+            let posture = if self.config.null_space_rate_rad_s > 0.0 {
+                let floor = self.config.mobility_floor_m_per_rad;
+                chain.mobility_direction(&q, &points[i], self.config.ik_damping_m, floor)
+                    * (self.config.null_space_rate_rad_s * dt_s)
+            } else {
+                DofVector::zeros()
+            };
             for (index, value) in step.targets {
                 let k = index - chain.joints[0].index;
                 let dof = chain.dofs.iter().position(|d| d.joints.contains(&k)).expect("every joint has a DoF");
                 let lead = self.config.max_target_lead_rad;
                 let joint = &chain.joints[k];
-                targets[index] = (previous[index] + (value - now[dof]))
+                targets[index] = (previous[index] + (value - now[dof]) + posture[dof])
                     .clamp(q[index] - lead, q[index] + lead)
                     .clamp(joint.lower_rad, joint.upper_rad);
             }

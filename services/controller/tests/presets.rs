@@ -1,6 +1,6 @@
 //! The paper preset runs the paper's planner exactly (eq. 3–5: centroid directions, zero net
 //! force, zero moment), and each of inhand's changes is switched by its one key: over the
-//! paper preset, setting one key changes the commands and setting all six gives inhand's.
+//! paper preset, setting one key changes the commands and setting all seven gives inhand's.
 
 use inhand_controller::{Controller, plan_forces};
 use inhand_shared::config::{ControllerConfig, InhandConfig, Preset};
@@ -42,13 +42,14 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
 }
 
 /// Inhand's changes, each one key.
-const CHANGES: [&str; 6] = [
+const CHANGES: [&str; 7] = [
     "opposition_blend",
     "min_fingertip_distance_m",
     "contact_filter_s",
     "force_filter_s",
     "grip_rise_n_per_s",
     "estimate_state",
+    "null_space_rate_rad_s",
 ];
 
 /// Sets `key` of `to` to its value in `from`.
@@ -68,6 +69,7 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
             to.late_contact_speed_m_s = from.late_contact_speed_m_s;
             to.contact_memory_s = from.contact_memory_s;
         }
+        "null_space_rate_rad_s" => to.null_space_rate_rad_s = from.null_space_rate_rad_s,
         _ => unreachable!("{key} is not a change"),
     }
 }

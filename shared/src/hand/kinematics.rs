@@ -80,6 +80,72 @@ impl FingerChain {
         jac
     }
 
+    /// The least singular value of the point Jacobian (metres per radian): how fast the chain
+    /// can move `point_palm` in its worst direction. Zero at a singular posture, where the
+    /// damped least squares no longer moves the point that way at all.
+    pub fn point_mobility(&self, q: &[f64; JOINTS], point_palm: &Point3<f64>) -> f64 {
+        least_singular_value(&self.point_jacobian(q, point_palm))
+    }
+
+    /// A DoF-space direction that raises the point's mobility without moving the point (to
+    /// first order): the gradient of [`Self::point_mobility`] projected into the null space of
+    /// the damped point Jacobian, of unit length times how far the mobility is below
+    /// `floor_m_per_rad` (1 at a singular posture, 0 at the floor and above). DoFs within
+    /// 0.02 rad of a limit do not take part. Zero without redundancy (no more free DoFs
+    /// than the point has dimensions).
+    pub fn mobility_direction(
+        &self,
+        q: &[f64; JOINTS],
+        point_palm: &Point3<f64>,
+        damping: f64,
+        floor_m_per_rad: f64,
+    ) -> DofVector {
+        let n = self.dofs.len();
+        if n <= 3 {
+            return DofVector::zeros();
+        }
+        let full = self.point_jacobian(q, point_palm);
+        let mobility = least_singular_value(&full);
+        if mobility >= floor_m_per_rad {
+            return DofVector::zeros();
+        }
+        // A DoF near a limit takes no part: clamped there, the turn would no longer keep the
+        // point still.
+        let s = self.dof_values(q);
+        let free: [bool; MAX_DOFS] = std::array::from_fn(|d| {
+            d < n
+                && s[d] > self.dofs[d].lower_rad + POSTURE_LIMIT_MARGIN_RAD
+                && s[d] < self.dofs[d].upper_rad - POSTURE_LIMIT_MARGIN_RAD
+        });
+        if free.iter().filter(|&&f| f).count() <= 3 {
+            return DofVector::zeros();
+        }
+        let mut jac = full;
+        for d in (0..MAX_DOFS).filter(|&d| !free[d]) {
+            jac.set_column(d, &Vector3::zeros());
+        }
+        // The gradient by finite differences, the point carried with the fingertip link.
+        const H: f64 = 1e-5;
+        let tip = self.forward(q).tip();
+        let mut gradient = DofVector::zeros();
+        for d in (0..n).filter(|&d| free[d]) {
+            let mut moved = *q;
+            for &k in &self.dofs[d].joints {
+                moved[self.joints[k].index] += H;
+            }
+            let point = self.forward(&moved).tip() * tip.inverse() * point_palm;
+            gradient[d] = (least_singular_value(&self.point_jacobian(&moved, &point)) - mobility) / H;
+        }
+        let jjt = jac * jac.transpose() + Matrix3::identity() * (damping * damping);
+        let Some(inverse) = jjt.try_inverse() else { return DofVector::zeros() };
+        let projected = gradient - jac.transpose() * (inverse * (jac * gradient));
+        let norm = projected.norm();
+        if norm < 1e-9 {
+            return DofVector::zeros();
+        }
+        projected * ((1.0 - mobility / floor_m_per_rad) / norm)
+    }
+
     /// One damped-least-squares step moving `point_palm` (fixed to the fingertip) by `step_m`.
     /// DoFs that would leave their limits are clamped there and the rest re-solved without
     /// them, so the step never asks a joint past a limit. Coupled joints get equal targets.
@@ -210,4 +276,13 @@ impl FingerChain {
         let alignment = (pose.tip().rotation * Vector3::z()).dot(&pointing);
         (q, remaining, alignment)
     }
+}
+
+/// How near its limit a DoF may be and still take part in a posture turn (rad).
+const POSTURE_LIMIT_MARGIN_RAD: f64 = 0.02;
+
+/// The least singular value of a 3 × n Jacobian, from the eigenvalues of `J·Jᵀ`.
+fn least_singular_value(jac: &PointJacobian) -> f64 {
+    let eigenvalues = (jac * jac.transpose()).symmetric_eigenvalues();
+    eigenvalues.min().max(0.0).sqrt()
 }
