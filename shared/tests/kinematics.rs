@@ -214,7 +214,7 @@ fn the_mobility_direction_leaves_a_singular_posture_without_moving_the_point() {
     }
     let mobility = thumb.point_mobility(&q, &point);
     // 0.05 rad of posture: a hundred times the mobility (it grows about linearly, 1 mm/rad
-    // per 0.05 rad here), while the point moves only to second order.
+    // per 0.05 rad here), while the point moves 0.02 mm.
     assert!(mobility > 100.0 * 8.7e-6, "mobility {mobility} m/rad after 100 steps");
     assert!((point - start).norm() < 5e-5, "the point moved {} mm", (point - start).norm() * 1e3);
     // A finger without redundancy (three DoFs for a point) gets no direction.

@@ -387,8 +387,8 @@ impl Controller {
         for (i, chain) in self.hand.chains.iter().enumerate() {
             let now = chain.dof_values(&q);
             let step = chain.ik_step(&q, &points[i], &steps[i], self.config.ik_damping_m);
-            // A redundant finger turns, without moving its contact, away from a posture where
-            // its contact cannot be moved one way (zero for the others and above the floor).
+            // A redundant finger turns, barely moving its contact, away from a posture where its
+            // contact cannot be moved one way (zero for the others and above the floor).
             let posture = if self.config.null_space_rate_rad_s > 0.0 {
                 let floor = self.config.mobility_floor_m_per_rad;
                 chain.mobility_direction(&q, &points[i], self.config.ik_damping_m, floor)
@@ -484,8 +484,9 @@ mod tests {
         for joint in hand.chains.iter().flat_map(|c| c.joints.iter()) {
             q[joint.index] = 0.5 * (joint.lower_rad + joint.upper_rad);
         }
-        let mut controller =
-            Controller::new(hand, ControllerConfig::default(), TimingConfig::default(), Task::TranslateY);
+        // Without the thumb's posture turn, which moves its joints at any reading's age.
+        let config = ControllerConfig { null_space_rate_rad_s: 0.0, ..ControllerConfig::default() };
+        let mut controller = Controller::new(hand, config, TimingConfig::default(), Task::TranslateY);
         let t_ns = 2_000_000_000;
         let header = FrameHeader { seq: 2000, sim_time_ns: t_ns, phase: Phase::Manipulate as u32, ..FrameHeader::ZERO };
         let state = SimState {

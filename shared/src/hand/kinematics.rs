@@ -87,10 +87,12 @@ impl FingerChain {
         least_singular_value(&self.point_jacobian(q, point_palm))
     }
 
-    /// A DoF-space direction that raises the point's mobility without moving the point (to
-    /// first order): the gradient of [`Self::point_mobility`] projected into the null space of
-    /// the damped point Jacobian, of unit length times how far the mobility is below
-    /// `floor_m_per_rad` (1 at a singular posture, 0 at the floor and above). DoFs within
+    /// A DoF-space direction that raises the point's mobility and barely moves the point: the
+    /// gradient of [`Self::point_mobility`] projected into the null space of the damped point
+    /// Jacobian, of unit length times how far the mobility is below `floor_m_per_rad` (1 at a
+    /// singular posture, 0 at the floor and above). The damping lets a little motion of the
+    /// point along its least mobile direction through, and that is what carries a posture out
+    /// of a singularity (an exact projection did not). DoFs within
     /// 0.02 rad of a limit do not take part. Zero without redundancy (no more free DoFs
     /// than the point has dimensions).
     pub fn mobility_direction(
