@@ -152,7 +152,7 @@ impl Default for ControllerConfig {
             late_contact_speed_m_s: 0.02,
             internal_force_branch: false,
             contact_memory_s: 0.05,
-            null_space_rate_rad_s: 1.0,
+            null_space_rate_rad_s: 0.5,
             mobility_floor_m_per_rad: 0.02,
         }
     }

@@ -70,8 +70,8 @@ fn a_balanced_grasp_without_motion_holds_still() {
     let mut c = controller(Task::TranslateY);
     let command = c.step(&state(q, &contacts, planned, Phase::Stabilise, 0));
     // The fingers hold still. The thumb, below its mobility floor in this posture, turns
-    // (at most 1 mrad a cycle) in the null space of its contact's damped Jacobian, which lets
-    // a few micrometres of contact motion through (3.3 µm here).
+    // (at most 0.5 mrad a cycle) in the null space of its contact's damped Jacobian, which lets
+    // a few micrometres of contact motion through (3.3 µm here at 1 rad/s).
     let steps = commanded_steps(&hand, &q, &command.target_joint_angles_rad, &contacts);
     for (i, step) in steps.iter().enumerate() {
         assert!(step.norm() < 5e-6, "contact {i} moves {} µm", step.norm() * 1e6);
