@@ -113,8 +113,9 @@ pub struct ControllerConfig {
     pub contact_memory_s: f64,
     /// How fast a redundant finger (the thumb: five DoFs for a contact point) turns in the
     /// null space of its contact's Jacobian, away from a posture where the contact cannot be
-    /// moved one way (rad/s, at a singular posture; less as its mobility nears the floor).
-    /// There the damped least squares drops that part of every step: a thumb that a move left
+    /// moved one way (rad/s, at a singular posture; less as its mobility nears the floor),
+    /// while the tactile readings are late (the force gains scaled, r < 1). There the damped
+    /// least squares drops that part of every step: a thumb that the speed-bounded step left
     /// in such a posture held the object off its target for the rest of the episode. 0: off.
     pub null_space_rate_rad_s: f64,
     /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
@@ -152,7 +153,7 @@ impl Default for ControllerConfig {
             late_contact_speed_m_s: 0.02,
             internal_force_branch: false,
             contact_memory_s: 0.05,
-            null_space_rate_rad_s: 0.5,
+            null_space_rate_rad_s: 1.0,
             mobility_floor_m_per_rad: 0.02,
         }
     }

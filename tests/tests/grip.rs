@@ -56,9 +56,7 @@ fn height_m(truth: &GroundTruth) -> f64 {
 
 #[test]
 fn the_fixed_grip_loses_the_heavy_slippery_cylinder_the_adaptive_grip_stops_its_slip() {
-    // The grip alone: without the thumb's posture turn, which changes how the object settles
-    // (with it, this cylinder still sinks at 5.8 mm/s when the manipulation starts).
-    let adaptive = ControllerConfig { null_space_rate_rad_s: 0.0, ..InhandConfig::default().controller };
+    let adaptive = InhandConfig::default().controller;
     let fixed = ControllerConfig { grip_rise_n_per_s: 0.0, ..adaptive.clone() };
 
     let lost = episode(fixed);

@@ -387,9 +387,11 @@ impl Controller {
         for (i, chain) in self.hand.chains.iter().enumerate() {
             let now = chain.dof_values(&q);
             let step = chain.ik_step(&q, &points[i], &steps[i], self.config.ik_damping_m);
-            // A redundant finger turns, barely moving its contact, away from a posture where its
-            // contact cannot be moved one way (zero for the others and above the floor).
-            let posture = if self.config.null_space_rate_rad_s > 0.0 {
+            // While the readings are late (r < 1, the contacts' speed bounded), a redundant
+            // finger turns, barely moving its contact, away from a posture where its contact
+            // cannot be moved one way (zero for the others and above the floor): the bounded
+            // step was measured to leave the thumb there.
+            let posture = if self.config.null_space_rate_rad_s > 0.0 && gain_scale < 1.0 {
                 let floor = self.config.mobility_floor_m_per_rad;
                 chain.mobility_direction(&q, &points[i], self.config.ik_damping_m, floor)
                     * (self.config.null_space_rate_rad_s * dt_s)

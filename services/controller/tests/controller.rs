@@ -69,15 +69,8 @@ fn a_balanced_grasp_without_motion_holds_still() {
     let planned = c.step(&state(q, &contacts, [1.0; 4], Phase::Stabilise, 0)).planned_force_n;
     let mut c = controller(Task::TranslateY);
     let command = c.step(&state(q, &contacts, planned, Phase::Stabilise, 0));
-    // The fingers hold still. The thumb, below its mobility floor in this posture, turns
-    // (at most 0.5 mrad a cycle) in the null space of its contact's damped Jacobian, which lets
-    // a few micrometres of contact motion through (3.3 µm here at 1 rad/s).
-    let steps = commanded_steps(&hand, &q, &command.target_joint_angles_rad, &contacts);
-    for (i, step) in steps.iter().enumerate() {
-        assert!(step.norm() < 5e-6, "contact {i} moves {} µm", step.norm() * 1e6);
-    }
-    for (i, (target, now)) in command.target_joint_angles_rad.iter().zip(q).enumerate().skip(5) {
-        assert!((target - now).abs() < 1e-9, "finger joint {i} moves {}", target - now);
+    for (i, (target, now)) in command.target_joint_angles_rad.iter().zip(q).enumerate() {
+        assert!((target - now).abs() < 1e-9, "joint {i} moves {}", target - now);
     }
     let mean = planned.iter().sum::<f64>() / 4.0;
     assert!((mean - 1.0).abs() < 1e-9, "mean planned force {mean}");
@@ -92,9 +85,8 @@ fn a_translation_moves_every_contact_by_the_same_step() {
     // At the planned forces and the motion's start nothing moves ...
     let mut c = controller(Task::TranslateY);
     let first = c.step(&state(q, &contacts, planned, Phase::Manipulate, 0));
-    // (but for the thumb's posture turn's few micrometres, as above)
-    for step in commanded_steps(&hand, &q, &first.target_joint_angles_rad, &contacts) {
-        assert!(step.norm() < 5e-6, "a contact moves {} µm", step.norm() * 1e6);
+    for (target, now) in first.target_joint_angles_rad.iter().zip(q) {
+        assert!((target - now).abs() < 1e-9);
     }
     // ... half-way through the ramp the reference is well ahead of the (unmoved) object.
     let t = (TimingConfig::default().motion_s * 0.5 * 1e9) as u64;

@@ -1,6 +1,6 @@
 //! The paper preset runs the paper's planner exactly (eq. 3–5: centroid directions, zero net
 //! force, zero moment), and each of inhand's changes is switched by its one key: over the
-//! paper preset, setting one key changes the commands and setting all seven gives inhand's.
+//! paper preset, setting one key changes the commands and setting all six gives inhand's.
 
 use inhand_controller::{Controller, plan_forces};
 use inhand_shared::config::{ControllerConfig, InhandConfig, Preset};
@@ -42,14 +42,13 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
 }
 
 /// Inhand's changes, each one key.
-const CHANGES: [&str; 7] = [
+const CHANGES: [&str; 6] = [
     "opposition_blend",
     "min_fingertip_distance_m",
     "contact_filter_s",
     "force_filter_s",
     "grip_rise_n_per_s",
     "estimate_state",
-    "null_space_rate_rad_s",
 ];
 
 /// Sets `key` of `to` to its value in `from`.
@@ -60,16 +59,16 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
         "contact_filter_s" => to.contact_filter_s = from.contact_filter_s,
         "force_filter_s" => to.force_filter_s = from.force_filter_s,
         "grip_rise_n_per_s" => to.grip_rise_n_per_s = from.grip_rise_n_per_s,
-        // The state estimators come with their filter, the delay-scaled force gains and the
-        // speed limit under late readings.
+        // The state estimators come with their filter, the delay-scaled force gains, the
+        // speed limit and the thumb's posture turn under late readings.
         "estimate_state" => {
             to.estimate_state = from.estimate_state;
             to.pose_filter_s = from.pose_filter_s;
             to.delay_reference_s = from.delay_reference_s;
             to.late_contact_speed_m_s = from.late_contact_speed_m_s;
             to.contact_memory_s = from.contact_memory_s;
+            to.null_space_rate_rad_s = from.null_space_rate_rad_s;
         }
-        "null_space_rate_rad_s" => to.null_space_rate_rad_s = from.null_space_rate_rad_s,
         _ => unreachable!("{key} is not a change"),
     }
 }
