@@ -67,7 +67,11 @@ impl FingerChain {
     /// Jacobian of a point rigidly attached to the fingertip link (given in the palm frame at
     /// configuration `q`) with respect to the chain's actuated DoFs.
     pub fn point_jacobian(&self, q: &[f64; JOINTS], point_palm: &Point3<f64>) -> PointJacobian {
-        let pose = self.forward(q);
+        self.point_jacobian_at(&self.forward(q), point_palm)
+    }
+
+    /// [`Self::point_jacobian`] at a posture whose forward kinematics is already known.
+    fn point_jacobian_at(&self, pose: &ChainPose, point_palm: &Point3<f64>) -> PointJacobian {
         let mut jac = PointJacobian::zeros();
         for (d, dof) in self.dofs.iter().enumerate() {
             for &k in &dof.joints {
@@ -106,7 +110,8 @@ impl FingerChain {
         if n <= 3 {
             return DofVector::zeros();
         }
-        let full = self.point_jacobian(q, point_palm);
+        let pose = self.forward(q);
+        let full = self.point_jacobian_at(&pose, point_palm);
         let mobility = least_singular_value(&full);
         if mobility >= floor_m_per_rad {
             return DofVector::zeros();
@@ -128,15 +133,16 @@ impl FingerChain {
         }
         // The gradient by finite differences, the point carried with the fingertip link.
         const H: f64 = 1e-5;
-        let tip = self.forward(q).tip();
+        let tip = pose.tip();
         let mut gradient = DofVector::zeros();
         for d in (0..n).filter(|&d| free[d]) {
             let mut moved = *q;
             for &k in &self.dofs[d].joints {
                 moved[self.joints[k].index] += H;
             }
-            let point = self.forward(&moved).tip() * tip.inverse() * point_palm;
-            gradient[d] = (least_singular_value(&self.point_jacobian(&moved, &point)) - mobility) / H;
+            let moved_pose = self.forward(&moved);
+            let point = moved_pose.tip() * tip.inverse() * point_palm;
+            gradient[d] = (least_singular_value(&self.point_jacobian_at(&moved_pose, &point)) - mobility) / H;
         }
         let jjt = jac * jac.transpose() + Matrix3::identity() * (damping * damping);
         let Some(inverse) = jjt.try_inverse() else { return DofVector::zeros() };
