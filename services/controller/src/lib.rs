@@ -486,7 +486,7 @@ mod tests {
         for joint in hand.chains.iter().flat_map(|c| c.joints.iter()) {
             q[joint.index] = 0.5 * (joint.lower_rad + joint.upper_rad);
         }
-        // Without the thumb's posture turn, which moves its joints at any reading's age.
+        // Without the thumb's posture turn, which also moves its joints when the readings are late.
         let config = ControllerConfig { null_space_rate_rad_s: 0.0, ..ControllerConfig::default() };
         let mut controller = Controller::new(hand, config, TimingConfig::default(), Task::TranslateY);
         let t_ns = 2_000_000_000;

@@ -96,9 +96,8 @@ impl FingerChain {
     /// Jacobian, of unit length times how far the mobility is below `floor_m_per_rad` (1 at a
     /// singular posture, 0 at the floor and above). The damping lets a little motion of the
     /// point along its least mobile direction through, and that is what carries a posture out
-    /// of a singularity (an exact projection did not). DoFs within
-    /// 0.02 rad of a limit do not take part. Zero without redundancy (no more free DoFs
-    /// than the point has dimensions).
+    /// of a singularity (an exact projection did not). DoFs within 0.02 rad of a limit do not
+    /// take part. Zero without redundancy (no more free DoFs than the point has dimensions).
     pub fn mobility_direction(
         &self,
         q: &[f64; JOINTS],
