@@ -188,6 +188,37 @@ fn the_shipped_urdf_file_matches_the_embedded_one() {
 /// its contact point cannot be moved one way at all, so the damped least squares ignored
 /// that part of every step and the object stayed 0.5 mm off its target.
 const SINGULAR_THUMB: [f64; 5] = [1.013694, 1.146080, 0.0000294, -0.140681, 0.261407];
+#[test]
+fn the_mobility_gradient_matches_finite_differences() {
+    let hand = HandModel::shadow();
+    let mut rng = Lcg(11);
+    for _ in 0..20 {
+        let q = rng.configuration(&hand, 0.05);
+        for chain in &hand.chains {
+            // A point a little off the fingertip's centre, as a contact is.
+            let point = chain.tip_centre(&q) + Vector3::new(0.004, -0.003, 0.005);
+            let mobility = chain.point_mobility(&q, &point);
+            let analytic = chain.point_mobility_gradient(&q, &point).expect("mobility is not zero here");
+            const H: f64 = 1e-6;
+            let tip = chain.forward(&q).tip();
+            for (d, dof) in chain.dofs.iter().enumerate() {
+                let mut moved = q;
+                for &k in &dof.joints {
+                    moved[chain.joints[k].index] += H;
+                }
+                let carried = chain.forward(&moved).tip() * tip.inverse() * point;
+                let numeric = (chain.point_mobility(&moved, &carried) - mobility) / H;
+                assert!(
+                    (numeric - analytic[d]).abs() < 1e-6,
+                    "{:?} DoF {d}: analytic {} against numeric {numeric}",
+                    chain.finger,
+                    analytic[d]
+                );
+            }
+        }
+    }
+}
+
 const SINGULAR_THUMB_CONTACT: [f64; 3] = [0.010471, -0.052866, 0.106195];
 
 #[test]

@@ -31,7 +31,7 @@ use inhand_shared::config::{ControllerConfig, TimingConfig};
 use inhand_shared::frames::{
     COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
-use inhand_shared::hand::{DofVector, HandModel, palm_in_world};
+use inhand_shared::hand::{ChainPose, DofVector, HandModel, palm_in_world};
 use inhand_shared::task::Task;
 use nalgebra::{Isometry3, Point3, Vector3};
 use pose_estimator::PoseEstimator;
@@ -256,7 +256,9 @@ impl Controller {
     pub fn step(&mut self, state: &SimState) -> JointCommand {
         let q = state.joint_angles_rad;
         let phase = state.header.phase().unwrap_or(Phase::Grasp);
-        let tip_links: [Isometry3<f64>; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].forward(&q).tip());
+        // Each finger's forward kinematics, once per cycle.
+        let chain_poses: [ChainPose; FINGERS] = std::array::from_fn(|i| self.hand.chains[i].forward(&q));
+        let tip_links: [Isometry3<f64>; FINGERS] = std::array::from_fn(|i| chain_poses[i].tip());
         // Released, the object is no longer fixed: it moves with the fingertips and may slip.
         let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
         let object = self.object_pose(state, phase, released, &tip_links);
@@ -386,14 +388,14 @@ impl Controller {
         let mut targets = previous;
         for (i, chain) in self.hand.chains.iter().enumerate() {
             let now = chain.dof_values(&q);
-            let step = chain.ik_step(&q, &points[i], &steps[i], self.config.ik_damping_m);
+            let step = chain.ik_step_at(&chain_poses[i], &q, &points[i], &steps[i], self.config.ik_damping_m);
             // While the readings are late (r < 1, the contacts' speed bounded), a redundant
             // finger turns, barely moving its contact, away from a posture where its contact
             // cannot be moved one way (zero for the others and above the floor): the bounded
             // step was measured to leave the thumb there.
             let posture = if self.config.null_space_rate_rad_s > 0.0 && gain_scale < 1.0 {
                 let floor = self.config.mobility_floor_m_per_rad;
-                chain.mobility_direction(&q, &points[i], self.config.ik_damping_m, floor)
+                chain.mobility_direction_at(&chain_poses[i], &q, &points[i], self.config.ik_damping_m, floor)
                     * (self.config.null_space_rate_rad_s * dt_s)
             } else {
                 DofVector::zeros()

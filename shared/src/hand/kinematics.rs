@@ -91,6 +91,15 @@ impl FingerChain {
         least_singular_value(&self.point_jacobian(q, point_palm))
     }
 
+    /// The gradient of [`Self::point_mobility`] over the chain's DoFs (m/rad per rad), the point
+    /// carried with the fingertip link. None at a posture of exactly zero mobility.
+    pub fn point_mobility_gradient(&self, q: &[f64; JOINTS], point_palm: &Point3<f64>) -> Option<DofVector> {
+        let pose = self.forward(q);
+        let jac = self.point_jacobian_at(&pose, point_palm);
+        let (_, least_direction) = least_singular_pair(&jac);
+        self.mobility_gradient(&pose, point_palm, &jac, &least_direction)
+    }
+
     /// A DoF-space direction that raises the point's mobility and barely moves the point: the
     /// gradient of [`Self::point_mobility`] projected into the null space of the damped point
     /// Jacobian, of unit length times how far the mobility is below `floor_m_per_rad` (1 at a
@@ -105,13 +114,25 @@ impl FingerChain {
         damping: f64,
         floor_m_per_rad: f64,
     ) -> DofVector {
+        self.mobility_direction_at(&self.forward(q), q, point_palm, damping, floor_m_per_rad)
+    }
+
+    /// [`Self::mobility_direction`] at a posture whose forward kinematics `pose` (of `q`) is
+    /// already known.
+    pub fn mobility_direction_at(
+        &self,
+        pose: &ChainPose,
+        q: &[f64; JOINTS],
+        point_palm: &Point3<f64>,
+        damping: f64,
+        floor_m_per_rad: f64,
+    ) -> DofVector {
         let n = self.dofs.len();
         if n <= 3 {
             return DofVector::zeros();
         }
-        let pose = self.forward(q);
-        let full = self.point_jacobian_at(&pose, point_palm);
-        let mobility = least_singular_value(&full);
+        let full = self.point_jacobian_at(pose, point_palm);
+        let (mobility, least_direction) = least_singular_pair(&full);
         if mobility >= floor_m_per_rad {
             return DofVector::zeros();
         }
@@ -130,19 +151,10 @@ impl FingerChain {
         for d in (0..MAX_DOFS).filter(|&d| !free[d]) {
             jac.set_column(d, &Vector3::zeros());
         }
-        // The gradient by finite differences, the point carried with the fingertip link.
-        const H: f64 = 1e-5;
-        let tip = pose.tip();
-        let mut gradient = DofVector::zeros();
-        for d in (0..n).filter(|&d| free[d]) {
-            let mut moved = *q;
-            for &k in &self.dofs[d].joints {
-                moved[self.joints[k].index] += H;
-            }
-            let moved_pose = self.forward(&moved);
-            let point = moved_pose.tip() * tip.inverse() * point_palm;
-            gradient[d] = (least_singular_value(&self.point_jacobian_at(&moved_pose, &point)) - mobility) / H;
-        }
+        let Some(gradient) = self.mobility_gradient(pose, point_palm, &full, &least_direction) else {
+            return DofVector::zeros();
+        };
+        let gradient = DofVector::from_fn(|d, _| if free[d] { gradient[d] } else { 0.0 });
         let jjt = jac * jac.transpose() + Matrix3::identity() * (damping * damping);
         let Some(inverse) = jjt.try_inverse() else { return DofVector::zeros() };
         let projected = gradient - jac.transpose() * (inverse * (jac * gradient));
@@ -153,11 +165,74 @@ impl FingerChain {
         projected * ((1.0 - mobility / floor_m_per_rad) / norm)
     }
 
+    /// The gradient of the point's mobility over the DoFs, the point carried with the fingertip
+    /// link: with `u` (given) and `v` the least singular vectors of the Jacobian `J`,
+    /// dσ/dq = uᵀ (∂J/∂q) v,
+    /// and ∂J/∂q has a closed form for a chain of revolute joints. For joint `l` and the column
+    /// `c_k = z_k × (p − o_k)` of joint `k`: `z_l × c_k` when `l` is at or before `k` (joint `l`
+    /// turns everything beyond it), `z_k × c_l` after it (it moves only the point). None at a
+    /// posture of exactly zero mobility, where the gradient is not defined.
+    fn mobility_gradient(
+        &self,
+        pose: &ChainPose,
+        point_palm: &Point3<f64>,
+        jac: &PointJacobian,
+        u: &Vector3<f64>,
+    ) -> Option<DofVector> {
+        let w = jac.transpose() * u;
+        let sigma = w.norm();
+        if sigma < 1e-15 {
+            return None;
+        }
+        let v = w / sigma;
+        let joints = self.joints.len();
+        let axes: Vec<Vector3<f64>> =
+            pose.joint_frames.iter().zip(&self.joints).map(|(frame, joint)| frame.rotation * joint.axis.into_inner()).collect();
+        let columns: Vec<Vector3<f64>> = pose
+            .joint_frames
+            .iter()
+            .zip(&axes)
+            .map(|(frame, axis)| axis.cross(&(point_palm - Point3::from(frame.translation.vector))))
+            .collect();
+        // The DoF of each joint (a joint outside every DoF is fixed).
+        let mut dof_of = vec![None; joints];
+        for (d, dof) in self.dofs.iter().enumerate() {
+            for &k in &dof.joints {
+                dof_of[k] = Some(d);
+            }
+        }
+        let mut gradient = DofVector::zeros();
+        for l in 0..joints {
+            let Some(e) = dof_of[l] else { continue };
+            // uᵀ (∂J/∂q_l) v, column by column.
+            let mut derivative = 0.0;
+            for (k, dof) in dof_of.iter().enumerate() {
+                let Some(d) = *dof else { continue };
+                let column = if l <= k { axes[l].cross(&columns[k]) } else { axes[k].cross(&columns[l]) };
+                derivative += u.dot(&column) * v[d];
+            }
+            gradient[e] += derivative;
+        }
+        Some(gradient)
+    }
+
     /// One damped-least-squares step moving `point_palm` (fixed to the fingertip) by `step_m`.
     /// DoFs that would leave their limits are clamped there and the rest re-solved without
     /// them, so the step never asks a joint past a limit. Coupled joints get equal targets.
     pub fn ik_step(&self, q: &[f64; JOINTS], point_palm: &Point3<f64>, step_m: &Vector3<f64>, damping: f64) -> IkStep {
-        let jac = self.point_jacobian(q, point_palm);
+        self.ik_step_at(&self.forward(q), q, point_palm, step_m, damping)
+    }
+
+    /// [`Self::ik_step`] at a posture whose forward kinematics `pose` (of `q`) is already known.
+    pub fn ik_step_at(
+        &self,
+        pose: &ChainPose,
+        q: &[f64; JOINTS],
+        point_palm: &Point3<f64>,
+        step_m: &Vector3<f64>,
+        damping: f64,
+    ) -> IkStep {
+        let jac = self.point_jacobian_at(pose, point_palm);
         let s = self.dof_values(q);
         let n = self.dofs.len();
         let mut active = [false; MAX_DOFS];
@@ -289,6 +364,14 @@ impl FingerChain {
 const POSTURE_LIMIT_MARGIN_RAD: f64 = 0.02;
 
 /// The least singular value of a 3 × n Jacobian, from the eigenvalues of `J·Jᵀ`.
+/// The least singular value of a point Jacobian and its left singular vector (the point's
+/// least mobile direction).
+fn least_singular_pair(jac: &PointJacobian) -> (f64, Vector3<f64>) {
+    let eigen = (jac * jac.transpose()).symmetric_eigen();
+    let least = eigen.eigenvalues.imin();
+    (eigen.eigenvalues[least].max(0.0).sqrt(), eigen.eigenvectors.column(least).into_owned())
+}
+
 fn least_singular_value(jac: &PointJacobian) -> f64 {
     let eigenvalues = (jac * jac.transpose()).symmetric_eigenvalues();
     eigenvalues.min().max(0.0).sqrt()
