@@ -118,6 +118,10 @@ pub struct ControllerConfig {
     /// least squares drops that part of every step: a thumb that the speed-bounded step left
     /// in such a posture held the object off its target for the rest of the episode. 0: off.
     pub null_space_rate_rad_s: f64,
+    /// When eq. 6's force branch starts acting: from the grasp of the fixed object (both
+    /// presets), or only from its release, the phase the paper analyses. Before it, touching
+    /// fingers hold their targets and the force integrals stay at zero.
+    pub force_branch_from: ForceBranchStart,
     /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
     /// which the null-space turn acts.
     pub mobility_floor_m_per_rad: f64,
@@ -155,8 +159,20 @@ impl Default for ControllerConfig {
             contact_memory_s: 0.05,
             null_space_rate_rad_s: 1.0,
             mobility_floor_m_per_rad: 0.02,
+            force_branch_from: ForceBranchStart::Grasp,
         }
     }
+}
+
+/// When eq. 6's force branch starts (`controller.force_branch_from`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ForceBranchStart {
+    /// From the grasp phase on, while the object is still fixed.
+    #[default]
+    Grasp,
+    /// Only once the object is released (stabilise and manipulate).
+    Release,
 }
 
 /// The time course of the translate-y and rotate-y references.
@@ -716,6 +732,9 @@ mod tests {
         assert_eq!(checked, 55, "every numeric key of the config was tried");
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
+        assert!(error_of("[controller]\nforce_branch_from = \"later\"\n").contains("line 2"));
+        let release = InhandConfig::from_toml_str("[controller]\nforce_branch_from = \"release\"\n", "f.toml").unwrap();
+        assert_eq!(release.controller.force_branch_from, ForceBranchStart::Release);
     }
 
     #[test]

@@ -27,7 +27,7 @@ pub use process::ControllerStage;
 use composite::{ForceIntegrator, force_branch_step};
 use contact_filter::{ContactFilter, FilterTimes};
 use force_planner::directions;
-use inhand_shared::config::{ControllerConfig, TimingConfig};
+use inhand_shared::config::{ControllerConfig, ForceBranchStart, TimingConfig};
 use inhand_shared::frames::{
     COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
@@ -342,8 +342,9 @@ impl Controller {
 
         // Eq. 6 per finger: this cycle's fingertip motion.
         let mut force_steps = [Vector3::zeros(); FINGERS];
+        let force_branch_acts = released || self.config.force_branch_from == ForceBranchStart::Grasp;
         for i in 0..FINGERS {
-            if touching[i] {
+            if touching[i] && force_branch_acts {
                 let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
                 force_steps[i] = force_branch_step(
                     &self.config,

@@ -174,3 +174,29 @@ fn rotation_reference_turns_about_world_y() {
     let (axis, angle) = turn.axis_angle().unwrap();
     assert!((angle - 0.2).abs() < 1e-9 && (axis.into_inner() - Vector3::y()).norm() < 1e-9);
 }
+
+#[test]
+fn a_force_branch_from_the_release_is_silent_before_it() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    // Every finger touching with far too little force: the force branch would press.
+    let weak = [0.1; FINGERS];
+    let from_release = ControllerConfig {
+        force_branch_from: inhand_shared::config::ForceBranchStart::Release,
+        ..ControllerConfig::default()
+    };
+    let mut c = Controller::new(hand.clone(), from_release, TimingConfig::default(), Task::TranslateY);
+    for k in 0..50 {
+        let command = c.step(&state(q, &contacts, weak, Phase::Grasp, k * 1_000_000));
+        assert_eq!(command.target_joint_angles_rad, q, "cycle {k} of the grasp moved a joint");
+    }
+    // Released, the same readings make it press: every fingertip's commanded step has a part
+    // towards the others.
+    let command = c.step(&state(q, &contacts, weak, Phase::Stabilise, 50_000_000));
+    let steps = commanded_steps(&hand, &q, &command.target_joint_angles_rad, &contacts);
+    assert!(steps.iter().all(|s| s.norm() > 1e-7), "released, the force branch acts: {steps:?}");
+    // From the grasp (the presets), it presses in the grasp already.
+    let mut c = controller(Task::TranslateY);
+    let command = c.step(&state(q, &contacts, weak, Phase::Grasp, 0));
+    assert_ne!(command.target_joint_angles_rad, q);
+}
