@@ -28,6 +28,8 @@ What the URDF needed, and where MuJoCo is set as rapier:
 - Solver, step and contact softness: see SUBSTEPS, CONTACT_SOLREF and CONTACT_SOLIMP.
 """
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -102,6 +104,7 @@ class Scene:
     def __init__(self, scenario):
         self.scenario = scenario
         self.step_s = scenario["step_s"]
+        self.total_force = scenario["force_reading"] == "total"
         spec = self._spec(scenario)
         try:
             self.model = spec.compile()
@@ -246,6 +249,8 @@ class Scene:
             force = self._force[0]
             if force <= 0.0:
                 continue
+            # The contact frame's force: normal, then the two frictional components.
+            reading = math.sqrt(force * force + self._force[1] ** 2 + self._force[2] ** 2) if self.total_force else force
             if g1 == self.object_geom or g2 == self.object_geom:
                 hand = g2 if g1 == self.object_geom else g1
                 finger = self.tip_geom.get(hand)
@@ -255,7 +260,7 @@ class Scene:
                     continue
                 # The contact frame's normal points from geom1 to geom2: on the object, outwards.
                 normal = contacts.frame[i][:3]
-                tips.add(finger, force, contacts.pos[i], normal if g1 == self.object_geom else -normal)
+                tips.add(finger, force, contacts.pos[i], normal if g1 == self.object_geom else -normal, reading)
             else:
                 collisions |= collision_bit(self.geom_finger[g1], self.geom_finger[g2])
         position = d.qpos[self.object_qpos:self.object_qpos + 3]

@@ -17,6 +17,7 @@ Equivalences with rapier, and where the engines differ:
 - Solver: Bullet's own, with substeps (SUBSTEPS below); rapier's settings are its own.
 """
 
+import math
 import os
 import tempfile
 
@@ -55,6 +56,7 @@ class Scene:
         self.client = pb.connect(pb.DIRECT)
         c = self.client
         self.step_s = scenario["step_s"]
+        self.total_force = scenario["force_reading"] == "total"
         pb.setTimeStep(self.step_s, physicsClientId=c)
         pb.setGravity(*scenario["gravity_m_s2"], physicsClientId=c)
         pb.setPhysicsEngineParameter(
@@ -259,7 +261,9 @@ class Scene:
                 continue
             # Midway between the two bodies' points; the normal on the object points at the hand.
             a, b = contact[5], contact[6]
-            tips.add(finger, force, [0.5 * (a[k] + b[k]) for k in range(3)], contact[7])
+            # contact[10] and contact[12]: the two lateral friction forces.
+            reading = math.sqrt(force * force + contact[10] ** 2 + contact[12] ** 2) if self.total_force else force
+            tips.add(finger, force, [0.5 * (a[k] + b[k]) for k in range(3)], contact[7], reading)
         collisions = 0
         for contact in pb.getContactPoints(self.hand, self.hand, physicsClientId=c):
             if contact[9] > 0.0:

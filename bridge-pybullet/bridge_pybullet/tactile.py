@@ -1,7 +1,9 @@
 """Tactile sensing as rapier's scene does it, for every engine of the bridge: each fingertip
 sums the normal force of its touching contacts with the object and reports their
 force-weighted location (in the palm frame) and, as ground truth, their force-weighted normal
-on the object (pointing at the hand)."""
+on the object (pointing at the hand). Its force reading is that normal force, or, with the
+scenario's `force_reading = "total"`, the sum of each contact's whole force magnitude (normal
+and friction)."""
 
 import math
 
@@ -12,14 +14,17 @@ class Fingertips:
     """The touching contacts of one step, summed per fingertip."""
 
     def __init__(self):
-        # Per finger: [force, force-weighted point (world), force-weighted normal (world)].
-        self.tips = [[0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]] for _ in range(frames.FINGERS)]
+        # Per finger: [force, force-weighted point (world), force-weighted normal (world),
+        # the force reading].
+        self.tips = [[0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0.0] for _ in range(frames.FINGERS)]
 
-    def add(self, finger, force, point, normal):
-        """One touching contact (force > 0) of `finger`'s distal link, at `point`, with the
-        object's outward `normal` (both in the world frame)."""
+    def add(self, finger, force, point, normal, reading=None):
+        """One touching contact (normal force `force` > 0) of `finger`'s distal link, at
+        `point`, with the object's outward `normal` (both in the world frame); `reading` is
+        what its sensor reads (the normal force if not given)."""
         tip = self.tips[finger]
         tip[0] += force
+        tip[3] += force if reading is None else reading
         for axis in range(3):
             tip[1][axis] += point[axis] * force
             tip[2][axis] += normal[axis] * force
@@ -27,7 +32,7 @@ class Fingertips:
     def write(self, state, truth, to_palm, to_object):
         """Fills the fingertips of `state` and the contacts of `truth`; `to_palm(point)` is a
         world point in the palm frame, `to_object(vector)` a world vector in the object frame."""
-        for f, (force, weighted_point, weighted_normal) in enumerate(self.tips):
+        for f, (force, weighted_point, weighted_normal, reading) in enumerate(self.tips):
             sensed, true = state.fingertips[f], truth.contacts[f]
             if force <= 0.0:
                 sensed.location_palm_m[:] = (0.0, 0.0, 0.0)
@@ -39,7 +44,7 @@ class Fingertips:
             length = math.sqrt(sum(n * n for n in weighted_normal)) or 1.0
             normal = [n / length for n in weighted_normal]
             sensed.location_palm_m[:] = to_palm(point)
-            sensed.force_n, sensed.in_contact = force, 1
+            sensed.force_n, sensed.in_contact = reading, 1
             true.point_world_m[:] = point
             true.normal_world[:] = normal
             true.normal_object[:] = to_object(normal)

@@ -144,3 +144,31 @@ def test_released_the_object_falls_freely_along_the_scenarios_gravity(scene_of, 
     assert truth.object_fixed == 0
     assert abs(fallen - 0.5 * g * t**2) < 0.1 * abs(0.5 * g * t**2), fallen
     assert abs(truth.object_linear_velocity_m_s[axis] - g * t) < 0.05
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_total_force_reading_exceeds_the_normal_one_on_a_sliding_contact(scenario_of, engine):
+    # A heavy cylinder of friction 0.5 in a grip too light for it: released, it slides down
+    # the fingertips, whose friction then reads in a total force. (Bullet's sliding contacts
+    # carry about half μ·N of friction here, so the margin is 2 %, 1.03 at most for them.)
+    scenario = dict(scenario_of("cylinder"), force_reading="total")
+    scenario["object"] = dict(scenario["object"], mass_kg=0.5, friction=0.5)
+    scene = scene_class(engine)(scenario)
+    try:
+        steps(scene, closed(scene, 0.25), 300)
+        start = scene.object_position()[2]
+        scene.set_object_fixed(False)
+        sliding = 0
+        for _ in range(30):
+            scene.step()
+            state, truth = sensed(scene)
+            for f in range(frames.FINGERS):
+                reading, normal = state.fingertips[f].force_n, truth.contacts[f].force_n
+                if normal <= 0.0:
+                    continue
+                assert reading >= normal - 1e-9, (f, reading, normal)
+                sliding += reading > 1.02 * normal
+        assert scene.object_position()[2] < start - 0.001, "the object slides down the fingers"
+        assert sliding > 10, f"sliding contacts read their friction too ({sliding} readings above 1.02 × normal)"
+    finally:
+        scene.close()

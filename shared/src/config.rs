@@ -289,6 +289,10 @@ impl Default for TimingConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingConfig {
+    /// What a fingertip's force reading is: the normal component of its contact force (every
+    /// sensor preset), or the magnitude of the whole contact force, normal and friction (as a
+    /// simulator's "contact force magnitude" may be). The simulator makes the reading.
+    pub force_reading: ForceReading,
     /// σ of the contact location noise per axis, metres.
     pub position_sigma_m: f64,
     /// σ of the force magnitude noise, newtons.
@@ -342,6 +346,7 @@ pub struct SensingConfig {
 impl Default for SensingConfig {
     fn default() -> Self {
         Self {
+            force_reading: ForceReading::Normal,
             position_sigma_m: 0.0,
             force_sigma_n: 0.0,
             correlation_time_s: 0.0,
@@ -366,6 +371,17 @@ impl Default for SensingConfig {
             pose_orientation_sigma_rad: 0.0,
         }
     }
+}
+
+/// What a fingertip's force reading measures (`sensing.force_reading`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ForceReading {
+    /// The contact force's normal component.
+    #[default]
+    Normal,
+    /// The whole contact force's magnitude, normal and friction.
+    Total,
 }
 
 /// A tactile sensor by name (`--sensor`): its `[sensing]` table. The values and where they

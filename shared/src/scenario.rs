@@ -76,6 +76,8 @@ pub struct Scenario {
     pub finger_friction: f64,
     /// Gravity in the world frame, m/s² (`--gravity`).
     pub gravity_m_s2: [f64; 3],
+    /// What the fingertips' force readings measure (`sensing.force_reading`).
+    pub force_reading: crate::config::ForceReading,
 }
 
 impl Scenario {
@@ -116,10 +118,12 @@ impl Scenario {
             servo: SERVO,
             finger_friction: FINGER_FRICTION,
             gravity_m_s2: gravity.world_m_s2(),
+            force_reading: crate::config::ForceReading::Normal,
         })
     }
 
     pub fn for_episode(episode: &Episode) -> Result<Self, Unreachable> {
-        Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)
+        let scenario = Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)?;
+        Ok(Self { force_reading: episode.config.sensing.force_reading, ..scenario })
     }
 }

@@ -17,8 +17,12 @@ pub struct Simulation {
 
 impl Simulation {
     pub fn new(scenario: &Scenario, run_tag: u64) -> Result<Self, SceneError> {
-        let settings =
-            SimSettings { step_s: scenario.step_s, gravity_m_s2: scenario.gravity_m_s2, ..SimSettings::default() };
+        let settings = SimSettings {
+            step_s: scenario.step_s,
+            gravity_m_s2: scenario.gravity_m_s2,
+            force_reading: scenario.force_reading,
+            ..SimSettings::default()
+        };
         let scene = Scene::new(&scenario.object, &scenario.initial_joint_angles_rad, settings)?;
         Ok(Self { scene, step_s: scenario.step_s, phases: scenario.phases, seq: 0, run_tag, phase: Phase::Grasp })
     }

@@ -10,6 +10,7 @@
 //! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
 
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use inhand_shared::config::ForceReading;
 use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_shared::gravity::Gravity;
 use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
@@ -31,6 +32,9 @@ pub struct SimSettings {
     pub servo_max_torque_nm: f64,
     /// World frame, m/s².
     pub gravity_m_s2: [f64; 3],
+    /// What the sensed fingertip force is: the normal force, or the whole contact force's
+    /// magnitude (normal and friction impulses of each contact point).
+    pub force_reading: ForceReading,
 }
 
 impl Default for SimSettings {
@@ -44,6 +48,7 @@ impl Default for SimSettings {
             servo_damping_nms_per_rad: SERVO.damping_nms_per_rad,
             servo_max_torque_nm: SERVO.max_torque_nm,
             gravity_m_s2: Gravity::Axis.world_m_s2(),
+            force_reading: ForceReading::Normal,
         }
     }
 }
@@ -282,9 +287,11 @@ impl Scene {
     }
 
     /// Touching contacts (those the solver pushed on: a positive impulse) between the object and any of
-    /// `colliders`: total normal force and force-weighted world point and normal.
-    fn contacts_with(&self, colliders: &[ColliderHandle]) -> Option<(f64, Point3<f64>, Vector3<f64>)> {
+    /// `colliders`: total normal force, the reading's force (the normal force, or the sum of
+    /// each point's whole force magnitude), and the normal-force-weighted world point and normal.
+    fn contacts_with(&self, colliders: &[ColliderHandle]) -> Option<(f64, f64, Point3<f64>, Vector3<f64>)> {
         let mut force = 0.0;
+        let mut reading = 0.0;
         let mut point = Vector3::zeros();
         let mut normal = Vector3::zeros();
         for &c in colliders {
@@ -305,12 +312,19 @@ impl Scene {
                     let p1 = vec3(c1.position().transform_point(contact.local_p1));
                     let p2 = vec3(c2.position().transform_point(contact.local_p2));
                     force += f;
+                    reading += match self.settings.force_reading {
+                        ForceReading::Normal => f,
+                        ForceReading::Total => {
+                            let friction = contact.data.tangent_impulse.norm() as f64 / self.settings.step_s;
+                            f.hypot(friction)
+                        }
+                    };
                     point += (p1 + p2) * (0.5 * f);
                     normal += n * f;
                 }
             }
         }
-        (force > 0.0).then(|| (force, Point3::from(point / force), normal.normalize()))
+        (force > 0.0).then(|| (force, reading, Point3::from(point / force), normal.normalize()))
     }
 
     /// Every contact point rapier holds between a fingertip and the object, touching or
@@ -365,10 +379,10 @@ impl Scene {
         let mut fingertips = [FingertipContact::NONE; FINGERS];
         let mut contacts = [TrueContact::NONE; FINGERS];
         for f in 0..FINGERS {
-            if let Some((force, point, normal)) = self.contacts_with(&self.tip_colliders[f]) {
+            if let Some((force, reading, point, normal)) = self.contacts_with(&self.tip_colliders[f]) {
                 fingertips[f] = FingertipContact {
                     location_palm_m: (world_to_palm * point).coords.into(),
-                    force_n: force,
+                    force_n: reading,
                     in_contact: 1,
                     _reserved: 0,
                 };

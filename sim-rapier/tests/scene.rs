@@ -113,3 +113,64 @@ fn a_released_object_falls_along_the_scenarios_gravity() {
         assert!((truth.object_linear_velocity_m_s[axis] - g * 0.05).abs() < 0.05, "{gravity}");
     }
 }
+
+#[test]
+fn a_total_force_reading_exceeds_the_normal_one_on_a_sliding_contact() {
+    use inhand_shared::config::ForceReading;
+    // A heavy cylinder of friction 0.5 in a light grip: released, it slides down the fingertips.
+    let object = ObjectSpec { mass_kg: 0.5, friction: 0.5, ..cylinder() };
+    let hand = HandModel::shadow();
+    let touching = pregrasp_posture(&hand, object.half_width_y_m(), object.half_length_z_m(), 0.0, "cylinder").unwrap();
+    // Each fingertip's target 1.5 mm into the object, along the grasp axis.
+    let mut pressed = touching;
+    for chain in &hand.chains {
+        let side = if chain.finger == Finger::Thumb { 1.0 } else { -1.0 };
+        let tip = chain.tip_centre(&touching);
+        let step = inhand_shared::hand::grasp_axis_palm() * (side * 0.0015);
+        for (index, value) in chain.ik_step(&touching, &tip, &step, 0.002).targets {
+            pressed[index] = value;
+        }
+    }
+    let settings = SimSettings { force_reading: ForceReading::Total, ..SimSettings::default() };
+    let mut scene = Scene::new(&object, &touching, settings).unwrap();
+    scene.command(&pressed);
+    for _ in 0..300 {
+        scene.step();
+    }
+    scene.set_object_fixed(false);
+    let bound = (1.0f64 + 0.5 * 0.5).sqrt();
+    let mut sliding = 0;
+    for _ in 0..30 {
+        scene.step();
+        let sensed = scene.sense();
+        for f in 0..4 {
+            let (reading, normal) = (sensed.fingertips[f].force_n, sensed.truth.contacts[f].force_n);
+            if normal <= 0.0 {
+                continue;
+            }
+            // Never below the normal force, never above it with friction at the cone's edge.
+            assert!(reading >= normal - 1e-9, "finger {f}: reading {reading} below the normal force {normal}");
+            assert!(reading <= normal * (bound + 0.01), "finger {f}: reading {reading} outside the cone of {normal}");
+            if reading > 1.05 * normal {
+                sliding += 1;
+            }
+        }
+    }
+    let fell = scene.sense().truth.object_pose_world.position_m[2];
+    assert!(fell < -0.001, "the object slides down the fingers (z {fell} m)");
+    assert!(sliding > 10, "sliding contacts read their friction too ({sliding} readings above 1.05 × normal)");
+    // The normal reading is the normal force itself.
+    let mut scene = Scene::new(&object, &touching, SimSettings::default()).unwrap();
+    scene.command(&pressed);
+    for _ in 0..300 {
+        scene.step();
+    }
+    scene.set_object_fixed(false);
+    for _ in 0..30 {
+        scene.step();
+        let sensed = scene.sense();
+        for f in 0..4 {
+            assert_eq!(sensed.fingertips[f].force_n, sensed.truth.contacts[f].force_n);
+        }
+    }
+}

@@ -186,8 +186,12 @@ impl FingerChain {
         }
         let v = w / sigma;
         let joints = self.joints.len();
-        let axes: Vec<Vector3<f64>> =
-            pose.joint_frames.iter().zip(&self.joints).map(|(frame, joint)| frame.rotation * joint.axis.into_inner()).collect();
+        let axes: Vec<Vector3<f64>> = pose
+            .joint_frames
+            .iter()
+            .zip(&self.joints)
+            .map(|(frame, joint)| frame.rotation * joint.axis.into_inner())
+            .collect();
         let columns: Vec<Vector3<f64>> = pose
             .joint_frames
             .iter()
