@@ -36,7 +36,8 @@ import numpy as np
 from . import frames
 from .tactile import Fingertips, collision_bit
 
-# One MuJoCo step per control step (1 ms), Newton's solver, elliptic friction cones.
+# One MuJoCo step per control step (1 ms), Newton's solver, elliptic friction cones (pyramidal
+# with the scenario's friction_cone).
 SUBSTEPS = 1
 # Contacts: MuJoCo's contacts are springs whose time constant may not go below two timesteps;
 # 2 ms, critically damped, is the stiffest the 1 ms step allows. Impedance 0.95-0.99 over 1 mm
@@ -152,7 +153,8 @@ class Scene:
         o.timestep = self.step_s / SUBSTEPS
         o.gravity = scenario["gravity_m_s2"]
         o.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-        o.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+        cones = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+        o.cone = cones[scenario["friction_cone"]]
         o.solver = mujoco.mjtSolver.mjSOL_NEWTON
         o.fricmix = mujoco.mjtFricMix.mjFRICMIX_MIN
         palm = spec.body("palm")

@@ -172,3 +172,28 @@ def test_a_total_force_reading_exceeds_the_normal_one_on_a_sliding_contact(scena
         assert sliding > 10, f"sliding contacts read their friction too ({sliding} readings above 1.02 × normal)"
     finally:
         scene.close()
+
+
+def test_mujocos_pyramidal_cones_are_the_scenarios_and_change_a_slide(scenario_of):
+    import mujoco
+
+    # The same heavy cylinder sliding down a light grip as above, under each cone.
+    fallen = {}
+    for cone in ("elliptic", "pyramidal"):
+        scenario = dict(scenario_of("cylinder"), friction_cone=cone)
+        scenario["object"] = dict(scenario["object"], mass_kg=0.5, friction=0.5)
+        scene = scene_class("mujoco")(scenario)
+        try:
+            expected = mujoco.mjtCone.mjCONE_PYRAMIDAL if cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
+            assert scene.model.opt.cone == expected
+            steps(scene, closed(scene, 0.25), 300)
+            start = scene.object_position()[2]
+            scene.set_object_fixed(False)
+            for _ in range(30):
+                scene.step()
+            fallen[cone] = start - scene.object_position()[2]
+        finally:
+            scene.close()
+    assert min(fallen.values()) > 0.001, fallen
+    # Measured: 3.7 mm elliptic, 3.3 mm pyramidal.
+    assert abs(fallen["elliptic"] - fallen["pyramidal"]) > 1e-4, fallen

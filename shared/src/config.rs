@@ -238,6 +238,7 @@ impl Preset {
                 },
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
                 sensing: SensingConfig::default(),
+                engine: EngineConfig::default(),
             },
         }
     }
@@ -476,6 +477,26 @@ pub struct InhandConfig {
     pub controller: ControllerConfig,
     pub timing: TimingConfig,
     pub sensing: SensingConfig,
+    pub engine: EngineConfig,
+}
+
+/// Physics-engine settings an engine may offer (`[engine]`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EngineConfig {
+    /// MuJoCo's friction cone: `"elliptic"` (the default, a circular cone for isotropic
+    /// friction) or `"pyramidal"` (four-sided, as the paper's engine approximated it). Only
+    /// MuJoCo takes `"pyramidal"`; rapier and PyBullet refuse it.
+    pub friction_cone: FrictionCone,
+}
+
+/// The friction cone's shape (`engine.friction_cone`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionCone {
+    #[default]
+    Elliptic,
+    Pyramidal,
 }
 
 impl InhandConfig {
@@ -751,6 +772,11 @@ mod tests {
         assert!(error_of("[controller]\nforce_branch_from = \"later\"\n").contains("line 2"));
         let release = InhandConfig::from_toml_str("[controller]\nforce_branch_from = \"release\"\n", "f.toml").unwrap();
         assert_eq!(release.controller.force_branch_from, ForceBranchStart::Release);
+        let pyramidal = InhandConfig::from_toml_str("[engine]\nfriction_cone = \"pyramidal\"\n", "f.toml").unwrap();
+        assert_eq!(pyramidal.engine.friction_cone, FrictionCone::Pyramidal);
+        assert!(error_of("[engine]\nfriction_cone = \"round\"\n").contains("line 2"));
+        let total = InhandConfig::from_toml_str("[sensing]\nforce_reading = \"total\"\n", "f.toml").unwrap();
+        assert_eq!(total.sensing.force_reading, ForceReading::Total);
     }
 
     #[test]

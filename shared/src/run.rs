@@ -220,6 +220,8 @@ pub enum RunError {
     RealtimeOnPython(&'static str),
     #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
     FutexWithPython(&'static str),
+    #[error("engine.friction_cone = \"pyramidal\": {0} has no pyramidal cones, only MuJoCo does (use --sim mujoco)")]
+    PyramidalOutsideMujoco(&'static str),
 }
 
 /// A run id that cannot name files in /dev/shm.
@@ -330,6 +332,9 @@ impl RunOptions {
         }
         if self.events == Some(Events::Futex) && self.sim.is_python() {
             return Err(RunError::FutexWithPython(self.sim.process_name()));
+        }
+        if episode.config.engine.friction_cone == crate::config::FrictionCone::Pyramidal && self.sim != Engine::Mujoco {
+            return Err(RunError::PyramidalOutsideMujoco(self.sim.process_name()));
         }
         let run_id = match &self.run_id {
             Some(id) => {
@@ -619,5 +624,21 @@ mod tests {
         let run = RunOptions { realtime: true, rate: 500.0, ..RunOptions::default() }.resolve().expect("valid");
         assert_eq!(run.out, PathBuf::from("runs/cylinder-translate-y-1"));
         assert!(validate_run_id(&run.run_id).is_ok());
+    }
+
+    #[test]
+    fn pyramidal_cones_are_refused_outside_mujoco() {
+        let file = std::env::temp_dir().join(format!("inhand-pyramidal-{}.toml", std::process::id()));
+        std::fs::write(&file, "[engine]\nfriction_cone = \"pyramidal\"\n").unwrap();
+        let with = |sim| {
+            let mut o = RunOptions { sim, ..RunOptions::default() };
+            o.episode.config = Some(file.clone());
+            o.resolve().err().map(|e| e.to_string())
+        };
+        let (rapier, pybullet, mujoco) = (with(Engine::Rapier), with(Engine::Pybullet), with(Engine::Mujoco));
+        std::fs::remove_file(&file).unwrap();
+        assert!(rapier.is_some_and(|e| e.contains("inhand-sim-rapier has no pyramidal cones")));
+        assert!(pybullet.is_some_and(|e| e.contains("only MuJoCo")));
+        assert_eq!(mujoco, None);
     }
 }

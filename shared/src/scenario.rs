@@ -78,6 +78,8 @@ pub struct Scenario {
     pub gravity_m_s2: [f64; 3],
     /// What the fingertips' force readings measure (`sensing.force_reading`).
     pub force_reading: crate::config::ForceReading,
+    /// MuJoCo's friction cone (`engine.friction_cone`).
+    pub friction_cone: crate::config::FrictionCone,
 }
 
 impl Scenario {
@@ -119,11 +121,16 @@ impl Scenario {
             finger_friction: FINGER_FRICTION,
             gravity_m_s2: gravity.world_m_s2(),
             force_reading: crate::config::ForceReading::Normal,
+            friction_cone: crate::config::FrictionCone::Elliptic,
         })
     }
 
     pub fn for_episode(episode: &Episode) -> Result<Self, Unreachable> {
         let scenario = Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)?;
-        Ok(Self { force_reading: episode.config.sensing.force_reading, ..scenario })
+        Ok(Self {
+            force_reading: episode.config.sensing.force_reading,
+            friction_cone: episode.config.engine.friction_cone,
+            ..scenario
+        })
     }
 }
