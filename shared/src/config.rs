@@ -239,6 +239,7 @@ impl Preset {
                 timing: TimingConfig { reference: Reference::Step, ..TimingConfig::default() },
                 sensing: SensingConfig::default(),
                 engine: EngineConfig::default(),
+                grasp: GraspConfig::default(),
             },
         }
     }
@@ -478,6 +479,17 @@ pub struct InhandConfig {
     pub timing: TimingConfig,
     pub sensing: SensingConfig,
     pub engine: EngineConfig,
+    pub grasp: GraspConfig,
+}
+
+/// Where the hand waits before it closes on the object (`[grasp]`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GraspConfig {
+    /// The fingertips' spacing along the object (first to middle, middle to ring), metres.
+    /// 0: from the object's length (0.8 × its half length, 22 … 34 mm). Below 20 mm the
+    /// fingertip spheres (2 cm across) touch each other from the start.
+    pub finger_spread_m: f64,
 }
 
 /// Physics-engine settings an engine may offer (`[engine]`).
@@ -582,7 +594,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 55] = [
+        let checks: [(&str, f64, f64, f64); 56] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -638,11 +650,18 @@ impl InhandConfig {
             ("sensing.pose_latency_s", s.pose_latency_s, 0.0, 1.0),
             ("sensing.pose_position_sigma_m", s.pose_position_sigma_m, 0.0, 0.02),
             ("sensing.pose_orientation_sigma_rad", s.pose_orientation_sigma_rad, 0.0, 0.5),
+            ("grasp.finger_spread_m", self.grasp.finger_spread_m, 0.0, 0.04),
         ];
         for (key, value, lo, hi) in checks {
             if !(value.is_finite() && (lo..=hi).contains(&value)) {
                 return Err(format!("{key} = {value} is out of range {lo} … {hi}"));
             }
+        }
+        let spread = self.grasp.finger_spread_m;
+        if spread > 0.0 && spread < 0.018 {
+            return Err(format!(
+                "grasp.finger_spread_m = {spread} is out of range 0.018 … 0.04 (or 0: from the object's length)"
+            ));
         }
         if c.grip_rise_n_per_s > 0.0 && c.grip_max_n < c.grip_force_n {
             return Err(format!(
@@ -766,7 +785,8 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 55, "every numeric key of the config was tried");
+        assert_eq!(checked, 56, "every numeric key of the config was tried");
+        assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
         assert!(error_of("[controller]\nforce_branch_from = \"later\"\n").contains("line 2"));

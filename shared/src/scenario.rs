@@ -126,7 +126,19 @@ impl Scenario {
     }
 
     pub fn for_episode(episode: &Episode) -> Result<Self, Unreachable> {
-        let scenario = Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)?;
+        let mut scenario = Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)?;
+        let spread = episode.config.grasp.finger_spread_m;
+        if spread > 0.0 {
+            let object = &episode.object;
+            scenario.initial_joint_angles_rad = crate::hand::pregrasp_posture_spread(
+                &HandModel::shadow(),
+                object.half_width_y_m(),
+                object.half_length_z_m(),
+                PREGRASP_CLEARANCE_M,
+                &object.name,
+                Some(spread),
+            )?;
+        }
         Ok(Self {
             force_reading: episode.config.sensing.force_reading,
             friction_cone: episode.config.engine.friction_cone,

@@ -253,3 +253,18 @@ fn the_mobility_direction_leaves_a_singular_posture_without_moving_the_point() {
     let tip = first.tip_centre(&q);
     assert_eq!(first.mobility_direction(&q, &tip, 0.002, 1.0).norm(), 0.0);
 }
+
+#[test]
+fn the_pregrasp_puts_the_fingertips_the_asked_spread_apart() {
+    use inhand_shared::hand::pregrasp_posture_spread;
+    let hand = HandModel::shadow();
+    // The preset cylinder (14 mm radius, 45 mm half length); fully adducted, the knuckles'
+    // spacing, and spread wide.
+    for spread in [0.020, 0.022, 0.034] {
+        let q = pregrasp_posture_spread(&hand, 0.014, 0.045, 0.008, "cylinder", Some(spread)).unwrap();
+        let x = |finger: Finger| hand.chain(finger).tip_centre(&q).x;
+        let (first, middle, ring) = (x(Finger::First), x(Finger::Middle), x(Finger::Ring));
+        assert!((first - middle - spread).abs() < 1e-4, "spread {spread}: first–middle {}", first - middle);
+        assert!((middle - ring - spread).abs() < 1e-4, "spread {spread}: middle–ring {}", middle - ring);
+    }
+}

@@ -49,7 +49,21 @@ pub fn pregrasp_posture(
     clearance_m: f64,
     name: &str,
 ) -> Result<[f64; JOINTS], Unreachable> {
-    let xs = tip_x_positions((0.8 * half_length_m).clamp(MIN_SPREAD_M, MAX_SPREAD_M));
+    pregrasp_posture_spread(hand, half_width_m, half_length_m, clearance_m, name, None)
+}
+
+/// [`pregrasp_posture`] with the fingertips `spread_m` apart along the object (first to
+/// middle, middle to ring) when given, whatever the object's length.
+pub fn pregrasp_posture_spread(
+    hand: &HandModel,
+    half_width_m: f64,
+    half_length_m: f64,
+    clearance_m: f64,
+    name: &str,
+    spread_m: Option<f64>,
+) -> Result<[f64; JOINTS], Unreachable> {
+    let spread = spread_m.unwrap_or_else(|| (0.8 * half_length_m).clamp(MIN_SPREAD_M, MAX_SPREAD_M));
+    let xs = tip_x_positions(spread);
     let centre = Point3::from(GRASP_CENTRE_PALM) + grasp_axis_palm() * object_placement_m(half_width_m);
     let axis = grasp_axis_palm();
     let mut q = [0.0; JOINTS];
