@@ -57,11 +57,26 @@ pub struct ControllerConfig {
     /// The command guard around the controller: no joint target moves further than this in
     /// one cycle (the controller's own steps are a few milliradians).
     pub max_target_step_rad: f64,
-    /// Where each cycle's joint step starts: `true` adds it to the previous cycle's targets, so
-    /// that the fingertip motions `u` accumulate into the servos' lead (the contact force of
-    /// indirect force control); `false` adds it to the measured angles (the IK's literal
-    /// "joint angles realising p_i + u"), where the force must come from `u` alone.
+    /// The reading of eq. 6's `u`. `true`: a per-cycle fingertip motion, added to the previous
+    /// cycle's targets, so that the motions accumulate into the servos' lead (the contact
+    /// force of indirect force control). `false`: a bounded offset from the measured angles,
+    /// remade every cycle with the `offset_*` gains: a touching finger's targets are its
+    /// measured angles, plus the IK of `offset_kp_position` × its position error, plus the
+    /// joint lead that makes the servos push the force `F = offset_kp_force·Δf +
+    /// offset_ki_force_per_s·∫Δf` along f̂ (Jᵀ F f̂ / `servo_stiffness_nm_per_rad`: k_stiff
+    /// follows from the servos' stiffness), each joint within `max_target_lead_rad` of its
+    /// angle. Fingers without contact close as in the other reading.
     pub accumulate_targets: bool,
+    /// The offset reading's position gain: the share of each contact's position error placed
+    /// as the fingertip's lead (dimensionless).
+    pub offset_kp_position: f64,
+    /// The offset reading's force gains: newtons of pushed force per newton of force error,
+    /// and per newton-second of its integral (1/s).
+    pub offset_kp_force: f64,
+    pub offset_ki_force_per_s: f64,
+    /// The hand's joint servos' stiffness (N·m/rad), what the offset reading's force lead is
+    /// computed with: a property of the hand, not of the object.
+    pub servo_stiffness_nm_per_rad: f64,
     /// The load-adaptive grip: each window of `slip_window_s` in which a contact slid (object
     /// and fingertip moving apart there by more than `slip_distance_m`) raises the mean grip
     /// by this rate × the window, up to `grip_max_n`. 0 keeps the grip fixed at
@@ -145,6 +160,10 @@ impl Default for ControllerConfig {
             force_filter_s: 0.005,
             max_target_step_rad: 0.02,
             accumulate_targets: true,
+            offset_kp_position: 1.0,
+            offset_kp_force: 0.5,
+            offset_ki_force_per_s: 10.0,
+            servo_stiffness_nm_per_rad: 5.0,
             grip_rise_n_per_s: 50.0,
             grip_max_n: 2.5,
             grip_relax_n_per_s: 0.2,
@@ -594,7 +613,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 56] = [
+        let checks: [(&str, f64, f64, f64); 60] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -604,6 +623,10 @@ impl InhandConfig {
             ("controller.opposition_blend", c.opposition_blend, 0.0, 1.0),
             ("controller.approach_speed_m_s", c.approach_speed_m_s, 0.0, 0.5),
             ("controller.max_target_lead_rad", c.max_target_lead_rad, 0.0, 1.0),
+            ("controller.offset_kp_position", c.offset_kp_position, 0.0, 1.0),
+            ("controller.offset_kp_force", c.offset_kp_force, 0.0, 10.0),
+            ("controller.offset_ki_force_per_s", c.offset_ki_force_per_s, 0.0, 1000.0),
+            ("controller.servo_stiffness_nm_per_rad", c.servo_stiffness_nm_per_rad, 0.01, 1000.0),
             ("controller.ik_damping_m", c.ik_damping_m, 1e-6, 0.1),
             ("controller.min_fingertip_distance_m", c.min_fingertip_distance_m, 0.0, 0.05),
             ("controller.contact_filter_s", c.contact_filter_s, 0.0, 10.0),
@@ -785,7 +808,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 56, "every numeric key of the config was tried");
+        assert_eq!(checked, 60, "every numeric key of the config was tried");
         assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
@@ -797,6 +820,11 @@ mod tests {
         assert!(error_of("[engine]\nfriction_cone = \"round\"\n").contains("line 2"));
         let total = InhandConfig::from_toml_str("[sensing]\nforce_reading = \"total\"\n", "f.toml").unwrap();
         assert_eq!(total.sensing.force_reading, ForceReading::Total);
+    }
+
+    #[test]
+    fn the_controllers_servo_stiffness_is_the_scenarios() {
+        assert_eq!(ControllerConfig::default().servo_stiffness_nm_per_rad, crate::scenario::SERVO.stiffness_nm_per_rad);
     }
 
     #[test]

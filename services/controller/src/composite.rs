@@ -43,6 +43,24 @@ pub fn force_branch_step(
     direction * (gains.k_stiff_m_per_n * force_correction)
 }
 
+/// The offset reading of eq. 6's force branch (`accumulate_targets = false`): the force the
+/// servos are to push along `direction`, `F = offset_kp_force·Δf + offset_ki_force_per_s·∫Δf`
+/// newtons (scaled by r and r² as [`force_branch_step`]), clamped at zero (a fingertip can
+/// only push). The controller turns it into joint leads through the servos' stiffness.
+pub fn offset_force(
+    gains: &ControllerConfig,
+    force_gain_scale: f64,
+    force_error_n: f64,
+    direction: &Vector3<f64>,
+    integrator: &mut ForceIntegrator,
+    dt_s: f64,
+) -> Vector3<f64> {
+    let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
+    let r = force_gain_scale;
+    let force = r * gains.offset_kp_force * force_error_n + r * r * gains.offset_ki_force_per_s * integral;
+    direction * force.max(0.0)
+}
+
 #[cfg(test)]
 mod tests {
     //! Against a compliant contact the PI force branch drives a constant force error to zero,

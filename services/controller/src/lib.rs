@@ -24,7 +24,7 @@ pub use guard::GuardedController;
 pub use player::{CommandPlayer, PlayError};
 pub use process::ControllerStage;
 
-use composite::{ForceIntegrator, force_branch_step};
+use composite::{ForceIntegrator, force_branch_step, offset_force};
 use contact_filter::{ContactFilter, FilterTimes};
 use force_planner::directions;
 use inhand_shared::config::{ControllerConfig, ForceBranchStart, TimingConfig};
@@ -342,18 +342,31 @@ impl Controller {
 
         // Eq. 6 per finger: this cycle's fingertip motion.
         let mut force_steps = [Vector3::zeros(); FINGERS];
+        // The offset reading's forces to push (N, along f̂), made into joint leads below.
+        let mut offset_forces = [Vector3::zeros(); FINGERS];
         let force_branch_acts = released || self.config.force_branch_from == ForceBranchStart::Grasp;
         for i in 0..FINGERS {
             if touching[i] && force_branch_acts {
                 let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
-                force_steps[i] = force_branch_step(
-                    &self.config,
-                    gain_scale,
-                    force_error,
-                    &plan.directions[i],
-                    &mut self.integrators[i],
-                    dt_s,
-                );
+                if self.config.accumulate_targets {
+                    force_steps[i] = force_branch_step(
+                        &self.config,
+                        gain_scale,
+                        force_error,
+                        &plan.directions[i],
+                        &mut self.integrators[i],
+                        dt_s,
+                    );
+                } else {
+                    offset_forces[i] = offset_force(
+                        &self.config,
+                        gain_scale,
+                        force_error,
+                        &plan.directions[i],
+                        &mut self.integrators[i],
+                        dt_s,
+                    );
+                }
             }
         }
         // A released object is moved by the position branch alone; the force branch squeezes.
@@ -365,7 +378,12 @@ impl Controller {
         let mut steps = [Vector3::zeros(); FINGERS];
         for i in 0..FINGERS {
             steps[i] = if touching[i] {
-                position_steps[i] * self.config.kp_position + force_steps[i]
+                let kp = if self.config.accumulate_targets {
+                    self.config.kp_position
+                } else {
+                    self.config.offset_kp_position
+                };
+                position_steps[i] * kp + force_steps[i]
             } else {
                 // No contact: close along the opposition axis; the force integral waits. Once
                 // released, a late sensor's no-contact reading lasts a whole sample, and one
@@ -384,10 +402,22 @@ impl Controller {
             finger_spacing::keep_fingertips_apart(&mut steps, &tips, self.config.min_fingertip_distance_m);
         }
 
-        // IK at the measured posture; the joint steps move the previous targets.
-        let previous = if self.config.accumulate_targets { *self.targets.get_or_insert(q) } else { q };
-        let mut targets = previous;
+        // IK at the measured posture; the joint steps move the previous targets (the offset
+        // reading: a touching finger's measured angles).
+        let accumulated = *self.targets.get_or_insert(q);
+        let mut targets = accumulated;
         for (i, chain) in self.hand.chains.iter().enumerate() {
+            let offset_reading = !self.config.accumulate_targets && touching[i];
+            let previous = if offset_reading { q } else { accumulated };
+            // The offset reading's force lead: the joint angles by which the servos must lead
+            // to push offset_forces[i] at the contact (τ = Jᵀ f, lead = τ / stiffness, shared
+            // by a DoF's coupled joints).
+            let force_lead = if offset_reading {
+                chain.point_jacobian_at(&chain_poses[i], &points[i]).transpose() * offset_forces[i]
+                    / self.config.servo_stiffness_nm_per_rad
+            } else {
+                DofVector::zeros()
+            };
             let now = chain.dof_values(&q);
             let step = chain.ik_step_at(&chain_poses[i], &q, &points[i], &steps[i], self.config.ik_damping_m);
             // While the readings are late (r < 1, the contacts' speed bounded), a redundant
@@ -406,7 +436,10 @@ impl Controller {
                 let dof = chain.dofs.iter().position(|d| d.joints.contains(&k)).expect("every joint has a DoF");
                 let lead = self.config.max_target_lead_rad;
                 let joint = &chain.joints[k];
-                targets[index] = (previous[index] + (value - now[dof]) + posture[dof])
+                targets[index] = (previous[index]
+                    + (value - now[dof])
+                    + posture[dof]
+                    + force_lead[dof] / chain.dofs[dof].joints.len() as f64)
                     .clamp(q[index] - lead, q[index] + lead)
                     .clamp(joint.lower_rad, joint.upper_rad);
             }

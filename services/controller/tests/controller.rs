@@ -200,3 +200,45 @@ fn a_force_branch_from_the_release_is_silent_before_it() {
     let command = c.step(&state(q, &contacts, weak, Phase::Grasp, 0));
     assert_ne!(command.target_joint_angles_rad, q);
 }
+
+#[test]
+fn the_offset_reading_pushes_its_force_through_the_servos_and_never_runs_ahead_of_its_bound() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let config = ControllerConfig { accumulate_targets: false, ..ControllerConfig::default() };
+    let mut c = Controller::new(hand.clone(), config.clone(), TimingConfig::default(), Task::TranslateY);
+    // Every finger touching with too little force, cycle after cycle, the posture unchanged.
+    let weak = [0.1; FINGERS];
+    let mut commands = Vec::new();
+    for k in 0..600 {
+        let command = c.step(&state(q, &contacts, weak, Phase::Stabilise, k * 1_000_000));
+        for (j, (target, now)) in command.target_joint_angles_rad.iter().zip(q).enumerate() {
+            assert!((target - now).abs() <= config.max_target_lead_rad + 1e-12, "cycle {k}, joint {j}");
+        }
+        commands.push(command);
+    }
+    assert_eq!(commands[598].target_joint_angles_rad, commands[599].target_joint_angles_rad);
+    let last = commands.pop();
+    // With the integral at its limit the targets stop: an offset, remade every cycle, where
+    // the accumulating reading would walk on. The servos then push F = kP·Δf + kI·I_max at each
+    // contact: the lead's torques K·(target − q), mapped back through the contact's Jacobian.
+    let command = last.unwrap();
+    for (i, chain) in hand.chains.iter().enumerate() {
+        let error = command.planned_force_n[i] - weak[i];
+        let expected = config.offset_kp_force * error + config.offset_ki_force_per_s * config.force_integral_limit_n_s;
+        let lead = chain.dof_values(&command.target_joint_angles_rad) - chain.dof_values(&q);
+        let torque = DofVectorOf::from_fn(|d, _| {
+            lead[d] * config.servo_stiffness_nm_per_rad * chain.dofs.get(d).map_or(0.0, |dof| dof.joints.len() as f64)
+        });
+        let jac = chain.point_jacobian(&q, &contacts[i]);
+        let force = (jac * jac.transpose()).try_inverse().unwrap() * (jac * torque);
+        assert!(
+            (force.norm() - expected).abs() < 1e-6 * expected,
+            "{:?}: the servos push {} N, the offset reading asked {expected} N",
+            chain.finger,
+            force.norm()
+        );
+    }
+}
+
+type DofVectorOf = inhand_shared::hand::DofVector;

@@ -71,7 +71,7 @@ impl FingerChain {
     }
 
     /// [`Self::point_jacobian`] at a posture whose forward kinematics is already known.
-    fn point_jacobian_at(&self, pose: &ChainPose, point_palm: &Point3<f64>) -> PointJacobian {
+    pub fn point_jacobian_at(&self, pose: &ChainPose, point_palm: &Point3<f64>) -> PointJacobian {
         let mut jac = PointJacobian::zeros();
         for (d, dof) in self.dofs.iter().enumerate() {
             for &k in &dof.joints {
