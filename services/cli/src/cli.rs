@@ -322,6 +322,18 @@ pub struct AblateCommand {
     /// Skip the friction × spread map of where the paper's planner works.
     #[arg(long)]
     pub no_map: bool,
+    /// Instead of the rows, the factorial over what the paper leaves open: the reading of u
+    /// (accumulate, offset) × the force reading (normal, total) × when the force branch starts
+    /// (grasp, release) × the engine (rapier, mujoco-elliptic, mujoco-pyramidal) × the
+    /// fingertips' spread (20, 22, 34 mm), the paper preset at σ_p 0.5 cm and σ_f 0.3 N.
+    #[arg(long)]
+    pub factorial: bool,
+    /// The factorial's episodes per cell (the same seeds 1 … N in every cell).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub cell_runs: u32,
+    /// The factorial's engines, comma-separated (default: all three).
+    #[arg(long, value_delimiter = ',')]
+    pub engines: Vec<String>,
     /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
     /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
     #[arg(long)]
@@ -585,6 +597,9 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
 }
 
 fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
+    if args.factorial {
+        return factorial(args, merged);
+    }
     let variants = if args.variants.is_empty() {
         crate::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
     } else {
@@ -652,6 +667,39 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
 }
 
 /// Merges the parts in `dirs` and runs their study's report on the merged results.
+fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
+    if !args.variants.is_empty() {
+        return Err(BadInput("--factorial: its cells are fixed; --variants names the other table's rows".into()).into());
+    }
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+    }
+    let engines: Vec<&str> = args.engines.iter().map(String::as_str).collect();
+    let plan = crate::ablate::factorial::FactorialPlan {
+        out: args.out.clone(),
+        runs_per_cell: args.cell_runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        cells: crate::ablate::factorial::cells(&engines).map_err(user_or_run_error)?,
+        base_file: args.config,
+    };
+    let Some(report) = crate::ablate::factorial::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    else {
+        part_written(args.shard, &plan.out);
+        return Ok(());
+    };
+    eprintln!("{}", crate::ablate::factorial::table(&report));
+    eprintln!(
+        "{} episodes in {:.0} s -> {}",
+        report.rows.iter().map(|r| r.runs).sum::<usize>(),
+        report.wall_s,
+        args.out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
 fn merge(dirs: &[PathBuf], out: Option<PathBuf>, json: bool) -> anyhow::Result<()> {
     let merged = crate::shard::merge(dirs).map_err(|e| BadInput(e.to_string()))?;
     let mut args = vec!["inhand".to_string()];

@@ -6,6 +6,7 @@
 //! Each variant is the paper preset plus one key (or the inhand preset), written as a config
 //! file into `DIR/configs/`, so that any row can be rerun by hand with `inhand sweep`.
 
+pub mod factorial;
 pub mod map;
 mod plot;
 
