@@ -99,3 +99,67 @@ fn an_ablation_row_and_the_friction_map_report_what_they_ran() {
     assert!(worst("paper") > worst("inhand") + 10.0, "paper {} inhand {}", worst("paper"), worst("inhand"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+fn factorial(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    Command::new(binary("inhand"))
+        .args(["ablate", "--factorial", "--engines", "rapier", "--cell-runs", "1", "--jobs", "2", "--config"])
+        .arg(short_config())
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .arg("--json")
+        .output()
+        .expect("inhand runs")
+}
+
+/// A row's outcome: what a part run and merged must give as the whole did.
+fn outcome(row: &serde_json::Value) -> String {
+    format!("{} {} {} {}", row["cell"], row["successes"], row["failures"], row["final_error_mean"])
+}
+
+#[test]
+fn the_factorial_runs_every_cell_of_its_engines_and_merges_from_parts() {
+    let root = fresh_dir("factorial");
+    let whole = root.join("whole");
+    let output = factorial(&whole, &[]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let report = json_of(&output);
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 24, "2 readings × 2 force readings × 2 branch starts × 3 spreads on rapier");
+    assert_eq!((report["pos_noise_m"].as_f64(), report["force_noise_n"].as_f64()), (Some(0.005), Some(0.3)));
+    for row in rows {
+        assert_eq!(row["engine"], "rapier");
+        assert_eq!(row["runs"], 1);
+        let grasp = row["failures"]["grasp"].as_u64().unwrap();
+        let successes = row["successes"].as_u64().unwrap();
+        rate_holds(&row["rate_all_runs"], successes, 1);
+        rate_holds(&row["paper_rate"], successes, 1 - grasp);
+        // The cell's config sets its levels over the short timing.
+        let config = std::fs::read_to_string(row["config_file"].as_str().unwrap()).unwrap();
+        let reading = if row["reading"] == "offset" { "false" } else { "true" };
+        assert!(config.contains(&format!("accumulate_targets = {reading}")), "{config}");
+        let spread = row["spread"].as_str().unwrap().trim_end_matches("mm").parse::<f64>().unwrap() / 1000.0;
+        assert!(config.contains(&format!("finger_spread_m = {spread}")), "{config}");
+        assert!(config.contains("motion_s = 0.3"), "the base file's timing is kept: {config}");
+    }
+    assert!(std::fs::read_to_string(whole.join("factorial.md")).unwrap().contains("| the paper (Vortex"));
+    // Two parts, merged, are the whole.
+    let parts: Vec<_> = (1..=2).map(|k| root.join(format!("part-{k}"))).collect();
+    for (k, part) in parts.iter().enumerate() {
+        let output = factorial(part, &["--shard", &format!("{}/2", k + 1)]);
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    }
+    let merged = root.join("merged");
+    let output = Command::new(binary("inhand"))
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let merged_rows: Vec<String> = json_of(&output)["rows"].as_array().unwrap().iter().map(outcome).collect();
+    assert_eq!(merged_rows, rows.iter().map(outcome).collect::<Vec<_>>());
+    std::fs::remove_dir_all(&root).ok();
+}
