@@ -223,8 +223,9 @@ pub enum Preset {
     /// spacing guard, filtered readings; ramp references.
     #[default]
     Inhand,
-    /// The paper's controller exactly: eq. 3's centroid directions, raw readings, no spacing
-    /// guard; step references.
+    /// What the paper specifies: eq. 3's centroid directions, raw readings, no spacing guard;
+    /// step references. Where the paper is silent (gains, the reading of u, the IK, the
+    /// approach) it keeps inhand's choices.
     Paper,
 }
 

@@ -36,7 +36,7 @@ pub struct EpisodeArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// The configuration the file's keys override: `inhand` (this project's controller) or
-    /// `paper` (the paper's controller exactly, with step references).
+    /// `paper` (what the paper specifies, with step references).
     #[arg(long, value_enum, default_value = "inhand")]
     pub preset: Preset,
     /// Shape of the translate-y and rotate-y references (default: the configuration's,

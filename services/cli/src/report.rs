@@ -148,9 +148,9 @@ fn markdown(
         plan.settings.preset.name(),
         plan.settings.file.as_ref().map_or(String::new(), |f| format!(" with {} over it", f.display())),
         if plan.settings.preset == Preset::Paper && plan.settings.file.is_none() {
-            "This is the paper's controller (eq. 1–6, raw readings, no spacing guard)."
+            "This is what the paper specifies (eq. 1–6, raw readings, no spacing guard), with inhand's choices where it is silent (docs/design.md)."
         } else {
-            "This is not the paper's controller exactly: see `inhand config --preset paper` for that."
+            "This is not the paper preset: see `inhand config --preset paper` for that."
         },
         figures_reference,
         sweeps_reference,

@@ -12,7 +12,7 @@ use std::str::FromStr;
 #[derive(Debug, Clone, Default, PartialEq, clap::Args)]
 pub struct Settings {
     /// The configuration the file's keys override: `inhand` (this project's controller) or
-    /// `paper` (the paper's controller exactly, with step references).
+    /// `paper` (what the paper specifies, with step references).
     #[arg(long, value_enum, default_value = "inhand")]
     pub preset: Preset,
     /// Controller gains and episode timing over the preset's (see `inhand config`).
