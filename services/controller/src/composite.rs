@@ -37,10 +37,23 @@ pub fn force_branch_step(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
+    let correction =
+        pi_correction(gains.kp_force, gains.ki_force_per_s, force_gain_scale, force_error_n, integrator, dt_s, gains);
+    direction * (gains.k_stiff_m_per_n * correction)
+}
+
+/// `r·k_P·Δf + r²·k_I·∫Δf`, the integral advanced by this cycle's error first.
+fn pi_correction(
+    kp: f64,
+    ki: f64,
+    r: f64,
+    force_error_n: f64,
+    integrator: &mut ForceIntegrator,
+    dt_s: f64,
+    gains: &ControllerConfig,
+) -> f64 {
     let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
-    let r = force_gain_scale;
-    let force_correction = r * gains.kp_force * force_error_n + r * r * gains.ki_force_per_s * integral;
-    direction * (gains.k_stiff_m_per_n * force_correction)
+    r * kp * force_error_n + r * r * ki * integral
 }
 
 /// The offset reading of eq. 6's force branch (`accumulate_targets = false`): the force the
@@ -55,10 +68,8 @@ pub fn offset_force(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
-    let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
-    let r = force_gain_scale;
-    let force = r * gains.offset_kp_force * force_error_n + r * r * gains.offset_ki_force_per_s * integral;
-    direction * force.max(0.0)
+    let (kp, ki) = (gains.offset_kp_force, gains.offset_ki_force_per_s);
+    direction * pi_correction(kp, ki, force_gain_scale, force_error_n, integrator, dt_s, gains).max(0.0)
 }
 
 #[cfg(test)]

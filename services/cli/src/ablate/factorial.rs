@@ -43,16 +43,26 @@ pub const READINGS: [Level; 2] = [
     level("accumulate", &[("controller", "accumulate_targets", "true")]),
     level("offset", &[("controller", "accumulate_targets", "false")]),
 ];
-pub const FORCES: [Level; 2] =
-    [level("normal", &[("sensing", "force_reading", "\"normal\"")]), level("total", &[("sensing", "force_reading", "\"total\"")])];
+pub const FORCES: [Level; 2] = [
+    level("normal", &[("sensing", "force_reading", "\"normal\"")]),
+    level("total", &[("sensing", "force_reading", "\"total\"")]),
+];
 pub const BRANCHES: [Level; 2] = [
     level("from-grasp", &[("controller", "force_branch_from", "\"grasp\"")]),
     level("from-release", &[("controller", "force_branch_from", "\"release\"")]),
 ];
 pub const ENGINES: [Level; 3] = [
     Level { name: "rapier", keys: &[], engine: Some(Engine::Rapier) },
-    Level { name: "mujoco-elliptic", keys: &[("engine", "friction_cone", "\"elliptic\"")], engine: Some(Engine::Mujoco) },
-    Level { name: "mujoco-pyramidal", keys: &[("engine", "friction_cone", "\"pyramidal\"")], engine: Some(Engine::Mujoco) },
+    Level {
+        name: "mujoco-elliptic",
+        keys: &[("engine", "friction_cone", "\"elliptic\"")],
+        engine: Some(Engine::Mujoco),
+    },
+    Level {
+        name: "mujoco-pyramidal",
+        keys: &[("engine", "friction_cone", "\"pyramidal\"")],
+        engine: Some(Engine::Mujoco),
+    },
 ];
 pub const SPREADS: [Level; 3] = [
     level("20mm", &[("grasp", "finger_spread_m", "0.020")]),
@@ -356,7 +366,11 @@ mod tests {
         let offset_release_total = all
             .iter()
             .find(|c| c.name() == "offset_total_from-release_mujoco-pyramidal_20mm")
-            .map(|c| Settings { preset: Preset::Paper, file: Some(config_file(&plan, c).unwrap()), ..Settings::default() })
+            .map(|c| Settings {
+                preset: Preset::Paper,
+                file: Some(config_file(&plan, c).unwrap()),
+                ..Settings::default()
+            })
             .unwrap()
             .resolve()
             .unwrap();
