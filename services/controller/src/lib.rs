@@ -348,13 +348,13 @@ impl Controller {
         for i in 0..FINGERS {
             if touching[i] && force_branch_acts {
                 let force_error = plan.magnitudes_n[i] - sensed[i].force_n;
-                let (branch, out) = if self.config.accumulate_targets {
-                    (force_branch_step as fn(_, _, _, _, _, _) -> _, &mut force_steps[i])
+                let (c, r, e, f) = (&self.config, gain_scale, force_error, &plan.directions[i]);
+                let integrator = &mut self.integrators[i];
+                if self.config.accumulate_targets {
+                    force_steps[i] = force_branch_step(c, r, e, f, integrator, dt_s);
                 } else {
-                    (offset_force as fn(_, _, _, _, _, _) -> _, &mut offset_forces[i])
-                };
-                *out =
-                    branch(&self.config, gain_scale, force_error, &plan.directions[i], &mut self.integrators[i], dt_s);
+                    offset_forces[i] = offset_force(c, r, e, f, integrator, dt_s);
+                }
             }
         }
         // A released object is moved by the position branch alone; the force branch squeezes.
