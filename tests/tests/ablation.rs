@@ -127,6 +127,7 @@ fn the_factorial_runs_every_cell_of_its_engines_and_merges_from_parts() {
     let rows = report["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 24, "2 readings × 2 force readings × 2 branch starts × 3 spreads on rapier");
     assert_eq!((report["pos_noise_m"].as_f64(), report["force_noise_n"].as_f64()), (Some(0.005), Some(0.3)));
+    let mut collided = 0;
     for row in rows {
         assert_eq!(row["engine"], "rapier");
         assert_eq!(row["runs"], 1);
@@ -141,7 +142,16 @@ fn the_factorial_runs_every_cell_of_its_engines_and_merges_from_parts() {
         let spread = row["spread"].as_str().unwrap().trim_end_matches("mm").parse::<f64>().unwrap() / 1000.0;
         assert!(config.contains(&format!("finger_spread_m = {spread}")), "{config}");
         assert!(config.contains("motion_s = 0.3"), "the base file's timing is kept: {config}");
+        // A collided run's first finger–finger contact, from its log: the step comes the
+        // short timing's 0.1 s of stabilisation after the release.
+        if row["failures"]["finger_collision"].as_u64().unwrap() > 0 {
+            let after_release = row["first_collision_after_release_s"].as_f64().expect("timed from the log");
+            let after_step = row["first_collision_after_step_s"].as_f64().unwrap();
+            assert!((after_release - after_step - 0.1).abs() < 1e-9, "{row}");
+            collided += 1;
+        }
     }
+    assert!(collided > 0, "the accumulating cells collide on rapier");
     assert!(std::fs::read_to_string(whole.join("factorial.md")).unwrap().contains("| the paper (Vortex"));
     // Two parts, merged, are the whole.
     let parts: Vec<_> = (1..=2).map(|k| root.join(format!("part-{k}"))).collect();

@@ -19,6 +19,7 @@ use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
 use inhand_shared::component::Engine;
 use inhand_shared::config::{Preset, Reference};
+use inhand_shared::frames::Phase;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -149,6 +150,30 @@ pub struct CellRow {
     /// that collided only (did the object still track?).
     pub final_error_mean: Option<f64>,
     pub collided_final_error_mean: Option<f64>,
+    /// When the collided runs' fingers first touched each other: the median over the runs of
+    /// the time from the release, and from the step (negative: before it), seconds. From the
+    /// episode logs (kept for every failed run).
+    pub first_collision_after_release_s: Option<f64>,
+    pub first_collision_after_step_s: Option<f64>,
+}
+
+/// The first finger–finger contact of a logged episode: seconds after the release and after
+/// the step (the manipulate phase's start). None without a log, a release or a collision.
+pub fn first_collision(log: &Path) -> Option<(f64, f64)> {
+    let log = inhand_recorder::read_log(log).ok()?;
+    let time_of = |phase: Phase| {
+        log.records.iter().find(|r| r.truth.header.phase() == Some(phase)).map(|r| r.truth.header.sim_time_ns)
+    };
+    let (release, step) = (time_of(Phase::Stabilise)?, time_of(Phase::Manipulate)?);
+    let first = log.records.iter().find(|r| r.truth.finger_collisions != 0)?.truth.header.sim_time_ns;
+    let seconds = |from: u64| (first as f64 - from as f64) * 1e-9;
+    Some((seconds(release), seconds(step)))
+}
+
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    (n > 0).then(|| if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) })
 }
 
 /// `factorial.json`.
@@ -219,8 +244,8 @@ pub fn run(plan: &FactorialPlan, batch: Batch) -> Result<Option<FactorialReport>
     let rows = plan
         .cells
         .iter()
-        .zip(study.results.chunks(plan.runs_per_cell))
-        .map(|(cell, results)| row(plan, cell, &seeds, results))
+        .zip(launches.chunks(plan.runs_per_cell).zip(study.results.chunks(plan.runs_per_cell)))
+        .map(|(cell, (launches, results))| row(plan, cell, &seeds, launches, results))
         .collect();
     let report = FactorialReport {
         object: "cylinder",
@@ -238,8 +263,20 @@ pub fn run(plan: &FactorialPlan, batch: Batch) -> Result<Option<FactorialReport>
     Ok(Some(report))
 }
 
-fn row(plan: &FactorialPlan, cell: &Cell, seeds: &[u64], results: &[EpisodeResult]) -> CellRow {
+fn row(
+    plan: &FactorialPlan,
+    cell: &Cell,
+    seeds: &[u64],
+    launches: &[RunOptions],
+    results: &[EpisodeResult],
+) -> CellRow {
     let stats = LevelStats::new(NOISE.0, NOISE.1, seeds, results);
+    let timings: Vec<(f64, f64)> = launches
+        .iter()
+        .zip(results)
+        .filter(|(_, r)| r.failure() == Some(Failure::FingerCollision))
+        .filter_map(|(launch, _)| first_collision(&launch.out_dir().join("episode.log")))
+        .collect();
     let collided: Vec<f64> = results
         .iter()
         .filter_map(EpisodeResult::summary)
@@ -262,6 +299,8 @@ fn row(plan: &FactorialPlan, cell: &Cell, seeds: &[u64], results: &[EpisodeResul
         inaccurate: stats.inaccurate,
         final_error_mean: stats.final_error_mean,
         collided_final_error_mean: crate::sweep::stats::mean_and_variance(&collided).0,
+        first_collision_after_release_s: median(timings.iter().map(|t| t.0).collect()),
+        first_collision_after_step_s: median(timings.iter().map(|t| t.1).collect()),
     }
 }
 
@@ -286,15 +325,15 @@ pub fn table(report: &FactorialReport) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| u | force reading | force branch | engine | spread | paper's rate [95 %] | over all runs [95 %] | grasp | collision | surface | lost | error > 0.2 | mean final error | collided runs' final error |"
+        "| u | force reading | force branch | engine | spread | paper's rate [95 %] | over all runs [95 %] | grasp | collision | surface | lost | error > 0.2 | mean final error | collided runs' final error | first collision after the release / the step (s, median) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let opt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
     for r in rows {
         let f = &r.failures;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.reading,
             r.force_reading,
             r.force_branch,
@@ -309,11 +348,15 @@ pub fn table(report: &FactorialReport) -> String {
             r.inaccurate,
             opt(r.final_error_mean),
             opt(r.collided_final_error_mean),
+            match (r.first_collision_after_release_s, r.first_collision_after_step_s) {
+                (Some(a), Some(b)) => format!("{a:.3} / {b:+.3}"),
+                _ => "-".into(),
+            },
         );
     }
     let _ = writeln!(
         md,
-        "| the paper (Vortex, its own runs) | | | | | {} | {} | 19 | 22 | 1 | – | – | below 0.2 | – |",
+        "| the paper (Vortex, its own runs) | | | | | {} | {} | 19 | 22 | 1 | – | – | below 0.2 | – | – |",
         report.paper.display(),
         Rate::new(report.paper.successes, 200).display(),
     );
