@@ -28,8 +28,6 @@ What the URDF needed, and where MuJoCo is set as rapier:
 - Solver, step and contact softness: see SUBSTEPS, CONTACT_SOLREF and CONTACT_SOLIMP.
 """
 
-import math
-
 import mujoco
 import numpy as np
 
@@ -240,7 +238,7 @@ class Scene:
         """Fills a SimState's joints, fingertips and object pose and a GroundTruth's body, from
         the contacts the last step's solver pushed on."""
         m, d = self.model, self.data
-        tips = Fingertips()
+        tips = Fingertips(self.total_force)
         non_tip = collisions = 0
         contacts = d.contact
         for i in range(d.ncon):
@@ -251,8 +249,6 @@ class Scene:
             force = self._force[0]
             if force <= 0.0:
                 continue
-            # The contact frame's force: normal, then the two frictional components.
-            reading = math.sqrt(force * force + self._force[1] ** 2 + self._force[2] ** 2) if self.total_force else force
             if g1 == self.object_geom or g2 == self.object_geom:
                 hand = g2 if g1 == self.object_geom else g1
                 finger = self.tip_geom.get(hand)
@@ -262,7 +258,9 @@ class Scene:
                     continue
                 # The contact frame's normal points from geom1 to geom2: on the object, outwards.
                 normal = contacts.frame[i][:3]
-                tips.add(finger, force, contacts.pos[i], normal if g1 == self.object_geom else -normal, reading)
+                # The contact frame's force: normal, then the two frictional components.
+                friction = (self._force[1], self._force[2])
+                tips.add(finger, force, contacts.pos[i], normal if g1 == self.object_geom else -normal, friction)
             else:
                 collisions |= collision_bit(self.geom_finger[g1], self.geom_finger[g2])
         position = d.qpos[self.object_qpos:self.object_qpos + 3]

@@ -17,7 +17,6 @@ Equivalences with rapier, and where the engines differ:
 - Solver: Bullet's own, with substeps (SUBSTEPS below); rapier's settings are its own.
 """
 
-import math
 import os
 import tempfile
 
@@ -247,7 +246,7 @@ class Scene:
         c = self.client
         position, orientation = pb.getBasePositionAndOrientation(self.object, physicsClientId=c)
         inverse_rotation = pb.invertTransform((0, 0, 0), orientation)[1]
-        tips = Fingertips()
+        tips = Fingertips(self.total_force)
         non_tip = 0
         for contact in pb.getContactPoints(self.hand, self.object, physicsClientId=c):
             force = contact[9]
@@ -262,8 +261,8 @@ class Scene:
             # Midway between the two bodies' points; the normal on the object points at the hand.
             a, b = contact[5], contact[6]
             # contact[10] and contact[12]: the two lateral friction forces.
-            reading = math.sqrt(force * force + contact[10] ** 2 + contact[12] ** 2) if self.total_force else force
-            tips.add(finger, force, [0.5 * (a[k] + b[k]) for k in range(3)], contact[7], reading)
+            friction = (contact[10], contact[12])
+            tips.add(finger, force, [0.5 * (a[k] + b[k]) for k in range(3)], contact[7], friction)
         collisions = 0
         for contact in pb.getContactPoints(self.hand, self.hand, physicsClientId=c):
             if contact[9] > 0.0:

@@ -13,18 +13,19 @@ from . import frames
 class Fingertips:
     """The touching contacts of one step, summed per fingertip."""
 
-    def __init__(self):
+    def __init__(self, total_force=False):
         # Per finger: [force, force-weighted point (world), force-weighted normal (world),
         # the force reading].
         self.tips = [[0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0.0] for _ in range(frames.FINGERS)]
+        self.total_force = total_force
 
-    def add(self, finger, force, point, normal, reading=None):
+    def add(self, finger, force, point, normal, friction=(0.0, 0.0)):
         """One touching contact (normal force `force` > 0) of `finger`'s distal link, at
-        `point`, with the object's outward `normal` (both in the world frame); `reading` is
-        what its sensor reads (the normal force if not given)."""
+        `point`, with the object's outward `normal` (both in the world frame) and its two
+        frictional force components, which a total-force reading adds in."""
         tip = self.tips[finger]
         tip[0] += force
-        tip[3] += force if reading is None else reading
+        tip[3] += math.sqrt(force * force + friction[0] ** 2 + friction[1] ** 2) if self.total_force else force
         for axis in range(3):
             tip[1][axis] += point[axis] * force
             tip[2][axis] += normal[axis] * force

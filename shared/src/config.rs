@@ -133,13 +133,13 @@ pub struct ControllerConfig {
     /// least squares drops that part of every step: a thumb that the speed-bounded step left
     /// in such a posture held the object off its target for the rest of the episode. 0: off.
     pub null_space_rate_rad_s: f64,
+    /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
+    /// which the null-space turn acts.
+    pub mobility_floor_m_per_rad: f64,
     /// When eq. 6's force branch starts acting: from the grasp of the fixed object (both
     /// presets), or only from its release, the phase the paper analyses. Before it, touching
     /// fingers hold their targets and the force integrals stay at zero.
     pub force_branch_from: ForceBranchStart,
-    /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
-    /// which the null-space turn acts.
-    pub mobility_floor_m_per_rad: f64,
 }
 
 impl Default for ControllerConfig {

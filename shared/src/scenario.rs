@@ -89,13 +89,26 @@ impl Scenario {
         timing: &crate::config::TimingConfig,
         gravity: Gravity,
     ) -> Result<Self, Unreachable> {
+        Self::with_spread(object, task, timing, gravity, None)
+    }
+
+    /// [`Self::new`] with the fingertips waiting `spread_m` apart along the object, if given
+    /// (else as far as its length allows).
+    fn with_spread(
+        object: &ObjectSpec,
+        task: crate::task::Task,
+        timing: &crate::config::TimingConfig,
+        gravity: Gravity,
+        spread_m: Option<f64>,
+    ) -> Result<Self, Unreachable> {
         let hand = HandModel::shadow();
-        let initial = crate::hand::pregrasp_posture(
+        let initial = crate::hand::pregrasp_posture_spread(
             &hand,
             object.half_width_y_m(),
             object.half_length_z_m(),
             PREGRASP_CLEARANCE_M,
             &object.name,
+            spread_m,
         )?;
         let y = object_placement_m(object.half_width_y_m());
         let total_steps = (task.episode_s(timing) / timing.step_s).round() as u64;
@@ -126,23 +139,9 @@ impl Scenario {
     }
 
     pub fn for_episode(episode: &Episode) -> Result<Self, Unreachable> {
-        let mut scenario = Self::new(&episode.object, episode.task, &episode.config.timing, episode.gravity)?;
-        let spread = episode.config.grasp.finger_spread_m;
-        if spread > 0.0 {
-            let object = &episode.object;
-            scenario.initial_joint_angles_rad = crate::hand::pregrasp_posture_spread(
-                &HandModel::shadow(),
-                object.half_width_y_m(),
-                object.half_length_z_m(),
-                PREGRASP_CLEARANCE_M,
-                &object.name,
-                Some(spread),
-            )?;
-        }
-        Ok(Self {
-            force_reading: episode.config.sensing.force_reading,
-            friction_cone: episode.config.engine.friction_cone,
-            ..scenario
-        })
+        let config = &episode.config;
+        let spread = Some(config.grasp.finger_spread_m).filter(|&s| s > 0.0);
+        let scenario = Self::with_spread(&episode.object, episode.task, &config.timing, episode.gravity, spread)?;
+        Ok(Self { force_reading: config.sensing.force_reading, friction_cone: config.engine.friction_cone, ..scenario })
     }
 }

@@ -666,7 +666,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
     execute_merged(cli, None)
 }
 
-/// Merges the parts in `dirs` and runs their study's report on the merged results.
+/// `inhand ablate --factorial`: the cells' episodes, or a part of them, or merged parts.
 fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     if !args.variants.is_empty() {
         return Err(BadInput("--factorial: its cells are fixed; --variants names the other table's rows".into()).into());
@@ -700,6 +700,7 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
     Ok(())
 }
 
+/// Merges the parts in `dirs` and runs their study's report on the merged results.
 fn merge(dirs: &[PathBuf], out: Option<PathBuf>, json: bool) -> anyhow::Result<()> {
     let merged = crate::shard::merge(dirs).map_err(|e| BadInput(e.to_string()))?;
     let mut args = vec!["inhand".to_string()];

@@ -37,8 +37,8 @@ pub fn force_branch_step(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
-    let correction =
-        pi_correction(gains.kp_force, gains.ki_force_per_s, force_gain_scale, force_error_n, integrator, dt_s, gains);
+    let (kp, ki, limit) = (gains.kp_force, gains.ki_force_per_s, gains.force_integral_limit_n_s);
+    let correction = pi_correction(kp, ki, force_gain_scale, force_error_n, integrator, dt_s, limit);
     direction * (gains.k_stiff_m_per_n * correction)
 }
 
@@ -50,9 +50,9 @@ fn pi_correction(
     force_error_n: f64,
     integrator: &mut ForceIntegrator,
     dt_s: f64,
-    gains: &ControllerConfig,
+    limit_n_s: f64,
 ) -> f64 {
-    let integral = integrator.update(force_error_n, dt_s, gains.force_integral_limit_n_s);
+    let integral = integrator.update(force_error_n, dt_s, limit_n_s);
     r * kp * force_error_n + r * r * ki * integral
 }
 
@@ -68,8 +68,8 @@ pub fn offset_force(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
-    let (kp, ki) = (gains.offset_kp_force, gains.offset_ki_force_per_s);
-    direction * pi_correction(kp, ki, force_gain_scale, force_error_n, integrator, dt_s, gains).max(0.0)
+    let (kp, ki, limit) = (gains.offset_kp_force, gains.offset_ki_force_per_s, gains.force_integral_limit_n_s);
+    direction * pi_correction(kp, ki, force_gain_scale, force_error_n, integrator, dt_s, limit).max(0.0)
 }
 
 #[cfg(test)]

@@ -167,8 +167,7 @@ impl FingerChain {
 
     /// The gradient of the point's mobility over the DoFs, the point carried with the fingertip
     /// link: with `u` (given) and `v` the least singular vectors of the Jacobian `J`,
-    /// dσ/dq = uᵀ (∂J/∂q) v,
-    /// and ∂J/∂q has a closed form for a chain of revolute joints. For joint `l` and the column
+    /// dσ/dq = uᵀ (∂J/∂q) v, and ∂J/∂q has a closed form for a chain of revolute joints. For joint `l` and the column
     /// `c_k = z_k × (p − o_k)` of joint `k`: `z_l × c_k` when `l` is at or before `k` (joint `l`
     /// turns everything beyond it), `z_k × c_l` after it (it moves only the point). None at a
     /// posture of exactly zero mobility, where the gradient is not defined.
@@ -367,15 +366,15 @@ impl FingerChain {
 /// How near its limit a DoF may be and still take part in a posture turn (rad).
 const POSTURE_LIMIT_MARGIN_RAD: f64 = 0.02;
 
-/// The least singular value of a 3 × n Jacobian, from the eigenvalues of `J·Jᵀ`.
 /// The least singular value of a point Jacobian and its left singular vector (the point's
-/// least mobile direction).
+/// least mobile direction), from the eigen-decomposition of `J·Jᵀ`.
 fn least_singular_pair(jac: &PointJacobian) -> (f64, Vector3<f64>) {
     let eigen = (jac * jac.transpose()).symmetric_eigen();
     let least = eigen.eigenvalues.imin();
     (eigen.eigenvalues[least].max(0.0).sqrt(), eigen.eigenvectors.column(least).into_owned())
 }
 
+/// The least singular value of a 3 × n Jacobian, from the eigenvalues of `J·Jᵀ`.
 fn least_singular_value(jac: &PointJacobian) -> f64 {
     let eigenvalues = (jac * jac.transpose()).symmetric_eigenvalues();
     eigenvalues.min().max(0.0).sqrt()

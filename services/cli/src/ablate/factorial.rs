@@ -83,7 +83,7 @@ pub struct Cell {
 
 impl Cell {
     pub fn name(&self) -> String {
-        [self.reading, self.force, self.branch, self.engine, self.spread].map(|l| l.name).join("_")
+        self.levels().map(|l| l.name).join("_")
     }
 
     fn levels(&self) -> [Level; 5] {
@@ -192,6 +192,11 @@ pub struct FactorialReport {
     pub wall_s: f64,
 }
 
+/// Where a cell's config file is written.
+fn config_path(plan: &FactorialPlan, cell: &Cell) -> PathBuf {
+    plan.out.join("configs").join(format!("{}.toml", cell.name()))
+}
+
 fn config_file(plan: &FactorialPlan, cell: &Cell) -> Result<PathBuf, LaunchError> {
     let keys: Vec<(&str, &str, toml::Value)> = cell
         .levels()
@@ -199,7 +204,7 @@ fn config_file(plan: &FactorialPlan, cell: &Cell) -> Result<PathBuf, LaunchError
         .flat_map(|l| l.keys.iter())
         .map(|(section, key, value)| (*section, *key, value.parse().expect("the levels' values are TOML")))
         .collect();
-    let file = plan.out.join("configs").join(format!("{}.toml", cell.name()));
+    let file = config_path(plan, cell);
     let note = format!("inhand ablate --factorial: cell {} over the paper preset", cell.name());
     crate::settings::write_config(plan.base_file.as_deref(), &keys, &file, &note)?;
     Ok(file)
@@ -290,7 +295,7 @@ fn row(
         force_branch: cell.branch.name.into(),
         engine: cell.engine.name.into(),
         spread: cell.spread.name.into(),
-        config_file: plan.out.join("configs").join(format!("{}.toml", cell.name())).display().to_string(),
+        config_file: config_path(plan, cell).display().to_string(),
         runs: stats.runs,
         successes: stats.successes,
         paper_rate: stats.paper_rate,
