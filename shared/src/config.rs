@@ -74,6 +74,10 @@ pub struct ControllerConfig {
     /// and per newton-second of its integral (1/s).
     pub offset_kp_force: f64,
     pub offset_ki_force_per_s: f64,
+    /// The offset reading's anti-windup, in its own unit: the integral term
+    /// `offset_ki_force_per_s·∫Δf` builds at most this force (N). The other reading's
+    /// `force_integral_limit_n_s` bounds a step per cycle, not a force.
+    pub offset_force_limit_n: f64,
     /// The hand's joint servos' stiffness (N·m/rad), what the offset reading's force lead is
     /// computed with: a property of the hand, not of the object.
     pub servo_stiffness_nm_per_rad: f64,
@@ -163,6 +167,7 @@ impl Default for ControllerConfig {
             offset_kp_position: 1.0,
             offset_kp_force: 0.5,
             offset_ki_force_per_s: 10.0,
+            offset_force_limit_n: 5.0,
             servo_stiffness_nm_per_rad: 5.0,
             grip_rise_n_per_s: 50.0,
             grip_max_n: 2.5,
@@ -614,7 +619,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 60] = [
+        let checks: [(&str, f64, f64, f64); 61] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -627,6 +632,7 @@ impl InhandConfig {
             ("controller.offset_kp_position", c.offset_kp_position, 0.0, 1.0),
             ("controller.offset_kp_force", c.offset_kp_force, 0.0, 10.0),
             ("controller.offset_ki_force_per_s", c.offset_ki_force_per_s, 0.0, 1000.0),
+            ("controller.offset_force_limit_n", c.offset_force_limit_n, 0.0, 20.0),
             ("controller.servo_stiffness_nm_per_rad", c.servo_stiffness_nm_per_rad, 0.01, 1000.0),
             ("controller.ik_damping_m", c.ik_damping_m, 1e-6, 0.1),
             ("controller.min_fingertip_distance_m", c.min_fingertip_distance_m, 0.0, 0.05),
@@ -809,7 +815,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 60, "every numeric key of the config was tried");
+        assert_eq!(checked, 61, "every numeric key of the config was tried");
         assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));

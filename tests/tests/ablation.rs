@@ -142,12 +142,17 @@ fn the_factorial_runs_every_cell_of_its_engines_and_merges_from_parts() {
         let spread = row["spread"].as_str().unwrap().trim_end_matches("mm").parse::<f64>().unwrap() / 1000.0;
         assert!(config.contains(&format!("finger_spread_m = {spread}")), "{config}");
         assert!(config.contains("motion_s = 0.3"), "the base file's timing is kept: {config}");
+        assert_eq!(row["replays_inexact"], 0, "{row}");
         // A collided run's first finger–finger contact, from its log: the step comes the
         // short timing's 0.1 s of stabilisation after the release.
         if row["failures"]["finger_collision"].as_u64().unwrap() > 0 {
             let after_release = row["first_collision_after_release_s"].as_f64().expect("timed from the log");
             let after_step = row["first_collision_after_step_s"].as_f64().unwrap();
             assert!((after_release - after_step - 0.1).abs() < 1e-9, "{row}");
+            // The integrals come from replaying the log through the controller, which gave
+            // every recorded command again; an integral is bounded by its limit.
+            let share = row["integral_share"].as_f64().expect("the outer fingers' windup");
+            assert!((0.0..=1.0).contains(&share), "{row}");
             collided += 1;
         }
     }

@@ -289,6 +289,9 @@ pub struct SweepCommand {
     /// Keep every episode's log (about 4 MB each), not only the failed episodes'.
     #[arg(long)]
     pub keep_logs: bool,
+    /// The simulator every episode runs on (pybullet and mujoco through the Python bridge).
+    #[arg(long, value_enum, default_value_t = inhand_shared::Engine::Rapier)]
+    pub sim: inhand_shared::Engine,
     /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
     /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
     #[arg(long)]
@@ -497,6 +500,7 @@ fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         settings: args.settings,
         peer_timeout_ms: 20_000,
         keep_logs: args.keep_logs,
+        sim: args.sim,
     };
     plan.episode_settings().resolve().map_err(|e| BadInput(e.to_string()))?;
     let Some(report) = crate::sweep::run_batch(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)? else {

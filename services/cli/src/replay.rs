@@ -81,18 +81,23 @@ fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
     Ok((log, contents))
 }
 
-fn task_of(header: &LogHeader) -> Result<Task, BadInput> {
+pub(crate) fn task_of(header: &LogHeader) -> Result<Task, BadInput> {
     Task::from_name(&header.motion).ok_or_else(|| BadInput(format!("the log's motion {:?} is unknown", header.motion)))
 }
 
 /// The recorded configuration, with `config`'s keys set over it.
-fn configuration(header: &LogHeader, config: Option<&Path>) -> Result<InhandConfig, BadInput> {
+pub(crate) fn configuration(header: &LogHeader, config: Option<&Path>) -> Result<InhandConfig, BadInput> {
     let recorded = InhandConfig::from_toml_str_over(Preset::Inhand, &header.config_toml, "the log's configuration")
         .map_err(|e| BadInput(e.to_string()))?;
     let Some(file) = config else { return Ok(recorded) };
     let text = std::fs::read_to_string(file).map_err(|e| BadInput(format!("config {}: {e}", file.display())))?;
     InhandConfig::from_toml_str_over_config(&recorded, &text, &file.display().to_string())
         .map_err(|e| BadInput(e.to_string()))
+}
+
+/// Whether two commands are the same, bit for bit.
+pub(crate) fn same_command(a: &JointCommand, b: &JointCommand) -> bool {
+    differing_fields(a, b).is_empty()
 }
 
 /// Which parts of two commands differ, bit for bit.

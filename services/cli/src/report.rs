@@ -81,6 +81,7 @@ pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
             settings: plan.settings.clone(),
             peer_timeout_ms: 20_000,
             keep_logs: false,
+            sim: inhand_shared::Engine::Rapier,
         };
         sweeps.push(crate::sweep::run(&sweep)?);
     }

@@ -21,6 +21,11 @@ impl GuardedController {
         Self { controller, limits: hand.joint_limits(), max_step_rad, last: None }
     }
 
+    /// The controller inside the guard.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
     /// The controller's answer to a checked state, clamped; flagged when clamping changed it.
     pub fn step(&mut self, state: &SimState) -> JointCommand {
         let mut command = self.controller.step(state);

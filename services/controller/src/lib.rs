@@ -252,6 +252,12 @@ impl Controller {
         }
     }
 
+    /// Each finger's force integral (N·s, eq. 6's ∫Δf, clamped to ±`force_integral_limit_n_s`):
+    /// how far a finger's force loop has wound up, for studies of the planner.
+    pub fn force_integrals_n_s(&self) -> [f64; FINGERS] {
+        self.integrators.map(|i| i.integral_n_s)
+    }
+
     /// One control cycle: the joint targets answering `state`.
     pub fn step(&mut self, state: &SimState) -> JointCommand {
         let q = state.joint_angles_rad;

@@ -44,6 +44,14 @@ impl ControllerStage {
         Self { source: Source::Recorded(player), faults: FaultPlan { fault: Fault::None, every: 1 } }
     }
 
+    /// The controller's force integrals (none when playing a log's commands).
+    pub fn force_integrals_n_s(&self) -> Option<[f64; inhand_shared::frames::FINGERS]> {
+        match &self.source {
+            Source::Controller(controller) => Some(controller.controller().force_integrals_n_s()),
+            Source::Recorded(_) => None,
+        }
+    }
+
     /// The command answering a state (none for the last one) and the state's check: a
     /// corrupt state is answered by holding.
     pub fn answer(&mut self, state: &SimState) -> Option<(JointCommand, Result<(), Rejection>)> {

@@ -210,22 +210,22 @@ fn the_offset_reading_pushes_its_force_through_the_servos_and_never_runs_ahead_o
     // Every finger touching with too little force, cycle after cycle, the posture unchanged.
     let weak = [0.1; FINGERS];
     let mut commands = Vec::new();
-    for k in 0..600 {
+    for k in 0..3000 {
         let command = c.step(&state(q, &contacts, weak, Phase::Stabilise, k * 1_000_000));
         for (j, (target, now)) in command.target_joint_angles_rad.iter().zip(q).enumerate() {
             assert!((target - now).abs() <= config.max_target_lead_rad + 1e-12, "cycle {k}, joint {j}");
         }
         commands.push(command);
     }
-    assert_eq!(commands[598].target_joint_angles_rad, commands[599].target_joint_angles_rad);
+    assert_eq!(commands[2998].target_joint_angles_rad, commands[2999].target_joint_angles_rad);
     let last = commands.pop();
     // With the integral at its limit the targets stop: an offset, remade every cycle, where
-    // the accumulating reading would walk on. The servos then push F = kP·Δf + kI·I_max at each
+    // the accumulating reading would walk on. The servos then push F = kP·Δf + the integral's force limit at each
     // contact: the lead's torques K·(target − q), mapped back through the contact's Jacobian.
     let command = last.unwrap();
     for (i, chain) in hand.chains.iter().enumerate() {
         let error = command.planned_force_n[i] - weak[i];
-        let expected = config.offset_kp_force * error + config.offset_ki_force_per_s * config.force_integral_limit_n_s;
+        let expected = config.offset_kp_force * error + config.offset_force_limit_n;
         let lead = chain.dof_values(&command.target_joint_angles_rad) - chain.dof_values(&q);
         let torque = DofVectorOf::from_fn(|d, _| {
             lead[d] * config.servo_stiffness_nm_per_rad * chain.dofs.get(d).map_or(0.0, |dof| dof.joints.len() as f64)

@@ -10,6 +10,7 @@
 //! Each cell is a config file in `DIR/configs/` (the paper preset's keys over a base file, if
 //! one is given), so that any cell can be rerun by hand.
 
+use super::mechanism::{self, RunTrace};
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
@@ -19,7 +20,6 @@ use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
 use inhand_shared::component::Engine;
 use inhand_shared::config::{Preset, Reference};
-use inhand_shared::frames::Phase;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -150,24 +150,44 @@ pub struct CellRow {
     /// that collided only (did the object still track?).
     pub final_error_mean: Option<f64>,
     pub collided_final_error_mean: Option<f64>,
-    /// When the collided runs' fingers first touched each other: the median over the runs of
-    /// the time from the release, and from the step (negative: before it), seconds. From the
-    /// episode logs (kept for every failed run).
+    /// The mechanism, from the episode logs (kept for every failed run; none in a merged
+    /// study, whose logs stay in its parts' directories). Runs whose fingers touched each other
+    /// after the start, whatever their failure class.
+    pub runs_with_finger_contact: usize,
+    /// Their first finger–finger contact: the median over the runs of the time from the
+    /// release, and from the step (negative: before it), seconds.
     pub first_collision_after_release_s: Option<f64>,
     pub first_collision_after_step_s: Option<f64>,
+    /// The median over those runs of each outer contact's mean speed along the cylinder
+    /// towards the other in the 100 ms before the first contact (mm/s).
+    pub inward_slide_mm_s: Option<f64>,
+    /// The median over those runs of the outer fingers' mean |∫Δf| / limit in that window.
+    pub integral_share: Option<f64>,
+    /// Logged runs whose replayed commands were not the recorded ones (their integrals are not
+    /// the run's): 0 expected.
+    pub replays_inexact: usize,
+    /// Each sample's median over the cell's logged runs, for the figures.
+    #[serde(skip)]
+    pub median_trace: Option<mechanism::RunTrace>,
 }
 
-/// The first finger–finger contact of a logged episode: seconds after the release and after
-/// the step (the manipulate phase's start). None without a log, a release or a collision.
-pub fn first_collision(log: &Path) -> Option<(f64, f64)> {
-    let log = inhand_recorder::read_log(log).ok()?;
-    let time_of = |phase: Phase| {
-        log.records.iter().find(|r| r.truth.header.phase() == Some(phase)).map(|r| r.truth.header.sim_time_ns)
+/// Each sample's median over runs of the same timing (None without a run).
+fn median_trace(traces: &[RunTrace]) -> Option<RunTrace> {
+    let first = traces.first()?;
+    let n = traces.iter().map(|t| t.t_s.len()).min()?;
+    let at = |k: usize, f: fn(&RunTrace) -> &Vec<f64>| {
+        median(traces.iter().map(|t| f(t)[k]).filter(|v| v.is_finite()).collect()).unwrap_or(f64::NAN)
     };
-    let (release, step) = (time_of(Phase::Stabilise)?, time_of(Phase::Manipulate)?);
-    let first = log.records.iter().find(|r| r.truth.finger_collisions != 0)?.truth.header.sim_time_ns;
-    let seconds = |from: u64| (first as f64 - from as f64) * 1e-9;
-    Some((seconds(release), seconds(step)))
+    Some(RunTrace {
+        t_s: first.t_s[..n].to_vec(),
+        gap_mm: (0..n).map(|k| at(k, |t| &t.gap_mm)).collect(),
+        outer_span_mm: (0..n).map(|k| at(k, |t| &t.outer_span_mm)).collect(),
+        integral_share: (0..n).map(|k| at(k, |t| &t.integral_share)).collect(),
+        release_s: first.release_s,
+        step_s: first.step_s,
+        first_collision_s: None,
+        replay_exact: traces.iter().all(|t| t.replay_exact),
+    })
 }
 
 fn median(mut values: Vec<f64>) -> Option<f64> {
@@ -276,12 +296,11 @@ fn row(
     results: &[EpisodeResult],
 ) -> CellRow {
     let stats = LevelStats::new(NOISE.0, NOISE.1, seeds, results);
-    let timings: Vec<(f64, f64)> = launches
-        .iter()
-        .zip(results)
-        .filter(|(_, r)| r.failure() == Some(Failure::FingerCollision))
-        .filter_map(|(launch, _)| first_collision(&launch.out_dir().join("episode.log")))
-        .collect();
+    let traces: Vec<RunTrace> =
+        launches.iter().filter_map(|launch| mechanism::trace(&launch.out_dir().join("episode.log"))).collect();
+    let touched: Vec<_> =
+        traces.iter().filter(|t| t.first_collision_s.is_some()).map(RunTrace::mechanism).collect();
+    let median_of = |f: fn(&mechanism::RunMechanism) -> Option<f64>| median(touched.iter().filter_map(f).collect());
     let collided: Vec<f64> = results
         .iter()
         .filter_map(EpisodeResult::summary)
@@ -304,8 +323,13 @@ fn row(
         inaccurate: stats.inaccurate,
         final_error_mean: stats.final_error_mean,
         collided_final_error_mean: crate::sweep::stats::mean_and_variance(&collided).0,
-        first_collision_after_release_s: median(timings.iter().map(|t| t.0).collect()),
-        first_collision_after_step_s: median(timings.iter().map(|t| t.1).collect()),
+        runs_with_finger_contact: touched.len(),
+        first_collision_after_release_s: median_of(|m| m.first_collision_after_release_s),
+        first_collision_after_step_s: median_of(|m| m.first_collision_after_step_s),
+        inward_slide_mm_s: median_of(|m| m.inward_slide_mm_s),
+        integral_share: median_of(|m| m.integral_share),
+        replays_inexact: traces.iter().filter(|t| !t.replay_exact).count(),
+        median_trace: median_trace(&traces),
     }
 }
 
@@ -317,7 +341,51 @@ pub fn write(report: &FactorialReport, dir: &Path) -> Result<(), LaunchError> {
     let text = serde_json::to_string_pretty(report).expect("the report serialises");
     std::fs::write(&json, text + "\n").map_err(|e| fail(&json, e.to_string()))?;
     let page = dir.join("factorial.md");
-    std::fs::write(&page, markdown(report)).map_err(|e| fail(&page, e.to_string()))
+    std::fs::write(&page, markdown(report)).map_err(|e| fail(&page, e.to_string()))?;
+    figures(report, dir).map_err(|(file, e)| fail(&file, e))
+}
+
+/// The cells the figures show: both readings on every engine, at the paper's normal reading,
+/// the force branch from the grasp and 22 mm.
+fn figure_rows(report: &FactorialReport) -> Vec<(&CellRow, &RunTrace)> {
+    report
+        .rows
+        .iter()
+        .filter(|r| r.force_reading == "normal" && r.force_branch == "from-grasp" && r.spread == "22mm")
+        .filter_map(|r| Some((r, r.median_trace.as_ref()?)))
+        .collect()
+}
+
+/// `mechanism-gap.svg`, `mechanism-slide.svg` and `mechanism-integral.svg`: each figure cell's
+/// median trace over its runs (none in a merged study).
+fn figures(report: &FactorialReport, dir: &Path) -> Result<(), (PathBuf, String)> {
+    use plotters::style::{BLACK, BLUE, CYAN, GREEN, MAGENTA, RED};
+    let rows = figure_rows(report);
+    let Some((_, first)) = rows.first() else { return Ok(()) };
+    let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+    let when = match (first.release_s, first.step_s) {
+        (Some(r), Some(s)) => format!(" (released at {r:.1} s, the step at {s:.1} s)"),
+        _ => String::new(),
+    };
+    let figures: [(&str, &str, fn(&RunTrace) -> &Vec<f64>); 3] = [
+        ("mechanism-gap.svg", "smallest gap between adjacent fingertips (mm)", |t| &t.gap_mm),
+        ("mechanism-slide.svg", "first to ring contact along the cylinder (mm)", |t| &t.outer_span_mm),
+        ("mechanism-integral.svg", "outer fingers' |force integral| / limit", |t| &t.integral_share),
+    ];
+    for (file, y_label, values) in figures {
+        let lines: Vec<inhand_recorder::Line> = rows
+            .iter()
+            .zip(colours.iter().cycle())
+            .map(|((row, trace), colour)| {
+                let points = trace.t_s.iter().zip(values(trace)).filter(|(_, v)| v.is_finite());
+                (format!("{} {}", row.reading, row.engine), points.map(|(t, v)| (*t, *v)).collect(), *colour)
+            })
+            .collect();
+        let path = dir.join(file);
+        let title = format!("the cells' median over their runs{when}");
+        inhand_recorder::overlay_svg(&path, &title, "simulated time (s)", y_label, &lines).map_err(|e| (path, e))?;
+    }
+    Ok(())
 }
 
 /// The table, best cells (the paper's rate) first, the paper's row last.
@@ -330,15 +398,15 @@ pub fn table(report: &FactorialReport) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| u | force reading | force branch | engine | spread | paper's rate [95 %] | over all runs [95 %] | grasp | collision | surface | lost | error > 0.2 | mean final error | collided runs' final error | first collision after the release / the step (s, median) |"
+        "| u | force reading | force branch | engine | spread | paper's rate [95 %] | over all runs [95 %] | grasp | collision | surface | lost | error > 0.2 | mean final error | collided runs' final error | runs with fingertips touching | first touch after the release / the step (s, median) | outer contacts' slide towards each other (mm/s) | outer integrals / limit |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let opt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
     for r in rows {
         let f = &r.failures;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.reading,
             r.force_reading,
             r.force_branch,
@@ -353,15 +421,18 @@ pub fn table(report: &FactorialReport) -> String {
             r.inaccurate,
             opt(r.final_error_mean),
             opt(r.collided_final_error_mean),
+            r.runs_with_finger_contact,
             match (r.first_collision_after_release_s, r.first_collision_after_step_s) {
                 (Some(a), Some(b)) => format!("{a:.3} / {b:+.3}"),
                 _ => "-".into(),
             },
+            r.inward_slide_mm_s.map_or_else(|| "-".to_string(), |v| format!("{v:.1}")),
+            r.integral_share.map_or_else(|| "-".to_string(), |v| format!("{v:.2}")),
         );
     }
     let _ = writeln!(
         md,
-        "| the paper (Vortex, its own runs) | | | | | {} | {} | 19 | 22 | 1 | – | – | below 0.2 | – | – |",
+        "| the paper (Vortex, its own runs) | | | | | {} | {} | 19 | 22 | 1 | – | – | below 0.2 | – | – | – | – | – |",
         report.paper.display(),
         Rate::new(report.paper.successes, 200).display(),
     );

@@ -8,6 +8,7 @@
 
 pub mod factorial;
 pub mod map;
+pub mod mechanism;
 mod plot;
 
 use crate::launcher::LaunchError;
@@ -209,6 +210,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
             settings: settings.clone(),
             peer_timeout_ms: 20_000,
             keep_logs: false,
+            sim: inhand_shared::Engine::Rapier,
         };
         plans.push((*variant, [sweep(Experiment::Exp1), sweep(Experiment::Exp2)]));
     }

@@ -9,7 +9,7 @@ use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
-use inhand_shared::RunOptions;
+use inhand_shared::{Engine, RunOptions};
 use inhand_shared::config::Reference;
 use serde::{Deserialize, Serialize};
 use stats::{LevelStats, Rate};
@@ -186,6 +186,8 @@ pub struct SweepPlan {
     pub peer_timeout_ms: u64,
     /// Keep every episode's log, not only those of failed episodes (4 MB each).
     pub keep_logs: bool,
+    /// The engine every episode runs on.
+    pub sim: Engine,
 }
 
 /// `sweep.json`.
@@ -201,6 +203,9 @@ pub struct SweepReport {
     pub config_file: Option<String>,
     #[serde(default)]
     pub reference: String,
+    /// The engine (rapier unless `--sim` named another).
+    #[serde(default = "rapier_name")]
+    pub sim: String,
     pub levels: Vec<LevelStats>,
     /// The paper's rate over every level: successes / (runs − grasp failures).
     pub overall_success_rate: Option<f64>,
@@ -244,7 +249,8 @@ pub fn launches(plan: &SweepPlan) -> Result<Vec<RunOptions>, LaunchError> {
             let episode = settings.episode("cylinder", "translate-y", level.noise, seed);
             let out = plan.out.join(format!("level-{:02}", l + 1)).join(format!("run-{:02}", r + 1));
             let run_id = format!("{tag}{}l{l}r{r}", plan.exp.name());
-            launches.push(RunOptions { peer_timeout_ms: plan.peer_timeout_ms, ..batch_run(episode, out, run_id) });
+            let run = batch_run(episode, out, run_id);
+            launches.push(RunOptions { peer_timeout_ms: plan.peer_timeout_ms, sim: plan.sim, ..run });
         }
     }
     Ok(launches)
@@ -302,6 +308,7 @@ pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeRe
         preset: settings.preset.name().into(),
         config_file: settings.file.as_ref().map(|f| f.display().to_string()),
         reference: settings.reference.unwrap_or_default().name().into(),
+        sim: plan.sim.name().into(),
         overall_success_rate: paper_rate.rate,
         paper_rate,
         rate_all_runs,
@@ -309,6 +316,10 @@ pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeRe
         levels,
         wall_s,
     }
+}
+
+fn rapier_name() -> String {
+    Engine::Rapier.name().into()
 }
 
 /// Writes `sweep.json` and the three plots.
