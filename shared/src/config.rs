@@ -166,7 +166,7 @@ impl Default for ControllerConfig {
             accumulate_targets: true,
             offset_kp_position: 1.0,
             offset_kp_force: 0.5,
-            offset_ki_force_per_s: 10.0,
+            offset_ki_force_per_s: 2.0,
             offset_force_limit_n: 5.0,
             servo_stiffness_nm_per_rad: 5.0,
             grip_rise_n_per_s: 50.0,

@@ -205,7 +205,9 @@ fn a_force_branch_from_the_release_is_silent_before_it() {
 fn the_offset_reading_pushes_its_force_through_the_servos_and_never_runs_ahead_of_its_bound() {
     let hand = HandModel::shadow();
     let (q, contacts) = grasp_posture(&hand);
-    let config = ControllerConfig { accumulate_targets: false, ..ControllerConfig::default() };
+    // A fast integral, so that it saturates within the test's 3 s.
+    let config =
+        ControllerConfig { accumulate_targets: false, offset_ki_force_per_s: 10.0, ..ControllerConfig::default() };
     let mut c = Controller::new(hand.clone(), config.clone(), TimingConfig::default(), Task::TranslateY);
     // Every finger touching with too little force, cycle after cycle, the posture unchanged.
     let weak = [0.1; FINGERS];

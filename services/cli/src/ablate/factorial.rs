@@ -163,6 +163,9 @@ pub struct CellRow {
     pub inward_slide_mm_s: Option<f64>,
     /// The median over those runs of the outer fingers' mean |∫Δf| / limit in that window.
     pub integral_share: Option<f64>,
+    /// The median over the cell's logged runs of how often a fingertip's contact ended during
+    /// the grasp (all fingers together): a grasp that makes and breaks its contacts.
+    pub grasp_contact_breaks: Option<f64>,
     /// Logged runs whose replayed commands were not the recorded ones (their integrals are not
     /// the run's): 0 expected.
     pub replays_inexact: usize,
@@ -187,6 +190,7 @@ fn median_trace(traces: &[RunTrace]) -> Option<RunTrace> {
         step_s: first.step_s,
         first_collision_s: None,
         replay_exact: traces.iter().all(|t| t.replay_exact),
+        grasp_contact_breaks: 0,
     })
 }
 
@@ -328,6 +332,7 @@ fn row(
         first_collision_after_step_s: median_of(|m| m.first_collision_after_step_s),
         inward_slide_mm_s: median_of(|m| m.inward_slide_mm_s),
         integral_share: median_of(|m| m.integral_share),
+        grasp_contact_breaks: median(traces.iter().map(|t| t.grasp_contact_breaks as f64).collect()),
         replays_inexact: traces.iter().filter(|t| !t.replay_exact).count(),
         median_trace: median_trace(&traces),
     }
@@ -398,15 +403,15 @@ pub fn table(report: &FactorialReport) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| u | force reading | force branch | engine | spread | paper's rate [95 %] | over all runs [95 %] | grasp | collision | surface | lost | error > 0.2 | mean final error | collided runs' final error | runs with fingertips touching | first touch after the release / the step (s, median) | outer contacts' slide towards each other (mm/s) | outer integrals / limit |"
+        "| u | force reading | force branch | engine | spread | paper's rate [95 %] | over all runs [95 %] | grasp | collision | surface | lost | error > 0.2 | mean final error | collided runs' final error | runs with fingertips touching | first touch after the release / the step (s, median) | outer contacts' slide towards each other (mm/s) | outer integrals / limit | contacts ended in the grasp (median) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let opt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
     for r in rows {
         let f = &r.failures;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.reading,
             r.force_reading,
             r.force_branch,
@@ -428,11 +433,12 @@ pub fn table(report: &FactorialReport) -> String {
             },
             r.inward_slide_mm_s.map_or_else(|| "-".to_string(), |v| format!("{v:.1}")),
             r.integral_share.map_or_else(|| "-".to_string(), |v| format!("{v:.2}")),
+            r.grasp_contact_breaks.map_or_else(|| "-".to_string(), |v| format!("{v:.0}")),
         );
     }
     let _ = writeln!(
         md,
-        "| the paper (Vortex, its own runs) | | | | | {} | {} | 19 | 22 | 1 | – | – | below 0.2 | – | – | – | – | – |",
+        "| the paper (Vortex, its own runs) | | | | | {} | {} | 19 | 22 | 1 | – | – | below 0.2 | – | – | – | – | – | – |",
         report.paper.display(),
         Rate::new(report.paper.successes, 200).display(),
     );

@@ -43,6 +43,8 @@ pub struct RunTrace {
     pub first_collision_s: Option<f64>,
     /// Whether every replayed command was the recorded one (else the integrals are not the run's).
     pub replay_exact: bool,
+    /// How often a fingertip's contact ended during the grasp, all fingers together.
+    pub grasp_contact_breaks: usize,
 }
 
 /// One run's mechanism in numbers.
@@ -58,6 +60,7 @@ pub struct RunMechanism {
     /// The outer fingers' mean |∫Δf| / limit over the window.
     pub integral_share: Option<f64>,
     pub replay_exact: bool,
+    pub grasp_contact_breaks: usize,
 }
 
 /// The traces of a logged run; None when the log cannot be read or replayed.
@@ -76,6 +79,7 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
     let hand = HandModel::shadow();
     let mut trace = RunTrace { replay_exact: true, ..RunTrace::default() };
     let mut apart_cycles = 0;
+    let mut touching = [false; FINGERS];
     for (k, record) in log.records.iter().enumerate() {
         let truth = &record.truth;
         let t_s = truth.header.sim_time_ns as f64 * 1e-9;
@@ -92,6 +96,11 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
             trace.first_collision_s.get_or_insert(t_s);
         }
         apart_cycles = if truth.finger_collisions == 0 { apart_cycles + 1 } else { 0 };
+        for (i, was) in touching.iter_mut().enumerate() {
+            let now = truth.contacts[i].in_contact != 0;
+            trace.grasp_contact_breaks += usize::from(phase == Some(Phase::Grasp) && *was && !now);
+            *was = now;
+        }
         if let (Some(recorded), Some((replayed, _))) = (&record.command, stage.answer(&record.sensed)) {
             trace.replay_exact &= crate::replay::same_command(recorded, &replayed);
         }
@@ -145,6 +154,7 @@ impl RunTrace {
             inward_slide_mm_s,
             integral_share: (!shares.is_empty()).then(|| shares.iter().sum::<f64>() / shares.len() as f64),
             replay_exact: self.replay_exact,
+            grasp_contact_breaks: self.grasp_contact_breaks,
         }
     }
 }
@@ -163,6 +173,7 @@ mod tests {
             step_s: Some(1.0),
             first_collision_s: Some(1.5),
             replay_exact: true,
+            grasp_contact_breaks: 0,
             t_s,
         }
     }
