@@ -93,6 +93,11 @@ pub struct ControllerConfig {
     /// without slip for `grip_hold_s`.
     pub grip_relax_n_per_s: f64,
     pub grip_hold_s: f64,
+    /// The grip's base while the tactile readings are late (their age above
+    /// `delay_reference_s`), instead of `grip_force_n` (N; 0: off). A late reading shows a
+    /// slide only after the object has gone, so the grip holds with a margin from the start;
+    /// slip raises it from there and it relaxes back to this base.
+    pub late_grip_force_n: f64,
     pub slip_distance_m: f64,
     pub slip_window_s: f64,
     /// The state estimators for sensors as real hands have them: a fingertip reading the
@@ -173,6 +178,7 @@ impl Default for ControllerConfig {
             grip_max_n: 2.5,
             grip_relax_n_per_s: 0.2,
             grip_hold_s: 1.0,
+            late_grip_force_n: 1.5,
             slip_distance_m: 0.0005,
             slip_window_s: 0.02,
             estimate_state: true,
@@ -253,6 +259,7 @@ impl Preset {
                     contact_filter_s: 0.0,
                     force_filter_s: 0.0,
                     grip_rise_n_per_s: 0.0,
+                    late_grip_force_n: 0.0,
                     estimate_state: false,
                     pose_filter_s: 0.0,
                     delay_reference_s: 0.0,
@@ -619,7 +626,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 61] = [
+        let checks: [(&str, f64, f64, f64); 62] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
@@ -643,6 +650,7 @@ impl InhandConfig {
             ("controller.grip_max_n", c.grip_max_n, 1e-3, 20.0),
             ("controller.grip_relax_n_per_s", c.grip_relax_n_per_s, 0.0, 100.0),
             ("controller.grip_hold_s", c.grip_hold_s, 0.0, 60.0),
+            ("controller.late_grip_force_n", c.late_grip_force_n, 0.0, 10.0),
             ("controller.slip_distance_m", c.slip_distance_m, 1e-5, 0.02),
             ("controller.slip_window_s", c.slip_window_s, 1e-3, 1.0),
             ("controller.pose_filter_s", c.pose_filter_s, 0.0, 10.0),
@@ -815,7 +823,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 61, "every numeric key of the config was tried");
+        assert_eq!(checked, 62, "every numeric key of the config was tried");
         assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));

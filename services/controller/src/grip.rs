@@ -45,6 +45,9 @@ impl Contacts {
 #[derive(Debug, Clone)]
 pub struct GripAdapter {
     grip_n: f64,
+    /// The grip it relaxes back to: `grip_force_n`, or `late_grip_force_n` once the readings
+    /// are late.
+    base_n: f64,
     /// The window's start and its cycles so far.
     window: Option<(Contacts, u64)>,
     /// Time since the last slip.
@@ -53,12 +56,20 @@ pub struct GripAdapter {
 
 impl GripAdapter {
     pub fn new(config: &ControllerConfig) -> Self {
-        Self { grip_n: config.grip_force_n, window: None, held_s: 0.0 }
+        Self { grip_n: config.grip_force_n, base_n: config.grip_force_n, window: None, held_s: 0.0 }
     }
 
     /// The mean grip force to plan with now.
     pub fn grip_n(&self) -> f64 {
         self.grip_n
+    }
+
+    /// Raises the base to `base_n` (never lowers it), and the grip with it.
+    pub fn raise_base(&mut self, base_n: f64) {
+        if base_n > self.base_n {
+            self.grip_n += base_n - self.base_n;
+            self.base_n = base_n;
+        }
     }
 
     /// One cycle of a released object. Returns whether a window just ended with slip, or
@@ -91,7 +102,7 @@ impl GripAdapter {
         } else {
             self.held_s += dt_s;
             if self.held_s >= config.grip_hold_s {
-                self.grip_n = (self.grip_n - config.grip_relax_n_per_s * dt_s).max(config.grip_force_n);
+                self.grip_n = (self.grip_n - config.grip_relax_n_per_s * dt_s).max(self.base_n);
             }
         }
         slip
@@ -200,6 +211,23 @@ mod tests {
         // 4 mm/s, for 2 s: 0.08 mm per window, far below the window's threshold.
         assert_eq!(probe.run(2000, 4e-6, 0.0), 0);
         assert_eq!(probe.adapter.grip_n(), probe.config.grip_force_n);
+    }
+
+    #[test]
+    fn a_raised_base_lifts_the_grip_and_is_what_it_relaxes_to() {
+        let mut probe = Probe::new(adaptive());
+        let config = probe.config.clone();
+        probe.adapter.raise_base(2.0);
+        assert_eq!(probe.adapter.grip_n(), 2.0);
+        // A lower base later changes nothing.
+        probe.adapter.raise_base(1.5);
+        assert_eq!(probe.adapter.grip_n(), 2.0);
+        // Slip raises it from the base; held, it relaxes back to the base, not below.
+        probe.run(100, 1e-4, 0.0);
+        assert!(probe.adapter.grip_n() > 2.0);
+        probe.run(100_000, 0.0, 0.0);
+        assert_eq!(probe.adapter.grip_n(), 2.0);
+        assert!(config.grip_force_n < 2.0);
     }
 
     #[test]

@@ -288,6 +288,10 @@ impl Controller {
             self.estimator.hold(std::array::from_fn(|i| touching[i].then_some((points[i], tip_links[i]))));
         }
         let gain_scale = self.force_gain_scale();
+        // Late readings catch a slide only after the object has gone: hold with a margin.
+        if gain_scale < 1.0 && self.config.late_grip_force_n > 0.0 {
+            self.grip.raise_base(self.config.late_grip_force_n.min(self.config.grip_max_n));
+        }
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
         if released {
             let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
@@ -531,6 +535,34 @@ mod tests {
         };
         let command = controller.step(&state);
         command.target_joint_angles_rad.iter().zip(&q).map(|(t, q)| (t - q).powi(2)).sum::<f64>().sqrt()
+    }
+
+    /// The mean planned force after 200 grasp cycles of tactile samples `age_ms` old.
+    fn grip_after(age_ms: u64, config: ControllerConfig) -> f64 {
+        let mut controller = Controller::new(HandModel::shadow(), config, TimingConfig::default(), Task::TranslateY);
+        let mut grip = 0.0;
+        for k in 0..200u64 {
+            let t_ns = 100_000_000 + k * 1_000_000;
+            let state = SimState {
+                header: FrameHeader { seq: k, sim_time_ns: t_ns, ..FrameHeader::ZERO },
+                joint_angles_rad: [0.0; JOINTS],
+                fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+                object_pose_palm: Pose::IDENTITY,
+                tactile_time_ns: t_ns - age_ms * 1_000_000,
+                pose_time_ns: t_ns,
+            };
+            grip = controller.step(&state).planned_force_n.iter().sum::<f64>() / FINGERS as f64;
+        }
+        grip
+    }
+
+    #[test]
+    fn late_readings_grip_with_the_late_base_and_fresh_ones_as_configured() {
+        let config = ControllerConfig::default();
+        assert!((grip_after(0, config.clone()) - config.grip_force_n).abs() < 1e-9);
+        assert!((grip_after(15, config.clone()) - config.late_grip_force_n).abs() < 1e-9);
+        let off = ControllerConfig { late_grip_force_n: 0.0, ..config.clone() };
+        assert!((grip_after(15, off) - config.grip_force_n).abs() < 1e-9);
     }
 
     #[test]
