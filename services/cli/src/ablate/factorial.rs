@@ -151,8 +151,8 @@ pub struct CellRow {
     pub final_error_mean: Option<f64>,
     pub collided_final_error_mean: Option<f64>,
     /// The mechanism, from the episode logs (kept for every failed run; none in a merged
-    /// study, whose logs stay in its parts' directories). Runs whose fingers touched each other
-    /// after the start, whatever their failure class.
+    /// study, whose logs stay in its parts' directories). Runs whose fingertips came together
+    /// after being apart (at 20 mm they touch from the start), whatever their failure class.
     pub runs_with_finger_contact: usize,
     /// Their first finger–finger contact: the median over the runs of the time from the
     /// release, and from the step (negative: before it), seconds.
