@@ -302,8 +302,7 @@ fn row(
     let stats = LevelStats::new(NOISE.0, NOISE.1, seeds, results);
     let traces: Vec<RunTrace> =
         launches.iter().filter_map(|launch| mechanism::trace(&launch.out_dir().join("episode.log"))).collect();
-    let touched: Vec<_> =
-        traces.iter().filter(|t| t.first_collision_s.is_some()).map(RunTrace::mechanism).collect();
+    let touched: Vec<_> = traces.iter().filter(|t| t.first_collision_s.is_some()).map(RunTrace::mechanism).collect();
     let median_of = |f: fn(&mechanism::RunMechanism) -> Option<f64>| median(touched.iter().filter_map(f).collect());
     let collided: Vec<f64> = results
         .iter()
@@ -361,6 +360,9 @@ fn figure_rows(report: &FactorialReport) -> Vec<(&CellRow, &RunTrace)> {
         .collect()
 }
 
+/// One of a trace's sampled series.
+type TraceField = fn(&RunTrace) -> &Vec<f64>;
+
 /// `mechanism-gap.svg`, `mechanism-slide.svg` and `mechanism-integral.svg`: each figure cell's
 /// median trace over its runs (none in a merged study).
 fn figures(report: &FactorialReport, dir: &Path) -> Result<(), (PathBuf, String)> {
@@ -372,7 +374,7 @@ fn figures(report: &FactorialReport, dir: &Path) -> Result<(), (PathBuf, String)
         (Some(r), Some(s)) => format!(" (released at {r:.1} s, the step at {s:.1} s)"),
         _ => String::new(),
     };
-    let figures: [(&str, &str, fn(&RunTrace) -> &Vec<f64>); 3] = [
+    let figures: [(&str, &str, TraceField); 3] = [
         ("mechanism-gap.svg", "smallest gap between adjacent fingertips (mm)", |t| &t.gap_mm),
         ("mechanism-slide.svg", "first to ring contact along the cylinder (mm)", |t| &t.outer_span_mm),
         ("mechanism-integral.svg", "outer fingers' |force integral| / limit", |t| &t.integral_share),

@@ -75,7 +75,8 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
     } else {
         c.offset_force_limit_n / c.offset_ki_force_per_s.max(f64::MIN_POSITIVE)
     };
-    let mut stage = ControllerStage::for_episode(&config, task_of(header).ok()?, FaultPlan { fault: Fault::None, every: 1 });
+    let mut stage =
+        ControllerStage::for_episode(&config, task_of(header).ok()?, FaultPlan { fault: Fault::None, every: 1 });
     let hand = HandModel::shadow();
     let mut trace = RunTrace { replay_exact: true, ..RunTrace::default() };
     let mut apart_cycles = 0;
