@@ -60,7 +60,7 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
         "force_filter_s" => to.force_filter_s = from.force_filter_s,
         "grip_rise_n_per_s" => to.grip_rise_n_per_s = from.grip_rise_n_per_s,
         // The state estimators come with their filter, the delay-scaled force gains, the
-        // speed limit and the thumb's posture turn under late readings.
+        // speed limit, the thumb's posture turn and the firmer grip under late readings.
         "estimate_state" => {
             to.estimate_state = from.estimate_state;
             to.pose_filter_s = from.pose_filter_s;
@@ -68,6 +68,7 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
             to.late_contact_speed_m_s = from.late_contact_speed_m_s;
             to.contact_memory_s = from.contact_memory_s;
             to.null_space_rate_rad_s = from.null_space_rate_rad_s;
+            to.late_grip_force_n = from.late_grip_force_n;
         }
         _ => unreachable!("{key} is not a change"),
     }
