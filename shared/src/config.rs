@@ -855,6 +855,7 @@ mod tests {
         assert!(!c.internal_force_branch && !inhand.controller.internal_force_branch);
         assert_eq!(c.contact_memory_s, 0.0);
         assert_eq!(c.null_space_rate_rad_s, 0.0);
+        assert_eq!(c.late_grip_force_n, 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -869,6 +870,7 @@ mod tests {
             late_contact_speed_m_s: inhand.controller.late_contact_speed_m_s,
             contact_memory_s: inhand.controller.contact_memory_s,
             null_space_rate_rad_s: inhand.controller.null_space_rate_rad_s,
+            late_grip_force_n: inhand.controller.late_grip_force_n,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);
