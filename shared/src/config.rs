@@ -76,7 +76,7 @@ pub struct ControllerConfig {
     pub offset_ki_force_per_s: f64,
     /// The offset reading's anti-windup, in its own unit: the integral term
     /// `offset_ki_force_per_s·∫Δf` builds at most this force (N). The other reading's
-    /// `force_integral_limit_n_s` bounds a step per cycle, not a force.
+    /// `force_integral_limit_n_s` bounds an integral whose term is a step per cycle.
     pub offset_force_limit_n: f64,
     /// The hand's joint servos' stiffness (N·m/rad), what the offset reading's force lead is
     /// computed with: a property of the hand, not of the object.
@@ -93,10 +93,10 @@ pub struct ControllerConfig {
     /// without slip for `grip_hold_s`.
     pub grip_relax_n_per_s: f64,
     pub grip_hold_s: f64,
-    /// The grip's base while the tactile readings are late (their age above
-    /// `delay_reference_s`), instead of `grip_force_n` (N; 0: off). A late reading shows a
-    /// slide only after the object has gone, so the grip holds with a margin from the start;
-    /// slip raises it from there and it relaxes back to this base.
+    /// The grip's base while the tactile readings are late (while their delay scales the
+    /// force gains down, see `delay_reference_s`), instead of `grip_force_n` (N; 0: off). A
+    /// late reading shows a slide only after the object has gone, so the grip holds with a
+    /// margin from the start; slip raises it from there and it relaxes back to this base.
     pub late_grip_force_n: f64,
     pub slip_distance_m: f64,
     pub slip_window_s: f64,

@@ -222,8 +222,9 @@ fn the_offset_reading_pushes_its_force_through_the_servos_and_never_runs_ahead_o
     assert_eq!(commands[2998].target_joint_angles_rad, commands[2999].target_joint_angles_rad);
     let last = commands.pop();
     // With the integral at its limit the targets stop: an offset, remade every cycle, where
-    // the accumulating reading would walk on. The servos then push F = kP·Δf + the integral's force limit at each
-    // contact: the lead's torques K·(target − q), mapped back through the contact's Jacobian.
+    // the accumulating reading would walk on. The servos then push F = kP·Δf + the integral's
+    // force limit at each contact: the lead's torques K·(target − q), mapped back through the
+    // contact's Jacobian.
     let command = last.unwrap();
     for (i, chain) in hand.chains.iter().enumerate() {
         let error = command.planned_force_n[i] - weak[i];
