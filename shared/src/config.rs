@@ -151,6 +151,19 @@ pub struct ControllerConfig {
     pub force_branch_from: ForceBranchStart,
 }
 
+impl ControllerConfig {
+    /// The bound on each finger's force integral ∫Δf (N·s) under the configured reading of u:
+    /// `force_integral_limit_n_s` when accumulating, else the offset reading's force limit over
+    /// its integral gain (0 without an integral).
+    pub fn force_integral_bound_n_s(&self) -> f64 {
+        match (self.accumulate_targets, self.offset_ki_force_per_s > 0.0) {
+            (true, _) => self.force_integral_limit_n_s,
+            (false, true) => self.offset_force_limit_n / self.offset_ki_force_per_s,
+            (false, false) => 0.0,
+        }
+    }
+}
+
 impl Default for ControllerConfig {
     fn default() -> Self {
         Self {

@@ -37,7 +37,7 @@ pub fn force_branch_step(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
-    let (kp, ki, limit) = (gains.kp_force, gains.ki_force_per_s, gains.force_integral_limit_n_s);
+    let (kp, ki, limit) = (gains.kp_force, gains.ki_force_per_s, gains.force_integral_bound_n_s());
     let correction = pi_correction(kp, ki, force_gain_scale, force_error_n, integrator, dt_s, limit);
     direction * (gains.k_stiff_m_per_n * correction)
 }
@@ -68,9 +68,7 @@ pub fn offset_force(
     integrator: &mut ForceIntegrator,
     dt_s: f64,
 ) -> Vector3<f64> {
-    let (kp, ki) = (gains.offset_kp_force, gains.offset_ki_force_per_s);
-    // The integral's bound, from the largest force its term may build.
-    let limit = if ki > 0.0 { gains.offset_force_limit_n / ki } else { 0.0 };
+    let (kp, ki, limit) = (gains.offset_kp_force, gains.offset_ki_force_per_s, gains.force_integral_bound_n_s());
     direction * pi_correction(kp, ki, force_gain_scale, force_error_n, integrator, dt_s, limit).max(0.0)
 }
 

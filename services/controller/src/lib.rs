@@ -252,9 +252,9 @@ impl Controller {
         }
     }
 
-    /// Each finger's force integral (N·s, eq. 6's ∫Δf, within its reading's bound:
-    /// `force_integral_limit_n_s`, or `offset_force_limit_n / offset_ki_force_per_s`): how far
-    /// a finger's force loop has wound up, for studies of the planner.
+    /// Each finger's force integral (N·s, eq. 6's ∫Δf, within
+    /// `ControllerConfig::force_integral_bound_n_s`): how far a finger's force loop has wound
+    /// up, for studies of the planner.
     pub fn force_integrals_n_s(&self) -> [f64; FINGERS] {
         self.integrators.map(|i| i.integral_n_s)
     }

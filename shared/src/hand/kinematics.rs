@@ -167,10 +167,10 @@ impl FingerChain {
 
     /// The gradient of the point's mobility over the DoFs, the point carried with the fingertip
     /// link: with `u` (given) and `v` the least singular vectors of the Jacobian `J`,
-    /// dσ/dq = uᵀ (∂J/∂q) v, and ∂J/∂q has a closed form for a chain of revolute joints. For joint `l` and the column
-    /// `c_k = z_k × (p − o_k)` of joint `k`: `z_l × c_k` when `l` is at or before `k` (joint `l`
-    /// turns everything beyond it), `z_k × c_l` after it (it moves only the point). None at a
-    /// posture of exactly zero mobility, where the gradient is not defined.
+    /// dσ/dq = uᵀ (∂J/∂q) v, and ∂J/∂q has a closed form for a chain of revolute joints. For
+    /// joint `l` and the column `c_k = z_k × (p − o_k)` of joint `k`: `z_l × c_k` when `l` is at
+    /// or before `k` (joint `l` turns everything beyond it), `z_k × c_l` after it (it moves only
+    /// the point). None at a posture of exactly zero mobility, where the gradient is not defined.
     fn mobility_gradient(
         &self,
         pose: &ChainPose,

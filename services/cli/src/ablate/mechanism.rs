@@ -68,13 +68,7 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
     let log = read_log(log_path).ok()?;
     let header = &log.header;
     let config = configuration(header, None).ok()?;
-    // Each reading's own bound on the integral (the offset reading's from its force limit).
-    let c = &config.controller;
-    let limit = if c.accumulate_targets {
-        c.force_integral_limit_n_s
-    } else {
-        c.offset_force_limit_n / c.offset_ki_force_per_s.max(f64::MIN_POSITIVE)
-    };
+    let limit = config.controller.force_integral_bound_n_s();
     let mut stage =
         ControllerStage::for_episode(&config, task_of(header).ok()?, FaultPlan { fault: Fault::None, every: 1 });
     let hand = HandModel::shadow();
@@ -114,10 +108,10 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
         let gap = |i: usize, j: usize| {
             (centres[i] - centres[j]).norm() - hand.chains[i].tip_radius_m - hand.chains[j].tip_radius_m
         };
-        let object = truth.object_pose_world.to_isometry();
+        let world_to_object = truth.object_pose_world.to_isometry().inverse();
         let axial = |i: usize| {
             let c = &truth.contacts[i];
-            (c.in_contact != 0).then(|| (object.inverse() * Point3::from(c.point_world_m)).z)
+            (c.in_contact != 0).then(|| (world_to_object * Point3::from(c.point_world_m)).z)
         };
         let span = match (axial(OUTER[0]), axial(OUTER[1])) {
             (Some(a), Some(b)) => (a - b).abs() * 1e3,
@@ -126,7 +120,9 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
         trace.t_s.push(t_s);
         trace.gap_mm.push(gap(1, 2).min(gap(2, 3)) * 1e3);
         trace.outer_span_mm.push(span);
-        trace.integral_share.push(OUTER.iter().map(|&i| integrals[i].abs() / limit).sum::<f64>() / 2.0);
+        // Without an integral (a bound of 0) nothing winds up.
+        let share = |i: usize| if limit > 0.0 { integrals[i].abs() / limit } else { 0.0 };
+        trace.integral_share.push(OUTER.iter().map(|&i| share(i)).sum::<f64>() / 2.0);
     }
     Some(trace)
 }
