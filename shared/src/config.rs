@@ -130,6 +130,22 @@ pub struct ControllerConfig {
     /// adds each finger's force branch as it is, as the paper does. An option: it loses the
     /// noisy figure eights (docs/design.md).
     pub internal_force_branch: bool,
+    /// Whether the force plan carries the load: once the object is released, the net force
+    /// the fingertips sense along their own surface normals (filtered over `load_filter_s`,
+    /// at most `load_max_n`) is added to the zero-net plan, with no finger below its unloaded
+    /// plan, so that the force loop does not fight a weight along the contact normals and the
+    /// position branch takes the object back to its reference. `false` (the paper preset)
+    /// plans zero net force, as the paper does.
+    pub carry_load: bool,
+    /// The grip through the grasp and the release (N, mean; 0: off): the weight comes onto the
+    /// fingers all at once at the release, faster than a slip can be sensed and answered, so
+    /// the grasp squeezes with this margin and relaxes back to its base as after slip, once the
+    /// released object has been held without slip for `grip_hold_s` (`grip_relax_n_per_s`).
+    pub release_grip_force_n: f64,
+    /// Time constant of the load estimate (s); 0 takes each cycle's sum whole.
+    pub load_filter_s: f64,
+    /// The largest load the plan carries (N).
+    pub load_max_n: f64,
     /// How long a contact that ended is remembered (s): one that starts again within it
     /// resumes from its filtered location instead of its first reading (force noise dipping
     /// under the sensor's threshold for a sample ends a contact, and each new start took a
@@ -199,6 +215,10 @@ impl Default for ControllerConfig {
             delay_reference_s: 0.003,
             late_contact_speed_m_s: 0.02,
             internal_force_branch: false,
+            carry_load: true,
+            release_grip_force_n: 1.5,
+            load_filter_s: 0.02,
+            load_max_n: 4.0,
             contact_memory_s: 0.05,
             null_space_rate_rad_s: 1.0,
             mobility_floor_m_per_rad: 0.02,
@@ -273,6 +293,8 @@ impl Preset {
                     force_filter_s: 0.0,
                     grip_rise_n_per_s: 0.0,
                     late_grip_force_n: 0.0,
+                    carry_load: false,
+                    release_grip_force_n: 0.0,
                     estimate_state: false,
                     pose_filter_s: 0.0,
                     delay_reference_s: 0.0,
@@ -639,9 +661,12 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 62] = [
+        let checks: [(&str, f64, f64, f64); 65] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
+            ("controller.load_filter_s", c.load_filter_s, 0.0, 10.0),
+            ("controller.release_grip_force_n", c.release_grip_force_n, 0.0, 100.0),
+            ("controller.load_max_n", c.load_max_n, 0.0, 100.0),
             ("controller.kp_force", c.kp_force, 0.0, 1.0),
             ("controller.ki_force_per_s", c.ki_force_per_s, 0.0, 1000.0),
             ("controller.force_integral_limit_n_s", c.force_integral_limit_n_s, 0.0, 100.0),

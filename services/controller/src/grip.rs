@@ -72,6 +72,15 @@ impl GripAdapter {
         }
     }
 
+    /// Lifts the grip to at least `grip_n` now, as after slip: it relaxes back to the base once
+    /// the object has been held without slip for `grip_hold_s`.
+    pub fn lift(&mut self, grip_n: f64) {
+        if grip_n > self.grip_n {
+            self.grip_n = grip_n;
+            self.held_s = 0.0;
+        }
+    }
+
     /// One cycle of a released object. Returns whether a window just ended with slip, or
     /// `seen_elsewhere` (slip another check saw this cycle) raised the grip.
     /// `noise_m` widens the slip distance by what the pose's noise alone can move it.

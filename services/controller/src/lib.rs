@@ -12,6 +12,7 @@ mod force_planner;
 mod grip;
 mod guard;
 mod internal_motion;
+mod load;
 mod player;
 mod pose_estimator;
 mod position_planner;
@@ -33,6 +34,7 @@ use inhand_shared::frames::{
 };
 use inhand_shared::hand::{ChainPose, DofVector, HandModel, palm_in_world};
 use inhand_shared::task::Task;
+use load::LoadEstimate;
 use nalgebra::{Isometry3, Point3, Vector3};
 use pose_estimator::PoseEstimator;
 use tracker_slip::TrackerSlip;
@@ -62,6 +64,10 @@ pub struct Controller {
     /// The pose tracker's noise, measured while the object is fixed (the grasp phase).
     tracker_noise: TrackerNoise,
     tracker_slip: TrackerSlip,
+    /// The load the fingers carry once the object is released (`carry_load`).
+    load: LoadEstimate,
+    /// Whether the grip was lifted for the release (`release_grip_force_n`).
+    lifted: bool,
 }
 
 /// The tracker noise `pose_filter_s` is set for.
@@ -174,6 +180,8 @@ impl Controller {
             tactile_timing: TactileTiming::default(),
             tracker_noise: TrackerNoise::default(),
             tracker_slip: TrackerSlip::default(),
+            load: LoadEstimate::default(),
+            lifted: false,
         }
     }
 
@@ -293,6 +301,12 @@ impl Controller {
         if gain_scale < 1.0 && self.config.late_grip_force_n > 0.0 {
             self.grip.raise_base(self.config.late_grip_force_n.min(self.config.grip_max_n));
         }
+        // The weight comes on at the release, faster than slip is sensed and answered: the
+        // grasp squeezes with a margin from the start, relaxed once the object is held.
+        if !self.lifted {
+            self.lifted = true;
+            self.grip.lift(self.config.release_grip_force_n.min(self.config.grip_max_n));
+        }
         // Once released, slip (object and fingertip moving apart at a contact) raises the grip.
         if released {
             let locations = std::array::from_fn(|i| touching[i].then_some(points[i]));
@@ -325,10 +339,17 @@ impl Controller {
         let grip_n = self.grip.grip_n();
         let mut flags = 0;
         let blend = self.config.opposition_blend;
-        let plan = plan_forces(&points, &[true; FINGERS], grip_n, blend).unwrap_or_else(|_| {
+        let mut plan = plan_forces(&points, &[true; FINGERS], grip_n, blend).unwrap_or_else(|_| {
             flags |= COMMAND_FLAG_NO_POSITIVE_FORCES;
             equal_forces(&points, grip_n, blend)
         });
+        // Before the release the fixture carries the object: only a released one has a load.
+        if released && self.config.carry_load {
+            let forces = std::array::from_fn(|i| touching[i].then_some(sensed[i].force_n));
+            let (tau, max) = (self.config.load_filter_s, self.config.load_max_n);
+            self.load.update(&forces, &plan.directions, dt_s, tau, max);
+            plan = load::carry(&plan, &touching, &self.load.net_n());
+        }
 
         // Eq. 2 per contact: the step that carries it with the object to the reference.
         let mut position_steps: [Vector3<f64>; FINGERS] = std::array::from_fn(|i| match &reference {
@@ -371,7 +392,8 @@ impl Controller {
         // A released object is moved by the position branch alone; the force branch squeezes.
         // Only with readings of this cycle: under late ones (r < 1) it was measured to cost
         // more than it gave (docs/design.md).
-        if released && self.config.internal_force_branch && gain_scale >= 1.0 {
+        let split = self.config.internal_force_branch || self.config.carry_load;
+        if released && split && gain_scale >= 1.0 {
             internal_motion::remove_rigid_motion(&points, &mut force_steps, &touching);
         }
         let mut steps = [Vector3::zeros(); FINGERS];

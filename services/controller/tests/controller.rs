@@ -39,8 +39,12 @@ fn state(
     }
 }
 
+/// The controller without the load term, whose plan follows the sensed forces' net: with it,
+/// sensed forces equal to one cycle's plan are not the next cycle's (see
+/// `the_loaded_plan_pushes_the_sensed_net_force_and_keeps_every_finger_at_its_plan`).
 fn controller(task: Task) -> Controller {
-    Controller::new(HandModel::shadow(), ControllerConfig::default(), TimingConfig::default(), task)
+    let config = ControllerConfig { carry_load: false, ..ControllerConfig::default() };
+    Controller::new(HandModel::shadow(), config, TimingConfig::default(), task)
 }
 
 /// Where each fingertip would go if the joints reached the command, relative to where the
@@ -74,6 +78,37 @@ fn a_balanced_grasp_without_motion_holds_still() {
     }
     let mean = planned.iter().sum::<f64>() / 4.0;
     assert!((mean - 1.0).abs() < 1e-9, "mean planned force {mean}");
+}
+
+#[test]
+fn the_loaded_plan_pushes_the_sensed_net_force_and_keeps_every_finger_at_its_plan() {
+    let hand = HandModel::shadow();
+    let (q, contacts) = grasp_posture(&hand);
+    let unloaded = controller(Task::TranslateY).step(&state(q, &contacts, [1.0; 4], Phase::Stabilise, 0));
+    // A weight pressing the object onto the thumb: it senses 0.8 N more than planned.
+    let mut sensed = unloaded.planned_force_n;
+    sensed[0] += 0.8;
+    let mut c = Controller::new(hand.clone(), ControllerConfig::default(), TimingConfig::default(), Task::TranslateY);
+    let mut planned = [0.0; FINGERS];
+    for k in 0..500u64 {
+        planned = c.step(&state(q, &contacts, sensed, Phase::Stabilise, k * 1_000_000)).planned_force_n;
+    }
+    // Along the plan's directions (recomputed here from the contacts, as the planner does).
+    let plan =
+        inhand_controller::plan_forces(&contacts, &[true; FINGERS], 1.0, ControllerConfig::default().opposition_blend)
+            .unwrap();
+    let net = |f: &[f64; FINGERS]| (0..FINGERS).map(|i| plan.directions[i] * f[i]).sum::<Vector3<f64>>();
+    let (wanted, got) = (net(&sensed), net(&planned));
+    assert!(wanted.norm() > 0.5, "the sensed net force {wanted}");
+    assert!((got - wanted).norm() < 0.02 * wanted.norm(), "planned net {got} against the sensed {wanted}");
+    for i in 0..FINGERS {
+        assert!(planned[i] >= unloaded.planned_force_n[i] - 1e-9, "finger {i}: {planned:?}");
+    }
+    // Without the load term the plan keeps zero net force whatever is sensed (up to what its
+    // continuity near coplanar contacts leaves, a few percent of the grip).
+    let mut off = controller(Task::TranslateY);
+    let zero = off.step(&state(q, &contacts, sensed, Phase::Stabilise, 0)).planned_force_n;
+    assert!(net(&zero).norm() < 0.1 * wanted.norm(), "{}", net(&zero));
 }
 
 #[test]

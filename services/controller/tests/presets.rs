@@ -42,13 +42,14 @@ fn the_paper_presets_planner_is_eq_3_to_5() {
 }
 
 /// Inhand's changes, each one key.
-const CHANGES: [&str; 6] = [
+const CHANGES: [&str; 7] = [
     "opposition_blend",
     "min_fingertip_distance_m",
     "contact_filter_s",
     "force_filter_s",
     "grip_rise_n_per_s",
     "estimate_state",
+    "carry_load",
 ];
 
 /// Sets `key` of `to` to its value in `from`.
@@ -70,6 +71,7 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
             to.null_space_rate_rad_s = from.null_space_rate_rad_s;
             to.late_grip_force_n = from.late_grip_force_n;
         }
+        "carry_load" => to.carry_load = from.carry_load,
         _ => unreachable!("{key} is not a change"),
     }
 }

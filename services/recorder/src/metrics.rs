@@ -90,6 +90,8 @@ pub struct EpisodeMetrics {
     normals_at_start: [Option<Vector3<f64>>; FINGERS],
     failure: Option<Failure>,
     max_grip_n: f64,
+    /// The object's true position when it was released and at the hold's last step (world).
+    hold: Option<(Vector3<f64>, Vector3<f64>)>,
     pub cycles: u64,
     pub sim_time_s: f64,
 }
@@ -123,6 +125,11 @@ pub struct Outcome {
     /// `grip_force_n`, the load-adaptive grip sensed slip.
     #[serde(default)]
     pub max_grip_n: f64,
+    /// How far the object moved along the contact normals (world y, the grasp axis from the
+    /// thumb to the fingers) while held at its release pose: from the release to the hold's
+    /// last step (m, signed). A weight along the normals shows here as sag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold_sag_m: Option<f64>,
 }
 
 impl EpisodeMetrics {
@@ -196,6 +203,11 @@ impl EpisodeMetrics {
         }
         if matches!(phase, Some(Phase::Grasp | Phase::Stabilise | Phase::Manipulate)) {
             self.grasp_sample(phase, touches);
+        }
+        if phase == Some(Phase::Stabilise) {
+            let position = Vector3::from(truth.object_pose_world.position_m);
+            let (released, _) = self.hold.get_or_insert((position, position));
+            self.hold = Some((*released, position));
         }
         if phase == Some(Phase::Manipulate) {
             self.manipulate_sample(truth, touching);
@@ -288,6 +300,7 @@ impl EpisodeMetrics {
             max_translation_drift_m: translation.1,
             contacts_lost,
             max_grip_n: self.max_grip_n,
+            hold_sag_m: self.hold.map(|(released, end)| end.y - released.y),
         }
     }
 }

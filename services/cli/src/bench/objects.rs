@@ -114,6 +114,10 @@ pub struct Result1 {
     pub final_error_ratio: Option<f64>,
     pub max_tracking_error_ratio: Option<f64>,
     pub max_grip_n: Option<f64>,
+    /// How far the object moved along the contact normals while held at its release pose (m,
+    /// signed; see `Outcome::hold_sag_m`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold_sag_m: Option<f64>,
     /// The launcher's message, for a run that failed as a run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -129,6 +133,7 @@ impl Result1 {
                 final_error_ratio: s.outcome.final_error_ratio.is_finite().then_some(s.outcome.final_error_ratio),
                 max_tracking_error_ratio: Some(s.outcome.max_tracking_error_ratio),
                 max_grip_n: Some(s.outcome.max_grip_n),
+                hold_sag_m: s.outcome.hold_sag_m,
                 error: None,
             },
             EpisodeResult::Failed { message, .. } => Self {
@@ -137,6 +142,7 @@ impl Result1 {
                 final_error_ratio: None,
                 max_tracking_error_ratio: None,
                 max_grip_n: None,
+                hold_sag_m: None,
                 error: Some(message.clone()),
             },
         }
@@ -168,6 +174,38 @@ pub struct Rates {
     /// Held to the end, but with a final error above the paper's bound (no failure class).
     #[serde(default)]
     pub inaccurate: usize,
+    /// The steady-state sag along the contact normals per mass band, over the objects still
+    /// held when the hold ended.
+    #[serde(default)]
+    pub sag_by_mass_g: Vec<(String, Sag)>,
+}
+
+/// The hold's sag along the contact normals over a set of objects, as a share of the
+/// translation's scale (5 mm).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sag {
+    pub objects: usize,
+    pub median_ratio: f64,
+    pub max_ratio: f64,
+}
+
+impl Sag {
+    fn of(mut ratios: Vec<f64>) -> Self {
+        ratios.sort_by(f64::total_cmp);
+        let n = ratios.len();
+        let median_ratio = match n {
+            0 => 0.0,
+            _ if n % 2 == 1 => ratios[n / 2],
+            _ => 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]),
+        };
+        Self { objects: n, median_ratio, max_ratio: ratios.last().copied().unwrap_or(0.0) }
+    }
+}
+
+/// |sag| over the translation's scale, for an object still held when the hold ended.
+pub fn sag_ratio(result: &Result1) -> Option<f64> {
+    let held = !matches!(result.failure, Some(Failure::ObjectLost | Failure::Grasp));
+    result.hold_sag_m.filter(|_| held).map(|m| m.abs() / Task::TranslateY.scale())
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -222,6 +260,14 @@ fn rates(config: String, rows: &[ObjectRow], result: impl Fn(&ObjectRow) -> Opti
         by_motion: MOTIONS.iter().map(|m| (m.to_string(), over(&|r| r.draw.motion == *m))).collect(),
         failures,
         inaccurate,
+        sag_by_mass_g: MASS_BANDS_KG
+            .iter()
+            .map(|&b| {
+                let ratios =
+                    rows.iter().filter(|r| in_band(r.draw.mass_kg, b)).filter_map(&result).filter_map(sag_ratio);
+                (band_label(b.0, b.1, 1000.0), Sag::of(ratios.collect()))
+            })
+            .collect(),
     }
 }
 
@@ -302,6 +348,9 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
     std::fs::write(&json, text + "\n").map_err(|e| fail(&json, e))?;
     let svg = plan.out.join("objects.svg");
     objects_plot::success_map(&report, &svg).map_err(|e| LaunchError::Summary(format!("{}: {e}", svg.display())))?;
+    let sag_svg = plan.out.join("objects-sag.svg");
+    objects_plot::sag_against_mass(&report, &sag_svg)
+        .map_err(|e| LaunchError::Summary(format!("{}: {e}", sag_svg.display())))?;
     Ok(Some(report))
 }
 
@@ -339,6 +388,12 @@ pub fn table(report: &ObjectsReport) -> String {
             "  failures          {}",
             if failures.is_empty() { "none".into() } else { failures.join(", ") }
         ));
+        let sags: Vec<String> = r
+            .sag_by_mass_g
+            .iter()
+            .map(|(k, s)| format!("{k} {:.3} (max {:.3})", s.median_ratio, s.max_ratio))
+            .collect();
+        lines.push(format!("  hold sag / 5 mm   {}", sags.join(", ")));
     }
     lines.join("\n")
 }

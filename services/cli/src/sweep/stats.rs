@@ -230,6 +230,7 @@ mod tests {
                 max_translation_drift_m: None,
                 contacts_lost: 0,
                 max_grip_n: 1.0,
+                hold_sag_m: None,
             },
             wall_s: 1.0,
             realtime: None,
