@@ -131,13 +131,15 @@ pub struct ControllerConfig {
     /// noisy figure eights (docs/design.md).
     pub internal_force_branch: bool,
     /// Whether the force plan carries the load: once the object is released, the net force
-    /// the fingertips sense along their own surface normals (filtered over `load_filter_s`,
+    /// of the sensed magnitudes along the planned directions (filtered over `load_filter_s`,
     /// at most `load_max_n`) is added to the zero-net plan, with no finger below its unloaded
-    /// plan, so that the force loop does not fight a weight along the contact normals and the
-    /// position branch takes the object back to its reference. `false` (the paper preset)
-    /// plans zero net force, as the paper does.
+    /// plan, and the force branch's rigid motion is removed as `internal_force_branch` does,
+    /// so that the force loop does not fight a weight along the contact normals and the
+    /// position branch takes the object back to its reference. Only with readings of this
+    /// cycle (r = 1). `false` (the paper preset) plans zero net force, as the paper does.
     pub carry_load: bool,
-    /// The grip through the grasp and the release (N, mean; 0: off): the weight comes onto the
+    /// The adaptive grip's grip through the grasp and the release (N, mean; 0: off; with the
+    /// grip fixed, `grip_rise_n_per_s` = 0, never): the weight comes onto the
     /// fingers all at once at the release, faster than a slip can be sensed and answered, so
     /// the grasp squeezes with this margin and relaxes back to its base as after slip, once the
     /// released object has been held without slip for `grip_hold_s` (`grip_relax_n_per_s`).
@@ -153,10 +155,11 @@ pub struct ControllerConfig {
     pub contact_memory_s: f64,
     /// How fast a redundant finger (the thumb: five DoFs for a contact point) turns in the
     /// null space of its contact's Jacobian, away from a posture where the contact cannot be
-    /// moved one way (rad/s, at a singular posture; less as its mobility nears the floor),
-    /// while the tactile readings are late (the force gains scaled, r < 1). There the damped
-    /// least squares drops that part of every step: a thumb that the speed-bounded step left
-    /// in such a posture held the object off its target for the rest of the episode. 0: off.
+    /// moved one way (rad/s, at a singular posture; less as its mobility nears the floor).
+    /// There the damped least squares drops that part of every step, and a position error
+    /// along it stays: a thumb in such a posture held the object off its target for the rest
+    /// of the episode (under late readings, left there by the speed-bounded step; with readings
+    /// of every cycle, the cylinder 0.6 mm off across its axis). 0: off.
     pub null_space_rate_rad_s: f64,
     /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
     /// which the null-space turn acts.

@@ -31,10 +31,13 @@ struct Trace {
 }
 
 fn episode(controller_config: ControllerConfig) -> Trace {
-    let object = heavy_slippery();
+    episode_of(controller_config, &heavy_slippery(), Gravity::Axis)
+}
+
+fn episode_of(controller_config: ControllerConfig, object: &ObjectSpec, gravity: Gravity) -> Trace {
     let task = Task::TranslateY;
     let config = InhandConfig { controller: controller_config, ..InhandConfig::default() };
-    let scenario = Scenario::new(&object, task, &config.timing, Gravity::Axis).expect("reachable");
+    let scenario = Scenario::new(object, task, &config.timing, gravity).expect("reachable");
     let mut sim = Simulation::new(&scenario, 1).expect("scene");
     let mut controller = Controller::new(HandModel::shadow(), config.controller.clone(), config.timing.clone(), task);
     let mut metrics = EpisodeMetrics::new(task, &config.timing);
@@ -81,6 +84,28 @@ fn the_fixed_grip_loses_the_heavy_slippery_cylinder_the_adaptive_grip_stops_its_
     // Where the fixed grip let it go, the object fell: more than the recorder's 2 cm.
     let fallen = height_m(&lost.cycles[release].2) - height_m(&lost.cycles.last().expect("cycles").2);
     assert!(fallen > 0.02, "fell {:.1} mm", fallen * 1e3);
+}
+
+/// A 250 g cylinder with the palm facing down: half of its weight along the contact normals.
+/// The zero-net plan leaves that half to the position error, which the force integrals hold
+/// against; the carried load leaves none.
+#[test]
+fn a_heavy_object_palm_down_ends_its_translation_on_target_only_with_the_load_carried() {
+    let object = ObjectSpec {
+        name: "heavy".into(),
+        shape: Shape::Cylinder { radius_m: 0.018, height_m: 0.09 },
+        mass_kg: 0.25,
+        friction: 0.8,
+    };
+    let carried = InhandConfig::default().controller;
+    let zero_net = ControllerConfig { carry_load: false, ..carried.clone() };
+    let without = episode_of(zero_net, &object, Gravity::PalmDown).outcome;
+    assert!(without.failure.is_none() && without.final_error_ratio > 0.2, "{without:?}");
+    let with = episode_of(carried, &object, Gravity::PalmDown).outcome;
+    assert!(with.success && with.final_error_ratio < 0.05, "{with:?}");
+    // The hold's sag along the normals: below 0.05 of the translation's 5 mm with the load carried.
+    let sag = with.hold_sag_m.expect("a hold").abs();
+    assert!(sag < 0.05 * Task::TranslateY.scale(), "sagged {:.3} mm", sag * 1e3);
 }
 
 #[test]
@@ -133,5 +158,11 @@ fn the_object_benchmark_runs_the_same_objects_under_both_configurations() {
         assert_eq!(rates["overall"]["runs"], 4);
     }
     assert!(out.join("objects.svg").is_file() && out.join("objects.json").is_file());
+    assert!(out.join("objects-sag.svg").is_file());
+    // The hold's sag per mass band, over the objects held through it.
+    let held = objects.iter().filter(|r| r["result"]["hold_sag_m"].is_number()).count();
+    let bands = report["rates"]["sag_by_mass_g"].as_array().unwrap();
+    assert_eq!(bands.len(), 3);
+    assert!(bands.iter().map(|b| b[1]["objects"].as_u64().unwrap()).sum::<u64>() <= held as u64);
     let _ = std::fs::remove_file(fixed);
 }

@@ -302,8 +302,8 @@ impl Controller {
             self.grip.raise_base(self.config.late_grip_force_n.min(self.config.grip_max_n));
         }
         // The weight comes on at the release, faster than slip is sensed and answered: the
-        // grasp squeezes with a margin from the start, relaxed once the object is held.
-        if !self.lifted {
+        // adaptive grip squeezes with a margin from the start, relaxed once the object is held.
+        if !self.lifted && self.config.grip_rise_n_per_s > 0.0 {
             self.lifted = true;
             self.grip.lift(self.config.release_grip_force_n.min(self.config.grip_max_n));
         }
@@ -344,7 +344,10 @@ impl Controller {
             equal_forces(&points, grip_n, blend)
         });
         // Before the release the fixture carries the object: only a released one has a load.
-        if released && self.config.carry_load {
+        // It is carried with the force branch's rigid motion removed (below), only with
+        // readings of this cycle (r = 1), where that removal acts.
+        let carry_load = released && self.config.carry_load && gain_scale >= 1.0;
+        if carry_load {
             let forces = std::array::from_fn(|i| touching[i].then_some(sensed[i].force_n));
             let (tau, max) = (self.config.load_filter_s, self.config.load_max_n);
             self.load.update(&forces, &plan.directions, dt_s, tau, max);
@@ -392,8 +395,7 @@ impl Controller {
         // A released object is moved by the position branch alone; the force branch squeezes.
         // Only with readings of this cycle: under late ones (r < 1) it was measured to cost
         // more than it gave (docs/design.md).
-        let split = self.config.internal_force_branch || self.config.carry_load;
-        if released && split && gain_scale >= 1.0 {
+        if carry_load || (released && self.config.internal_force_branch && gain_scale >= 1.0) {
             internal_motion::remove_rigid_motion(&points, &mut force_steps, &touching);
         }
         let mut steps = [Vector3::zeros(); FINGERS];
@@ -441,11 +443,12 @@ impl Controller {
             };
             let now = chain.dof_values(&q);
             let step = chain.ik_step_at(&chain_poses[i], &q, &points[i], &steps[i], self.config.ik_damping_m);
-            // While the readings are late (r < 1, the contacts' speed bounded), a redundant
-            // finger turns, barely moving its contact, away from a posture where its contact
-            // cannot be moved one way (zero for the others and above the floor): the bounded
-            // step was measured to leave the thumb there.
-            let posture = if self.config.null_space_rate_rad_s > 0.0 && gain_scale < 1.0 {
+            // A redundant finger turns, barely moving its contact, away from a posture where
+            // its contact cannot be moved one way (zero for the others and above the floor):
+            // there the damped least squares drops that part of every step, and a position
+            // error along it stays (the thumb was measured to hold the cylinder 0.6 mm off
+            // across its axis; with late readings, the bounded step left it there too).
+            let posture = if self.config.null_space_rate_rad_s > 0.0 {
                 let floor = self.config.mobility_floor_m_per_rad;
                 chain.mobility_direction_at(&chain_poses[i], &q, &points[i], self.config.ik_damping_m, floor)
                     * (self.config.null_space_rate_rad_s * dt_s)
