@@ -864,7 +864,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 62, "every numeric key of the config was tried");
+        assert_eq!(checked, 65, "every numeric key of the config was tried");
         assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));
@@ -897,6 +897,7 @@ mod tests {
         assert_eq!(c.contact_memory_s, 0.0);
         assert_eq!(c.null_space_rate_rad_s, 0.0);
         assert_eq!(c.late_grip_force_n, 0.0);
+        assert!(!c.carry_load && c.release_grip_force_n == 0.0);
         assert_eq!(paper.timing.reference, Reference::Step);
         // Gains, grip, timing and the helpers both keep are the same.
         let same = ControllerConfig {
@@ -912,6 +913,8 @@ mod tests {
             contact_memory_s: inhand.controller.contact_memory_s,
             null_space_rate_rad_s: inhand.controller.null_space_rate_rad_s,
             late_grip_force_n: inhand.controller.late_grip_force_n,
+            carry_load: inhand.controller.carry_load,
+            release_grip_force_n: inhand.controller.release_grip_force_n,
             ..c.clone()
         };
         assert_eq!(same, inhand.controller);

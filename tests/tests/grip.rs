@@ -59,7 +59,9 @@ fn height_m(truth: &GroundTruth) -> f64 {
 
 #[test]
 fn the_fixed_grip_loses_the_heavy_slippery_cylinder_the_adaptive_grip_stops_its_slip() {
-    let adaptive = InhandConfig::default().controller;
+    // The grip alone, both ways: the carried load's forces add to the planned mean, which is
+    // the grip only with a zero-net plan.
+    let adaptive = ControllerConfig { carry_load: false, ..InhandConfig::default().controller };
     let fixed = ControllerConfig { grip_rise_n_per_s: 0.0, ..adaptive.clone() };
 
     let lost = episode(fixed);
@@ -126,11 +128,12 @@ fn gravity_reaches_the_simulator_process_and_the_summary() {
 fn the_object_benchmark_runs_the_same_objects_under_both_configurations() {
     use inhand_tests::{fresh_dir, inhand_short_json};
     let out = fresh_dir("bench-objects");
-    // The comparison's file carries the short timing too, with the grip fixed.
+    // The comparison's file carries the short timing too, with the grip fixed and the plan's
+    // net force zero.
     let fixed = out.join("fixed.toml");
     std::fs::write(
         &fixed,
-        "[timing]\nstabilise_s = 0.1\nmotion_s = 0.3\nhold_s = 0.1\n[controller]\ngrip_rise_n_per_s = 0.0\n",
+        "[timing]\nstabilise_s = 0.1\nmotion_s = 0.3\nhold_s = 0.1\n[controller]\ngrip_rise_n_per_s = 0.0\ncarry_load = false\n",
     )
     .unwrap();
     let args = ["bench", "objects", "--n", "4", "--seed", "3", "--jobs", "2", "--compare", fixed.to_str().unwrap()];

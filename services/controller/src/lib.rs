@@ -584,7 +584,10 @@ mod tests {
 
     #[test]
     fn late_readings_grip_with_the_late_base_and_fresh_ones_as_configured() {
-        let config = ControllerConfig::default();
+        // The grasp squeezes with the release's margin whatever the readings.
+        let with_margin = ControllerConfig::default();
+        assert!((grip_after(0, with_margin.clone()) - with_margin.release_grip_force_n).abs() < 1e-9);
+        let config = ControllerConfig { release_grip_force_n: 0.0, ..ControllerConfig::default() };
         assert!((grip_after(0, config.clone()) - config.grip_force_n).abs() < 1e-9);
         assert!((grip_after(15, config.clone()) - config.late_grip_force_n).abs() < 1e-9);
         let off = ControllerConfig { late_grip_force_n: 0.0, ..config.clone() };

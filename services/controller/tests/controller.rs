@@ -39,12 +39,18 @@ fn state(
     }
 }
 
-/// The controller without the load term, whose plan follows the sensed forces' net: with it,
-/// sensed forces equal to one cycle's plan are not the next cycle's (see
-/// `the_loaded_plan_pushes_the_sensed_net_force_and_keeps_every_finger_at_its_plan`).
+/// The controller without three of inhand's additions, so that a balanced grasp is one whose
+/// sensed forces are the plan: the load term (its plan follows the sensed forces' net, so that
+/// sensed forces equal to one cycle's plan are not the next cycle's, see
+/// `the_loaded_plan_pushes_the_sensed_net_force_and_keeps_every_finger_at_its_plan`), the
+/// grip's release margin (the plan's mean is then `grip_force_n`) and the thumb's posture
+/// turn (it moves the thumb's joints in its contact's null space every cycle).
+fn plain(config: ControllerConfig) -> ControllerConfig {
+    ControllerConfig { carry_load: false, release_grip_force_n: 0.0, null_space_rate_rad_s: 0.0, ..config }
+}
+
 fn controller(task: Task) -> Controller {
-    let config = ControllerConfig { carry_load: false, ..ControllerConfig::default() };
-    Controller::new(HandModel::shadow(), config, TimingConfig::default(), task)
+    Controller::new(HandModel::shadow(), plain(ControllerConfig::default()), TimingConfig::default(), task)
 }
 
 /// Where each fingertip would go if the joints reached the command, relative to where the
@@ -216,10 +222,10 @@ fn a_force_branch_from_the_release_is_silent_before_it() {
     let (q, contacts) = grasp_posture(&hand);
     // Every finger touching with far too little force: the force branch would press.
     let weak = [0.1; FINGERS];
-    let from_release = ControllerConfig {
+    let from_release = plain(ControllerConfig {
         force_branch_from: inhand_shared::config::ForceBranchStart::Release,
         ..ControllerConfig::default()
-    };
+    });
     let mut c = Controller::new(hand.clone(), from_release, TimingConfig::default(), Task::TranslateY);
     for k in 0..50 {
         let command = c.step(&state(q, &contacts, weak, Phase::Grasp, k * 1_000_000));
@@ -241,8 +247,11 @@ fn the_offset_reading_pushes_its_force_through_the_servos_and_never_runs_ahead_o
     let hand = HandModel::shadow();
     let (q, contacts) = grasp_posture(&hand);
     // A fast integral, so that it saturates within the test's 3 s.
-    let config =
-        ControllerConfig { accumulate_targets: false, offset_ki_force_per_s: 10.0, ..ControllerConfig::default() };
+    let config = plain(ControllerConfig {
+        accumulate_targets: false,
+        offset_ki_force_per_s: 10.0,
+        ..ControllerConfig::default()
+    });
     let mut c = Controller::new(hand.clone(), config.clone(), TimingConfig::default(), Task::TranslateY);
     // Every finger touching with too little force, cycle after cycle, the posture unchanged.
     let weak = [0.1; FINGERS];

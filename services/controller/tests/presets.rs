@@ -59,7 +59,11 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
         "min_fingertip_distance_m" => to.min_fingertip_distance_m = from.min_fingertip_distance_m,
         "contact_filter_s" => to.contact_filter_s = from.contact_filter_s,
         "force_filter_s" => to.force_filter_s = from.force_filter_s,
-        "grip_rise_n_per_s" => to.grip_rise_n_per_s = from.grip_rise_n_per_s,
+        // The adaptive grip comes with its margin through the release.
+        "grip_rise_n_per_s" => {
+            to.grip_rise_n_per_s = from.grip_rise_n_per_s;
+            to.release_grip_force_n = from.release_grip_force_n;
+        }
         // The state estimators come with their filter, the delay-scaled force gains, the
         // speed limit, the thumb's posture turn and the firmer grip under late readings.
         "estimate_state" => {

@@ -122,7 +122,8 @@ pub struct Outcome {
     #[serde(default)]
     pub contacts_lost: u32,
     /// The largest mean planned contact force (the grip) the controller asked for: above its
-    /// `grip_force_n`, the load-adaptive grip sensed slip.
+    /// `grip_force_n`, the load-adaptive grip sensed slip or lifted for the release, or the
+    /// plan carried a load.
     #[serde(default)]
     pub max_grip_n: f64,
     /// How far the object moved along the contact normals (world y, the grasp axis from the
