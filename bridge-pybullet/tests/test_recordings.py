@@ -47,9 +47,11 @@ def test_the_log_reads_into_arrays_cycle_by_cycle(episode):
     assert set(np.unique(log.phase)) == {1, 2, 3, 4}
     positions = log.truth["object_pose_world"]["position_m"]
     assert positions.shape == (len(log), 3) and np.isfinite(positions).all()
-    # The grip the controller plans averages the configured 1 N once the fingers touch.
-    planned = log.command["planned_force_n"][log.phase == frames.PHASE_MANIPULATE]
-    assert np.allclose(planned.mean(axis=1), 1.0, atol=0.05)
+    # The grip the controller plans: the adaptive grip's 1.5 N margin through the release,
+    # relaxing towards the configured 1 N once the object has been held without slip.
+    grip = log.command["planned_force_n"][log.phase == frames.PHASE_MANIPULATE].mean(axis=1)
+    assert ((grip > 0.95) & (grip < 1.55)).all()
+    assert grip[-1] < grip[0] - 0.1
 
 
 def test_a_cut_log_reads_as_truncated_and_a_foreign_file_is_refused(episode, tmp_path):
