@@ -12,7 +12,7 @@
 //! The sensed magnitudes along the planned directions sum to the net force the fingers put on
 //! the object along them: in a quasi-static hold, the part of the external load (weight, a
 //! push) that friction does not carry. Filtered, that is the load estimate; the plan adds to
-//! its internal (zero-net) forces the least forces along the planned directions whose sum is
+//! its internal (zero-net) forces the least-norm forces along the planned directions whose sum is
 //! the load, and as much internal force again as keeps every finger at or above its unloaded
 //! plan. Read along the planned directions, the estimate is exactly what the force loop can
 //! match: the loaded plan leaves no force error in equilibrium. (Read along the fingertips'
@@ -23,7 +23,7 @@ use crate::force_planner::ForcePlan;
 use inhand_shared::frames::FINGERS;
 use nalgebra::{SMatrix, SVector, Vector3};
 
-/// The low-passed net normal force the fingertips put on the object (N, palm frame).
+/// The low-passed net of the sensed forces along the planned directions (N, palm frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LoadEstimate {
     net_n: Vector3<f64>,
@@ -103,7 +103,8 @@ pub fn carry(plan: &ForcePlan, used: &[bool; FINGERS], load_n: &Vector3<f64>) ->
 #[cfg(test)]
 mod tests {
     //! The carried plan's net force is the load (its part the directions can push), no finger
-    //! falls below its unloaded plan, and the estimate reads the fingertips' normals.
+    //! falls below its unloaded plan, and the estimate sums the sensed forces along the
+    //! planned directions, filtered and bounded.
     use super::*;
     use crate::force_planner::plan_forces;
     use nalgebra::Point3;
