@@ -55,15 +55,8 @@ pub struct GripAdapter {
 }
 
 impl GripAdapter {
-    /// The adaptive grip starts at its release margin (`release_grip_force_n`, within
-    /// `grip_max_n`): the weight comes on at the release faster than slip is sensed and
-    /// answered; once held without slip it relaxes to the base. The fixed grip starts at
-    /// `grip_force_n`.
     pub fn new(config: &ControllerConfig) -> Self {
-        let base_n = config.grip_force_n;
-        let margin_n =
-            if config.grip_rise_n_per_s > 0.0 { config.release_grip_force_n.min(config.grip_max_n) } else { 0.0 };
-        Self { grip_n: base_n.max(margin_n), base_n, window: None, held_s: 0.0 }
+        Self { grip_n: config.grip_force_n, base_n: config.grip_force_n, window: None, held_s: 0.0 }
     }
 
     /// The mean grip force to plan with now.
@@ -71,12 +64,20 @@ impl GripAdapter {
         self.grip_n
     }
 
-    /// Raises the base to `base_n` (never lowers it), and the grip to at least it: a grip
-    /// already above it (the release margin) is not raised again.
+    /// Raises the base to `base_n` (never lowers it), and the grip with it.
     pub fn raise_base(&mut self, base_n: f64) {
         if base_n > self.base_n {
-            self.grip_n = self.grip_n.max(base_n);
+            self.grip_n += base_n - self.base_n;
             self.base_n = base_n;
+        }
+    }
+
+    /// Lifts the grip to at least `grip_n` now, as after slip: it relaxes back to the base once
+    /// the object has been held without slip for `grip_hold_s`.
+    pub fn lift(&mut self, grip_n: f64) {
+        if grip_n > self.grip_n {
+            self.grip_n = grip_n;
+            self.held_s = 0.0;
         }
     }
 
@@ -122,18 +123,8 @@ mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
 
-    /// The adaptive grip from its base: the slip tests start at `grip_force_n`, without the
-    /// release margin (tested on its own below).
     fn adaptive() -> ControllerConfig {
-        ControllerConfig { release_grip_force_n: 0.0, ..ControllerConfig::default() }
-    }
-
-    #[test]
-    fn the_adaptive_grip_starts_at_its_release_margin_the_fixed_one_at_its_force() {
-        let config = ControllerConfig::default();
-        assert_eq!(GripAdapter::new(&config).grip_n(), config.release_grip_force_n);
-        let fixed = ControllerConfig { grip_rise_n_per_s: 0.0, ..config.clone() };
-        assert_eq!(GripAdapter::new(&fixed).grip_n(), config.grip_force_n);
+        ControllerConfig::default()
     }
 
     /// Fingertips holding an object: the object moves down (−z) at its rate, the fingertips
