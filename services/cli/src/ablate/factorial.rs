@@ -15,7 +15,7 @@ use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
-use crate::sweep::stats::{FailureCounts, LevelStats, Rate};
+use crate::sweep::stats::{FailureCounts, LevelStats, Rate, median};
 use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
 use inhand_shared::component::Engine;
@@ -192,12 +192,6 @@ fn median_trace(traces: &[RunTrace]) -> Option<RunTrace> {
         replay_exact: traces.iter().all(|t| t.replay_exact),
         grasp_contact_breaks: 0,
     })
-}
-
-fn median(mut values: Vec<f64>) -> Option<f64> {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    (n > 0).then(|| if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) })
 }
 
 /// `factorial.json`.

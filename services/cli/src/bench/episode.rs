@@ -8,6 +8,7 @@
 //! cycle of one more episode under `strace -f -c`.
 
 use crate::launcher::{LaunchError, ProcessUsage, RunUsage, launch};
+use crate::sweep::stats::median;
 use inhand_shared::run::fresh_run_id;
 use inhand_shared::{EpisodeArgs, Placement, RunOptions};
 use serde::{Deserialize, Serialize};
@@ -47,18 +48,6 @@ pub struct EpisodeBench {
     pub syscalls_per_cycle: Option<f64>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub syscalls: Vec<(String, f64)>,
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        (values[n / 2 - 1] + values[n / 2]) / 2.0
-    }
 }
 
 /// The allocated and apparent bytes of this user's inhand files in /dev/shm now.
@@ -116,11 +105,11 @@ fn one(options: &RunOptions) -> Result<Measured, LaunchError> {
 
 fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
     let per_cycle = |f: &dyn Fn(&ProcessUsage) -> f64| -> f64 {
-        let mut values: Vec<f64> =
-            runs.iter().map(|m| m.usage.processes.iter().map(f).sum::<f64>() / m.cycles as f64).collect();
-        median(&mut values)
+        let values = runs.iter().map(|m| m.usage.processes.iter().map(f).sum::<f64>() / m.cycles as f64).collect();
+        median(values).unwrap_or(f64::NAN)
     };
     let mut walls: Vec<f64> = runs.iter().map(|m| m.usage.wall_s).collect();
+    walls.sort_by(f64::total_cmp);
     let mut rss: Vec<(String, f64)> = Vec::new();
     for m in runs {
         for p in &m.usage.processes {
@@ -134,7 +123,7 @@ fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
     PlacementFigures {
         placement,
         runs: runs.len(),
-        wall_s_median: median(&mut walls),
+        wall_s_median: median(walls.clone()).unwrap_or(f64::NAN),
         wall_s_min: walls.first().copied().unwrap_or(f64::NAN),
         wall_s_max: walls.last().copied().unwrap_or(f64::NAN),
         cycles: runs.first().map_or(0, |m| m.cycles),

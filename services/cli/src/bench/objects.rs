@@ -20,7 +20,7 @@ use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
-use crate::sweep::stats::{FailureCounts, Rate};
+use crate::sweep::stats::{FailureCounts, Rate, median};
 use inhand_recorder::Failure;
 use inhand_shared::RunOptions;
 use inhand_shared::object::{ObjectSpec, Shape};
@@ -190,15 +190,10 @@ pub struct Sag {
 }
 
 impl Sag {
-    fn of(mut ratios: Vec<f64>) -> Self {
-        ratios.sort_by(f64::total_cmp);
-        let n = ratios.len();
-        let median_ratio = match n {
-            0 => 0.0,
-            _ if n % 2 == 1 => ratios[n / 2],
-            _ => 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]),
-        };
-        Self { objects: n, median_ratio, max_ratio: ratios.last().copied().unwrap_or(0.0) }
+    fn of(ratios: Vec<f64>) -> Self {
+        let objects = ratios.len();
+        let max_ratio = ratios.iter().copied().fold(0.0, f64::max);
+        Self { objects, median_ratio: median(ratios).unwrap_or(0.0), max_ratio }
     }
 }
 

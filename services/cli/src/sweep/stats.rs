@@ -176,6 +176,13 @@ fn rate(successes: usize, counted: usize) -> Option<f64> {
     (counted > 0).then(|| successes as f64 / counted as f64)
 }
 
+/// The median (the mean of the middle two for an even count); None for no values.
+pub fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    (n > 0).then(|| if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) })
+}
+
 /// Mean and sample variance (n − 1).
 pub fn mean_and_variance(values: &[f64]) -> (Option<f64>, Option<f64>) {
     let n = values.len();
