@@ -1,4 +1,4 @@
-"""ctypes mirrors of the frames in `shared/src/frames.rs`, byte for byte.
+"""ctypes mirrors of the frames in `shared/frames/src/lib.rs`, byte for byte.
 
 The Rust structs are `#[repr(C)]` with explicit padding, so ctypes' natural alignment gives
 the same layout. `check_layout` compares these mirrors with what `inhand layout --json`

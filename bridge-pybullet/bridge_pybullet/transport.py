@@ -1,4 +1,4 @@
-"""iceoryx2 plumbing, as `shared/src/transport.rs` has it: the per-user `inhand_<uid>_` domain, one node per
+"""iceoryx2 plumbing, as `shared/runtime/src/transport.rs` has it: the per-user `inhand_<uid>_` domain, one node per
 process named `<component>/<run id>`, publish-subscribe services `inhand/<run>/<topic>` with
 the same attributes, and one wake-up event per consumer `inhand/<run>/wake/<component>`."""
 
@@ -46,7 +46,7 @@ CORE_ENV = "INHAND_CORE"
 
 def settle():
     """Moves this process to the core the launcher named, once its ports are up (start-up runs
-    on every core, the serial loop on one), as `inhand_shared::placement::settle`."""
+    on every core, the serial loop on one), as `inhand_runtime::placement::settle`."""
     core = os.environ.get(CORE_ENV)
     if core is None:
         return

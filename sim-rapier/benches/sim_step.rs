@@ -5,13 +5,13 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use inhand_controller::Controller;
-use inhand_shared::config::InhandConfig;
-use inhand_shared::frames::Phase;
-use inhand_shared::gravity::Gravity;
-use inhand_shared::hand::HandModel;
-use inhand_shared::object::ObjectSpec;
-use inhand_shared::scenario::Scenario;
-use inhand_shared::task::Task;
+use inhand_frames::Phase;
+use inhand_model::config::InhandConfig;
+use inhand_model::gravity::Gravity;
+use inhand_model::hand::HandModel;
+use inhand_model::object::ObjectSpec;
+use inhand_model::scenario::Scenario;
+use inhand_model::task::Task;
 use inhand_sim_rapier::Simulation;
 use std::hint::black_box;
 

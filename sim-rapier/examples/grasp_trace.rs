@@ -1,12 +1,12 @@
 //! Traces the grasp and stabilise phases of a cylinder episode every 20 steps: per fingertip
 //! the contact force and the gap between fingertip sphere and cylinder (ground truth).
 use inhand_controller::Controller;
-use inhand_shared::config::InhandConfig;
-use inhand_shared::gravity::Gravity;
-use inhand_shared::hand::{HandModel, palm_in_world};
-use inhand_shared::object::ObjectSpec;
-use inhand_shared::scenario::Scenario;
-use inhand_shared::task::Task;
+use inhand_model::config::InhandConfig;
+use inhand_model::gravity::Gravity;
+use inhand_model::hand::{HandModel, palm_in_world};
+use inhand_model::object::ObjectSpec;
+use inhand_model::scenario::Scenario;
+use inhand_model::task::Task;
 use inhand_sim_rapier::Simulation;
 fn main() {
     let object = ObjectSpec::resolve("cylinder").unwrap();
@@ -48,7 +48,7 @@ fn main() {
                 println!("      colliding {:?}", sim.scene().touching_link_pairs());
             }
             if std::env::var("RAW").is_ok() {
-                for f in inhand_shared::hand::Finger::ALL {
+                for f in inhand_model::hand::Finger::ALL {
                     println!("      {f:?} raw {:?}", sim.scene().raw_tip_contacts(f));
                 }
             }

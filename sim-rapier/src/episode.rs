@@ -2,8 +2,8 @@
 //! fixed while the fingers close, released for stabilisation, then manipulated.
 
 use crate::scene::{Scene, SceneError, SimSettings};
-use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
-use inhand_shared::scenario::{PhaseSteps, Scenario};
+use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Phase, SimState};
+use inhand_model::scenario::{PhaseSteps, Scenario};
 
 /// One episode on rapier.
 pub struct Simulation {
@@ -28,7 +28,7 @@ impl Simulation {
     }
 
     /// The simulation of a validated episode (its object, task, timing and gravity).
-    pub fn for_episode(episode: &inhand_shared::Episode, run_tag: u64) -> Result<Self, SceneError> {
+    pub fn for_episode(episode: &inhand_runtime::Episode, run_tag: u64) -> Result<Self, SceneError> {
         Self::new(&Scenario::for_episode(episode)?, run_tag)
     }
 

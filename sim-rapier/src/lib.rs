@@ -6,5 +6,5 @@ mod realtime;
 mod scene;
 
 pub use episode::Simulation;
-pub use inhand_shared::hand::pregrasp_posture;
+pub use inhand_model::hand::pregrasp_posture;
 pub use scene::{Scene, SceneError, Sensed, SimSettings};

@@ -4,17 +4,17 @@
 use crate::episode::Simulation;
 use crate::scene::SceneError;
 use iceoryx2::prelude::Service;
-use inhand_shared::exit::{Classify, ExitKind};
-use inhand_shared::frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, RejectionReport, SimState};
-use inhand_shared::hand::HandModel;
-use inhand_shared::runtime::ipc::send_rejections;
-use inhand_shared::runtime::wait_until;
-use inhand_shared::transport::{
+use inhand_frames::validate::{RejectCounts, Rejection, check_command};
+use inhand_frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, RejectionReport, SimState};
+use inhand_model::hand::HandModel;
+use inhand_runtime::exit::{Classify, ExitKind};
+use inhand_runtime::stage::ipc::send_rejections;
+use inhand_runtime::stage::wait_until;
+use inhand_runtime::transport::{
     Doorbell, Inbox, Outbox, RECORDER_BATCH, RECORDER_LAG, RunNode, TransportError, Wake, missing_components,
     monotonic_ns, process_names, topic,
 };
-use inhand_shared::validate::{RejectCounts, Rejection, check_command};
-use inhand_shared::{Component, Engine, Run};
+use inhand_runtime::{Component, Engine, Run};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -51,7 +51,7 @@ pub struct SimReport {
 pub fn run<S: Service>(run: &Run) -> Result<SimReport, SimProcessError> {
     let mut filter = CommandFilter::new();
     let ports = Ports::<S>::open(run)?;
-    inhand_shared::placement::settle();
+    inhand_runtime::placement::settle();
     if run.options.realtime { crate::realtime::run(ports, run, &mut filter) } else { lockstep(ports, run, &mut filter) }
 }
 

@@ -6,10 +6,10 @@
 
 use crate::process::{CommandFilter, Ports, SimProcessError, SimReport, drain_acks, holding, wait_for_last_ack};
 use iceoryx2::prelude::Service;
-use inhand_shared::frames::{JointCommand, Phase};
-use inhand_shared::runtime::ipc::send_rejections;
-use inhand_shared::transport::monotonic_ns;
-use inhand_shared::{Component, Run};
+use inhand_frames::{JointCommand, Phase};
+use inhand_runtime::stage::ipc::send_rejections;
+use inhand_runtime::transport::monotonic_ns;
+use inhand_runtime::{Component, Run};
 
 /// Steps between two looks for dead peers (listing the nodes takes some 100 µs).
 const DEAD_PEER_CHECK_STEPS: u64 = 200;

@@ -10,12 +10,12 @@
 //! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
 
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use inhand_shared::config::ForceReading;
-use inhand_shared::frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
-use inhand_shared::gravity::Gravity;
-use inhand_shared::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
-use inhand_shared::object::{ObjectSpec, Shape};
-use inhand_shared::scenario::{FINGER_FRICTION, SERVO};
+use inhand_frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
+use inhand_model::config::ForceReading;
+use inhand_model::gravity::Gravity;
+use inhand_model::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
+use inhand_model::object::{ObjectSpec, Shape};
+use inhand_model::scenario::{FINGER_FRICTION, SERVO};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
@@ -59,7 +59,7 @@ pub enum SceneError {
     #[error("hand URDF: {0}")]
     Urdf(String),
     #[error("{0}")]
-    Unreachable(#[from] inhand_shared::hand::Unreachable),
+    Unreachable(#[from] inhand_model::hand::Unreachable),
 }
 
 /// What one physics step senses.
@@ -410,7 +410,7 @@ impl Scene {
         }
         let body = &self.world.bodies[self.object_body];
         let truth = GroundTruth {
-            header: inhand_shared::frames::FrameHeader::ZERO,
+            header: inhand_frames::FrameHeader::ZERO,
             object_pose_world: Pose::from_isometry(&object_world),
             object_linear_velocity_m_s: vec3(body.linvel()).into(),
             object_angular_velocity_rad_s: vec3(body.angvel()).into(),
@@ -448,7 +448,7 @@ fn finger_robot(urdf: &urdf_rs::Robot, prefix: &str, palm_collides: bool) -> urd
 
 /// The object as a fixed body at the world origin (the grasp centre), principal axis along z.
 fn insert_object(world: &mut PhysicsWorld, object: &ObjectSpec) -> (RigidBodyHandle, ColliderHandle) {
-    let y = inhand_shared::hand::object_placement_m(object.half_width_y_m()) as f32;
+    let y = inhand_model::hand::object_placement_m(object.half_width_y_m()) as f32;
     let body = world.bodies.insert(RigidBodyBuilder::fixed().translation(RVec::new(0.0, y, 0.0)).ccd_enabled(false));
     let builder = match object.shape {
         Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m as f32),

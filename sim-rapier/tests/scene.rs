@@ -1,9 +1,9 @@
 //! The rapier scene agrees with the hand model's kinematics, its servos track their targets,
 //! and tactile sensing reports only touching contacts, on the object's surface, with force.
 
-use inhand_shared::frames::JOINTS;
-use inhand_shared::hand::{Finger, HandModel, palm_in_world};
-use inhand_shared::object::{ObjectSpec, Shape};
+use inhand_frames::JOINTS;
+use inhand_model::hand::{Finger, HandModel, palm_in_world};
+use inhand_model::object::{ObjectSpec, Shape};
 use inhand_sim_rapier::{Scene, SimSettings, pregrasp_posture};
 use nalgebra::Point3;
 
@@ -64,7 +64,7 @@ fn only_touching_contacts_are_sensed() {
     let hand = HandModel::shadow();
     let chain = hand.chain(Finger::Middle);
     let tip = chain.tip_centre(&q);
-    let towards = (Point3::from(inhand_shared::hand::GRASP_CENTRE_PALM) - tip).normalize() * 0.015;
+    let towards = (Point3::from(inhand_model::hand::GRASP_CENTRE_PALM) - tip).normalize() * 0.015;
     let (target, _) = chain.solve_tip_position(&q, &(tip + towards), 200);
     scene.command(&target);
     for _ in 0..300 {
@@ -93,7 +93,7 @@ fn every_preset_has_a_reachable_pregrasp() {
 
 #[test]
 fn a_released_object_falls_along_the_scenarios_gravity() {
-    use inhand_shared::gravity::Gravity;
+    use inhand_model::gravity::Gravity;
     let object = cylinder();
     let q = pregrasp(&object);
     for (gravity, axis) in [(Gravity::Axis, 2), (Gravity::Sideways, 0), (Gravity::Vector([0.0, 0.0, -3.0]), 2)] {
@@ -116,7 +116,7 @@ fn a_released_object_falls_along_the_scenarios_gravity() {
 
 #[test]
 fn a_total_force_reading_exceeds_the_normal_one_on_a_sliding_contact() {
-    use inhand_shared::config::ForceReading;
+    use inhand_model::config::ForceReading;
     // A heavy cylinder of friction 0.5 in a light grip: released, it slides down the fingertips.
     let object = ObjectSpec { mass_kg: 0.5, friction: 0.5, ..cylinder() };
     let hand = HandModel::shadow();
@@ -126,7 +126,7 @@ fn a_total_force_reading_exceeds_the_normal_one_on_a_sliding_contact() {
     for chain in &hand.chains {
         let side = if chain.finger == Finger::Thumb { 1.0 } else { -1.0 };
         let tip = chain.tip_centre(&touching);
-        let step = inhand_shared::hand::grasp_axis_palm() * (side * 0.0015);
+        let step = inhand_model::hand::grasp_axis_palm() * (side * 0.0015);
         for (index, value) in chain.ik_step(&touching, &tip, &step, 0.002).targets {
             pressed[index] = value;
         }

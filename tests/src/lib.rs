@@ -86,7 +86,7 @@ pub fn short_config() -> PathBuf {
         // and a half-written one would give them different timings.
         // One file for every test process (named by its content's hash, so that no run leaves
         // one behind of its own), replaced whole by each: a rename is atomic.
-        let hash = inhand_shared::run::run_tag(SHORT_TIMING);
+        let hash = inhand_runtime::run::run_tag(SHORT_TIMING);
         let path = std::env::temp_dir().join(format!("inhand-test-short-{hash:016x}.toml"));
         let partial = path.with_extension(format!("{}.partial", std::process::id()));
         std::fs::write(&partial, SHORT_TIMING).unwrap();

@@ -3,11 +3,11 @@
 //! 60 g box, friction 0.4, from a file) answer with bit-identical commands. The states come
 //! from a real rapier episode of the cylinder, run through the controller's own loop in memory.
 
-use inhand_controller::ControllerStage;
-use inhand_shared::frames::{Phase, SimState};
-use inhand_shared::run::run_tag;
-use inhand_shared::runtime::memory::run_in_memory;
-use inhand_shared::{EpisodeArgs, Run, RunOptions};
+use inhand_controller_process::ControllerStage;
+use inhand_frames::{Phase, SimState};
+use inhand_runtime::run::run_tag;
+use inhand_runtime::stage::memory::run_in_memory;
+use inhand_runtime::{EpisodeArgs, Run, RunOptions};
 use inhand_sim_rapier::Simulation;
 
 const RUN: &str = "blind";

@@ -46,7 +46,7 @@ fn objects_from_files_run_with_the_same_controller() {
 
 #[test]
 fn processes_and_threads_give_the_same_episode() {
-    use inhand_shared::{EpisodeArgs, RunOptions};
+    use inhand_runtime::{EpisodeArgs, RunOptions};
     let args =
         EpisodeArgs { object: "box".into(), pos_noise: 0.002, force_noise: 0.1, seed: 5, ..EpisodeArgs::default() };
     let out = fresh_dir("local");

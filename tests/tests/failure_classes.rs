@@ -6,14 +6,14 @@
 //! contact for good, a rotation pushed sideways, a contact that flickers at the release.
 
 use inhand_controller::Controller;
+use inhand_frames::{GroundTruth, JOINTS, Phase};
+use inhand_model::config::InhandConfig;
+use inhand_model::gravity::Gravity;
+use inhand_model::hand::{Finger, HandModel};
+use inhand_model::object::ObjectSpec;
+use inhand_model::scenario::Scenario;
+use inhand_model::task::Task;
 use inhand_recorder::{EpisodeMetrics, Failure, Outcome};
-use inhand_shared::config::InhandConfig;
-use inhand_shared::frames::{GroundTruth, JOINTS, Phase};
-use inhand_shared::gravity::Gravity;
-use inhand_shared::hand::{Finger, HandModel};
-use inhand_shared::object::ObjectSpec;
-use inhand_shared::scenario::Scenario;
-use inhand_shared::task::Task;
 use inhand_sim_rapier::Simulation;
 use inhand_tests::{binary, fresh_dir};
 use std::process::{Command, Stdio};

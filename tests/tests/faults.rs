@@ -69,7 +69,7 @@ fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["failure"], "component_died", "{what}");
     assert!(summary["cycles"].as_u64().unwrap() > 100, "{what}: {summary}");
-    let dead = inhand_shared::transport::dead_components::<iceoryx2::prelude::ipc::Service>(&run_id).unwrap();
+    let dead = inhand_runtime::transport::dead_components::<iceoryx2::prelude::ipc::Service>(&run_id).unwrap();
     assert!(dead.is_empty(), "{what}: dead nodes left behind: {dead:?}");
     std::fs::remove_dir_all(out).unwrap();
 }

@@ -5,14 +5,14 @@
 //! the slip stops within the stabilisation phase.
 
 use inhand_controller::Controller;
+use inhand_frames::{FINGERS, GroundTruth, Phase};
+use inhand_model::config::{ControllerConfig, InhandConfig};
+use inhand_model::gravity::Gravity;
+use inhand_model::hand::HandModel;
+use inhand_model::object::{ObjectSpec, Shape};
+use inhand_model::scenario::Scenario;
+use inhand_model::task::Task;
 use inhand_recorder::{EpisodeMetrics, Failure, Outcome};
-use inhand_shared::config::{ControllerConfig, InhandConfig};
-use inhand_shared::frames::{FINGERS, GroundTruth, Phase};
-use inhand_shared::gravity::Gravity;
-use inhand_shared::hand::HandModel;
-use inhand_shared::object::{ObjectSpec, Shape};
-use inhand_shared::scenario::Scenario;
-use inhand_shared::task::Task;
 use inhand_sim_rapier::Simulation;
 
 fn heavy_slippery() -> ObjectSpec {

@@ -3,7 +3,7 @@
 //! side in one run. Needs the release binaries: `cargo build --release --workspace --bins`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use inhand_shared::{EpisodeArgs, RunOptions};
+use inhand_runtime::{EpisodeArgs, RunOptions};
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;

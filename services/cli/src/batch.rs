@@ -4,7 +4,7 @@
 use crate::launcher::{LaunchError, launch};
 use indicatif::{ProgressBar, ProgressStyle};
 use inhand_recorder::{Failure, Summary};
-use inhand_shared::RunOptions;
+use inhand_runtime::RunOptions;
 use std::sync::Mutex;
 use std::sync::mpsc;
 

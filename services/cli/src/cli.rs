@@ -6,9 +6,9 @@ use crate::settings::Settings;
 use crate::shard::{Batch, Merged};
 use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
-use inhand_shared::config::{InhandConfig, Preset, Reference};
-use inhand_shared::layout::protocol_layout;
-use inhand_shared::{EpisodeArgs, RunOptions};
+use inhand_model::config::{InhandConfig, Preset, Reference};
+use inhand_runtime::layout::protocol_layout;
+use inhand_runtime::{EpisodeArgs, RunOptions};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -95,7 +95,7 @@ pub enum Command {
         spin: bool,
         /// The iceoryx2 events (the loop's).
         #[arg(long, value_enum, default_value = "futex")]
-        events: inhand_shared::service::Events,
+        events: inhand_runtime::service::Events,
     },
     /// Print one episode's setup as JSON (what a simulator process needs beyond the frames:
     /// the hand's URDF and starting posture, the object and its pose, servos, phases). The
@@ -151,7 +151,7 @@ pub struct ReplayCommand {
     pub config: Option<PathBuf>,
     /// With --open-loop: the engine to drive (default: the recorded one).
     #[arg(long, value_enum, conflicts_with = "controller")]
-    pub sim: Option<inhand_shared::Engine>,
+    pub sim: Option<inhand_runtime::Engine>,
     /// With --open-loop: where the replayed run goes (default RUN_DIR/replay-open-loop).
     #[arg(long, conflicts_with = "controller")]
     pub out: Option<PathBuf>,
@@ -185,8 +185,8 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
         runs: u32,
         /// The placements to compare, comma-separated (`core` is the default, `free` the old one).
-        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [inhand_shared::Placement::Core, inhand_shared::Placement::Free])]
-        placement: Vec<inhand_shared::Placement>,
+        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [inhand_runtime::Placement::Core, inhand_runtime::Placement::Free])]
+        placement: Vec<inhand_runtime::Placement>,
         /// Also count the system calls of one more episode under `strace -f -c`.
         #[arg(long)]
         syscalls: bool,
@@ -211,10 +211,10 @@ pub enum BenchCommand {
         /// Where the loop's processes run (as `inhand run --placement`: one core by default);
         /// both ends of each baseline run on the loop's control core unless `free`.
         #[arg(long, value_enum, default_value = "core")]
-        placement: inhand_shared::Placement,
+        placement: inhand_runtime::Placement,
         /// The loop's and the iceoryx2 baseline's events (as `inhand run --events`).
         #[arg(long, value_enum, default_value = "futex")]
-        events: inhand_shared::service::Events,
+        events: inhand_runtime::service::Events,
         /// Output directory.
         #[arg(long, default_value = "runs/bench-latency")]
         out: PathBuf,
@@ -290,8 +290,8 @@ pub struct SweepCommand {
     #[arg(long)]
     pub keep_logs: bool,
     /// The simulator every episode runs on (pybullet and mujoco through the Python bridge).
-    #[arg(long, value_enum, default_value_t = inhand_shared::Engine::Rapier)]
-    pub sim: inhand_shared::Engine,
+    #[arg(long, value_enum, default_value_t = inhand_runtime::Engine::Rapier)]
+    pub sim: inhand_runtime::Engine,
     /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
     /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
     #[arg(long)]
@@ -358,8 +358,8 @@ pub struct CrossvalCommand {
     #[arg(long = "motion", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
     pub motions: Vec<String>,
     /// Engines, comma-separated or repeated (at least two).
-    #[arg(long = "engines", value_delimiter = ',', value_enum, default_values_t = inhand_shared::Engine::ALL)]
-    pub engines: Vec<inhand_shared::Engine>,
+    #[arg(long = "engines", value_delimiter = ',', value_enum, default_values_t = inhand_runtime::Engine::ALL)]
+    pub engines: Vec<inhand_runtime::Engine>,
     /// The seed of every episode.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -435,7 +435,7 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
 }
 
 fn replay(args: ReplayCommand) -> anyhow::Result<()> {
-    let log = inhand_shared::log::log_path(&args.run_dir);
+    let log = inhand_runtime::log::log_path(&args.run_dir);
     let dir = log.parent().unwrap_or(std::path::Path::new("."));
     if args.controller {
         let result = crate::replay::controller(&args.run_dir, args.config.as_deref(), &dir.join("replay.svg"))?;
@@ -730,7 +730,7 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         Command::Merge { dirs, out, json } => merge(&dirs, out, json),
         Command::Layout { json } => print_layout(json),
         Command::Contract { json: _ } => {
-            println!("{}", serde_json::to_string(&inhand_shared::contract::contract())?);
+            println!("{}", serde_json::to_string(&inhand_runtime::contract::contract())?);
             Ok(())
         }
         Command::Run(args) => run(args),
@@ -783,14 +783,14 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         Command::BenchPeer { transport, name, spin, events } => {
             match transport {
                 PeerTransport::Iceoryx2 => {
-                    inhand_shared::with_service!(events, S => crate::bench::pingpong::iceoryx2_peer::<S>(&name, spin))?
+                    inhand_runtime::with_service!(events, S => crate::bench::pingpong::iceoryx2_peer::<S>(&name, spin))?
                 }
                 PeerTransport::Uds => crate::bench::pingpong::uds_peer(std::path::Path::new(&name), spin)?,
             }
             Ok(())
         }
         Command::Iox2Config => {
-            print!("{}", toml::to_string(&inhand_shared::transport::inhand_config()?)?);
+            print!("{}", toml::to_string(&inhand_runtime::transport::inhand_config()?)?);
             Ok(())
         }
         Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
@@ -807,14 +807,14 @@ fn print_scene(args: &EpisodeArgs, run_id: Option<&str>) -> anyhow::Result<()> {
     struct SceneJson {
         run_tag: u64,
         #[serde(flatten)]
-        scenario: inhand_shared::scenario::Scenario,
+        scenario: inhand_model::scenario::Scenario,
     }
     let episode = args.resolve().map_err(|e| BadInput(e.to_string()))?;
     if let Some(id) = run_id {
-        inhand_shared::run::validate_run_id(id).map_err(|e| BadInput(e.to_string()))?;
+        inhand_runtime::run::validate_run_id(id).map_err(|e| BadInput(e.to_string()))?;
     }
-    let scenario = inhand_shared::scenario::Scenario::for_episode(&episode)?;
-    let run_tag = run_id.map_or(0, inhand_shared::run::run_tag);
+    let scenario = inhand_model::scenario::Scenario::for_episode(&episode)?;
+    let run_tag = run_id.map_or(0, inhand_runtime::run::run_tag);
     println!("{}", serde_json::to_string(&SceneJson { run_tag, scenario })?);
     Ok(())
 }

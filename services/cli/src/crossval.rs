@@ -7,13 +7,13 @@
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
+use inhand_frames::{FINGERS, Phase};
+use inhand_model::task::Task;
 use inhand_recorder::Summary;
 use inhand_recorder::{LogRecord, read_log};
 use inhand_recorder::{Trajectory, overlay_svg};
-use inhand_shared::Engine as Simulator;
-use inhand_shared::RunOptions;
-use inhand_shared::frames::{FINGERS, Phase};
-use inhand_shared::task::Task;
+use inhand_runtime::Engine as Simulator;
+use inhand_runtime::RunOptions;
 use plotters::style::{BLUE, GREEN, MAGENTA, RED, RGBColor};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -131,7 +131,7 @@ pub fn episode_name(object: &str, motion: &str) -> String {
 fn launch_of(plan: &CrossvalPlan, object: &str, motion: &str, sim: Simulator) -> RunOptions {
     let episode = plan.settings.episode(object, motion, (0.0, 0.0), plan.seed);
     let out = plan.out.join(format!("{}-{}", episode_name(object, motion), sim.name()));
-    RunOptions { sim, ..batch_run(episode, out, inhand_shared::run::fresh_run_id()) }
+    RunOptions { sim, ..batch_run(episode, out, inhand_runtime::run::fresh_run_id()) }
 }
 
 /// Every pair of the plan's engines, as indices, in order.

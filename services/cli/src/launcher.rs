@@ -5,9 +5,9 @@
 
 use crate::root_cause::{Cause, Ending, root_cause};
 use inhand_recorder::Summary;
-use inhand_shared::exit::ExitKind;
-use inhand_shared::transport::remove_stale_nodes;
-use inhand_shared::{Component, Engine, EpisodeArgs, Run, RunOptions};
+use inhand_runtime::exit::ExitKind;
+use inhand_runtime::transport::remove_stale_nodes;
+use inhand_runtime::{Component, Engine, EpisodeArgs, Run, RunOptions};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -78,7 +78,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", run.out.display())))?;
 
     // What killed runs of earlier launches left behind (runs with no live process).
-    let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(None));
+    let _ = inhand_runtime::with_service!(run.events(), S => remove_stale_nodes::<S>(None));
     let started = Instant::now();
     // Held until the run's processes have ended (this function returns).
     let cores = crate::placement::Cores::take(run.placement());
@@ -169,7 +169,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     drop(cores);
     write_usage(&run.out, wall_s, &usages);
     if let Some(failure) = failure {
-        let _ = inhand_shared::with_service!(run.events(), S => remove_stale_nodes::<S>(Some(&run.run_id)));
+        let _ = inhand_runtime::with_service!(run.events(), S => remove_stale_nodes::<S>(Some(&run.run_id)));
         // A dead recorder wrote no summary: the recorder's library makes it from the log it
         // flushed as it went.
         let summary = run.out.join("summary.json");

@@ -3,11 +3,11 @@
 //! benchmark sets it beside the processes, and a test checks that both give the same summary.
 
 use iceoryx2::prelude::local;
-use inhand_controller::ControllerStage;
+use inhand_controller_process::ControllerStage;
 use inhand_noise::NoiseStage;
 use inhand_recorder::Summary;
-use inhand_shared::Run;
-use inhand_shared::runtime::ipc::run_stage;
+use inhand_runtime::Run;
+use inhand_runtime::stage::ipc::run_stage;
 
 /// Runs one episode with the four components as threads of this process.
 pub fn run_local(run: &Run) -> anyhow::Result<Summary> {

@@ -4,13 +4,13 @@ use clap::Parser;
 use inhand_cli::cli::{BadInput, Cli, execute};
 
 fn main() -> std::process::ExitCode {
-    inhand_shared::logging::init();
+    inhand_runtime::logging::init();
     match execute(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("inhand: error: {e:#}");
             let bad_input = e.downcast_ref::<BadInput>().is_some()
-                || e.downcast_ref::<inhand_shared::config::ConfigError>().is_some();
+                || e.downcast_ref::<inhand_model::config::ConfigError>().is_some();
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }

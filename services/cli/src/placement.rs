@@ -11,7 +11,7 @@
 //! control path on the last core, the recorder on the first; in real time the simulator alone
 //! on the last); `free` leaves it all to the scheduler.
 
-use inhand_shared::{Component, Placement};
+use inhand_runtime::{Component, Placement};
 use std::fs::File;
 use std::os::fd::AsRawFd;
 use std::path::PathBuf;
@@ -53,7 +53,7 @@ pub struct CoreLease {
 
 fn lease_dir() -> PathBuf {
     let root =
-        inhand_shared::transport::ROOT_PATH_PATTERN.replace("{uid}", &inhand_shared::transport::uid().to_string());
+        inhand_runtime::transport::ROOT_PATH_PATTERN.replace("{uid}", &inhand_runtime::transport::uid().to_string());
     PathBuf::from(root).join("cores")
 }
 
@@ -116,12 +116,12 @@ pub fn core_of(placement: Placement, realtime: bool, cores: Option<&Cores>, comp
     }
 }
 
-pub use inhand_shared::placement::pin;
+pub use inhand_runtime::placement::pin;
 
 /// Makes `command`'s component move its loop to `core`, if there is one, once its ports are up
-/// (`inhand_shared::placement::settle`).
+/// (`inhand_runtime::placement::settle`).
 pub fn place(command: &mut std::process::Command, core: Option<usize>) {
     if let Some(core) = core {
-        command.env(inhand_shared::placement::CORE_ENV, core.to_string());
+        command.env(inhand_runtime::placement::CORE_ENV, core.to_string());
     }
 }

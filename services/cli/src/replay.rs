@@ -8,15 +8,15 @@
 
 use crate::cli::BadInput;
 use crate::launcher::LaunchError;
-use inhand_controller::ControllerStage;
+use inhand_controller_process::ControllerStage;
+use inhand_frames::{FINGERS, JointCommand, Phase};
+use inhand_model::config::{InhandConfig, Preset};
+use inhand_model::gravity::Gravity;
+use inhand_model::hand::HandModel;
+use inhand_model::task::Task;
 use inhand_recorder::{LogContents, LogHeader, Summary, overlay_svg, read_log};
-use inhand_shared::config::{InhandConfig, Preset};
-use inhand_shared::frames::{FINGERS, JointCommand, Phase};
-use inhand_shared::gravity::Gravity;
-use inhand_shared::hand::HandModel;
-use inhand_shared::run::{Fault, FaultPlan};
-use inhand_shared::task::Task;
-use inhand_shared::{Engine, EpisodeArgs, RunOptions};
+use inhand_runtime::run::{Fault, FaultPlan};
+use inhand_runtime::{Engine, EpisodeArgs, RunOptions};
 use plotters::style::{BLUE, GREEN, MAGENTA, RED};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -73,7 +73,7 @@ pub struct OpenLoopReplay {
 }
 
 fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
-    let log = inhand_shared::log::log_path(run_dir);
+    let log = inhand_runtime::log::log_path(run_dir);
     let contents = read_log(&log).map_err(|e| BadInput(e.to_string()))?;
     if contents.records.iter().all(|r| r.command.is_none()) {
         return Err(BadInput(format!("{}: the log holds no command", log.display())));
@@ -244,7 +244,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     for (a, b) in recorded.records.iter().zip(&replayed.records) {
         result.cycles += 1;
         let (pa, pb) = (&a.truth.object_pose_world, &b.truth.object_pose_world);
-        let bits = |p: &inhand_shared::frames::Pose| {
+        let bits = |p: &inhand_frames::Pose| {
             p.position_m.iter().chain(&p.orientation_xyzw).map(|v| v.to_bits()).collect::<Vec<_>>()
         };
         if bits(pa) == bits(pb) && a.truth.header.seq == b.truth.header.seq {

@@ -8,12 +8,12 @@ use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::sweep::stats::{FailureCounts, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
+use inhand_model::config::Preset;
+use inhand_model::task::Task;
 use inhand_recorder::read_log;
 use inhand_recorder::{Line, Trajectory, overlay_svg};
-use inhand_shared::RunOptions;
-use inhand_shared::config::Preset;
-use inhand_shared::run::fresh_run_id;
-use inhand_shared::task::Task;
+use inhand_runtime::RunOptions;
+use inhand_runtime::run::fresh_run_id;
 use plotters::style::RGBColor;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -81,7 +81,7 @@ pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
             settings: plan.settings.clone(),
             peer_timeout_ms: 20_000,
             keep_logs: false,
-            sim: inhand_shared::Engine::Rapier,
+            sim: inhand_runtime::Engine::Rapier,
         };
         sweeps.push(crate::sweep::run(&sweep)?);
     }

@@ -2,8 +2,8 @@
 //! status, or the signal that killed it) and what the launcher itself saw (which processes
 //! it had to kill, still running, after the others had given up). Never from message words.
 
-use inhand_shared::Component;
-use inhand_shared::exit::ExitKind;
+use inhand_runtime::Component;
+use inhand_runtime::exit::ExitKind;
 
 /// How one component process ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

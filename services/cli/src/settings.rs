@@ -3,9 +3,9 @@
 //! own command-line options.
 
 use crate::launcher::LaunchError;
-use inhand_shared::EpisodeArgs;
-use inhand_shared::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
-use inhand_shared::gravity::Gravity;
+use inhand_model::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
+use inhand_model::gravity::Gravity;
+use inhand_runtime::EpisodeArgs;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 

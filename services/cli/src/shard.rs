@@ -12,7 +12,7 @@
 
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::LaunchError;
-use inhand_shared::RunOptions;
+use inhand_runtime::RunOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;

@@ -2,10 +2,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use inhand_controller::Controller;
-use inhand_shared::config::{ControllerConfig, TimingConfig};
-use inhand_shared::frames::{FingertipContact, FrameHeader, Phase, Pose, SimState};
-use inhand_shared::hand::{GRASP_CENTRE_PALM, HandModel, grasp_contacts, pregrasp_posture};
-use inhand_shared::task::Task;
+use inhand_frames::{FingertipContact, FrameHeader, Phase, Pose, SimState};
+use inhand_model::config::{ControllerConfig, TimingConfig};
+use inhand_model::hand::{GRASP_CENTRE_PALM, HandModel, grasp_contacts, pregrasp_posture};
+use inhand_model::task::Task;
 use std::hint::black_box;
 
 fn grasp_state(hand: &HandModel) -> SimState {

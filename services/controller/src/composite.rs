@@ -6,7 +6,7 @@
 //! force control). Against a competing position step the integral is what removes the force
 //! error: without it both a force and a position deviation remain (paper §5), which the tests show.
 
-use inhand_shared::config::ControllerConfig;
+use inhand_model::config::ControllerConfig;
 use nalgebra::Vector3;
 
 /// The force branch's integrator for one finger, with clamping anti-windup.

@@ -12,7 +12,7 @@
 //! sensor's threshold for a sample) resumes from its filtered location, not from one noisy
 //! reading: the location is where the fingertip still is on the object.
 
-use inhand_shared::frames::{FINGERS, FingertipContact};
+use inhand_frames::{FINGERS, FingertipContact};
 use nalgebra::{Isometry3, Point3};
 
 #[derive(Debug, Clone)]

@@ -6,7 +6,7 @@
 //! slip inwards into the middle one. This uses only the hand's own kinematics (where its
 //! fingertips are), never anything about the object.
 
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
 use nalgebra::{Point3, Vector3};
 
 /// Removes from each step `u_i` the part that would bring fingertip `i` closer to another

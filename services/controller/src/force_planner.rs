@@ -14,7 +14,7 @@
 //! non-positive entry; the planner then falls back to that distance-proportional solution.
 //! Input that admits neither (coincident contacts, non-finite values) is an explicit error.
 
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
 use nalgebra::{Point3, SMatrix, SVector, Vector3};
 
 /// Why no force plan could be made.
@@ -296,7 +296,7 @@ mod tests {
 
     #[test]
     fn the_default_blend_leaves_a_small_moment_about_the_centroid() {
-        let blend = inhand_shared::config::ControllerConfig::default().opposition_blend;
+        let blend = inhand_model::config::ControllerConfig::default().opposition_blend;
         let plan = plan_forces(&grasp(), &ALL, 1.0, blend).expect("opposing contacts have a plan");
         let (_, moment) = net_force_and_moment(&plan, &grasp());
         // Against the grip times the grasp's size (the largest distance to the centroid):

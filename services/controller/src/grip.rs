@@ -15,8 +15,8 @@
 //! `grip_relax_n_per_s`. The controller learns no mass and no friction: only that the
 //! contacts slid.
 
-use inhand_shared::config::ControllerConfig;
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
+use inhand_model::config::ControllerConfig;
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// The sensed geometry of one cycle, palm frame.

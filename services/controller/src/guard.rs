@@ -3,10 +3,10 @@
 //! that answers a rejected input by holding the last targets.
 
 use crate::Controller;
-use inhand_shared::frames::{
+use inhand_frames::{
     COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FINGERS, FrameHeader, JOINTS, JointCommand, Pose, SimState,
 };
-use inhand_shared::hand::HandModel;
+use inhand_model::hand::HandModel;
 
 #[derive(Debug, Clone)]
 pub struct GuardedController {
@@ -77,9 +77,9 @@ impl GuardedController {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use inhand_shared::config::InhandConfig;
-    use inhand_shared::frames::{FingertipContact, Phase};
-    use inhand_shared::task::Task;
+    use inhand_frames::{FingertipContact, Phase};
+    use inhand_model::config::InhandConfig;
+    use inhand_model::task::Task;
 
     fn guarded(max_step_rad: f64) -> GuardedController {
         let config = InhandConfig::default();

@@ -12,7 +12,7 @@
 //! controls only the squeeze and the position branch, which already integrates through the
 //! accumulating targets, alone moves the object: an equilibrium then has no position error.
 
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
 use nalgebra::{Matrix3, Point3, Vector3};
 
 /// Removes from `motions` (one per finger, at `points`) their least-squares rigid motion over

@@ -13,27 +13,23 @@ mod grip;
 mod guard;
 mod internal_motion;
 mod load;
-mod player;
 mod pose_estimator;
 mod position_planner;
-mod process;
 mod tracker_slip;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
-pub use player::{CommandPlayer, PlayError};
-pub use process::ControllerStage;
 
 use composite::{ForceIntegrator, force_branch_step, offset_force};
 use contact_filter::{ContactFilter, FilterTimes};
 use force_planner::directions;
-use inhand_shared::config::{ControllerConfig, ForceBranchStart, TimingConfig};
-use inhand_shared::frames::{
+use inhand_frames::{
     COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
-use inhand_shared::hand::{ChainPose, DofVector, HandModel, palm_in_world};
-use inhand_shared::task::Task;
+use inhand_model::config::{ControllerConfig, ForceBranchStart, TimingConfig};
+use inhand_model::hand::{ChainPose, DofVector, HandModel, palm_in_world};
+use inhand_model::task::Task;
 use load::LoadEstimate;
 use nalgebra::{Isometry3, Point3, Vector3};
 use pose_estimator::PoseEstimator;
@@ -525,7 +521,7 @@ mod tests {
             let state = SimState {
                 header,
                 joint_angles_rad: [0.0; JOINTS],
-                fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+                fingertips: [inhand_frames::FingertipContact::NONE; FINGERS],
                 object_pose_palm: Pose::IDENTITY,
                 // Samples taken every `spacing_ms`, each held until the next.
                 tactile_time_ns: t_ns / (spacing_ms * 1_000_000) * spacing_ms * 1_000_000,
@@ -554,7 +550,7 @@ mod tests {
         let state = SimState {
             header,
             joint_angles_rad: q,
-            fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+            fingertips: [inhand_frames::FingertipContact::NONE; FINGERS],
             object_pose_palm: Pose::IDENTITY,
             tactile_time_ns: t_ns - age_ms * 1_000_000,
             pose_time_ns: t_ns,
@@ -572,7 +568,7 @@ mod tests {
             let state = SimState {
                 header: FrameHeader { seq: k, sim_time_ns: t_ns, ..FrameHeader::ZERO },
                 joint_angles_rad: [0.0; JOINTS],
-                fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+                fingertips: [inhand_frames::FingertipContact::NONE; FINGERS],
                 object_pose_palm: Pose::IDENTITY,
                 tactile_time_ns: t_ns - age_ms * 1_000_000,
                 pose_time_ns: t_ns,

@@ -20,7 +20,7 @@
 //! centre and not at the contacts' centroid: see docs/design.md.)
 
 use crate::force_planner::ForcePlan;
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
 use nalgebra::{SMatrix, SVector, Vector3};
 
 /// The low-passed net of the sensed forces along the planned directions (N, palm frame).

@@ -15,7 +15,7 @@
 //! It reads no object shape, size or mass: only the fingertips' kinematics, the sensed
 //! contact points and the tracker's pose.
 
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::collections::VecDeque;
 

@@ -12,7 +12,7 @@
 //! the same slide is not counted twice.
 
 use crate::pose_estimator::PoseEstimator;
-use inhand_shared::frames::FINGERS;
+use inhand_frames::FINGERS;
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use std::collections::VecDeque;
 

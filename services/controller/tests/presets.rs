@@ -3,12 +3,12 @@
 //! paper preset, setting one key changes the commands and setting all six gives inhand's.
 
 use inhand_controller::{Controller, plan_forces};
-use inhand_shared::config::{ControllerConfig, InhandConfig, Preset};
-use inhand_shared::frames::{
+use inhand_frames::{
     FINGERS, FingertipContact, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState, state_flag_tip_invalid,
 };
-use inhand_shared::hand::{HandModel, grasp_contacts, palm_in_world, pregrasp_posture};
-use inhand_shared::task::Task;
+use inhand_model::config::{ControllerConfig, InhandConfig, Preset};
+use inhand_model::hand::{HandModel, grasp_contacts, palm_in_world, pregrasp_posture};
+use inhand_model::task::Task;
 use nalgebra::{Isometry3, Point3, Vector3};
 
 fn grasp() -> ([f64; JOINTS], [Point3<f64>; FINGERS]) {
@@ -87,7 +87,7 @@ fn copy_key(key: &str, from: &ControllerConfig, to: &mut ControllerConfig) {
 fn commands(config: &ControllerConfig) -> Vec<JointCommand> {
     let (mut q, contacts) = grasp();
     // The first finger turned towards the middle one: their tips 2 cm apart.
-    q[inhand_shared::hand::Finger::First.joint_range().start] = 0.30;
+    q[inhand_model::hand::Finger::First.joint_range().start] = 0.30;
     let hand = HandModel::shadow();
     let contacts: [Point3<f64>; FINGERS] =
         std::array::from_fn(|i| if i == 1 { hand.chains[1].tip_centre(&q) } else { contacts[i] });

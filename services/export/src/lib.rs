@@ -20,10 +20,10 @@ pub mod scene;
 
 use foxglove::Encode;
 use foxglove::schemas::{FrameTransform, FrameTransforms, SceneUpdate};
-use inhand_shared::frames::{FINGERS, JointCommand, Phase};
-use inhand_shared::hand::{HAND_URDF, JOINT_NAMES, palm_in_world};
-use inhand_shared::log::{LogContents, LogRecord, read_log};
-use inhand_shared::object::ObjectSpec;
+use inhand_frames::{FINGERS, JointCommand, Phase};
+use inhand_model::hand::{HAND_URDF, JOINT_NAMES, palm_in_world};
+use inhand_model::object::ObjectSpec;
+use inhand_runtime::log::{LogContents, LogRecord, read_log};
 use links::LinkTree;
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 #[non_exhaustive]
 pub enum ExportError {
     #[error(transparent)]
-    Log(#[from] inhand_shared::log::LogError),
+    Log(#[from] inhand_runtime::log::LogError),
     #[error("{file}: {message}")]
     Io { file: String, message: String },
     #[error("the log's object: {0}")]
@@ -54,7 +54,7 @@ pub struct Written {
 /// Exports `RUN_DIR/episode.log` (and its `summary.json`, when there) to `out`, default
 /// `RUN_DIR/episode.mcap`.
 pub fn export_run(run_dir: &Path, out: Option<&Path>) -> Result<Written, ExportError> {
-    let log = inhand_shared::log::log_path(run_dir);
+    let log = inhand_runtime::log::log_path(run_dir);
     let contents = read_log(&log)?;
     let summary = std::fs::read_to_string(log.with_file_name("summary.json")).ok();
     let path = out.map_or_else(|| log.with_file_name("episode.mcap"), Path::to_path_buf);

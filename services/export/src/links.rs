@@ -1,8 +1,8 @@
 //! The hand's links as a tree of frames, from the URDF: each revolute joint turns its child
 //! link about its axis by the recorded angle. What Foxglove needs to place every link.
 
-use inhand_shared::frames::JOINTS;
-use inhand_shared::hand::{HAND_URDF, JOINT_NAMES, urdf_isometry};
+use inhand_frames::JOINTS;
+use inhand_model::hand::{HAND_URDF, JOINT_NAMES, urdf_isometry};
 use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
 
 /// One joint: the child link's frame in the parent's, turned by `angle` about `axis`.
@@ -121,7 +121,7 @@ mod tests {
     //! The tree's fingertip poses are the controller's forward kinematics (one model, two
     //! readers), at any joint angles.
     use super::*;
-    use inhand_shared::hand::HandModel;
+    use inhand_model::hand::HandModel;
 
     /// Every link's pose in the root's (palm's) frame, by composing the tree's transforms as
     /// a viewer does.

@@ -8,9 +8,9 @@ use foxglove::schemas::{
     ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Pose, Quaternion, SceneEntity, SpherePrimitive, Timestamp,
     Vector3,
 };
-use inhand_shared::frames::{FINGERS, GroundTruth, JointCommand, SimState};
-use inhand_shared::hand::palm_in_world;
-use inhand_shared::object::Shape;
+use inhand_frames::{FINGERS, GroundTruth, JointCommand, SimState};
+use inhand_model::hand::palm_in_world;
+use inhand_model::object::Shape;
 use nalgebra as na;
 
 /// Arrow length per newton of force.

@@ -3,10 +3,10 @@
 //! noise), against the paper's white noise alone and against everything off.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use inhand_frames::{FINGERS, FingertipContact, FrameHeader, Pose, SimState};
+use inhand_model::config::{SensingConfig, SensorPreset};
+use inhand_model::hand::{HandModel, grasp_contacts, pregrasp_posture};
 use inhand_noise::SensorModel;
-use inhand_shared::config::{SensingConfig, SensorPreset};
-use inhand_shared::frames::{FINGERS, FingertipContact, FrameHeader, Pose, SimState};
-use inhand_shared::hand::{HandModel, grasp_contacts, pregrasp_posture};
 use std::hint::black_box;
 
 /// The hand closed on the cylinder, every fingertip touching where it would.

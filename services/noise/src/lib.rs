@@ -12,12 +12,12 @@ mod tactels;
 
 pub use sensor::SensorModel;
 
-use inhand_shared::frames::{FrameHeader, Phase, SimState};
-use inhand_shared::run::FaultPlan;
-use inhand_shared::runtime::{Clock, Outputs, Stage};
-use inhand_shared::transport::topic;
-use inhand_shared::validate::Rejection;
-use inhand_shared::{Component, Fault, Run};
+use inhand_frames::validate::Rejection;
+use inhand_frames::{FrameHeader, Phase, SimState};
+use inhand_runtime::run::FaultPlan;
+use inhand_runtime::stage::{Clock, Outputs, Stage};
+use inhand_runtime::transport::topic;
+use inhand_runtime::{Component, Fault, Run};
 
 /// The noise injector as a stage of the control path: each state of the simulator, noised,
 /// to the controller; faults injected on request (`--inject-fault`).
@@ -67,8 +67,8 @@ mod tests {
     //! σ = 0 passes frames through unchanged; the same seed gives the same noise; the noise has
     //! the requested spread; forces never go negative.
     use super::*;
-    use inhand_shared::config::SensingConfig;
-    use inhand_shared::frames::{FingertipContact, Pose};
+    use inhand_frames::{FingertipContact, Pose};
+    use inhand_model::config::SensingConfig;
 
     /// The paper's noise alone: white Gaussian noise on each touching contact's location (σ_p per
     /// axis) and force (σ_f), forces kept non-negative.
@@ -129,9 +129,9 @@ mod tests {
     mod stage {
         //! The noise stage driven by the runtime's loop in memory.
         use super::*;
-        use inhand_shared::run::run_tag;
-        use inhand_shared::runtime::memory::run_in_memory;
-        use inhand_shared::{EpisodeArgs, RunOptions};
+        use inhand_runtime::run::run_tag;
+        use inhand_runtime::stage::memory::run_in_memory;
+        use inhand_runtime::{EpisodeArgs, RunOptions};
 
         fn stage(fault: Fault) -> NoiseStage {
             let options = RunOptions::lockstep(EpisodeArgs::default(), "unit", "unused");

@@ -1,10 +1,10 @@
 //! `inhand-noise`: the tactile-noise injector process of one run.
 
 use inhand_noise::NoiseStage;
-use inhand_shared::runtime::ipc::run_stage;
+use inhand_runtime::stage::ipc::run_stage;
 
 fn main() -> std::process::ExitCode {
-    inhand_shared::exit::component_main("inhand-noise", "The tactile-noise injector process of an inhand run", |run| {
-        inhand_shared::with_service!(run.events(), S => run_stage::<S, _>(run, &mut NoiseStage::new(run))).map(|_| ())
+    inhand_runtime::exit::component_main("inhand-noise", "The tactile-noise injector process of an inhand run", |run| {
+        inhand_runtime::with_service!(run.events(), S => run_stage::<S, _>(run, &mut NoiseStage::new(run))).map(|_| ())
     })
 }

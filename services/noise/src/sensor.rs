@@ -11,11 +11,11 @@ use crate::detection::Detector;
 use crate::latency::SampledStream;
 use crate::ou::Noise;
 use crate::tactels::{TactelGrid, sense_in_palm};
-use inhand_shared::config::SensingConfig;
-use inhand_shared::frames::{
+use inhand_frames::{
     FINGERS, FingertipContact, Pose, STATE_FLAG_POSE_INVALID, STATE_FLAGS_INVALID, SimState, state_flag_tip_invalid,
 };
-use inhand_shared::hand::HandModel;
+use inhand_model::config::SensingConfig;
+use inhand_model::hand::HandModel;
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -242,8 +242,8 @@ mod tests {
     //! the cycle, the biases fixed per episode, the detection threshold, every model's seeded
     //! reproducibility, and the bit-exact pass-through with everything off.
     use super::*;
-    use inhand_shared::config::SensorPreset;
-    use inhand_shared::frames::FrameHeader;
+    use inhand_frames::FrameHeader;
+    use inhand_model::config::SensorPreset;
 
     fn state(k: u64) -> SimState {
         let touching =

@@ -8,7 +8,7 @@ use nalgebra::{Point3, Vector3};
 fn main() {
     let range = LogRange::from_args();
     let log = &range.log;
-    let limits = inhand_shared::hand::HandModel::shadow().joint_limits();
+    let limits = inhand_model::hand::HandModel::shadow().joint_limits();
     for (k, r) in log.records.iter().enumerate().filter(|(k, _)| range.shows(*k)) {
         let object = r.truth.object_pose_world.to_isometry();
         let contacts: Vec<String> = r
@@ -21,7 +21,7 @@ fn main() {
                 format!("{:.1},{:.1},{:.1} n{:.2},{:.2},{:.2}", p.x, p.y, p.z, n.x, n.y, n.z)
             })
             .collect();
-        let reference = r.command.map(|c| inhand_shared::hand::palm_in_world() * c.reference_pose_palm.to_isometry());
+        let reference = r.command.map(|c| inhand_model::hand::palm_in_world() * c.reference_pose_palm.to_isometry());
         let error = reference.map_or(Vector3::zeros(), |rf| (object.translation.vector - rf.translation.vector) * 1e3);
         let error_object = object.rotation.inverse() * error;
         let v = Vector3::from(r.truth.object_linear_velocity_m_s) * 1e3;

@@ -5,7 +5,7 @@
 #[path = "common/args.rs"]
 mod args;
 use args::LogRange;
-use inhand_shared::hand::palm_in_world;
+use inhand_model::hand::palm_in_world;
 fn main() {
     let range = LogRange::from_args();
     let log = &range.log;

@@ -3,7 +3,7 @@
 
 use super::RecorderError;
 use super::plot::use_embedded_font;
-use inhand_shared::frames::{FINGERS, JointCommand, Phase, SimState};
+use inhand_frames::{FINGERS, JointCommand, Phase, SimState};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -119,14 +119,14 @@ impl Forces {
 mod tests {
     //! The phases become spans that tile the episode, in order.
     use super::*;
-    use inhand_shared::frames::{FrameHeader, Pose};
+    use inhand_frames::{FrameHeader, Pose};
 
     fn cycle(ms: u64, phase: Phase) -> (SimState, JointCommand) {
         let header = FrameHeader { sim_time_ns: ms * 1_000_000, phase: phase as u32, ..FrameHeader::ZERO };
         let state = SimState {
             header,
             joint_angles_rad: [0.0; 17],
-            fingertips: [inhand_shared::frames::FingertipContact::NONE; FINGERS],
+            fingertips: [inhand_frames::FingertipContact::NONE; FINGERS],
             object_pose_palm: Pose::IDENTITY,
             tactile_time_ns: 0,
             pose_time_ns: 0,

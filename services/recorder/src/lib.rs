@@ -9,22 +9,22 @@ mod plot;
 mod summary;
 
 pub use forces::Forces;
-pub use inhand_shared::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
+pub use inhand_runtime::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
 pub use metrics::{EpisodeMetrics, Failure, Outcome};
 pub use percentiles::Percentiles;
 pub use plot::{Line, TaskLines, Trajectory, overlay_svg, use_embedded_font};
 pub use summary::{RealtimeSummary, Rejected, Summary};
 
 use iceoryx2::prelude::Service;
-use inhand_shared::exit::{Classify, ExitKind};
-use inhand_shared::frames::{
+use inhand_frames::validate::RejectCounts;
+use inhand_frames::{
     COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FRAME_VERSION, FrameHeader, GroundTruth, JointCommand, Phase,
     RejectionReport, SimState,
 };
-use inhand_shared::runtime::{Frame, Receive, wait_until};
-use inhand_shared::transport::{Inbox, RunNode, TransportError, monotonic_ns, topic};
-use inhand_shared::validate::RejectCounts;
-use inhand_shared::{Component, Run};
+use inhand_runtime::exit::{Classify, ExitKind};
+use inhand_runtime::stage::{Frame, Receive, wait_until};
+use inhand_runtime::transport::{Inbox, RunNode, TransportError, monotonic_ns, topic};
+use inhand_runtime::{Component, Run};
 use std::collections::BTreeMap;
 
 #[derive(Debug, thiserror::Error)]
@@ -78,7 +78,7 @@ impl Cycle {
         self.observed() && (self.command.is_some() || self.is_last())
     }
 
-    fn missing(&self, sim: inhand_shared::Engine) -> String {
+    fn missing(&self, sim: inhand_runtime::Engine) -> String {
         let from = |c: Component| c.process_name(sim);
         let parts = [
             (self.state.is_none(), format!("state from {}", from(Component::Simulator))),
@@ -196,7 +196,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     };
     let mut log = LogWriter::create(&run.out.join("episode.log"), &header)?;
     node.doorbell(Component::Simulator)?.ring()?;
-    inhand_shared::placement::settle();
+    inhand_runtime::placement::settle();
 
     let tag = node.run_tag;
     let mut cycles: BTreeMap<u64, Cycle> = BTreeMap::new();

@@ -1,9 +1,9 @@
 //! `inhand-recorder`: the recorder process of one run.
 
 fn main() -> std::process::ExitCode {
-    inhand_shared::exit::component_main(
+    inhand_runtime::exit::component_main(
         "inhand-recorder",
         "The recorder process of an inhand run: episode log, summary.json, trajectory plot",
-        |run| inhand_shared::with_service!(run.events(), S => inhand_recorder::run::<S>(run)).map(|_| ()),
+        |run| inhand_runtime::with_service!(run.events(), S => inhand_recorder::run::<S>(run)).map(|_| ()),
     )
 }

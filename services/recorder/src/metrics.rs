@@ -8,9 +8,9 @@
 //! one flickering sample neither fails a held grasp nor passes a contact that is not there.
 //! What goes wrong later in the stabilisation is the later stage's failure.
 
-use inhand_shared::config::TimingConfig;
-use inhand_shared::frames::{FINGERS, GroundTruth, JointCommand, Phase};
-use inhand_shared::task::Task;
+use inhand_frames::{FINGERS, GroundTruth, JointCommand, Phase};
+use inhand_model::config::TimingConfig;
+use inhand_model::task::Task;
 use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
 
@@ -309,9 +309,9 @@ impl EpisodeMetrics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use inhand_shared::config::Reference;
-    use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Pose, TrueContact};
-    use inhand_shared::hand::palm_in_world;
+    use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Pose, TrueContact};
+    use inhand_model::config::Reference;
+    use inhand_model::hand::palm_in_world;
     use nalgebra::{Isometry3, Translation3};
 
     /// One manipulate step at `time_s`: the object at `object_y`, the controller's reference at
@@ -334,7 +334,7 @@ mod tests {
         };
         let command = JointCommand {
             header,
-            target_joint_angles_rad: [0.0; inhand_shared::frames::JOINTS],
+            target_joint_angles_rad: [0.0; inhand_frames::JOINTS],
             reference_pose_palm: Pose::from_isometry(&(palm_in_world().inverse() * at(reference_y))),
             planned_force_n: [1.0; FINGERS],
         };

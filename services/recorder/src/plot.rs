@@ -3,10 +3,10 @@
 //! `rotate-y`, the x–z path for `figure-eight`. SVG, with an embedded font (no system fonts).
 
 use super::RecorderError;
-use inhand_shared::Episode;
-use inhand_shared::frames::{GroundTruth, JointCommand, Phase};
-use inhand_shared::hand::palm_in_world;
-use inhand_shared::task::Task;
+use inhand_frames::{GroundTruth, JointCommand, Phase};
+use inhand_model::hand::palm_in_world;
+use inhand_model::task::Task;
+use inhand_runtime::Episode;
 use nalgebra::{Isometry3, Vector3};
 use plotters::prelude::*;
 use std::path::Path;

@@ -4,12 +4,12 @@
 use super::RecorderError;
 use super::metrics::Outcome;
 use super::percentiles::Percentiles;
-use inhand_shared::Run;
-use inhand_shared::config::{Preset, Reference, SensingConfig};
-use inhand_shared::frames::GroundTruth;
-use inhand_shared::gravity::Gravity;
-use inhand_shared::log::LogHeader;
-use inhand_shared::validate::RejectCounts;
+use inhand_frames::GroundTruth;
+use inhand_frames::validate::RejectCounts;
+use inhand_model::config::{Preset, Reference, SensingConfig};
+use inhand_model::gravity::Gravity;
+use inhand_runtime::Run;
+use inhand_runtime::log::LogHeader;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -5,8 +5,8 @@
 //! standard input closes (idle), it prints one JSON line: the frames it took per stream.
 
 use iceoryx2::prelude::*;
-use inhand_shared::frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
-use inhand_shared::transport::{inhand_config, service_name, topic};
+use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
+use inhand_runtime::transport::{inhand_config, service_name, topic};
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::time::{Duration, Instant};

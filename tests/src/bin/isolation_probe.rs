@@ -5,8 +5,8 @@
 //! attacker who knows whose run it is would.
 
 use iceoryx2::prelude::*;
-use inhand_shared::frames::SimState;
-use inhand_shared::transport::{inhand_config_of, service_name, topic};
+use inhand_frames::SimState;
+use inhand_runtime::transport::{inhand_config_of, service_name, topic};
 
 fn main() -> std::process::ExitCode {
     let run_id = std::env::args().nth(1).expect("usage: isolation_probe RUN_ID OWNER_UID");

@@ -3,7 +3,7 @@
 //! open until its standard input closes. `old_peer RUN_ID`
 
 use iceoryx2::prelude::*;
-use inhand_shared::transport::{inhand_config, service_name, topic};
+use inhand_runtime::transport::{inhand_config, service_name, topic};
 use std::io::Read;
 
 /// The state frame of frame version 1: a 40-byte header, no receive stamp.

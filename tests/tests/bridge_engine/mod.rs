@@ -54,7 +54,11 @@ pub fn refuses_a_peer_of_another_frame_version_naming_both(sim: &str) {
     drop(old);
     let stderr = String::from_utf8_lossy(&output.stderr);
     // The exit status says what kind of failure it was, as every component's does.
-    assert_eq!(output.status.code(), Some(i32::from(inhand_shared::exit::ExitKind::LayoutMismatch.code())), "{stderr}");
+    assert_eq!(
+        output.status.code(),
+        Some(i32::from(inhand_runtime::exit::ExitKind::LayoutMismatch.code())),
+        "{stderr}"
+    );
     let error = stderr.lines().last().unwrap();
     assert!(error.starts_with(&format!("bridge-{sim}: error: frame layout mismatch")), "{error}");
     assert!(

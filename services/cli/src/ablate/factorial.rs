@@ -16,10 +16,10 @@ use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, median};
+use inhand_frames::component::Engine;
+use inhand_model::config::{Preset, Reference};
 use inhand_recorder::Failure;
-use inhand_shared::RunOptions;
-use inhand_shared::component::Engine;
-use inhand_shared::config::{Preset, Reference};
+use inhand_runtime::RunOptions;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -235,7 +235,7 @@ fn seeds(runs: usize) -> Vec<u64> {
 
 /// Every cell's episodes, in cell order.
 fn launches(plan: &FactorialPlan) -> Result<Vec<RunOptions>, LaunchError> {
-    let tag = inhand_shared::run::fresh_run_id();
+    let tag = inhand_runtime::run::fresh_run_id();
     let mut launches = Vec::new();
     for (c, cell) in plan.cells.iter().enumerate() {
         let settings = Settings {
@@ -498,9 +498,9 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
         let c = &offset_release_total;
         assert!(!c.controller.accumulate_targets);
-        assert_eq!(c.controller.force_branch_from, inhand_shared::config::ForceBranchStart::Release);
-        assert_eq!(c.sensing.force_reading, inhand_shared::config::ForceReading::Total);
-        assert_eq!(c.engine.friction_cone, inhand_shared::config::FrictionCone::Pyramidal);
+        assert_eq!(c.controller.force_branch_from, inhand_model::config::ForceBranchStart::Release);
+        assert_eq!(c.sensing.force_reading, inhand_model::config::ForceReading::Total);
+        assert_eq!(c.engine.friction_cone, inhand_model::config::FrictionCone::Pyramidal);
         assert_eq!(c.grasp.finger_spread_m, 0.020);
     }
 }

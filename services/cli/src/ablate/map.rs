@@ -14,13 +14,13 @@ use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use inhand_controller::plan_forces;
+use inhand_frames::{FINGERS, Phase};
+use inhand_model::config::{Preset, Reference};
+use inhand_model::hand::palm_in_world;
+use inhand_model::object::PRESET_MASS_KG;
+use inhand_model::scenario::FINGER_FRICTION;
 use inhand_recorder::read_log;
-use inhand_shared::RunOptions;
-use inhand_shared::config::{Preset, Reference};
-use inhand_shared::frames::{FINGERS, Phase};
-use inhand_shared::hand::palm_in_world;
-use inhand_shared::object::PRESET_MASS_KG;
-use inhand_shared::scenario::FINGER_FRICTION;
+use inhand_runtime::RunOptions;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use std::path::Path;
@@ -66,7 +66,7 @@ pub struct FrictionMap {
 }
 
 fn spread_m(length_m: f64) -> f64 {
-    (0.8 * length_m / 2.0).clamp(inhand_shared::hand::MIN_SPREAD_M, inhand_shared::hand::MAX_SPREAD_M)
+    (0.8 * length_m / 2.0).clamp(inhand_model::hand::MIN_SPREAD_M, inhand_model::hand::MAX_SPREAD_M)
 }
 
 /// Runs the map's episodes for both presets; `base_file` (if any) is every episode's config.
@@ -75,7 +75,7 @@ pub fn run(out: &Path, jobs: usize, base_file: Option<&Path>) -> Result<Friction
     let fail = |file: &Path, e: String| LaunchError::BadInput(format!("{}: {e}", file.display()));
     let objects = out.join("objects");
     std::fs::create_dir_all(&objects).map_err(|e| fail(&objects, e.to_string()))?;
-    let tag = inhand_shared::run::fresh_run_id();
+    let tag = inhand_runtime::run::fresh_run_id();
     let mut cells = Vec::new();
     let mut launches: Vec<RunOptions> = Vec::new();
     for preset in [Preset::Paper, Preset::Inhand] {

@@ -6,11 +6,11 @@
 //! them.
 
 use crate::replay::{configuration, task_of};
-use inhand_controller::ControllerStage;
+use inhand_controller_process::ControllerStage;
+use inhand_frames::{FINGERS, Phase};
+use inhand_model::hand::HandModel;
 use inhand_recorder::read_log;
-use inhand_shared::frames::{FINGERS, Phase};
-use inhand_shared::hand::HandModel;
-use inhand_shared::run::{Fault, FaultPlan};
+use inhand_runtime::run::{Fault, FaultPlan};
 use nalgebra::Point3;
 use serde::Serialize;
 use std::path::Path;

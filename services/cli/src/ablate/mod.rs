@@ -17,7 +17,7 @@ use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
-use inhand_shared::config::{Preset, Reference};
+use inhand_model::config::{Preset, Reference};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -210,7 +210,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
             settings: settings.clone(),
             peer_timeout_ms: 20_000,
             keep_logs: false,
-            sim: inhand_shared::Engine::Rapier,
+            sim: inhand_runtime::Engine::Rapier,
         };
         plans.push((*variant, [sweep(Experiment::Exp1), sweep(Experiment::Exp2)]));
     }

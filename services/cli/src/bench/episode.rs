@@ -9,8 +9,8 @@
 
 use crate::launcher::{LaunchError, ProcessUsage, RunUsage, launch};
 use crate::sweep::stats::median;
-use inhand_shared::run::fresh_run_id;
-use inhand_shared::{EpisodeArgs, Placement, RunOptions};
+use inhand_runtime::run::fresh_run_id;
+use inhand_runtime::{EpisodeArgs, Placement, RunOptions};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -54,7 +54,7 @@ pub struct EpisodeBench {
 fn shm_bytes() -> (u64, u64) {
     use std::os::unix::fs::MetadataExt;
     let prefix =
-        inhand_shared::transport::PREFIX_PATTERN.replace("{uid}", &inhand_shared::transport::uid().to_string());
+        inhand_runtime::transport::PREFIX_PATTERN.replace("{uid}", &inhand_runtime::transport::uid().to_string());
     let mut total = (0, 0);
     if let Ok(entries) = std::fs::read_dir("/dev/shm") {
         for entry in entries.flatten() {

@@ -28,11 +28,11 @@ pub mod plot;
 use crate::launcher::{LaunchError, batch_run};
 use inhand_recorder::Percentiles;
 use inhand_recorder::read_log;
-use inhand_shared::Placement;
-use inhand_shared::RunOptions;
-use inhand_shared::run::fresh_run_id;
-use inhand_shared::service::Events;
-use inhand_shared::{Component, EpisodeArgs};
+use inhand_runtime::Placement;
+use inhand_runtime::RunOptions;
+use inhand_runtime::run::fresh_run_id;
+use inhand_runtime::service::Events;
+use inhand_runtime::{Component, EpisodeArgs};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -176,7 +176,7 @@ pub fn latency(
     let name = format!("{}pp", fresh_run_id());
     let peer = spawn_peer(&["--transport", "iceoryx2", "--name", &name, "--events", events.name()], spin)?;
     let mut iceoryx2_rtt =
-        inhand_shared::with_service!(events, S => pingpong::iceoryx2_ping::<S>(&name, cycles, spin))?;
+        inhand_runtime::with_service!(events, S => pingpong::iceoryx2_ping::<S>(&name, cycles, spin))?;
     wait_peer(peer)?;
     let socket = std::env::temp_dir().join(format!("inhand-bench-{name}.sock"));
     let listener = pingpong::uds_listen(&socket)?;

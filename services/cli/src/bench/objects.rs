@@ -21,11 +21,11 @@ use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, Rate, median};
+use inhand_model::object::{ObjectSpec, Shape};
+use inhand_model::scenario::Scenario;
+use inhand_model::task::Task;
 use inhand_recorder::Failure;
-use inhand_shared::RunOptions;
-use inhand_shared::object::{ObjectSpec, Shape};
-use inhand_shared::scenario::Scenario;
-use inhand_shared::task::Task;
+use inhand_runtime::RunOptions;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -293,7 +293,7 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
         std::fs::write(&file, d.toml()).map_err(|e| fail(&file, e))?;
         files.push(file);
     }
-    let tag = inhand_shared::run::fresh_run_id();
+    let tag = inhand_runtime::run::fresh_run_id();
     let mut all = launches(&draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
     let compare_settings =
         plan.compare.as_ref().map(|file| Settings { file: Some(file.clone()), ..plan.settings.clone() });
@@ -398,7 +398,7 @@ pub fn reachable(draw: &Draw) -> Result<(), String> {
     let spec = draw.spec();
     spec.validate()?;
     let task = Task::from_name(&draw.motion).ok_or("motion")?;
-    let timing = inhand_shared::config::TimingConfig::default();
+    let timing = inhand_model::config::TimingConfig::default();
     Scenario::new(&spec, task, &timing, Default::default()).map(|_| ()).map_err(|e| e.to_string())
 }
 

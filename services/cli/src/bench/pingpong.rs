@@ -5,8 +5,8 @@
 //! once over a Unix-domain socket with bincode encoding.
 
 use iceoryx2::prelude::*;
-use inhand_shared::frames::{FrameHeader, JointCommand, Pose, SimState};
-use inhand_shared::transport::{TransportError, inhand_config, monotonic_ns};
+use inhand_frames::{FrameHeader, JointCommand, Pose, SimState};
+use inhand_runtime::transport::{TransportError, inhand_config, monotonic_ns};
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::Path;
@@ -40,7 +40,7 @@ fn ping_frame(seq: u64) -> SimState {
     SimState {
         header: FrameHeader { seq, send_time_ns: monotonic_ns(), ..FrameHeader::ZERO },
         joint_angles_rad: [0.0; 17],
-        fingertips: [inhand_shared::frames::FingertipContact::NONE; 4],
+        fingertips: [inhand_frames::FingertipContact::NONE; 4],
         object_pose_palm: Pose::IDENTITY,
         tactile_time_ns: 0,
         pose_time_ns: 0,
@@ -96,7 +96,7 @@ impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt
         let notifier = node
             .service_builder(&service(&format!("{send}_wake"))?)
             .event()
-            .event_id_max_value(inhand_shared::transport::EVENT_ID_MAX_VALUE)
+            .event_id_max_value(inhand_runtime::transport::EVENT_ID_MAX_VALUE)
             .open_or_create()
             .map_err(iox("event service"))?
             .notifier_builder()
@@ -105,7 +105,7 @@ impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt
         let listener = node
             .service_builder(&service(&format!("{receive}_wake"))?)
             .event()
-            .event_id_max_value(inhand_shared::transport::EVENT_ID_MAX_VALUE)
+            .event_id_max_value(inhand_runtime::transport::EVENT_ID_MAX_VALUE)
             .open_or_create()
             .map_err(iox("event service"))?
             .listener_builder()
@@ -116,7 +116,7 @@ impl<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static, R: std::fmt
 
     /// Until a notification, or the dead-peer check's interval, as the components wait.
     fn wait(&self) -> Result<(), PingPongError> {
-        self.listener.timed_wait(|_| {}, inhand_shared::runtime::DEAD_PEER_CHECK).map(|_| ()).map_err(iox("wait"))
+        self.listener.timed_wait(|_| {}, inhand_runtime::stage::DEAD_PEER_CHECK).map(|_| ()).map_err(iox("wait"))
     }
 
     fn send(&self, frame: T) -> Result<(), PingPongError> {

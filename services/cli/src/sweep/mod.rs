@@ -9,8 +9,8 @@ use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
-use inhand_shared::config::Reference;
-use inhand_shared::{Engine, RunOptions};
+use inhand_model::config::Reference;
+use inhand_runtime::{Engine, RunOptions};
 use serde::{Deserialize, Serialize};
 use stats::{LevelStats, Rate};
 use std::path::{Path, PathBuf};
@@ -240,7 +240,7 @@ fn level_settings(plan: &SweepPlan, l: usize, level: &Level) -> Result<Settings,
 
 /// The episodes of a plan, level by level.
 pub fn launches(plan: &SweepPlan) -> Result<Vec<RunOptions>, LaunchError> {
-    let tag = inhand_shared::run::fresh_run_id();
+    let tag = inhand_runtime::run::fresh_run_id();
     let mut launches = Vec::new();
     for (l, level) in plan.exp.levels().into_iter().enumerate() {
         let settings = level_settings(plan, l, &level)?;

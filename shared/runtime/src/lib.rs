@@ -1,0 +1,21 @@
+//! The component runtime every inhand process runs on: the run's definition and options,
+//! the iceoryx2 transport (with inhand's own futex-event service type), ports, the stage
+//! runtime and its drivers, exit statuses, the contract, the frames' layouts and the episode
+//! log. The frames are `inhand-frames`, the model `inhand-model`.
+
+pub mod contract;
+pub mod exit;
+pub mod futex_event;
+pub mod layout;
+pub mod log;
+pub mod logging;
+pub mod placement;
+pub mod ports;
+pub mod run;
+pub mod service;
+pub mod stage;
+pub mod transport;
+
+pub use inhand_frames::{Component, Engine};
+pub use inhand_model::Episode;
+pub use run::{EpisodeArgs, Fault, Placement, Run, RunOptions};

@@ -1,0 +1,623 @@
+//! A run, defined once: [`RunOptions`] holds every option of one episode and of the run that
+//! executes it. `inhand run` and every component binary flatten it into their command line,
+//! [`RunOptions::to_args`] turns it back into a child's arguments, and [`RunOptions::resolve`]
+//! is the one place that validates it, so that processes started one by one agree.
+
+use crate::service::Events;
+use inhand_frames::component::Engine;
+pub use inhand_model::Episode;
+use inhand_model::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
+use inhand_model::gravity::Gravity;
+use inhand_model::object::{ObjectError, ObjectSpec};
+use inhand_model::task::Task;
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::time::Duration;
+
+/// What an episode computes: object, motion, noise, seed and the controller's config.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct EpisodeArgs {
+    /// Object preset (sphere, cylinder, box) or an object FILE.toml.
+    #[arg(long, default_value = "cylinder")]
+    pub object: String,
+    /// Task: translate-y, rotate-y or figure-eight.
+    #[arg(long, default_value = "translate-y")]
+    pub motion: String,
+    /// Contact position noise σ_p, metres per axis.
+    #[arg(long, default_value_t = 0.0)]
+    pub pos_noise: f64,
+    /// Contact force noise σ_f, newtons.
+    #[arg(long, default_value_t = 0.0)]
+    pub force_noise: f64,
+    /// Seed of the noise injector.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Controller gains and episode timing over the preset's (see `inhand config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The configuration the file's keys override: `inhand` (this project's controller) or
+    /// `paper` (what the paper specifies, with step references).
+    #[arg(long, value_enum, default_value = "inhand")]
+    pub preset: Preset,
+    /// Shape of the translate-y and rotate-y references (default: the configuration's,
+    /// `timing.reference`).
+    #[arg(long, value_enum)]
+    pub reference: Option<Reference>,
+    /// The tactile sensor the noise injector models (its `[sensing]` table, under the
+    /// `--config` file's keys); `--pos-noise`/`--force-noise`, when given, set its white noise.
+    #[arg(long, value_enum)]
+    pub sensor: Option<SensorPreset>,
+    /// Where gravity points, relative to the hand: axis (along the object's axis), palm-down,
+    /// palm-up, thumb-down, thumb-up (along the contact normals), sideways, or a world vector
+    /// X,Y,Z in m/s².
+    #[arg(long, default_value = "axis", value_parser = clap::builder::ValueParser::new(Gravity::from_str))]
+    pub gravity: Gravity,
+}
+
+impl Default for EpisodeArgs {
+    fn default() -> Self {
+        Self {
+            object: "cylinder".into(),
+            motion: "translate-y".into(),
+            pos_noise: 0.0,
+            force_noise: 0.0,
+            seed: 1,
+            config: None,
+            preset: Preset::Inhand,
+            reference: None,
+            sensor: None,
+            gravity: Gravity::Axis,
+        }
+    }
+}
+
+/// Every option of one run: the episode and how the run executes it.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RunOptions {
+    #[command(flatten)]
+    pub episode: EpisodeArgs,
+    /// The physics engine of the run's simulator process.
+    #[arg(long, value_enum, default_value = "rapier")]
+    pub sim: Engine,
+    /// The run id every process of one run shares (isolates its shared memory); `inhand run`
+    /// makes a fresh one, a component started by hand must be given it.
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// Where the recorder writes the log, the summary and the plots (default
+    /// runs/OBJECT-MOTION-SEED).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// A peer silent this long is taken for dead.
+    #[arg(long, default_value_t = 2000)]
+    pub peer_timeout_ms: u64,
+    /// How long to wait for every component to be up.
+    #[arg(long, default_value_t = 20000)]
+    pub startup_timeout_ms: u64,
+    /// Step at wall-clock rate (`--rate`) with the latest command, instead of in lockstep; the
+    /// summary adds deadline misses, late commands and the step jitter.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Steps per second of wall time with `--realtime` (the step's simulated length stays
+    /// `timing.step_s`: 1000 Hz with the default 1 ms is real time).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Busy-poll instead of blocking on events: for latency measurements on machines with a
+    /// core per process to spare; never the default.
+    #[arg(long)]
+    pub spin: bool,
+    /// The wake-up events of the run's processes: `futex` (a semaphore in shared memory; the
+    /// default with rapier) or `socket` (iceoryx2's standard `ipc` service, which the Python
+    /// bridge speaks; the default and the only choice with PyBullet and MuJoCo).
+    #[arg(long, value_enum)]
+    pub events: Option<Events>,
+    /// Where the launcher puts the run's processes (components ignore it): `core`, the control
+    /// path on a core of its own and the recorder on another idle one, if any (the default in
+    /// lockstep: the loop is serial, and a hand-over on a running core is cheaper than waking
+    /// an idle one); `split`, the control path on the last
+    /// core and the recorder on the first; `free`, wherever the scheduler likes (the default in
+    /// real time).
+    #[arg(long, value_enum)]
+    pub placement: Option<Placement>,
+    /// Fault injection for robustness tests: the noise injector corrupts sensed states, or the
+    /// controller its commands (after its guard), every `--inject-every` cycles.
+    #[arg(long, value_enum, default_value = "none")]
+    pub inject_fault: Fault,
+    /// Cycles between two injected faults.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub inject_every: u64,
+    /// The controller process plays the commands of this episode log, cycle by cycle, instead
+    /// of computing them (`inhand replay --open-loop`).
+    #[arg(long)]
+    pub play_commands: Option<PathBuf>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            episode: EpisodeArgs::default(),
+            sim: Engine::Rapier,
+            run_id: None,
+            out: None,
+            peer_timeout_ms: 2000,
+            startup_timeout_ms: 20000,
+            realtime: false,
+            rate: 1000.0,
+            spin: false,
+            events: None,
+            placement: None,
+            inject_fault: Fault::None,
+            inject_every: 100,
+            play_commands: None,
+        }
+    }
+}
+
+/// A fault to inject (`--inject-fault`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Fault {
+    None,
+    /// A NaN force in a sensed state.
+    NanState,
+    /// An extra copy of a sensed state under another run's tag.
+    ForeignState,
+    /// A sensed state sent twice.
+    RepeatState,
+    /// A NaN joint target in a command.
+    NanCommand,
+    /// A joint target outside its limits in a command.
+    OutOfRangeCommand,
+}
+
+/// The command-line spelling of a value-enum variant.
+fn value_name(value: &impl clap::ValueEnum) -> String {
+    value.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
+}
+
+impl Fault {
+    pub fn name(self) -> String {
+        value_name(&self)
+    }
+}
+
+/// Which fault to inject, and how often (`--inject-fault`, `--inject-every`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FaultPlan {
+    pub fault: Fault,
+    pub every: u64,
+}
+
+impl FaultPlan {
+    /// Whether the fault `kind` is to be injected at cycle `seq` (the first included).
+    pub fn at(&self, kind: Fault, seq: u64) -> bool {
+        self.fault == kind && seq.is_multiple_of(self.every)
+    }
+}
+
+/// Bad run options: each names what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    #[error(transparent)]
+    Object(#[from] ObjectError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    RunId(#[from] RunIdError),
+    #[error("--run-id is required: every component of one run must be given the same id")]
+    NoRunId,
+    #[error("--motion {0:?} is not one of translate-y, rotate-y, figure-eight")]
+    UnknownTask(String),
+    #[error("{flag} {value}: must be a finite number ≥ 0 (and at most {max})")]
+    BadNoise { flag: &'static str, value: f64, max: f64 },
+    #[error("--peer-timeout-ms and --startup-timeout-ms must be 1 … 600000")]
+    BadTimeout,
+    #[error("--rate {0}: must be a number of steps per second in 1 … 10000")]
+    BadRate(f64),
+    #[error("--rate applies only with --realtime")]
+    RateWithoutRealtime,
+    #[error("--realtime: {0} steps in lockstep only (use --sim rapier for real time)")]
+    RealtimeOnPython(&'static str),
+    #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
+    FutexWithPython(&'static str),
+    #[error("engine.friction_cone = \"pyramidal\": {0} has no pyramidal cones, only MuJoCo does (use --sim mujoco)")]
+    PyramidalOutsideMujoco(&'static str),
+}
+
+/// A run id that cannot name files in /dev/shm.
+#[derive(Debug, thiserror::Error)]
+#[error("run id {0:?} must be 1–40 characters of A–Z, a–z, 0–9, '-' or '_'")]
+pub struct RunIdError(pub String);
+
+/// A validated run: its episode, its options as given, and the run id and output directory
+/// every process of it shares.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub episode: Episode,
+    pub options: RunOptions,
+    pub run_id: String,
+    pub out: PathBuf,
+}
+
+impl EpisodeArgs {
+    /// Checks every argument; the error names the first bad one.
+    pub fn resolve(&self) -> Result<Episode, RunError> {
+        let task = Task::from_name(&self.motion).ok_or_else(|| RunError::UnknownTask(self.motion.clone()))?;
+        for (flag, value, max) in [("--pos-noise", self.pos_noise, 0.05), ("--force-noise", self.force_noise, 10.0)] {
+            if !(value.is_finite() && (0.0..=max).contains(&value)) {
+                return Err(RunError::BadNoise { flag, value, max });
+            }
+        }
+        let object = ObjectSpec::resolve(&self.object)?;
+        let config = InhandConfig::load_with(self.preset, self.sensor, self.config.as_deref(), self.reference)?;
+        Ok(Episode {
+            object,
+            task,
+            // The flags, when given, are the white noise; else the sensor's.
+            pos_noise_m: if self.pos_noise > 0.0 { self.pos_noise } else { config.sensing.position_sigma_m },
+            force_noise_n: if self.force_noise > 0.0 { self.force_noise } else { config.sensing.force_sigma_n },
+            seed: self.seed,
+            config,
+            gravity: self.gravity,
+        })
+    }
+
+    /// The default output directory of this episode: `runs/OBJECT-MOTION-SEED`.
+    pub fn default_out(&self) -> PathBuf {
+        let stem = std::path::Path::new(&self.object).file_stem().map(|s| s.to_string_lossy().into_owned());
+        PathBuf::from("runs").join(format!("{}-{}-{}", stem.unwrap_or_default(), self.motion, self.seed))
+    }
+}
+
+impl RunOptions {
+    /// The options of a lockstep run of `episode` with the given id and output directory.
+    pub fn lockstep(episode: EpisodeArgs, run_id: impl Into<String>, out: impl Into<PathBuf>) -> Self {
+        Self { episode, run_id: Some(run_id.into()), out: Some(out.into()), ..Self::default() }
+    }
+
+    /// The output directory: `--out`, else `runs/OBJECT-MOTION-SEED`.
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| self.episode.default_out())
+    }
+
+    /// As [`resolve`](Self::resolve), for a component: it cannot invent the run's id.
+    pub fn resolve_component(&self) -> Result<Run, RunError> {
+        if self.run_id.is_none() {
+            return Err(RunError::NoRunId);
+        }
+        self.resolve()
+    }
+
+    /// Checks every option (the error names the first bad one) and fills in the run id (a
+    /// fresh one when none is given) and the output directory.
+    pub fn resolve(&self) -> Result<Run, RunError> {
+        let episode = self.episode.resolve()?;
+        for ms in [self.peer_timeout_ms, self.startup_timeout_ms] {
+            if !(1..=600_000).contains(&ms) {
+                return Err(RunError::BadTimeout);
+            }
+        }
+        if !(self.rate.is_finite() && (1.0..=10_000.0).contains(&self.rate)) {
+            return Err(RunError::BadRate(self.rate));
+        }
+        if !self.realtime && self.rate != RunOptions::default().rate {
+            return Err(RunError::RateWithoutRealtime);
+        }
+        if self.realtime && self.sim.is_python() {
+            return Err(RunError::RealtimeOnPython(self.sim.process_name()));
+        }
+        if self.events == Some(Events::Futex) && self.sim.is_python() {
+            return Err(RunError::FutexWithPython(self.sim.process_name()));
+        }
+        if episode.config.engine.friction_cone == inhand_model::config::FrictionCone::Pyramidal
+            && self.sim != Engine::Mujoco
+        {
+            return Err(RunError::PyramidalOutsideMujoco(self.sim.process_name()));
+        }
+        let run_id = match &self.run_id {
+            Some(id) => {
+                validate_run_id(id)?;
+                id.clone()
+            }
+            None => fresh_run_id(),
+        };
+        Ok(Run { episode, options: self.clone(), run_id, out: self.out_dir() })
+    }
+
+    /// The command-line arguments that parse back into these options: every option, spelled
+    /// `--name=value` so that no value is taken for a flag. What the launcher gives each child.
+    pub fn to_args(&self) -> Vec<String> {
+        let e = &self.episode;
+        let mut args = vec![
+            format!("--object={}", e.object),
+            format!("--motion={}", e.motion),
+            format!("--pos-noise={}", e.pos_noise),
+            format!("--force-noise={}", e.force_noise),
+            format!("--seed={}", e.seed),
+        ];
+        if let Some(config) = &e.config {
+            args.push(format!("--config={}", config.display()));
+        }
+        args.push(format!("--preset={}", e.preset.name()));
+        if let Some(reference) = e.reference {
+            args.push(format!("--reference={}", reference.name()));
+        }
+        if let Some(sensor) = e.sensor {
+            args.push(format!("--sensor={}", sensor.name()));
+        }
+        args.push(format!("--gravity={}", e.gravity));
+        args.push(format!("--sim={}", self.sim.name()));
+        if let Some(events) = self.events {
+            args.push(format!("--events={}", events.name()));
+        }
+        if let Some(id) = &self.run_id {
+            args.push(format!("--run-id={id}"));
+        }
+        if let Some(out) = &self.out {
+            args.push(format!("--out={}", out.display()));
+        }
+        args.push(format!("--peer-timeout-ms={}", self.peer_timeout_ms));
+        args.push(format!("--startup-timeout-ms={}", self.startup_timeout_ms));
+        args.push(format!("--rate={}", self.rate));
+        args.push(format!("--inject-fault={}", self.inject_fault.name()));
+        args.push(format!("--inject-every={}", self.inject_every));
+        if let Some(log) = &self.play_commands {
+            args.push(format!("--play-commands={}", log.display()));
+        }
+        if let Some(placement) = self.placement {
+            args.push(format!("--placement={}", placement.name()));
+        }
+        for (on, flag) in [(self.realtime, "--realtime"), (self.spin, "--spin")] {
+            if on {
+                args.push(flag.into());
+            }
+        }
+        args
+    }
+}
+
+/// How the launcher places a run's processes on the cores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Placement {
+    /// The control path on a core that no other run of this user holds (else free), the
+    /// recorder on another idle core if there is one (else the same).
+    Core,
+    /// The control path (simulator, noise injector, controller) on the last core, the recorder
+    /// on the first; in real time the simulator alone on the last.
+    Split,
+    /// Wherever the scheduler puts them.
+    Free,
+}
+
+impl Placement {
+    pub fn name(self) -> &'static str {
+        match self {
+            Placement::Core => "core",
+            Placement::Split => "split",
+            Placement::Free => "free",
+        }
+    }
+}
+
+impl Run {
+    pub fn sim(&self) -> Engine {
+        self.options.sim
+    }
+
+    /// The wake-up events of this run: as asked, else futexes unless a Python process takes part.
+    pub fn events(&self) -> Events {
+        self.options.events.unwrap_or(match self.sim() {
+            Engine::Rapier => Events::Futex,
+            Engine::Pybullet | Engine::Mujoco => Events::Socket,
+        })
+    }
+
+    /// Where the launcher puts this run's processes: as asked, else one core in lockstep.
+    pub fn placement(&self) -> Placement {
+        self.options.placement.unwrap_or(if self.options.realtime { Placement::Free } else { Placement::Core })
+    }
+
+    pub fn peer_timeout(&self) -> Duration {
+        Duration::from_millis(self.options.peer_timeout_ms)
+    }
+
+    pub fn startup_timeout(&self) -> Duration {
+        Duration::from_millis(self.options.startup_timeout_ms)
+    }
+
+    /// The faults to inject in this run.
+    pub fn faults(&self) -> FaultPlan {
+        FaultPlan { fault: self.options.inject_fault, every: self.options.inject_every }
+    }
+
+    /// The wall-clock period of a real-time step.
+    pub fn period(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.options.rate)
+    }
+
+    /// The arguments every process of this run is started with: its options, with the run id
+    /// and output directory they share.
+    pub fn to_args(&self) -> Vec<String> {
+        let shared =
+            RunOptions { run_id: Some(self.run_id.clone()), out: Some(self.out.clone()), ..self.options.clone() };
+        shared.to_args()
+    }
+}
+
+/// A run id unique on this machine: process id and a clock reading.
+pub fn fresh_run_id() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    format!("r{}x{:x}", std::process::id(), nanos % 0xffff_ffff)
+}
+
+/// A stable 64-bit tag of the run id (FNV-1a), carried in every frame header.
+pub fn run_tag(run_id: &str) -> u64 {
+    run_id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// Checks a run id: it becomes part of file names in /dev/shm.
+pub fn validate_run_id(run_id: &str) -> Result<(), RunIdError> {
+    let ok = !run_id.is_empty()
+        && run_id.len() <= 40
+        && run_id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    if ok { Ok(()) } else { Err(RunIdError(run_id.to_string())) }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Serialising run options and parsing them back gives the same options, for any values.
+    use super::*;
+    use clap::Parser;
+    use proptest::prelude::*;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        run: RunOptions,
+    }
+
+    fn parse(args: &[String]) -> RunOptions {
+        Cli::try_parse_from(std::iter::once("x".to_string()).chain(args.iter().cloned()))
+            .unwrap_or_else(|e| panic!("{args:?} does not parse: {e}"))
+            .run
+    }
+
+    fn text() -> impl Strategy<Value = String> {
+        "[^\u{0}]{0,24}"
+    }
+
+    fn options() -> impl Strategy<Value = RunOptions> {
+        let shape = (
+            prop_oneof![Just(Preset::Inhand), Just(Preset::Paper)],
+            proptest::option::of(prop_oneof![Just(Reference::Ramp), Just(Reference::Step)]),
+            proptest::option::of(prop_oneof![Just(SensorPreset::Paper), Just(SensorPreset::Biotac)]),
+            prop_oneof![
+                Just(Gravity::Axis),
+                Just(Gravity::ThumbDown),
+                (-20.0..20.0f64, -20.0..20.0f64, -10.0..10.0f64).prop_map(|(x, y, z)| Gravity::Vector([x, y, z]))
+            ],
+        );
+        let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
+        let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet), Just(Engine::Mujoco)];
+        let placement = prop_oneof![Just(Placement::Core), Just(Placement::Split), Just(Placement::Free)];
+        let events = prop_oneof![Just(Events::Futex), Just(Events::Socket)];
+        let fault = prop_oneof![
+            Just(Fault::None),
+            Just(Fault::NanState),
+            Just(Fault::ForeignState),
+            Just(Fault::RepeatState),
+            Just(Fault::NanCommand),
+            Just(Fault::OutOfRangeCommand)
+        ];
+        let run = (
+            engine,
+            proptest::option::of(text()),
+            proptest::option::of(text()),
+            any::<u64>(),
+            any::<u64>(),
+            (any::<(bool, bool)>(), proptest::option::of(placement), proptest::option::of(events)),
+            any::<f64>(),
+            fault,
+            1..u64::MAX,
+            proptest::option::of(text()),
+        );
+        (episode, run).prop_map(
+            |((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
+                let (
+                    sim,
+                    run_id,
+                    out,
+                    peer,
+                    startup,
+                    ((realtime, spin), placement, events),
+                    rate,
+                    inject_fault,
+                    inject_every,
+                    play,
+                ) = run;
+                // NaN is the one value unequal to itself, and clap refuses an empty path: any other
+                // value must survive.
+                let finite = |v: f64| if v.is_nan() { 0.5 } else { v };
+                RunOptions {
+                    episode: EpisodeArgs {
+                        object,
+                        motion,
+                        pos_noise: finite(pos),
+                        force_noise: finite(force),
+                        seed,
+                        config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
+                        preset,
+                        reference,
+                        sensor,
+                        gravity,
+                    },
+                    sim,
+                    run_id,
+                    out: out.filter(|o| !o.is_empty()).map(PathBuf::from),
+                    peer_timeout_ms: peer,
+                    startup_timeout_ms: startup,
+                    realtime,
+                    rate: finite(rate),
+                    spin,
+                    events,
+                    placement,
+                    inject_fault,
+                    inject_every,
+                    play_commands: play.filter(|p| !p.is_empty()).map(PathBuf::from),
+                }
+            },
+        )
+    }
+
+    proptest! {
+        #[test]
+        fn parse_of_to_args_gives_the_options_back(options in options()) {
+            prop_assert_eq!(parse(&options.to_args()), options);
+        }
+    }
+
+    #[test]
+    fn no_arguments_are_the_defaults() {
+        assert_eq!(parse(&[]), RunOptions::default());
+        assert_eq!(parse(&RunOptions::default().to_args()), RunOptions::default());
+    }
+
+    #[test]
+    fn each_rule_is_checked_once_and_names_the_option() {
+        let bad = |f: fn(&mut RunOptions)| {
+            let mut o = RunOptions::default();
+            f(&mut o);
+            o.resolve().err().map(|e| e.to_string()).unwrap_or_default()
+        };
+        assert!(bad(|o| o.rate = 0.5).starts_with("--rate 0.5"));
+        assert!(bad(|o| o.rate = 500.0).contains("only with --realtime"));
+        assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Pybullet)).contains("lockstep only"));
+        assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Mujoco)).contains("bridge-mujoco steps in lockstep only"));
+        assert!(bad(|o| o.peer_timeout_ms = 0).contains("--peer-timeout-ms"));
+        assert!(bad(|o| o.run_id = Some("a/b".into())).contains("run id"));
+        assert!(bad(|o| o.episode.pos_noise = f64::NAN).contains("--pos-noise"));
+        assert!(bad(|o| o.episode.motion = "jump".into()).contains("--motion"));
+        assert!(RunOptions::default().resolve_component().err().is_some_and(|e| matches!(e, RunError::NoRunId)));
+        let run = RunOptions { realtime: true, rate: 500.0, ..RunOptions::default() }.resolve().expect("valid");
+        assert_eq!(run.out, PathBuf::from("runs/cylinder-translate-y-1"));
+        assert!(validate_run_id(&run.run_id).is_ok());
+    }
+
+    #[test]
+    fn pyramidal_cones_are_refused_outside_mujoco() {
+        let file = std::env::temp_dir().join(format!("inhand-pyramidal-{}.toml", std::process::id()));
+        std::fs::write(&file, "[engine]\nfriction_cone = \"pyramidal\"\n").unwrap();
+        let with = |sim| {
+            let mut o = RunOptions { sim, ..RunOptions::default() };
+            o.episode.config = Some(file.clone());
+            o.resolve().err().map(|e| e.to_string())
+        };
+        let (rapier, pybullet, mujoco) = (with(Engine::Rapier), with(Engine::Pybullet), with(Engine::Mujoco));
+        std::fs::remove_file(&file).unwrap();
+        assert!(rapier.is_some_and(|e| e.contains("inhand-sim-rapier has no pyramidal cones")));
+        assert!(pybullet.is_some_and(|e| e.contains("only MuJoCo")));
+        assert_eq!(mujoco, None);
+    }
+}

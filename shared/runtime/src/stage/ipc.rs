@@ -1,0 +1,60 @@
+//! The runtime on iceoryx2: a stage's node, ports and wake-up in a run, and the rejection
+//! report it sends the recorder. Generic over the service type: `ipc::Service` between
+//! processes, `local::Service` between the threads of one process.
+
+use super::{Patience, Stage, StageContext, StageError, StageReport, drive};
+use crate::run::Run;
+use crate::transport::{Outbox, RunNode, TransportError, monotonic_ns, topic};
+use iceoryx2::prelude::Service;
+use inhand_frames::component::Component;
+use inhand_frames::validate::RejectCounts;
+use inhand_frames::{FrameHeader, Phase, RejectionReport};
+
+/// The patience of every component of `run`.
+pub fn patience(run: &Run) -> Patience {
+    Patience { startup: run.startup_timeout(), peer: run.peer_timeout() }
+}
+
+/// Runs `stage` as its component of `run` until the episode's last input: opens the node, its
+/// input before its output (a publisher means its owner is ready), rings the simulator, then
+/// drives the stage. The controller's rejection counts go to the recorder at the end.
+pub fn run_stage<S: Service, St: Stage>(run: &Run, stage: &mut St) -> Result<StageReport, StageError>
+where
+    St::Input: iceoryx2::prelude::ZeroCopySend,
+    St::Output: iceoryx2::prelude::ZeroCopySend,
+{
+    let node = RunNode::<S>::for_run(run, St::COMPONENT)?;
+    let wake = node.wake(St::COMPONENT)?;
+    let input = node.inbox::<St::Input>(St::INPUT)?;
+    let report_topic = rejections_topic(St::COMPONENT);
+    let reports = report_topic.map(|t| node.outbox::<RejectionReport>(t, &[Component::Recorder])).transpose()?;
+    let output = node.outbox::<St::Output>(St::OUTPUT, St::CONSUMERS)?;
+    node.doorbell(Component::Simulator)?.ring()?;
+    crate::placement::settle();
+    let mut report = StageReport::default();
+    let context = StageContext { run_tag: node.run_tag, patience: patience(run), sim: run.sim() };
+    let result = drive(stage, &input, &output, &wake, context, &mut report);
+    if let (Some(reports), Ok(())) = (&reports, &result) {
+        send_rejections(reports, node.run_tag, &report.rejected)?;
+    }
+    result.map(|()| report)
+}
+
+/// The stream a component reports its rejection counts on, if it reports any.
+pub fn rejections_topic(component: Component) -> Option<&'static str> {
+    match component {
+        Component::Simulator => Some(topic::SIMULATOR_REJECTIONS),
+        Component::Controller => Some(topic::CONTROLLER_REJECTIONS),
+        _ => None,
+    }
+}
+
+/// Sends a component's rejection counts to the recorder.
+pub fn send_rejections<S: Service>(
+    reports: &Outbox<S, RejectionReport>,
+    run_tag: u64,
+    counts: &RejectCounts,
+) -> Result<(), TransportError> {
+    let header = FrameHeader { run_tag, phase: Phase::Done as u32, send_time_ns: monotonic_ns(), ..FrameHeader::ZERO };
+    reports.send_waking(counts.to_report(header), &[Component::Recorder])
+}
