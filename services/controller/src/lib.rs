@@ -303,6 +303,8 @@ impl Controller {
         }
         // The weight comes on at the release, faster than slip is sensed and answered: the
         // adaptive grip squeezes with a margin from the start, relaxed once the object is held.
+        // Under late readings the late base raises it by as much again (2.0 N): measured on the
+        // tuning objects against a grip of 1.5 N, palm down 0.876 against 0.820.
         if !self.lifted && self.config.grip_rise_n_per_s > 0.0 {
             self.lifted = true;
             self.grip.lift(self.config.release_grip_force_n.min(self.config.grip_max_n));
