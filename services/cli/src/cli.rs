@@ -416,11 +416,14 @@ fn run(args: RunCommand) -> anyhow::Result<()> {
     let summary = launched.map_err(user_or_run_error)?;
     let o = &summary.outcome;
     eprintln!(
-        "{} {}: success {} (failure {:?}), final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
+        "{} {}: {}, final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
         summary.object,
         summary.motion,
-        o.success,
-        o.failure,
+        match o.failure {
+            Some(failure) => format!("failed ({})", failure.name()),
+            None if o.success => "success".to_string(),
+            None => "failed (final error above the bound)".to_string(),
+        },
         o.final_error_ratio,
         o.max_tracking_error_ratio,
         o.rms_tracking_error_ratio,

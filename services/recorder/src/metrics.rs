@@ -26,6 +26,20 @@ pub enum Failure {
     ComponentDied,
 }
 
+impl Failure {
+    /// The class's name, as `summary.json` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Failure::Grasp => "grasp",
+            Failure::FingerCollision => "finger_collision",
+            Failure::SurfaceChange => "surface_change",
+            Failure::ObjectLost => "object_lost",
+            Failure::Timeout => "timeout",
+            Failure::ComponentDied => "component_died",
+        }
+    }
+}
+
 /// Consecutive steps a condition must persist to count (filters one-step contact flicker).
 const PERSIST_STEPS: u32 = 50;
 /// A fingertip's contact normal turning this far in the object frame means another face: past
@@ -313,6 +327,14 @@ mod tests {
     use inhand_model::config::Reference;
     use inhand_model::hand::palm_in_world;
     use nalgebra::{Isometry3, Translation3};
+
+    #[test]
+    fn a_failure_class_is_named_as_the_summary_spells_it() {
+        use Failure::*;
+        for failure in [Grasp, FingerCollision, SurfaceChange, ObjectLost, Timeout, ComponentDied] {
+            assert_eq!(serde_json::to_string(&failure).unwrap(), format!("\"{}\"", failure.name()));
+        }
+    }
 
     /// One manipulate step at `time_s`: the object at `object_y`, the controller's reference at
     /// `reference_y` (world).
