@@ -10,7 +10,7 @@ mod summary;
 
 pub use forces::Forces;
 pub use inhand_shared::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
-pub use metrics::{EpisodeMetrics, Failure, Outcome};
+pub use metrics::{EpisodeMetrics, Failure, LOST_DISTANCE_M, Outcome};
 pub use percentiles::Percentiles;
 pub use plot::{Line, TaskLines, Trajectory, overlay_svg, use_embedded_font};
 pub use summary::{RealtimeSummary, Rejected, Summary};

@@ -32,7 +32,7 @@ const PERSIST_STEPS: u32 = 50;
 /// 45° the normal at a box's edge is nearer the neighbouring face's than its own.
 const SURFACE_CHANGE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// The object this far from its reference is lost.
-const LOST_DISTANCE_M: f64 = 0.02;
+pub const LOST_DISTANCE_M: f64 = 0.02;
 /// The grasp window: this long before the release and this long after it.
 pub const GRASP_WINDOW_BEFORE_S: f64 = 0.1;
 pub const GRASP_WINDOW_AFTER_S: f64 = 0.01;

@@ -198,9 +198,12 @@ impl Sag {
 }
 
 /// |sag| over the translation's scale, for an object still held when the hold ended.
+/// An object that moved the recorder's lost distance during the hold fell there, whichever
+/// failure was judged first (a 297 g capsule's finger collision, palm down), and has no sag.
 pub fn sag_ratio(result: &Result1) -> Option<f64> {
     let held = !matches!(result.failure, Some(Failure::ObjectLost | Failure::Grasp));
-    result.hold_sag_m.filter(|_| held).map(|m| m.abs() / Task::TranslateY.scale())
+    let sag_m = result.hold_sag_m.filter(|m| held && m.abs() < inhand_recorder::LOST_DISTANCE_M)?;
+    Some(sag_m.abs() / Task::TranslateY.scale())
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -405,6 +408,23 @@ pub fn reachable(draw: &Draw) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_an_object_still_in_the_hand_after_the_hold_has_a_sag() {
+        let result = |failure: Option<Failure>, sag_m: f64| Result1 {
+            success: failure.is_none(),
+            failure,
+            final_error_ratio: Some(0.01),
+            max_tracking_error_ratio: Some(0.02),
+            max_grip_n: Some(1.5),
+            hold_sag_m: Some(sag_m),
+            error: None,
+        };
+        assert!((sag_ratio(&result(None, -0.0005)).unwrap() - 0.1).abs() < 1e-12);
+        assert_eq!(sag_ratio(&result(Some(Failure::ObjectLost), -0.0005)), None);
+        // It fell during the hold, and a finger collision was judged first.
+        assert_eq!(sag_ratio(&result(Some(Failure::FingerCollision), -0.26)), None);
+    }
 
     #[test]
     fn the_distribution_is_seeded_within_its_ranges_and_reachable() {
