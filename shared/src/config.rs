@@ -223,7 +223,7 @@ impl Default for ControllerConfig {
             load_filter_s: 0.02,
             load_max_n: 4.0,
             contact_memory_s: 0.05,
-            null_space_rate_rad_s: 1.4,
+            null_space_rate_rad_s: 1.45,
             mobility_floor_m_per_rad: 0.02,
             force_branch_from: ForceBranchStart::Grasp,
         }
