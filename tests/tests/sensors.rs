@@ -70,19 +70,21 @@ fn the_box_is_translated_under_the_realistic_sensor_within_the_bound() {
 }
 
 #[test]
-fn a_step_under_late_readings_holds_only_with_the_contacts_speed_bounded() {
-    // The whole 5 mm at once, 10 ms-late 100 Hz readings: unbounded, the fingertips move the
-    // 5 mm in about 30 ms and the grip opens before a reading shows it (the object is lost);
-    // bounded to 20 mm/s beyond the reference's own speed, the same episode holds.
+fn a_step_under_late_readings_is_lost_without_the_contacts_speed_bound_and_the_posture_turn() {
+    // The whole 5 mm at once, 10 ms-late 100 Hz readings. With neither the contacts' speed
+    // bound nor the thumb's posture turn, the fingertips move the 5 mm in about 30 ms and the
+    // grip opens before a reading shows it: the object is lost. Either one holds it (with the
+    // bound alone it ends above the bound, with the turn alone at 1.45 rad/s it succeeds, at
+    // 1 rad/s it was lost); the default, both, succeeds.
     let out = fresh_dir("late-step");
-    let unbounded = out.join("unbounded.toml");
-    std::fs::write(&unbounded, "[controller]\nlate_contact_speed_m_s = 0.0\n").unwrap();
+    let neither = out.join("neither.toml");
+    std::fs::write(&neither, "[controller]\nlate_contact_speed_m_s = 0.0\nnull_space_rate_rad_s = 0.0\n").unwrap();
     let args = ["--sensor", "realistic", "--reference", "step", "--pos-noise", "0.001", "--seed", "1000"];
-    let bounded = json_of(&inhand_run(&args, &out.join("bounded")));
-    assert_eq!(bounded["success"], true, "{bounded}");
-    let mut loose = args.to_vec();
-    loose.extend(["--config", unbounded.to_str().unwrap()]);
-    let lost = json_of(&inhand_run(&loose, &out.join("loose")));
+    let default = json_of(&inhand_run(&args, &out.join("default")));
+    assert_eq!(default["success"], true, "{default}");
+    let mut bare = args.to_vec();
+    bare.extend(["--config", neither.to_str().unwrap()]);
+    let lost = json_of(&inhand_run(&bare, &out.join("neither")));
     assert_eq!(lost["failure"], "object_lost", "{lost}");
     std::fs::remove_dir_all(&out).ok();
 }
