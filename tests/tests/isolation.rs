@@ -41,16 +41,10 @@ fn parallel_runs_give_the_summaries_of_sequential_ones() {
 }
 
 #[test]
+#[ignore = "needs root to start a probe as user nobody: .ci/run runs it (cargo test -- --ignored)"]
 fn another_user_cannot_reach_a_runs_shared_memory() {
     // SAFETY: geteuid(2) has no preconditions.
-    if unsafe { libc::geteuid() } != 0 {
-        // Written past the test harness's capture, so that the output says it.
-        use std::io::Write;
-        let note = "another_user_cannot_reach_a_runs_shared_memory: needs root to start a probe as user nobody; \
-                    not checked here (CI runs it as root)";
-        let _ = writeln!(std::io::stderr(), "{note}");
-        return;
-    }
+    assert_eq!(unsafe { libc::geteuid() }, 0, "needs root to start a probe as user nobody");
     // The checkout may sit where nobody cannot go (a 0700 home, a mktemp -d folder): the probe
     // runs from a copy in a directory everyone can enter.
     let probe = probe_copy();
