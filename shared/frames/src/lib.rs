@@ -68,8 +68,7 @@ impl Phase {
 
 /// Carried by every frame.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.FrameHeader.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.FrameHeader.v4"))]
 #[repr(C)]
 pub struct FrameHeader {
     /// Control cycle this frame belongs to; a command answers the state of the same `seq`.
@@ -91,8 +90,7 @@ pub struct FrameHeader {
 
 /// A rigid pose: position and unit quaternion.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.Pose.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.Pose.v4"))]
 #[repr(C)]
 pub struct Pose {
     pub position_m: [f64; 3],
@@ -106,8 +104,7 @@ impl Pose {
 
 /// What one tactile fingertip reports.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.FingertipContact.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.FingertipContact.v4"))]
 #[repr(C)]
 pub struct FingertipContact {
     /// Contact location (force-weighted over the patch) in the palm frame.
@@ -130,8 +127,7 @@ impl FingertipContact {
 /// What the hand senses: published by the simulator, noised by the noise injector, read by
 /// the controller. Contains nothing about the object but its pose.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.SimState.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.SimState.v4"))]
 #[repr(C)]
 pub struct SimState {
     pub header: FrameHeader,
@@ -172,8 +168,7 @@ impl SimState {
 
 /// One fingertip's true contact, as the simulator knows it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.TrueContact.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.TrueContact.v4"))]
 #[repr(C)]
 pub struct TrueContact {
     /// Force-weighted contact point in the world frame.
@@ -200,8 +195,7 @@ impl TrueContact {
 
 /// Simulator ground truth for the recorder only: never subscribed to on the control path.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.GroundTruth.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.GroundTruth.v4"))]
 #[repr(C)]
 pub struct GroundTruth {
     pub header: FrameHeader,
@@ -236,8 +230,7 @@ pub const COMMAND_FLAG_HELD: u32 = 1 << 2;
 
 /// The controller's answer to one [`SimState`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.JointCommand.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.JointCommand.v4"))]
 #[repr(C)]
 pub struct JointCommand {
     pub header: FrameHeader,
@@ -252,8 +245,7 @@ pub struct JointCommand {
 /// end, to the recorder, which writes it into `summary.json`. The simulator sends its own
 /// before the last state, the controller after it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend))]
-#[cfg_attr(feature = "iceoryx2", type_name("inhand.RejectionReport.v4"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("inhand.RejectionReport.v4"))]
 #[repr(C)]
 pub struct RejectionReport {
     pub header: FrameHeader,

@@ -5,7 +5,7 @@
 
 use crate::service::Events;
 use inhand_frames::component::Engine;
-pub use inhand_model::Episode;
+use inhand_model::Episode;
 use inhand_model::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use inhand_model::gravity::Gravity;
 use inhand_model::object::{ObjectError, ObjectSpec};

@@ -108,8 +108,7 @@ fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
         let values = runs.iter().map(|m| m.usage.processes.iter().map(f).sum::<f64>() / m.cycles as f64).collect();
         median(values).unwrap_or(f64::NAN)
     };
-    let mut walls: Vec<f64> = runs.iter().map(|m| m.usage.wall_s).collect();
-    walls.sort_by(f64::total_cmp);
+    let walls: Vec<f64> = runs.iter().map(|m| m.usage.wall_s).collect();
     let mut rss: Vec<(String, f64)> = Vec::new();
     for m in runs {
         for p in &m.usage.processes {
@@ -123,9 +122,10 @@ fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
     PlacementFigures {
         placement,
         runs: runs.len(),
-        wall_s_median: median(walls.clone()).unwrap_or(f64::NAN),
-        wall_s_min: walls.first().copied().unwrap_or(f64::NAN),
-        wall_s_max: walls.last().copied().unwrap_or(f64::NAN),
+        // f64::min and max skip the NaN start: NaN only for no runs.
+        wall_s_min: walls.iter().copied().fold(f64::NAN, f64::min),
+        wall_s_max: walls.iter().copied().fold(f64::NAN, f64::max),
+        wall_s_median: median(walls).unwrap_or(f64::NAN),
         cycles: runs.first().map_or(0, |m| m.cycles),
         context_switches_per_cycle: per_cycle(&|p| (p.voluntary_switches + p.involuntary_switches) as f64),
         voluntary_switches_per_cycle: per_cycle(&|p| p.voluntary_switches as f64),
