@@ -12,8 +12,8 @@ import time
 from . import frames
 from .engines import scene_class
 from .transport import (
-    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, RECORDER_BATCH, RECORDER_LAG, SENSED_STATE, SIM_STATE,
-    SIMULATOR_REJECTIONS, Node, settle,
+    BINARIES, COMMAND, GROUND_TRUTH, RECORDER_ACK, RECORDER_BATCH, RECORDER_LAG, SIM_STATE,
+    SIMULATOR_REJECTIONS, Node, awaited_by_the_simulator, consumers, settle, woken_by,
     PeerSilent, PeersNotUp, TransportError, monotonic_ns,
 )
 
@@ -120,9 +120,9 @@ def _lockstep(node, scenario, args, filter_):
     wake = node.wake("simulator")
     commands = node.inbox(COMMAND, frames.JointCommand)
     acks = node.inbox(RECORDER_ACK, frames.FrameHeader)
-    truths = node.outbox(GROUND_TRUTH, frames.GroundTruth, ["recorder"])
-    rejections = node.outbox(SIMULATOR_REJECTIONS, frames.RejectionReport, ["recorder"])
-    states = node.outbox(SIM_STATE, frames.SimState, ["noise", "recorder"])
+    truths = node.outbox(GROUND_TRUTH, frames.GroundTruth, consumers(GROUND_TRUTH))
+    rejections = node.outbox(SIMULATOR_REJECTIONS, frames.RejectionReport, consumers(SIMULATOR_REJECTIONS))
+    states = node.outbox(SIM_STATE, frames.SimState, consumers(SIM_STATE))
     episode = Episode(scenario, node.run_tag, args.sim)
     _wait_for_peers(node, wake, args.startup_timeout_ms / 1000)
     settle()
@@ -148,11 +148,11 @@ def _lockstep(node, scenario, args, filter_):
         seq, done = state.header.seq, state.header.phase == frames.PHASE_DONE
         if done:
             # Every command has been filtered: the counts are final.
-            rejections.send(filter_.report(node.run_tag), wake=("recorder",))
+            rejections.send(filter_.report(node.run_tag), wake=woken_by(SIMULATOR_REJECTIONS, last=True))
         truth.header.send_time_ns = monotonic_ns()
-        truths.send_loaned(truth_sample, wake=("recorder",) if done else ())
+        truths.send_loaned(truth_sample, wake=woken_by(GROUND_TRUTH, last=done))
         state.header.send_time_ns = monotonic_ns()
-        states.send_loaned(state_sample, wake=("noise",))
+        states.send_loaned(state_sample, wake=woken_by(SIM_STATE, last=done))
 
         def silent(what, who):
             return PeerSilent(f"no {what} for cycle {seq} within {peer_timeout_s} s: {who} stopped answering")
@@ -188,7 +188,7 @@ def _lockstep(node, scenario, args, filter_):
         targets = wake.wait_until(peer_timeout_s, answered, wait_first=True)
         if targets is None:
             if answer[0] is None:
-                raise silent("command", BINARIES["controller"])
+                raise silent(COMMAND, BINARIES["controller"])
             raise silent("recorder acknowledgement", BINARIES["recorder"])
         if seq % RECORDER_BATCH == RECORDER_BATCH - 1:
             recorder.notify()
@@ -230,22 +230,16 @@ class Trace:
 
 
 def _wait_for_peers(node, wake, timeout_s):
-    """Until the noise injector, the controller and the recorder have their publishers (each
-    creates its subscribers first, so its publisher means it is ready)."""
+    """Until every peer the topology names has its first publisher (each creates its
+    subscribers first, so its publisher means it is ready)."""
+    ctypes_of = {"SimState": frames.SimState, "JointCommand": frames.JointCommand, "FrameHeader": frames.FrameHeader,
+                 "GroundTruth": frames.GroundTruth, "RejectionReport": frames.RejectionReport}
     started = time.monotonic()
     while True:
-        missing = []
-        if node.publishers(SENSED_STATE, frames.SimState) == 0:
-            missing.append(BINARIES["noise"])
-        if node.publishers(COMMAND, frames.JointCommand) == 0:
-            missing.append(BINARIES["controller"])
-        if node.publishers(RECORDER_ACK, frames.FrameHeader) == 0:
-            missing.append(BINARIES["recorder"])
+        missing = [BINARIES[component] for component, topic, frame in awaited_by_the_simulator()
+                   if node.publishers(topic, ctypes_of[frame]) == 0]
         if not missing:
             return
         if time.monotonic() - started > timeout_s:
             raise PeersNotUp(f"{', '.join(missing)} not up after {timeout_s} s")
         wake.wait(0.1)
-
-
-__all__ = ["run", "Episode", "CommandFilter", "SimulatorError", "PeerSilent", "PeersNotUp", "TransportError"]

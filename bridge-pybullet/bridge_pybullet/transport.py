@@ -3,45 +3,86 @@ process named `<component>/<run id>`, publish-subscribe services `inhand/<run>/<
 the same attributes, and one wake-up event per consumer `inhand/<run>/wake/<component>`."""
 
 import ctypes
+import json
 import os
+import pathlib
 import re
 import time
 
 import iceoryx2 as iox2
 
-# Each of these is checked against `inhand contract --json` by tests/test_contract.py.
+# Every name and number of the protocol comes from the Rust side's contract (`inhand contract
+# --json`, kept beside this file as contract.json: a Rust test fails when it is stale, and
+# tests/test_contract.py checks it against the binary in use).
+CONTRACT = json.loads((pathlib.Path(__file__).with_name("contract.json")).read_text())
+
 # The domain of a user's runs, per user as the Rust processes have it ({uid}: the effective uid).
-PREFIX_PATTERN = "inhand_{uid}_"
-ROOT_PATH_PATTERN = "/dev/shm/inhand-iceoryx2-{uid}/"
+PREFIX_PATTERN = CONTRACT["domain_prefix"]
+ROOT_PATH_PATTERN = CONTRACT["root_path"]
 # Lockstep: the recorder is woken every RECORDER_BATCH cycles; the simulator runs at most
 # RECORDER_LAG cycles ahead of its acknowledgement.
-RECORDER_BATCH = 32
-RECORDER_LAG = 2 * RECORDER_BATCH
-SUBSCRIBER_BUFFER = RECORDER_LAG + 8
-MAX_PUBLISHERS = 1
-MAX_SUBSCRIBERS = 4
-HISTORY_SIZE = 0
-DEAD_PEER_CHECK_S = 0.2
+RECORDER_BATCH = CONTRACT["recorder_batch"]
+RECORDER_LAG = CONTRACT["recorder_lag"]
+SUBSCRIBER_BUFFER = CONTRACT["service"]["subscriber_buffer"]
+MAX_PUBLISHERS = CONTRACT["service"]["max_publishers"]
+MAX_SUBSCRIBERS = CONTRACT["service"]["max_subscribers"]
+HISTORY_SIZE = CONTRACT["service"]["history_size"]
+DEAD_PEER_CHECK_S = CONTRACT["dead_peer_check_ms"] / 1000
 # The largest event id of a wake-up event (every notification carries 0): a wait walks one
 # counter per id.
-EVENT_ID_MAX_VALUE = 0
-COMPONENTS = ("simulator", "noise", "controller", "recorder")
+EVENT_ID_MAX_VALUE = CONTRACT["event_id_max_value"]
+COMPONENTS = tuple(c["name"] for c in CONTRACT["components"])
+# The bridge's engines (the simulator processes this package provides).
+BRIDGE_ENGINES = ("pybullet", "mujoco")
+# Each component's process, as an error names it: the bridge for the simulator.
 BINARIES = {
-    "simulator": "bridge-pybullet or bridge-mujoco",
-    "noise": "inhand-noise",
-    "controller": "inhand-controller",
-    "recorder": "inhand-recorder",
+    c["name"]: " or ".join(dict.fromkeys(c["process"][e] for e in BRIDGE_ENGINES)) for c in CONTRACT["components"]
 }
 
-SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK = (
-    "sim_state", "ground_truth", "sensed_state", "command", "recorder_ack",
-)
-SIMULATOR_REJECTIONS = "rejections/simulator"
+# The run's graph: topic → stream (frame, producer, consumers and when each is woken).
+STREAMS = {s["topic"]: s for s in CONTRACT["streams"]}
+
+
+def _topic(producer, frame):
+    (topic,) = [t for t, s in STREAMS.items() if s["producer"] == producer and s["frame"] == frame]
+    return topic
+
+
+SIM_STATE = _topic("simulator", "SimState")
+GROUND_TRUTH = _topic("simulator", "GroundTruth")
+SENSED_STATE = _topic("noise", "SimState")
+COMMAND = _topic("controller", "JointCommand")
+RECORDER_ACK = _topic("recorder", "FrameHeader")
+SIMULATOR_REJECTIONS = next(c["rejections_topic"] for c in CONTRACT["components"] if c["name"] == "simulator")
 TOPICS = (SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS)
 
 
+def consumers(topic):
+    """Every consumer of `topic`: the notifiers its outbox holds."""
+    return [c["component"] for c in STREAMS[topic]["consumers"]]
+
+
+def woken_by(topic, last=False):
+    """The consumers a frame of `topic` wakes (the episode's last frame may wake more)."""
+    wanted = ("every", "last") if last else ("every",)
+    return tuple(c["component"] for c in STREAMS[topic]["consumers"] if c["woken"] in wanted)
+
+
+def awaited_by_the_simulator():
+    """(component, topic, frame name) for each peer the simulator waits for: the first stream
+    it publishes (its publisher exists once its subscribers do)."""
+    awaited = []
+    for name in COMPONENTS:
+        if name == "simulator":
+            continue
+        mine = [t for t, s in STREAMS.items() if s["producer"] == name and s["role"] != "rejections"]
+        if mine:
+            awaited.append((name, mine[0], STREAMS[mine[0]]["frame"]))
+    return awaited
+
+
 # The environment variable in which the launcher names the core of a component's loop.
-CORE_ENV = "INHAND_CORE"
+CORE_ENV = CONTRACT["core_env"]
 
 
 def settle():
@@ -57,15 +98,15 @@ def settle():
 
 
 def service_name(run_id, topic):
-    return f"inhand/{run_id}/{topic}"
+    return CONTRACT["service_name"].format(run_id=run_id, topic=topic)
 
 
 def node_name(component, run_id):
-    return f"{component}/{run_id}"
+    return CONTRACT["node_name"].format(component=component, run_id=run_id)
 
 
 def wake_topic(component):
-    return f"wake/{component}"
+    return CONTRACT["wake_topic"].format(component=component)
 
 
 class TransportError(Exception):

@@ -82,3 +82,18 @@ def test_the_bridge_takes_every_run_option_it_uses(inhand):
     help_text = subprocess.run([sys.executable, "-m", "bridge_pybullet", "--inhand", inhand, "--help"],
                                capture_output=True, text=True, check=True).stdout
     assert "--inject-every" in help_text
+
+
+def test_the_packages_contract_file_is_the_binarys(inhand):
+    # Every name above is derived from this file; it must be what the binary in use prints.
+    assert transport.CONTRACT == contract(inhand)
+
+
+def test_no_topic_is_typed_in_the_bridges_code():
+    import pathlib
+    import re
+
+    topics = set(transport.CONTRACT["topics"])
+    for source in pathlib.Path(transport.__file__).parent.glob("*.py"):
+        typed = set(re.findall(r'"([a-z_/]+)"', source.read_text())) & topics
+        assert not typed, f"{source.name} types {sorted(typed)}: read them from transport.STREAMS"

@@ -13,7 +13,7 @@ mod tactels;
 pub use sensor::SensorModel;
 
 use inhand_frames::validate::Rejection;
-use inhand_frames::{FrameHeader, Phase, SimState};
+use inhand_frames::{FrameHeader, SimState};
 use inhand_runtime::run::FaultPlan;
 use inhand_runtime::stage::{Clock, Outputs, Stage};
 use inhand_runtime::transport::topic;
@@ -37,10 +37,8 @@ impl Stage for NoiseStage {
     type Input = SimState;
     type Output = SimState;
     const COMPONENT: Component = Component::Noise;
-    const UPSTREAM: Component = Component::Simulator;
     const INPUT: &'static str = topic::SIM_STATE;
     const OUTPUT: &'static str = topic::SENSED_STATE;
-    const CONSUMERS: &'static [Component] = &[Component::Controller, Component::Recorder];
 
     fn process(&mut self, clock: Clock, state: &SimState, out: &mut Outputs<SimState>) -> Result<(), Rejection> {
         let mut noisy = self.sensors.apply(state);
@@ -49,14 +47,13 @@ impl Stage for NoiseStage {
         }
         if self.faults.at(Fault::ForeignState, clock.seq) {
             let foreign = SimState { header: FrameHeader { run_tag: !noisy.header.run_tag, ..noisy.header }, ..noisy };
-            out.send(foreign, &[Component::Controller]);
+            out.send_waking(foreign, &[Component::Controller]);
         }
-        // The recorder reads it when the cycle's command wakes it; only the last state, which
-        // no command answers, wakes it here.
-        let last = state.header.phase() == Some(Phase::Done);
-        out.send(noisy, if last { &Component::ALL } else { &[Component::Controller] });
+        // The recorder reads it when the simulator's batch doorbell rings; only the last
+        // state, which no command answers, wakes it here (as the topology has it).
+        out.send(noisy);
         if self.faults.at(Fault::RepeatState, clock.seq) {
-            out.send(noisy, &[Component::Controller]);
+            out.send_waking(noisy, &[Component::Controller]);
         }
         Ok(())
     }
@@ -129,6 +126,7 @@ mod tests {
     mod stage {
         //! The noise stage driven by the runtime's loop in memory.
         use super::*;
+        use inhand_frames::Phase;
         use inhand_runtime::run::run_tag;
         use inhand_runtime::stage::memory::run_in_memory;
         use inhand_runtime::{EpisodeArgs, RunOptions};
@@ -146,7 +144,7 @@ mod tests {
         }
 
         #[test]
-        fn states_pass_on_stamped_to_the_controller_and_the_last_wakes_everyone() {
+        fn states_pass_on_stamped_to_the_controller_and_the_last_wakes_the_recorder_too() {
             let run =
                 run_in_memory(&mut stage(Fault::None), [at(0, Phase::Grasp), at(1, Phase::Done)], run_tag("unit"), &[]);
             assert!(run.result.is_ok());
@@ -154,7 +152,7 @@ mod tests {
             assert_eq!(wake, &[Component::Controller]);
             assert_eq!(first.fingertips, state().fingertips, "σ = 0 changes no reading");
             assert!(first.header.recv_time_ns > 0 && first.header.send_time_ns > first.header.recv_time_ns);
-            assert_eq!(run.sent[1].1, Component::ALL.to_vec());
+            assert_eq!(run.sent[1].1, [Component::Controller, Component::Recorder]);
         }
 
         #[test]

@@ -5,7 +5,7 @@
 
 use crate::exit::ExitKind;
 use crate::layout::{ProtocolLayout, protocol_layout};
-use crate::transport::{self, topic};
+use crate::transport;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::RejectCounts;
 use inhand_frames::{
@@ -26,11 +26,15 @@ pub struct Contract {
     /// The iceoryx2 root path of a user's runs.
     pub root_path: &'static str,
     /// How names are made: `{run_id}`, `{topic}` and `{component}` are placeholders.
-    pub service_name: &'static str,
-    pub node_name: &'static str,
-    pub wake_topic: &'static str,
+    pub service_name: String,
+    pub node_name: String,
+    pub wake_topic: String,
     /// Every stream's topic.
     pub topics: Vec<&'static str>,
+    /// The run's graph: every stream's frame, producer, consumers and when each is woken.
+    pub streams: Vec<crate::topology::StreamContract>,
+    /// The wake-ups that carry no frame.
+    pub doorbells: Vec<crate::topology::DoorbellContract>,
     /// The attributes every publish-subscribe service is opened with.
     pub service: ServiceAttributes,
     pub dead_peer_check_ms: u128,
@@ -112,10 +116,12 @@ pub fn contract() -> Contract {
         layout: protocol_layout(),
         domain_prefix: transport::PREFIX_PATTERN,
         root_path: transport::ROOT_PATH_PATTERN,
-        service_name: "inhand/{run_id}/{topic}",
-        node_name: "{component}/{run_id}",
-        wake_topic: "wake/{component}",
-        topics: topic::ALL.to_vec(),
+        service_name: transport::service_name("{run_id}", "{topic}"),
+        node_name: transport::node_name_of("{component}", "{run_id}"),
+        wake_topic: transport::wake_topic_of("{component}"),
+        topics: crate::topology::topics(),
+        streams: crate::topology::streams_contract(),
+        doorbells: crate::topology::doorbells_contract(),
         service: ServiceAttributes {
             max_publishers: transport::MAX_PUBLISHERS,
             max_subscribers: transport::MAX_SUBSCRIBERS,
@@ -144,7 +150,7 @@ pub fn contract() -> Contract {
             .map(|c| ComponentContract {
                 name: c.name(),
                 process: Engine::ALL.into_iter().map(|e| (e.name(), c.process_name(e))).collect(),
-                rejections_topic: crate::stage::ipc::rejections_topic(c),
+                rejections_topic: crate::topology::rejections_topic(c),
             })
             .collect(),
         engines: Engine::ALL.into_iter().map(Engine::name).collect(),

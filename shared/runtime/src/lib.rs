@@ -14,6 +14,7 @@ pub mod ports;
 pub mod run;
 pub mod service;
 pub mod stage;
+pub mod topology;
 pub mod transport;
 
 pub use inhand_frames::{Component, Engine};

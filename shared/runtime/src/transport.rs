@@ -26,7 +26,8 @@ use iceoryx2::prelude::*;
 pub use inhand_frames::component::{Component, Engine, process_names};
 use inhand_frames::{FrameHeader, JointCommand, SimState};
 
-/// The frame streams of a run, below the run's service-name root.
+/// The frame streams' names, below the run's service-name root; who produces and consumes
+/// each is `crate::topology`.
 pub mod topic {
     /// The simulator's sensed state, noise-free.
     pub const SIM_STATE: &str = "sim_state";
@@ -42,19 +43,26 @@ pub mod topic {
     pub const SIMULATOR_REJECTIONS: &str = "rejections/simulator";
     /// The controller's count of the sensed states it rejected, once, after the last state.
     pub const CONTROLLER_REJECTIONS: &str = "rejections/controller";
-    /// Every stream, for the contract other languages check.
-    pub const ALL: [&str; 7] =
-        [SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS, CONTROLLER_REJECTIONS];
 }
 
 /// The wake-up event of a component, below the run's service-name root.
 pub fn wake_topic(component: Component) -> String {
-    format!("wake/{}", component.name())
+    wake_topic_of(component.name())
+}
+
+/// The wake-up event of `what` (a component's name).
+pub fn wake_topic_of(what: &str) -> String {
+    format!("wake/{what}")
 }
 
 /// A component's iceoryx2 node name in a run.
 pub fn node_name(component: Component, run_id: &str) -> String {
-    format!("{}/{run_id}", component.name())
+    node_name_of(component.name(), run_id)
+}
+
+/// The node name of `what` (a component's name) in a run.
+pub fn node_name_of(what: &str, run_id: &str) -> String {
+    format!("{what}/{run_id}")
 }
 
 /// The iceoryx2 domain of a user's runs: the prefix of its files in /dev/shm and the
@@ -209,7 +217,7 @@ impl<S: Service> RunNode<S> {
     pub(crate) fn named(run_id: &str, what: &str) -> Result<Self, TransportError> {
         validate_run_id(run_id)?;
         let config = inhand_config()?;
-        let name = NodeName::new(&format!("{what}/{run_id}")).map_err(iox("node name"))?;
+        let name = NodeName::new(&node_name_of(what, run_id)).map_err(iox("node name"))?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&config)
@@ -405,18 +413,23 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Publish<T> for Outbox
     }
 }
 
-/// Components whose ports are not all up yet. Every component creates its subscribers before
-/// its publisher, so its publisher's presence means it is ready.
+/// Components whose ports are not all up yet, of those the simulator waits for (from the
+/// topology). Every component creates its subscribers before its publishers, so its first
+/// publisher's presence means it is ready.
 pub fn missing_components<S: Service>(node: &RunNode<S>) -> Result<Vec<Component>, TransportError> {
+    use crate::topology::FrameKind;
     let mut missing = Vec::new();
-    if node.connected::<SimState>(topic::SENSED_STATE)?.0 == 0 {
-        missing.push(Component::Noise);
-    }
-    if node.connected::<JointCommand>(topic::COMMAND)?.0 == 0 {
-        missing.push(Component::Controller);
-    }
-    if node.connected::<FrameHeader>(topic::RECORDER_ACK)?.0 == 0 {
-        missing.push(Component::Recorder);
+    for (component, stream) in crate::topology::awaited_by_the_simulator() {
+        let publishers = match stream.frame {
+            FrameKind::SimState => node.connected::<SimState>(stream.topic)?.0,
+            FrameKind::GroundTruth => node.connected::<inhand_frames::GroundTruth>(stream.topic)?.0,
+            FrameKind::JointCommand => node.connected::<JointCommand>(stream.topic)?.0,
+            FrameKind::FrameHeader => node.connected::<FrameHeader>(stream.topic)?.0,
+            FrameKind::RejectionReport => node.connected::<inhand_frames::RejectionReport>(stream.topic)?.0,
+        };
+        if publishers == 0 {
+            missing.push(component);
+        }
     }
     Ok(missing)
 }

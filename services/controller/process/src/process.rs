@@ -86,15 +86,13 @@ impl Stage for ControllerStage {
     type Input = SimState;
     type Output = JointCommand;
     const COMPONENT: Component = Component::Controller;
-    const UPSTREAM: Component = Component::Noise;
     const INPUT: &'static str = topic::SENSED_STATE;
     const OUTPUT: &'static str = topic::COMMAND;
-    const CONSUMERS: &'static [Component] = &[Component::Simulator, Component::Recorder];
 
     fn process(&mut self, _clock: Clock, state: &SimState, out: &mut Outputs<JointCommand>) -> Result<(), Rejection> {
         let Some((command, checked)) = self.answer(state) else { return Ok(()) };
         // The simulator wakes the recorder when it takes the command.
-        out.send(command, &[Component::Simulator]);
+        out.send(command);
         checked
     }
 }

@@ -4,7 +4,7 @@
 
 use super::{Patience, Stage, StageContext, StageError, StageReport, drive};
 use crate::run::Run;
-use crate::transport::{Outbox, RunNode, TransportError, monotonic_ns, topic};
+use crate::transport::{Outbox, RunNode, TransportError, monotonic_ns};
 use iceoryx2::prelude::Service;
 use inhand_frames::component::Component;
 use inhand_frames::validate::RejectCounts;
@@ -26,9 +26,10 @@ where
     let node = RunNode::<S>::for_run(run, St::COMPONENT)?;
     let wake = node.wake(St::COMPONENT)?;
     let input = node.inbox::<St::Input>(St::INPUT)?;
-    let report_topic = rejections_topic(St::COMPONENT);
+    let report_topic = crate::topology::rejections_topic(St::COMPONENT);
     let reports = report_topic.map(|t| node.outbox::<RejectionReport>(t, &[Component::Recorder])).transpose()?;
-    let output = node.outbox::<St::Output>(St::OUTPUT, St::CONSUMERS)?;
+    let consumers = crate::topology::stream(St::OUTPUT).consumer_components();
+    let output = node.outbox::<St::Output>(St::OUTPUT, &consumers)?;
     node.doorbell(Component::Simulator)?.ring()?;
     crate::placement::settle();
     let mut report = StageReport::default();
@@ -38,15 +39,6 @@ where
         send_rejections(reports, node.run_tag, &report.rejected)?;
     }
     result.map(|()| report)
-}
-
-/// The stream a component reports its rejection counts on, if it reports any.
-pub fn rejections_topic(component: Component) -> Option<&'static str> {
-    match component {
-        Component::Simulator => Some(topic::SIMULATOR_REJECTIONS),
-        Component::Controller => Some(topic::CONTROLLER_REJECTIONS),
-        _ => None,
-    }
 }
 
 /// Sends a component's rejection counts to the recorder.

@@ -14,6 +14,7 @@ pub mod ipc;
 pub mod memory;
 
 pub use crate::ports::{Publish, Receive, TransportError, Waiter};
+use crate::topology;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection, Sequence};
 use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
@@ -91,13 +92,20 @@ pub struct Clock {
 
 /// What a stage sends in answer to one input; the runtime stamps and publishes it.
 pub struct Outputs<T> {
-    frames: Vec<(T, &'static [Component])>,
+    frames: Vec<(T, Option<&'static [Component]>)>,
 }
 
 impl<T> Outputs<T> {
-    /// Sends `frame`, waking those of the stream's consumers that are in `wake`.
-    pub fn send(&mut self, frame: T, wake: &'static [Component]) {
-        self.frames.push((frame, wake));
+    /// Sends `frame`, waking the consumers the topology names for it (the episode's last
+    /// frame may wake more than the others).
+    pub fn send(&mut self, frame: T) {
+        self.frames.push((frame, None));
+    }
+
+    /// Sends `frame`, waking only those of the stream's consumers in `wake` (an injected
+    /// fault's extra frame, which must not wake the recorder off its batch).
+    pub fn send_waking(&mut self, frame: T, wake: &'static [Component]) {
+        self.frames.push((frame, Some(wake)));
     }
 }
 
@@ -107,13 +115,10 @@ pub trait Stage {
     type Output: Frame;
     /// This stage's place in the run.
     const COMPONENT: Component;
-    /// The component its input comes from (named when it falls silent).
-    const UPSTREAM: Component;
-    /// The stream it reads.
+    /// The stream it reads; its producer is named when it falls silent.
     const INPUT: &'static str;
-    /// The stream it writes, and the components that read it.
+    /// The stream it writes; the topology says whom each frame wakes.
     const OUTPUT: &'static str;
-    const CONSUMERS: &'static [Component];
 
     /// Answers one input of this run, newer than the last (the runtime has dropped other
     /// runs' frames and repeats). `Err` counts the input as rejected; what the stage put in
@@ -169,6 +174,9 @@ pub fn drive<St: Stage>(
     report: &mut StageReport,
 ) -> Result<(), StageError> {
     let StageContext { run_tag, patience, sim } = context;
+    let upstream = topology::stream(St::INPUT).producer;
+    let output_stream = topology::stream(St::OUTPUT);
+    let (woken, woken_by_last) = (output_stream.woken_by(false), output_stream.woken_by(true));
     let mut sequence = Sequence::default();
     let mut out = Outputs { frames: Vec::new() };
     loop {
@@ -194,6 +202,8 @@ pub fn drive<St: Stage>(
                     report.rejected.add(rejection);
                 }
                 for (mut frame, wake) in out.frames.drain(..) {
+                    let last = frame.header().phase() == Some(Phase::Done);
+                    let wake = wake.unwrap_or(if last { &woken_by_last } else { &woken });
                     frame.header_mut().recv_time_ns = received;
                     frame.header_mut().send_time_ns = waiter.stamp_ns();
                     output.publish(frame, wake)?;
@@ -212,7 +222,7 @@ pub fn drive<St: Stage>(
             Some(false) => {}
             None => {
                 return Err(StageError::UpstreamSilent {
-                    upstream: St::UPSTREAM.process_name(sim),
+                    upstream: upstream.process_name(sim),
                     seconds: timeout.as_secs_f64(),
                 });
             }
