@@ -2,7 +2,6 @@
 
 mod episode;
 pub mod process;
-mod realtime;
 mod scene;
 
 pub use episode::Simulation;

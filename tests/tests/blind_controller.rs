@@ -5,8 +5,8 @@
 
 use inhand_controller_process::ControllerStage;
 use inhand_frames::{Phase, SimState};
+use inhand_runtime::memory::run_in_memory;
 use inhand_runtime::run::run_tag;
-use inhand_runtime::stage::memory::run_in_memory;
 use inhand_runtime::{EpisodeArgs, Run, RunOptions};
 use inhand_sim_rapier::Simulation;
 

@@ -127,8 +127,8 @@ mod tests {
         //! The noise stage driven by the runtime's loop in memory.
         use super::*;
         use inhand_frames::Phase;
+        use inhand_runtime::memory::run_in_memory;
         use inhand_runtime::run::run_tag;
-        use inhand_runtime::stage::memory::run_in_memory;
         use inhand_runtime::{EpisodeArgs, RunOptions};
 
         fn stage(fault: Fault) -> NoiseStage {
@@ -173,7 +173,7 @@ mod tests {
             let run = run_in_memory(&mut stage(Fault::None), [at(0, Phase::Grasp)], run_tag("unit"), &[]);
             assert_eq!(
                 run.result.expect_err("silent").to_string(),
-                "no frame from inhand-sim-rapier within 2 s: it stopped answering"
+                "no sim_state for cycle 1 within 2 s: inhand-sim-rapier stopped answering"
             );
         }
     }

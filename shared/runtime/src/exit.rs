@@ -3,7 +3,6 @@
 //! component prints one line `<process>: error: <message>` and exits with one of these.
 
 use crate::run::RunError;
-use crate::stage::StageError;
 use crate::transport::TransportError;
 
 /// A component's exit status.
@@ -80,11 +79,24 @@ impl Classify for TransportError {
     }
 }
 
-impl Classify for StageError {
+impl Classify for crate::peer::PeerError {
+    fn exit_kind(&self) -> ExitKind {
+        use crate::peer::PeerError;
+        match self {
+            PeerError::Transport(e) => e.exit_kind(),
+            PeerError::NotUp { .. } => ExitKind::PeersNotUp,
+            PeerError::Silent { .. } => ExitKind::PeerSilent,
+            PeerError::Died { .. } => ExitKind::PeerDied,
+        }
+    }
+}
+
+impl<E> Classify for crate::source::ipc::SourceError<E> {
     fn exit_kind(&self) -> ExitKind {
         match self {
-            StageError::Transport(e) => e.exit_kind(),
-            StageError::UpstreamSilent { .. } => ExitKind::PeerSilent,
+            crate::source::ipc::SourceError::Peer(e) => e.exit_kind(),
+            // Building the scene failed on a validated episode: a fault of inhand's.
+            crate::source::ipc::SourceError::Build(_) => ExitKind::Internal,
         }
     }
 }

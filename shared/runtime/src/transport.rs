@@ -200,6 +200,12 @@ impl<S: Service> Doorbell<S> {
     }
 }
 
+impl<S: Service> crate::ports::Ring for Doorbell<S> {
+    fn ring(&self) -> Result<(), TransportError> {
+        Doorbell::ring(self)
+    }
+}
+
 /// What [`Wake::wait`] saw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Woken {
@@ -398,6 +404,23 @@ impl<S: Service> Waiter for Wake<S> {
 
     fn stamp_ns(&self) -> u64 {
         monotonic_ns()
+    }
+
+    fn drain(&self) -> Result<(), TransportError> {
+        Wake::drain(self)
+    }
+
+    fn sleep_until(&self, deadline: std::time::Instant, spin: bool) {
+        if spin {
+            while std::time::Instant::now() < deadline {
+                std::hint::spin_loop();
+            }
+        } else {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if !left.is_zero() {
+                std::thread::sleep(left);
+            }
+        }
     }
 }
 

@@ -3,13 +3,13 @@
 
 use inhand_controller_process::{CommandPlayer, ControllerStage};
 use inhand_runtime::exit::{Classify, ExitKind};
-use inhand_runtime::stage::StageError;
+use inhand_runtime::peer::PeerError;
 use inhand_runtime::stage::ipc::run_stage;
 
 #[derive(Debug, thiserror::Error)]
 enum ControllerError {
     #[error(transparent)]
-    Stage(#[from] StageError),
+    Stage(#[from] PeerError),
     #[error(transparent)]
     Play(#[from] inhand_controller_process::PlayError),
 }

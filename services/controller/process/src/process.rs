@@ -105,9 +105,9 @@ mod tests {
     use super::*;
     use inhand_frames::validate::RejectCounts;
     use inhand_frames::{COMMAND_FLAG_HELD, FingertipContact, FrameHeader, Pose};
+    use inhand_runtime::memory::run_in_memory;
+    use inhand_runtime::peer::PeerError;
     use inhand_runtime::run::run_tag;
-    use inhand_runtime::stage::StageError;
-    use inhand_runtime::stage::memory::run_in_memory;
     use inhand_runtime::{EpisodeArgs, RunOptions};
 
     const RUN: &str = "unit";
@@ -187,8 +187,8 @@ mod tests {
     #[test]
     fn a_silent_noise_injector_is_named_after_the_peer_timeout() {
         let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp)], run_tag(RUN), &[]);
-        let Err(StageError::UpstreamSilent { upstream, seconds }) = run.result else { panic!("{:?}", run.result) };
-        assert_eq!((upstream, seconds), ("inhand-noise", 2.0));
+        let Err(PeerError::Silent { what, seq, seconds, who }) = run.result else { panic!("{:?}", run.result) };
+        assert_eq!((what.as_str(), seq, seconds, who.as_str()), ("sensed_state", 1, 2.0, "inhand-noise"));
         assert_eq!(run.frames().len(), 1);
     }
 
@@ -196,7 +196,10 @@ mod tests {
     fn a_dead_peer_is_named_within_the_dead_peer_check() {
         let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp)], run_tag(RUN), &[Component::Simulator]);
         let error = run.result.expect_err("a dead peer ends the stage").to_string();
-        assert_eq!(error, "inhand-sim-rapier died (its iceoryx2 node is dead)");
+        assert_eq!(
+            error,
+            "inhand-sim-rapier died (its iceoryx2 node is dead) with sensed_state of cycle 1 still to come"
+        );
         assert!(run.waited <= inhand_runtime::stage::DEAD_PEER_CHECK);
     }
 

@@ -5,80 +5,19 @@
 //! A [`Stage`] (the noise injector, the controller) is a small `impl` of what it computes; the
 //! loop ([`drive`]) knows nothing of iceoryx2: it talks to [`Receive`], [`Publish`] and
 //! [`Waiter`] ports. [`ipc`] gives it iceoryx2 ports (between processes or, with
-//! `local::Service`, threads); [`memory`] gives it in-memory ports, so that what a stage
+//! `local::Service`, threads); `crate::memory` gives it in-memory ports, so that what a stage
 //! answers to a corrupt, repeated or foreign frame is unit-tested without iceoryx2.
 //! The simulator (which owns the clock) and the recorder (which joins four streams) use the
 //! same pieces: [`wait_until`], the [`Frame`] headers, the rejection report.
 
 pub mod ipc;
-pub mod memory;
 
-pub use crate::ports::{Publish, Receive, TransportError, Waiter};
+use crate::peer::{PeerError, silent, waiting_for};
+pub use crate::ports::{DEAD_PEER_CHECK, Frame, Patience, Publish, Receive, TransportError, Waiter, wait_until};
 use crate::topology;
+use inhand_frames::Phase;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection, Sequence};
-use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
-use std::time::Duration;
-
-/// A frame with a header: what the runtime reads the run, sequence and phase from, and stamps.
-pub trait Frame: Copy + core::fmt::Debug + 'static {
-    fn header(&self) -> &FrameHeader;
-    fn header_mut(&mut self) -> &mut FrameHeader;
-}
-
-macro_rules! frame_with_header {
-    ($($t:ty),*) => {$(
-        impl Frame for $t {
-            fn header(&self) -> &FrameHeader {
-                &self.header
-            }
-            fn header_mut(&mut self) -> &mut FrameHeader {
-                &mut self.header
-            }
-        }
-    )*};
-}
-frame_with_header!(SimState, JointCommand, GroundTruth, RejectionReport);
-
-impl Frame for FrameHeader {
-    fn header(&self) -> &FrameHeader {
-        self
-    }
-    fn header_mut(&mut self) -> &mut FrameHeader {
-        self
-    }
-}
-
-/// How often a waiting component that hears nothing looks for dead peers.
-pub const DEAD_PEER_CHECK: Duration = Duration::from_millis(200);
-
-/// Calls `ready` after every wake-up until it yields a value; `None` once `timeout` has passed
-/// without one (a peer is stuck). Every [`DEAD_PEER_CHECK`] of silence it looks for dead peers
-/// and fails with [`TransportError::PeerDied`] if there are any, so that a killed peer is
-/// noticed long before the timeout.
-pub fn wait_until<T, E: From<TransportError>>(
-    waiter: &impl Waiter,
-    timeout: Duration,
-    mut ready: impl FnMut() -> Result<Option<T>, E>,
-) -> Result<Option<T>, E> {
-    let deadline = waiter.now() + timeout;
-    let mut next_check = waiter.now() + DEAD_PEER_CHECK;
-    loop {
-        if let Some(value) = ready()? {
-            return Ok(Some(value));
-        }
-        let now = waiter.now();
-        if now >= next_check {
-            waiter.check_peers()?;
-            next_check = now + DEAD_PEER_CHECK;
-        }
-        let left = deadline.saturating_duration_since(now);
-        if left.is_zero() {
-            return Ok(None);
-        }
-        waiter.wait(left.min(next_check.saturating_duration_since(now)))?;
-    }
-}
 
 /// The time a stage is given with each input: the simulator owns time, so a stage reads it
 /// from here, never from the wall clock.
@@ -127,31 +66,12 @@ pub trait Stage {
     fn process(&mut self, clock: Clock, input: &Self::Input, out: &mut Outputs<Self::Output>) -> Result<(), Rejection>;
 }
 
-/// Why a stage stopped before the episode's end.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum StageError {
-    #[error(transparent)]
-    Transport(#[from] TransportError),
-    #[error("no frame from {upstream} within {seconds} s: it stopped answering")]
-    UpstreamSilent { upstream: &'static str, seconds: f64 },
-}
-
 /// What a stage did in one episode.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct StageReport {
     /// Inputs answered (the last state included).
     pub processed: u64,
     pub rejected: RejectCounts,
-}
-
-/// The timeouts a stage waits with.
-#[derive(Debug, Clone, Copy)]
-pub struct Patience {
-    /// For the first input (it may take the whole start-up).
-    pub startup: Duration,
-    /// For every later one.
-    pub peer: Duration,
 }
 
 /// What a stage needs to know of its run: its frames' tag, its timeouts, and the engine
@@ -172,16 +92,18 @@ pub fn drive<St: Stage>(
     waiter: &impl Waiter,
     context: StageContext,
     report: &mut StageReport,
-) -> Result<(), StageError> {
+) -> Result<(), PeerError> {
     let StageContext { run_tag, patience, sim } = context;
     let upstream = topology::stream(St::INPUT).producer;
     let output_stream = topology::stream(St::OUTPUT);
     let (woken, woken_by_last) = (output_stream.woken_by(false), output_stream.woken_by(true));
     let mut sequence = Sequence::default();
+    // The cycle whose input is awaited, for naming a silent or dead upstream.
+    let mut awaited = 0;
     let mut out = Outputs { frames: Vec::new() };
     loop {
         let timeout = if report.processed == 0 { patience.startup } else { patience.peer };
-        let done = wait_until(waiter, timeout, || -> Result<Option<bool>, StageError> {
+        let done = wait_until(waiter, timeout, || -> Result<Option<bool>, TransportError> {
             let mut done = None;
             while let Some(frame) = input.take()? {
                 let received = waiter.stamp_ns();
@@ -191,7 +113,10 @@ pub fn drive<St: Stage>(
                     continue;
                 }
                 match sequence.accept(header.seq) {
-                    Ok(skipped) => report.rejected.gaps += skipped,
+                    Ok(skipped) => {
+                        report.rejected.gaps += skipped;
+                        awaited = header.seq + 1;
+                    }
                     Err(rejection) => {
                         report.rejected.add(rejection);
                         continue;
@@ -216,16 +141,12 @@ pub fn drive<St: Stage>(
                 done = Some(false);
             }
             Ok(done)
-        })?;
+        })
+        .map_err(waiting_for(St::INPUT, awaited))?;
         match done {
             Some(true) => return Ok(()),
             Some(false) => {}
-            None => {
-                return Err(StageError::UpstreamSilent {
-                    upstream: upstream.process_name(sim),
-                    seconds: timeout.as_secs_f64(),
-                });
-            }
+            None => return Err(silent(St::INPUT, awaited, timeout, upstream.process_name(sim))),
         }
     }
 }
