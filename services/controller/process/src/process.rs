@@ -187,8 +187,8 @@ mod tests {
     #[test]
     fn a_silent_noise_injector_is_named_after_the_peer_timeout() {
         let run = run_in_memory(&mut stage(), [state(0, Phase::Grasp)], run_tag(RUN), &[]);
-        let Err(PeerError::Silent { what, seq, seconds, who }) = run.result else { panic!("{:?}", run.result) };
-        assert_eq!((what.as_str(), seq, seconds, who.as_str()), ("sensed_state", 1, 2.0, "inhand-noise"));
+        let Err(PeerError::Silent { what, seq, seconds, who }) = &run.result else { panic!("{:?}", run.result) };
+        assert_eq!((what.as_str(), *seq, *seconds, who.as_str()), ("sensed_state", 1, 2.0, "inhand-noise"));
         assert_eq!(run.frames().len(), 1);
     }
 
