@@ -63,6 +63,9 @@ pub struct Rejected {
     pub controller_inputs: Option<RejectCounts>,
     /// The simulator's count of rejected commands.
     pub simulator_commands: Option<RejectCounts>,
+    /// The recorder's count of frames it did not record: another run's, or a cycle's repeat.
+    #[serde(default)]
+    pub recorder_frames: RejectCounts,
 }
 
 /// How real-time stepping went: the simulator's counts and each step's start after its tick.

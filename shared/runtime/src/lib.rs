@@ -15,6 +15,7 @@ pub mod placement;
 pub mod ports;
 pub mod run;
 pub mod service;
+pub mod sink;
 pub mod source;
 pub mod stage;
 pub mod topology;
