@@ -169,6 +169,40 @@ mod tests {
         }
 
         #[test]
+        fn a_corrupt_state_passes_on_as_corrupt_for_the_controller_to_reject() {
+            let mut corrupt = at(0, Phase::Grasp);
+            corrupt.fingertips[2].location_palm_m[1] = f64::NAN;
+            corrupt.object_pose_palm.position_m[0] = f64::INFINITY;
+            // Ideal sensing passes it on bit for bit, the realistic sensors without a panic.
+            let run = run_in_memory(&mut stage(Fault::None), [corrupt, at(1, Phase::Done)], run_tag("unit"), &[]);
+            assert!(run.result.is_ok(), "{:?}", run.result);
+            assert!(run.frames()[0].fingertips[2].location_palm_m[1].is_nan());
+            assert!(run.frames()[0].object_pose_palm.position_m[0].is_infinite());
+            let run = run_in_memory(&mut noisy_stage(), [corrupt, at(1, Phase::Done)], run_tag("unit"), &[]);
+            assert!(run.result.is_ok(), "{:?}", run.result);
+            assert_eq!(run.frames().len(), 2, "answered, and the episode still ends");
+        }
+
+        #[test]
+        fn another_runs_and_repeated_states_are_counted_never_passed_on() {
+            let foreign =
+                SimState { header: FrameHeader { run_tag: !run_tag("unit"), ..at(0, Phase::Grasp).header }, ..state() };
+            let inputs = [foreign, at(0, Phase::Grasp), at(0, Phase::Grasp), at(1, Phase::Done)];
+            let run = run_in_memory(&mut noisy_stage(), inputs, run_tag("unit"), &[]);
+            assert!(run.result.is_ok(), "{:?}", run.result);
+            let seqs: Vec<u64> = run.frames().iter().map(|s| s.header.seq).collect();
+            assert_eq!(seqs, [0, 1]);
+            assert_eq!((run.report.rejected.other_run, run.report.rejected.repeats), (1, 1));
+        }
+
+        /// The realistic sensors, which draw noise, delay and drop readings.
+        fn noisy_stage() -> NoiseStage {
+            let args =
+                EpisodeArgs { sensor: Some(inhand_model::config::SensorPreset::Realistic), ..EpisodeArgs::default() };
+            NoiseStage::new(&RunOptions::lockstep(args, "unit", "unused").resolve().expect("valid"))
+        }
+
+        #[test]
         fn a_silent_simulator_is_named() {
             let run = run_in_memory(&mut stage(Fault::None), [at(0, Phase::Grasp)], run_tag("unit"), &[]);
             assert_eq!(

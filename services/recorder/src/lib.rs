@@ -179,3 +179,196 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
         Some((_, e)) => Err(e.into()),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The recorder as a sink, driven by the runtime's loop in memory: every cycle of its run
+    //! recorded in order (a corrupt frame verbatim: it is evidence), another run's frames and
+    //! repeats counted and never recorded, a silent or dead peer named with the cycle it owed,
+    //! and the episode's end with both rejection reports.
+    use super::*;
+    use inhand_frames::component::Component;
+    use inhand_frames::validate::RejectCounts;
+    use inhand_frames::{
+        FINGERS, FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, Pose, RejectionReport, SimState, TrueContact,
+    };
+    use inhand_runtime::memory::{MemorySinkRun, SinkInputs, run_sink_in_memory};
+    use inhand_runtime::run::run_tag;
+    use inhand_runtime::{EpisodeArgs, RunOptions};
+
+    const RUN: &str = "unit";
+    const CYCLES: u64 = 40;
+
+    fn header(seq: u64, tag: u64) -> FrameHeader {
+        let phase = if seq + 1 == CYCLES { Phase::Done } else { Phase::Grasp };
+        FrameHeader { seq, run_tag: tag, phase: phase as u32, ..FrameHeader::ZERO }
+    }
+
+    fn truth(seq: u64, tag: u64) -> GroundTruth {
+        let contact = TrueContact {
+            point_world_m: [0.0; 3],
+            normal_world: [0.0, 0.0, 1.0],
+            normal_object: [0.0, 0.0, 1.0],
+            force_n: 0.5,
+            in_contact: 1,
+            _reserved: 0,
+        };
+        GroundTruth {
+            header: header(seq, tag),
+            object_pose_world: Pose::IDENTITY,
+            object_linear_velocity_m_s: [0.0; 3],
+            object_angular_velocity_rad_s: [0.0; 3],
+            contacts: [contact; FINGERS],
+            finger_collisions: 0,
+            non_tip_object_contacts: 0,
+            object_fixed: 1,
+            late_commands: 0,
+            deadline_misses: 0,
+            stale_steps: 0,
+            step_lateness_ns: 0,
+        }
+    }
+
+    fn state(seq: u64, tag: u64) -> SimState {
+        let tip = inhand_frames::FingertipContact {
+            location_palm_m: [0.0, -0.05, 0.1],
+            force_n: 0.5,
+            in_contact: 1,
+            _reserved: 0,
+        };
+        SimState {
+            header: header(seq, tag),
+            joint_angles_rad: [0.1; JOINTS],
+            fingertips: [tip; FINGERS],
+            object_pose_palm: Pose::IDENTITY,
+            tactile_time_ns: 0,
+            pose_time_ns: 0,
+        }
+    }
+
+    fn command(seq: u64, tag: u64) -> JointCommand {
+        JointCommand {
+            header: header(seq, tag),
+            target_joint_angles_rad: [0.1; JOINTS],
+            reference_pose_palm: Pose::IDENTITY,
+            planned_force_n: [0.5; 4],
+        }
+    }
+
+    fn report(tag: u64) -> RejectionReport {
+        RejectCounts::default().to_report(FrameHeader { run_tag: tag, ..header(CYCLES - 1, tag) })
+    }
+
+    /// A whole episode's frames of the run (no command answers the last state).
+    fn episode() -> SinkInputs {
+        let tag = run_tag(RUN);
+        SinkInputs {
+            truths: (0..CYCLES).map(|k| truth(k, tag)).collect(),
+            states: (0..CYCLES).map(|k| state(k, tag)).collect(),
+            sensed: (0..CYCLES).map(|k| state(k, tag)).collect(),
+            commands: (0..CYCLES - 1).map(|k| command(k, tag)).collect(),
+            controller_rejections: vec![report(tag)],
+            simulator_rejections: vec![report(tag)],
+        }
+    }
+
+    /// Records `inputs` into a fresh log; returns the run and the log's records.
+    fn record(inputs: SinkInputs, dead: &[Component]) -> (MemorySinkRun<RecorderError>, Vec<LogRecord>) {
+        let dir = std::env::temp_dir().join(format!(
+            "inhand-recorder-unit-{}-{:?}",
+            std::process::id(),
+            std::thread::current().id()
+        ));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let run =
+            RunOptions::lockstep(EpisodeArgs::default(), RUN, dir.to_str().expect("utf-8")).resolve().expect("valid");
+        let path = dir.join("episode.log");
+        let mut recorder = Recorder {
+            log: LogWriter::create(&path, &log_header(&run)).expect("log"),
+            metrics: EpisodeMetrics::new(run.episode.task, &run.episode.config.timing),
+            trajectory: plot::Trajectory::default(),
+            forces: Forces::default(),
+            realtime: None,
+            rejected: summary::Rejected::default(),
+        };
+        let done = run_sink_in_memory(&mut recorder, inputs, run_tag(RUN), false, dead);
+        drop(recorder);
+        let records = read_log(&path).expect("readable log").records;
+        std::fs::remove_dir_all(&dir).expect("clean up");
+        (done, records)
+    }
+
+    #[test]
+    fn every_cycle_is_recorded_in_order_and_acknowledged_then_the_reports_come() {
+        let (done, records) = record(episode(), &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        let seqs: Vec<u64> = records.iter().map(|r| r.state.header.seq).collect();
+        assert_eq!(seqs, (0..CYCLES).collect::<Vec<_>>());
+        assert!(records.last().expect("records").command.is_none(), "the last state has no answer");
+        assert_eq!(done.acks.last().expect("acks").seq, CYCLES - 1);
+        assert_eq!(done.report.controller_inputs, Some(RejectCounts::default()));
+        assert_eq!(done.report.rejected, RejectCounts::default());
+    }
+
+    #[test]
+    fn a_corrupt_frame_is_recorded_as_it_came() {
+        let mut inputs = episode();
+        inputs.sensed[3].fingertips[0].force_n = f64::NAN;
+        let (done, records) = record(inputs, &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        assert!(records[3].sensed.fingertips[0].force_n.is_nan());
+        assert_eq!(records.len() as u64, CYCLES);
+    }
+
+    #[test]
+    fn another_runs_frames_and_repeats_are_counted_never_recorded() {
+        let mut inputs = episode();
+        let other = !run_tag(RUN);
+        inputs.commands.insert(2, JointCommand { target_joint_angles_rad: [9.0; JOINTS], ..command(2, other) });
+        inputs.sensed.insert(5, state(5, other));
+        inputs.controller_rejections.insert(0, report(other));
+        inputs.states.insert(7, state(7, run_tag(RUN)));
+        let (done, records) = record(inputs, &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        assert_eq!((done.report.rejected.other_run, done.report.rejected.repeats), (3, 1));
+        assert!(records.iter().all(|r| r.command.is_none_or(|c| c.target_joint_angles_rad[0] == 0.1)));
+        assert_eq!(records.len() as u64, CYCLES);
+    }
+
+    #[test]
+    fn a_silent_controller_is_named_with_the_cycle_it_owes() {
+        let mut inputs = episode();
+        inputs.commands.truncate(6);
+        let (done, records) = record(inputs, &[]);
+        let Err(SinkError::Peer(PeerError::Silent { what, seq, who, .. })) = &done.result else {
+            panic!("{:?}", done.result)
+        };
+        assert_eq!((what.as_str(), *seq, who.as_str()), ("command", 6, "inhand-controller"));
+        assert_eq!(records.len(), 6, "everything before the silence is in the log");
+    }
+
+    #[test]
+    fn a_missing_report_after_the_last_cycle_is_named() {
+        let mut inputs = episode();
+        inputs.simulator_rejections.clear();
+        let (done, records) = record(inputs, &[]);
+        let Err(SinkError::Peer(PeerError::Silent { what, who, .. })) = &done.result else {
+            panic!("{:?}", done.result)
+        };
+        assert_eq!((what.as_str(), who.as_str()), ("rejection report", "inhand-sim-rapier"));
+        assert_eq!(records.len() as u64, CYCLES);
+        assert!(done.report.controller_inputs.is_some());
+    }
+
+    #[test]
+    fn a_dead_noise_injector_is_named() {
+        let mut inputs = episode();
+        inputs.sensed.truncate(4);
+        let (done, _) = record(inputs, &[Component::Noise]);
+        let Err(SinkError::Peer(e @ PeerError::Died { seq: 4, .. })) = &done.result else {
+            panic!("{:?}", done.result)
+        };
+        assert!(e.to_string().starts_with("inhand-noise died"), "{e}");
+        assert!(done.waited <= inhand_runtime::stage::DEAD_PEER_CHECK);
+    }
+}

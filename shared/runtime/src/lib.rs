@@ -1,7 +1,9 @@
 //! The component runtime every inhand process runs on: the run's definition and options,
-//! the iceoryx2 transport (with inhand's own futex-event service type), ports, the stage
-//! runtime and its drivers, exit statuses, the contract, the frames' layouts and the episode
-//! log. The frames are `inhand-frames`, the model `inhand-model`.
+//! the run's graph (`topology`), the iceoryx2 transport (with inhand's own futex-event
+//! service type), ports, the three roles — `source` (owns the clock), `stage` (answers each
+//! input), `sink` (joins the streams by cycle) — with their handshake and peer errors
+//! (`peer`) and their in-memory driver (`memory`), exit statuses, the contract, the frames'
+//! layouts and the episode log. The frames are `inhand-frames`, the model `inhand-model`.
 
 pub mod contract;
 pub mod exit;

@@ -6,6 +6,7 @@
 
 use crate::peer::PeerError;
 use crate::ports::{Patience, Publish, Receive, Ring, Waiter};
+use crate::sink::{self, Sink, SinkContext, SinkError, SinkPorts, SinkReport};
 use crate::source::{self, CommandFilter, Pacing, Source, SourceContext, SourcePorts, SourceReport};
 use crate::stage::{Stage, StageContext, StageReport, drive};
 use crate::transport::TransportError;
@@ -250,6 +251,65 @@ pub fn run_source_in_memory(
         truths: truths.into_sent(),
         rejections: rejections.into_sent(),
         recorder_rings: recorder.rings.get(),
+        waited: waiter.elapsed(),
+    }
+}
+
+/// The frames a sink finds waiting, per stream, in the order they arrive.
+#[derive(Debug, Clone, Default)]
+pub struct SinkInputs {
+    pub truths: Vec<GroundTruth>,
+    pub states: Vec<SimState>,
+    pub sensed: Vec<SimState>,
+    pub commands: Vec<JointCommand>,
+    pub controller_rejections: Vec<RejectionReport>,
+    pub simulator_rejections: Vec<RejectionReport>,
+}
+
+/// What one in-memory run of a sink gave.
+#[derive(Debug)]
+pub struct MemorySinkRun<E> {
+    pub result: Result<(), SinkError<E>>,
+    pub report: SinkReport,
+    /// The acknowledgements sent, in order.
+    pub acks: Vec<FrameHeader>,
+    pub waited: Duration,
+}
+
+/// Runs `sink` of the run tagged `run_tag` over `inputs` (all there from the start; nothing
+/// else comes), in lockstep or `realtime`; `dead` are peers the dead-peer check finds dead.
+pub fn run_sink_in_memory<K: Sink>(
+    sink: &mut K,
+    inputs: SinkInputs,
+    run_tag: u64,
+    realtime: bool,
+    dead: &[Component],
+) -> MemorySinkRun<K::Error> {
+    let truths = MemoryInbox::new(inputs.truths);
+    let states = MemoryInbox::new(inputs.states);
+    let sensed = MemoryInbox::new(inputs.sensed);
+    let commands = MemoryInbox::new(inputs.commands);
+    let controller = MemoryInbox::new(inputs.controller_rejections);
+    let simulator = MemoryInbox::new(inputs.simulator_rejections);
+    let acks = MemoryOutbox::default();
+    let waiter = VirtualWaiter::new(dead);
+    let ports = SinkPorts {
+        truths: &truths,
+        states: &states,
+        sensed: &sensed,
+        commands: &commands,
+        controller_rejections: &controller,
+        simulator_rejections: &simulator,
+        acks: &acks,
+        waiter: &waiter,
+    };
+    let context = SinkContext { run_tag, patience: PATIENCE, sim: Engine::Rapier, realtime };
+    let mut report = SinkReport::default();
+    let result = sink::drive(sink, &ports, context, &mut report);
+    MemorySinkRun {
+        result,
+        report,
+        acks: acks.into_sent().into_iter().map(|(a, _)| a).collect(),
         waited: waiter.elapsed(),
     }
 }

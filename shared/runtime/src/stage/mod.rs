@@ -7,8 +7,8 @@
 //! [`Waiter`] ports. [`ipc`] gives it iceoryx2 ports (between processes or, with
 //! `local::Service`, threads); `crate::memory` gives it in-memory ports, so that what a stage
 //! answers to a corrupt, repeated or foreign frame is unit-tested without iceoryx2.
-//! The simulator (which owns the clock) and the recorder (which joins four streams) use the
-//! same pieces: [`wait_until`], the [`Frame`] headers, the rejection report.
+//! The other two roles are `crate::source` (the simulator, which owns the clock) and
+//! `crate::sink` (the recorder, which joins the streams by cycle).
 
 pub mod ipc;
 
