@@ -71,7 +71,7 @@ pub fn summary_from_log(path: &std::path::Path, run: &Run) -> Result<Summary, Re
 
 /// The recorder as the runtime's sink: each joined cycle goes to the log, the metrics, the
 /// plots and the counts.
-struct Recorder {
+pub struct Recorder {
     log: LogWriter,
     metrics: EpisodeMetrics,
     trajectory: plot::Trajectory,
@@ -100,6 +100,21 @@ impl Sink for Recorder {
 
     fn flush(&mut self) -> Result<(), RecorderError> {
         Ok(self.log.flush()?)
+    }
+}
+
+impl Recorder {
+    /// The recorder of `run`, its log at `log` (created, with the run's header).
+    pub fn create(run: &Run, log: &std::path::Path) -> Result<Self, RecorderError> {
+        let episode = &run.episode;
+        Ok(Recorder {
+            log: LogWriter::create(log, &log_header(run))?,
+            metrics: EpisodeMetrics::new(episode.task, &episode.config.timing),
+            trajectory: plot::Trajectory::default(),
+            forces: Forces::default(),
+            realtime: run.options.realtime.then(summary::RealtimeTally::default),
+            rejected: summary::Rejected::default(),
+        })
     }
 }
 
@@ -134,14 +149,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let build = || -> Result<Recorder, RecorderError> {
         std::fs::create_dir_all(&run.out)
             .map_err(|e| RecorderError::Output { file: run.out.display().to_string(), message: e.to_string() })?;
-        Ok(Recorder {
-            log: LogWriter::create(&run.out.join("episode.log"), &header)?,
-            metrics: EpisodeMetrics::new(episode.task, &episode.config.timing),
-            trajectory: plot::Trajectory::default(),
-            forces: Forces::default(),
-            realtime: run.options.realtime.then(summary::RealtimeTally::default),
-            rejected: summary::Rejected::default(),
-        })
+        Recorder::create(run, &run.out.join("episode.log"))
     };
     let SinkRun { sink: recorder, report, result } = run_sink::<S, _>(run, build)?;
     // A peer that fell silent or died fails the episode; what was recorded stands.
@@ -283,14 +291,7 @@ mod tests {
         let run =
             RunOptions::lockstep(EpisodeArgs::default(), RUN, dir.to_str().expect("utf-8")).resolve().expect("valid");
         let path = dir.join("episode.log");
-        let mut recorder = Recorder {
-            log: LogWriter::create(&path, &log_header(&run)).expect("log"),
-            metrics: EpisodeMetrics::new(run.episode.task, &run.episode.config.timing),
-            trajectory: plot::Trajectory::default(),
-            forces: Forces::default(),
-            realtime: None,
-            rejected: summary::Rejected::default(),
-        };
+        let mut recorder = Recorder::create(&run, &path).expect("recorder");
         let done = run_sink_in_memory(&mut recorder, inputs, run_tag(RUN), false, dead);
         drop(recorder);
         let records = read_log(&path).expect("readable log").records;

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The fuzz targets at full size: 1 000 000 generated frames per component (corrupt, repeated,
+# another run's, out of order, NaN) through the in-memory driver of each role, every answer
+# checked against its oracle. Prints each target's figure. Usage: bash scripts/fuzz.sh [FRAMES]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+INHAND_FUZZ_FRAMES="${1:-1000000}" cargo test --release -p inhand-tests --test fuzz -- --nocapture --test-threads 2 2>&1 \
+  | grep -E "frames in|commands in|test result|panicked|FAILED"

@@ -1,0 +1,88 @@
+"""The soak: N short episodes of the built `inhand`, cycling through objects, motions, core
+placements and both event kinds, each under a hang timeout. Every episode must end with a
+summary judged by the recorder — a success, or a failure the recorder classed — and `inhand`'s
+exit status must agree with it; anything else (a hang, a missing summary, a crash, a status
+without a class) is unexplained. Prints one line per 500 episodes and the totals; exit 1 on any
+hang or unexplained failure. Usage: python3 scripts/soak.py [N] [OUT]"""
+
+import itertools
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+import time
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+INHAND = REPO / "target" / "release" / "inhand"
+HANG_S = 60
+
+# Short episodes (the default phases, a quicker motion and hold) so that thousands fit an hour.
+CONFIG = """[timing]
+motion_s = 0.3
+figure_eight_s = 1.0
+hold_s = 0.2
+"""
+
+
+def main():
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 5000
+    out = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "/tmp/inhand-soak")
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    config = out / "short.toml"
+    config.write_text(CONFIG)
+    combos = itertools.cycle(itertools.product(
+        ("core", "split", "free"), ("futex", "socket"), ("cylinder", "sphere", "box"),
+        ("translate-y", "rotate-y", "figure-eight"),
+    ))
+    shm_before = set(pathlib.Path("/dev/shm").glob("inhand_*"))
+    tally = {"success": 0, "classed": {}, "hangs": 0, "unexplained": []}
+    started = time.monotonic()
+    for k in range(n):
+        placement, events, obj, motion = next(combos)
+        run_dir = out / "runs" / f"{k}"
+        args = [str(INHAND), "run", "--object", obj, "--motion", motion, "--seed", str(k), "--config", str(config),
+                "--placement", placement, "--events", events, "--out", str(run_dir), "--json"]
+        if k % 2:
+            args += ["--pos-noise", "0.005", "--force-noise", "0.3"]
+        try:
+            done = subprocess.run(args, capture_output=True, text=True, timeout=HANG_S)
+        except subprocess.TimeoutExpired:
+            tally["hangs"] += 1
+            tally["unexplained"].append((k, " ".join(args[2:]), f"no end within {HANG_S} s"))
+            continue
+        summary_file = run_dir / "summary.json"
+        why = None
+        if not summary_file.is_file():
+            why = f"no summary (exit {done.returncode}): {done.stderr.strip()[-300:]}"
+        else:
+            summary = json.loads(summary_file.read_text())
+            if summary["success"]:
+                tally["success"] += 1
+                if done.returncode != 0:
+                    why = f"a success but exit {done.returncode}"
+            elif summary.get("failure"):
+                tally["classed"][summary["failure"]] = tally["classed"].get(summary["failure"], 0) + 1
+            else:
+                why = "failed without a class"
+        if why:
+            tally["unexplained"].append((k, " ".join(args[2:]), why))
+        # Keep the logs of what is unexplained only: thousands of logs fill a disk.
+        if not why:
+            shutil.rmtree(run_dir, ignore_errors=True)
+        if (k + 1) % 500 == 0:
+            print(f"{k + 1} episodes, {time.monotonic() - started:.0f} s: {tally['success']} successes, "
+                  f"classed failures {tally['classed']}, {tally['hangs']} hangs, "
+                  f"{len(tally['unexplained'])} unexplained", flush=True)
+    wall = time.monotonic() - started
+    print(json.dumps({"episodes": n, "wall_s": round(wall), "successes": tally["success"],
+                      "classed_failures": tally["classed"], "hangs": tally["hangs"],
+                      "unexplained": tally["unexplained"][:20], "unexplained_count": len(tally["unexplained"])}))
+    left = set(pathlib.Path("/dev/shm").glob("inhand_*")) - shm_before
+    print(f"files the soak left in /dev/shm: {len(left)}")
+    sys.exit(1 if tally["hangs"] or tally["unexplained"] else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,383 @@
+//! A fuzz target per component, through the in-memory driver of its role: generated streams
+//! of frames — clean, corrupt (NaN, infinities, out of range), repeated, another run's, out of
+//! order — and for each, the answer the role specifies, checked against an oracle that counts
+//! what each frame must be. 0 panics; every count exact.
+//!
+//! `INHAND_FUZZ_FRAMES` frames per component (3 000 by default, so that the suite stays
+//! quick); `scripts/fuzz.sh` runs 1 000 000 each and prints the figures.
+
+use inhand_frames::validate::RejectCounts;
+use inhand_frames::{COMMAND_FLAG_HELD, FrameHeader, JOINTS, JointCommand, Phase, SimState};
+use inhand_model::hand::HandModel;
+use inhand_runtime::memory::{Answer, SinkInputs, run_in_memory, run_sink_in_memory, run_source_in_memory};
+use inhand_runtime::ports::Frame;
+use inhand_runtime::run::run_tag;
+use inhand_runtime::source::Pacing;
+use inhand_runtime::{EpisodeArgs, RunOptions};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+const RUN: &str = "fuzz";
+
+fn frames_per_component() -> u64 {
+    std::env::var("INHAND_FUZZ_FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(3_000)
+}
+
+fn run() -> inhand_runtime::Run {
+    RunOptions::lockstep(EpisodeArgs::default(), RUN, "unused").resolve().expect("valid")
+}
+
+/// A short episode (a quicker motion and hold: 1 500 cycles), for the simulator's target.
+fn short_run(dir: &std::path::Path) -> inhand_runtime::Run {
+    let config = dir.join("short.toml");
+    std::fs::write(&config, "[timing]\nmotion_s = 0.3\nhold_s = 0.2\n").expect("config");
+    let args = EpisodeArgs { config: Some(config), ..EpisodeArgs::default() };
+    RunOptions::lockstep(args, RUN, "unused").resolve().expect("valid")
+}
+
+fn limits() -> [(f64, f64); JOINTS] {
+    HandModel::shadow().joint_limits()
+}
+
+/// A value no frame may carry.
+fn bad(rng: &mut StdRng) -> f64 {
+    [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.random_range(0..3)]
+}
+
+/// What a mutated frame is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Clean,
+    Corrupt,
+    Foreign,
+    /// A sequence number not newer than the last accepted: a repeat, or one out of order.
+    Stale,
+}
+
+/// A sensed state of cycle `seq`, plausible for the controller (fingertips on a 30 mm object).
+fn sensed(seq: u64, tag: u64, phase: Phase) -> SimState {
+    let tip = inhand_frames::FingertipContact {
+        location_palm_m: [0.01, -0.05, 0.11],
+        force_n: 0.5,
+        in_contact: 1,
+        _reserved: 0,
+    };
+    SimState {
+        header: FrameHeader {
+            seq,
+            run_tag: tag,
+            phase: phase as u32,
+            sim_time_ns: seq * 10_000_000,
+            ..FrameHeader::ZERO
+        },
+        joint_angles_rad: limits().map(|(lo, hi)| (lo + hi) / 2.0),
+        fingertips: [tip; 4],
+        object_pose_palm: inhand_frames::Pose { position_m: [0.011, -0.05, 0.115], ..inhand_frames::Pose::IDENTITY },
+        tactile_time_ns: seq * 10_000_000,
+        pose_time_ns: seq * 10_000_000,
+    }
+}
+
+/// Makes `state` one the state check must refuse: not finite, a negative force, a contact
+/// flag that is no flag, a quaternion that is not unit, a sample from the future, an unknown
+/// header flag.
+fn corrupt_state(state: &mut SimState, rng: &mut StdRng) {
+    let tip = rng.random_range(0..4);
+    match rng.random_range(0..10) {
+        0 => state.fingertips[tip].force_n = bad(rng),
+        1 => state.fingertips[tip].location_palm_m[rng.random_range(0..3)] = bad(rng),
+        2 => state.joint_angles_rad[rng.random_range(0..JOINTS)] = bad(rng),
+        3 => state.object_pose_palm.orientation_xyzw[rng.random_range(0..4)] = bad(rng),
+        4 => state.object_pose_palm.position_m[rng.random_range(0..3)] = bad(rng),
+        5 => state.fingertips[tip].force_n = -rng.random_range(0.001..10.0),
+        6 => state.fingertips[tip].in_contact = rng.random_range(2..u32::MAX),
+        7 => state.object_pose_palm.orientation_xyzw[rng.random_range(0..4)] += rng.random_range(0.1..5.0),
+        8 => state.tactile_time_ns = state.header.sim_time_ns + rng.random_range(1..1_000_000),
+        _ => state.header.flags |= 1 << rng.random_range(8..32),
+    }
+}
+
+/// A stream of `n` states of one episode, mutated, ending with the last state; and the oracle:
+/// each frame's kind as the stage's runtime must judge it.
+fn state_stream(n: u64, rng: &mut StdRng) -> (Vec<SimState>, Vec<Kind>) {
+    let tag = run_tag(RUN);
+    let (mut frames, mut kinds) = (Vec::new(), Vec::new());
+    let mut last: Option<u64> = None;
+    let mut seq = 0u64;
+    while (frames.len() as u64) < n {
+        let kind = match rng.random_range(0..100) {
+            0..70 => Kind::Clean,
+            70..82 => Kind::Corrupt,
+            82..90 => Kind::Foreign,
+            _ => Kind::Stale,
+        };
+        let mut frame = sensed(seq, tag, Phase::Manipulate);
+        match kind {
+            Kind::Foreign => frame.header.run_tag = tag ^ rng.random_range(1..u64::MAX),
+            Kind::Stale => match last {
+                // A repeat, or an older cycle out of order.
+                Some(l) => frame.header.seq = l.saturating_sub(rng.random_range(0..3)),
+                None => continue,
+            },
+            Kind::Corrupt => corrupt_state(&mut frame, rng),
+            Kind::Clean => {}
+        }
+        if matches!(kind, Kind::Clean | Kind::Corrupt) {
+            last = Some(seq);
+            // Now and then a jump: the cycles between are gaps.
+            seq += if rng.random_range(0..20) == 0 { rng.random_range(2..5) } else { 1 };
+        }
+        frames.push(frame);
+        kinds.push(kind);
+    }
+    frames.push(sensed(seq, tag, Phase::Done));
+    kinds.push(Kind::Clean);
+    (frames, kinds)
+}
+
+fn expected_counts(kinds: &[Kind]) -> (u64, u64) {
+    let count = |k| kinds.iter().filter(|x| **x == k).count() as u64;
+    (count(Kind::Foreign), count(Kind::Stale))
+}
+
+#[test]
+fn controller_answers_every_state_of_its_run_once_and_holds_on_a_corrupt_one() {
+    let mut rng = StdRng::seed_from_u64(1);
+    let limits = limits();
+    let (mut frames_done, mut episodes) = (0u64, 0u64);
+    while frames_done < frames_per_component() {
+        let (frames, kinds) = state_stream(1_000, &mut rng);
+        let mut stage = inhand_controller_process::ControllerStage::new(&run());
+        let done = run_in_memory(&mut stage, frames.clone(), run_tag(RUN), &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        let (foreign, stale) = expected_counts(&kinds);
+        let counts = done.report.rejected;
+        assert_eq!((counts.other_run, counts.repeats), (foreign, stale));
+        // One command for each accepted state but the last, with its cycle, in order.
+        let accepted: Vec<u64> = frames
+            .iter()
+            .zip(&kinds)
+            .filter(|(f, k)| matches!(k, Kind::Clean | Kind::Corrupt) && f.header.phase() != Some(Phase::Done))
+            .map(|(f, _)| f.header.seq)
+            .collect();
+        let answered: Vec<u64> = done.frames().iter().map(|c| c.header.seq).collect();
+        assert_eq!(answered, accepted);
+        // Corrupt states are counted and answered by holding; every command is within the limits.
+        let corrupt = kinds.iter().filter(|k| **k == Kind::Corrupt).count() as u64;
+        assert_eq!(counts.non_finite + counts.out_of_range, corrupt);
+        for (command, _) in &done.sent {
+            assert!(command.target_joint_angles_rad.iter().zip(&limits).all(|(t, (lo, hi))| *t >= *lo && *t <= *hi));
+        }
+        let held = done.frames().iter().filter(|c| c.header.flags & COMMAND_FLAG_HELD != 0).count() as u64;
+        assert!(held >= corrupt, "every corrupt state is answered by holding");
+        frames_done += frames.len() as u64;
+        episodes += 1;
+    }
+    println!("controller: {frames_done} frames in {episodes} streams, 0 panics, every count exact");
+}
+
+#[test]
+fn noise_passes_every_state_of_its_run_on_once() {
+    let mut rng = StdRng::seed_from_u64(2);
+    let (mut frames_done, mut episodes) = (0u64, 0u64);
+    while frames_done < frames_per_component() {
+        let (frames, kinds) = state_stream(1_000, &mut rng);
+        let sensor = if episodes % 2 == 0 { Some(inhand_model::config::SensorPreset::Realistic) } else { None };
+        let run = RunOptions::lockstep(EpisodeArgs { sensor, ..EpisodeArgs::default() }, RUN, "unused")
+            .resolve()
+            .expect("valid");
+        let done = run_in_memory(&mut inhand_noise::NoiseStage::new(&run), frames.clone(), run_tag(RUN), &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        let (foreign, stale) = expected_counts(&kinds);
+        assert_eq!((done.report.rejected.other_run, done.report.rejected.repeats), (foreign, stale));
+        let accepted: Vec<u64> = frames
+            .iter()
+            .zip(&kinds)
+            .filter(|(_, k)| matches!(k, Kind::Clean | Kind::Corrupt))
+            .map(|(f, _)| f.header.seq)
+            .collect();
+        let passed: Vec<u64> = done.frames().iter().map(|s| s.header.seq).collect();
+        assert_eq!(passed, accepted);
+        frames_done += frames.len() as u64;
+        episodes += 1;
+    }
+    println!("noise: {frames_done} frames in {episodes} streams, 0 panics, every count exact");
+}
+
+#[test]
+fn simulator_applies_only_its_runs_sound_command_for_the_cycle() {
+    let mut rng = StdRng::seed_from_u64(3);
+    let limits = limits();
+    let tag = run_tag(RUN);
+    let dir = inhand_tests::fresh_dir("fuzz-simulator");
+    let run = short_run(&dir);
+    let (mut frames_done, mut episodes) = (0u64, 0u64);
+    while frames_done < frames_per_component() {
+        let mut expected = RejectCounts::default();
+        let mut sent = 0u64;
+        let mut answer = |state: &SimState| {
+            // No command answers the last state (the controller sends none).
+            if state.header.phase() == Some(Phase::Done) {
+                return Answer { commands: vec![], ack: true };
+            }
+            let seq = state.header.seq;
+            let command = |seq| JointCommand {
+                header: FrameHeader { seq, run_tag: tag, ..FrameHeader::ZERO },
+                target_joint_angles_rad: limits.map(|(lo, hi)| (lo + hi) / 2.0),
+                reference_pose_palm: state.object_pose_palm,
+                planned_force_n: [0.0; 4],
+            };
+            let mut commands = Vec::new();
+            for _ in 0..rng.random_range(0..6) {
+                let mut c = command(seq);
+                match rng.random_range(0..3) {
+                    0 => {
+                        c.header.run_tag ^= rng.random_range(1..u64::MAX);
+                        expected.other_run += 1;
+                    }
+                    1 => {
+                        // Another cycle's: an old one, or one from the future.
+                        c.header.seq =
+                            if rng.random_bool(0.5) { seq.saturating_sub(1 + rng.random_range(0..3)) } else { seq + 1 };
+                        if c.header.seq == seq {
+                            c.header.seq = seq + 1;
+                        }
+                        expected.repeats += 1;
+                    }
+                    _ => {
+                        c.target_joint_angles_rad[rng.random_range(0..JOINTS)] = f64::NAN;
+                        expected.non_finite += 1;
+                    }
+                }
+                commands.push(c);
+            }
+            // The cycle's own answer comes last, sound or not.
+            let mut last = command(seq);
+            match rng.random_range(0..10) {
+                0 => {
+                    last.target_joint_angles_rad[rng.random_range(0..JOINTS)] = bad(&mut rng);
+                    expected.non_finite += 1;
+                }
+                1 => {
+                    let j = rng.random_range(0..JOINTS);
+                    last.target_joint_angles_rad[j] = limits[j].1 + 0.1;
+                    expected.out_of_range += 1;
+                }
+                _ => {}
+            }
+            commands.push(last);
+            sent += commands.len() as u64;
+            Answer { commands, ack: true }
+        };
+        let mut simulation = inhand_sim_rapier::Simulation::for_episode(&run.episode, tag).expect("scene");
+        let done = run_source_in_memory(&mut simulation, limits, Pacing::Lockstep, tag, &mut answer, &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        assert_eq!(done.report.rejected, expected);
+        assert_eq!(done.rejections[0].0.non_finite, expected.non_finite);
+        assert!(
+            done.states.iter().all(|s| s.joint_angles_rad.iter().all(|q| q.is_finite())),
+            "nothing corrupt applied"
+        );
+        frames_done += sent;
+        episodes += 1;
+    }
+    println!("simulator: {frames_done} commands in {episodes} episodes, 0 panics, every count exact");
+}
+
+/// A corrupt state's payload for the recorder (which records it verbatim): its header stays.
+fn corrupt_payload(state: &mut SimState, rng: &mut StdRng) {
+    let header = state.header;
+    corrupt_state(state, rng);
+    state.header = header;
+}
+
+#[test]
+fn recorder_records_each_cycle_of_its_run_once_in_order() {
+    let mut rng = StdRng::seed_from_u64(4);
+    let tag = run_tag(RUN);
+    let dir = inhand_tests::fresh_dir("fuzz-recorder");
+    let (mut frames_done, mut episodes) = (0u64, 0u64);
+    while frames_done < frames_per_component() {
+        let cycles = 300u64;
+        let phase = |k: u64| if k + 1 == cycles { Phase::Done } else { Phase::Manipulate };
+        let state = |k| sensed(k, tag, phase(k));
+        let clean = SinkInputs {
+            truths: (0..cycles).map(|k| inhand_tests::fuzz_truth(state(k).header)).collect(),
+            states: (0..cycles).map(state).collect(),
+            sensed: (0..cycles).map(state).collect(),
+            commands: (0..cycles - 1)
+                .map(|k| JointCommand {
+                    header: state(k).header,
+                    target_joint_angles_rad: [0.1; JOINTS],
+                    reference_pose_palm: inhand_frames::Pose::IDENTITY,
+                    planned_force_n: [0.5; 4],
+                })
+                .collect(),
+            controller_rejections: vec![RejectCounts::default().to_report(state(cycles - 1).header)],
+            simulator_rejections: vec![RejectCounts::default().to_report(state(cycles - 1).header)],
+        };
+        let (mut other_run, mut repeats) = (0u64, 0u64);
+        // Each stream: its frames shuffled, some corrupted, repeated, or another run's added.
+        fn mutate<T: Frame>(
+            frames: &mut Vec<T>,
+            rng: &mut StdRng,
+            corrupt: impl Fn(&mut T, &mut StdRng),
+            other_run: &mut u64,
+            repeats: &mut u64,
+        ) {
+            let n = frames.len();
+            for i in 0..n {
+                match rng.random_range(0..20) {
+                    0 => corrupt(&mut frames[i], rng),
+                    1 => {
+                        let copy = frames[i];
+                        frames.push(copy);
+                        *repeats += 1;
+                    }
+                    2 => {
+                        let mut foreign = frames[i];
+                        foreign.header_mut().run_tag ^= rng.random_range(1..u64::MAX);
+                        frames.push(foreign);
+                        *other_run += 1;
+                    }
+                    _ => {}
+                }
+            }
+            // Out of order: a few swaps near each other (a late frame, an early one).
+            for _ in 0..n / 10 {
+                let i = rng.random_range(0..frames.len());
+                let j = (i + rng.random_range(0..8)).min(frames.len() - 1);
+                frames.swap(i, j);
+            }
+        }
+        let mut inputs = clean.clone();
+        let (o, r) = (&mut other_run, &mut repeats);
+        mutate(&mut inputs.truths, &mut rng, |f, g| f.object_pose_world.position_m[0] = bad(g), o, r);
+        mutate(&mut inputs.states, &mut rng, corrupt_payload, o, r);
+        mutate(&mut inputs.sensed, &mut rng, corrupt_payload, o, r);
+        mutate(&mut inputs.commands, &mut rng, |f, g| f.target_joint_angles_rad[0] = bad(g), o, r);
+        let frames = (inputs.truths.len() + inputs.states.len() + inputs.sensed.len() + inputs.commands.len()) as u64;
+        let mut recorder = inhand_recorder::Recorder::create(&run(), &dir.join("episode.log")).expect("recorder");
+        let done = run_sink_in_memory(&mut recorder, inputs, tag, false, &[]);
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        assert_eq!((done.report.rejected.other_run, done.report.rejected.repeats), (other_run, repeats));
+        assert_eq!(done.report.written, cycles);
+        drop(recorder);
+        let records = inhand_runtime::log::read_log(&dir.join("episode.log")).expect("log").records;
+        let seqs: Vec<u64> = records.iter().map(|r| r.state.header.seq).collect();
+        assert_eq!(seqs, (0..cycles).collect::<Vec<_>>());
+        assert!(
+            records
+                .iter()
+                .all(|r| r.truth.header.seq == r.state.header.seq && r.sensed.header.seq == r.state.header.seq)
+        );
+        assert!(
+            records
+                .iter()
+                .all(|r| r.command.is_none_or(|c| c.header.seq == r.state.header.seq && c.header.run_tag == tag))
+        );
+        frames_done += frames;
+        episodes += 1;
+    }
+    println!("recorder: {frames_done} frames in {episodes} episodes, 0 panics, every count exact");
+}
