@@ -389,19 +389,20 @@ pub struct ReportCommand {
     pub settings: Settings,
 }
 
-/// A failure of the user's input (exit code 2) rather than of the run (exit code 1).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
+pub use crate::bad_input::BadInput;
 
 /// A launch error as `main` reports it: the user's input (exit 2) or the run's failure (exit 1).
 fn user_or_run_error(e: LaunchError) -> anyhow::Error {
-    if e.is_bad_input() { anyhow::Error::new(BadInput(e.to_string())) } else { anyhow::Error::new(e) }
+    match e {
+        LaunchError::BadInput(bad) => anyhow::Error::new(bad),
+        e if e.is_bad_input() => anyhow::Error::new(BadInput::cause(e)),
+        e => anyhow::Error::new(e),
+    }
 }
 
 fn run(args: RunCommand) -> anyhow::Result<()> {
     // Everything is checked before any process starts.
-    let run = args.options.resolve().map_err(|e| BadInput(e.to_string()))?;
+    let run = args.options.resolve().map_err(|e| BadInput::cause(e))?;
     let out = run.out.clone();
     let launched = crate::launcher::launch_run(&run);
     // The recording is written for a failed episode too: its log holds what happened.
@@ -467,7 +468,7 @@ fn replay(args: ReplayCommand) -> anyhow::Result<()> {
 
 fn export_mcap(run_dir: &std::path::Path, out: Option<&std::path::Path>) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let written = inhand_export::export_run(run_dir, out).map_err(|e| BadInput(e.to_string()))?;
+    let written = inhand_export::export_run(run_dir, out).map_err(|e| BadInput::cause(e))?;
     eprintln!(
         "{}: {} messages, {:.1} MB in {:.2} s",
         written.path.display(),
@@ -501,11 +502,11 @@ fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
         first_seed: args.seed,
         settings: args.settings,
-        peer_timeout_ms: 20_000,
+        peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
         keep_logs: args.keep_logs,
         sim: args.sim,
     };
-    plan.episode_settings().resolve().map_err(|e| BadInput(e.to_string()))?;
+    plan.episode_settings().resolve().map_err(|e| BadInput::cause(e))?;
     let Some(report) = crate::sweep::run_batch(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
         part_written(args.shard, &plan.out);
         return Ok(());
@@ -564,10 +565,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
     // Every episode's input is checked before any process starts.
     for object in &args.objects {
         for motion in &args.motions {
-            args.settings
-                .episode(object, motion, (0.0, 0.0), args.seed)
-                .resolve()
-                .map_err(|e| BadInput(e.to_string()))?;
+            args.settings.episode(object, motion, (0.0, 0.0), args.seed).resolve().map_err(|e| BadInput::cause(e))?;
         }
     }
     let mut engines = Vec::new();
@@ -577,14 +575,18 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
         }
     }
     if engines.len() < 2 {
-        return Err(
-            BadInput(format!("--engines: {} engine(s) given; crossval compares two or more", engines.len())).into()
-        );
+        return Err(BadInput::rule(format!(
+            "--engines: {} distinct engine{} given ({}); crossval compares two or more",
+            engines.len(),
+            if engines.len() == 1 { "" } else { "s" },
+            engines.iter().map(|e| e.name()).collect::<Vec<_>>().join(", ")
+        ))
+        .into());
     }
     if let Some(&python) = engines.iter().find(|e| e.is_python()) {
         crate::launcher::require_bridge(python).map_err(user_or_run_error)?;
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| BadInput(format!("--out {}: {e}", args.out.display())))?;
+    std::fs::create_dir_all(&args.out).map_err(|e| BadInput::input(format!("--out {}", args.out.display()), e))?;
     let plan = crate::crossval::CrossvalPlan {
         out: args.out.clone(),
         objects: args.objects,
@@ -615,12 +617,12 @@ fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
             .iter()
             .map(|name| {
                 crate::ablate::variant(name)
-                    .ok_or_else(|| BadInput(format!("--variants {name}: not one of {}", names.join(", "))))
+                    .ok_or_else(|| BadInput::rule(format!("--variants {name}: not one of {}", names.join(", "))))
             })
             .collect::<Result<_, _>>()?
     };
     if let Some(config) = &args.config {
-        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput::cause(e))?;
     }
     let plan = crate::ablate::AblationPlan {
         out: args.out.clone(),
@@ -655,7 +657,7 @@ fn report(args: ReportCommand) -> anyhow::Result<()> {
     // The figures run with the settings as given, the sweeps with the paper's step by default.
     let step = args.settings.or_reference(Reference::Step);
     for settings in [&args.settings, &step] {
-        settings.resolve().map_err(|e| BadInput(e.to_string()))?;
+        settings.resolve().map_err(|e| BadInput::cause(e))?;
     }
     let plan = crate::report::ReportPlan {
         out: args.out,
@@ -676,10 +678,10 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
 /// `inhand ablate --factorial`: the cells' episodes, or a part of them, or merged parts.
 fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     if !args.variants.is_empty() {
-        return Err(BadInput("--factorial: its cells are fixed; --variants names the other table's rows".into()).into());
+        return Err(BadInput::rule("--factorial: its cells are fixed; --variants names the other table's rows").into());
     }
     if let Some(config) = &args.config {
-        InhandConfig::from_toml_file(config).map_err(|e| BadInput(e.to_string()))?;
+        InhandConfig::from_toml_file(config).map_err(|e| BadInput::cause(e))?;
     }
     let engines: Vec<&str> = args.engines.iter().map(String::as_str).collect();
     let plan = crate::ablate::factorial::FactorialPlan {
@@ -709,7 +711,7 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
 
 /// Merges the parts in `dirs` and runs their study's report on the merged results.
 fn merge(dirs: &[PathBuf], out: Option<PathBuf>, json: bool) -> anyhow::Result<()> {
-    let merged = crate::shard::merge(dirs).map_err(|e| BadInput(e.to_string()))?;
+    let merged = crate::shard::merge(dirs).map_err(|e| BadInput::cause(e))?;
     let mut args = vec!["inhand".to_string()];
     args.extend(merged.command.iter().cloned());
     if let Some(out) = out {
@@ -719,10 +721,14 @@ fn merge(dirs: &[PathBuf], out: Option<PathBuf>, json: bool) -> anyhow::Result<(
         args.push("--json".into());
     }
     let cli = Cli::try_parse_from(&args)
-        .map_err(|e| BadInput(format!("merge: the parts' command `{}` does not parse: {e}", args.join(" "))))?;
+        .map_err(|e| BadInput::input(format!("merge: the parts' command `{}` does not parse", args.join(" ")), e))?;
     match &cli.command {
         Command::Sweep(_) | Command::Ablate(_) | Command::Bench { what: BenchCommand::Objects { .. } } => {}
-        _ => return Err(BadInput(format!("merge: `{}` is not a study that shards", merged.command.join(" "))).into()),
+        _ => {
+            return Err(
+                BadInput::rule(format!("merge: `{}` is not a study that shards", merged.command.join(" "))).into()
+            );
+        }
     }
     execute_merged(cli, Some(merged))
 }
@@ -744,11 +750,11 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         Command::Replay(args) => replay(args),
         Command::Export { what: ExportCommand::Mcap { run_dir, out } } => export_mcap(&run_dir, out.as_deref()),
         Command::Bench { what: BenchCommand::Objects { n, seed, jobs, out, settings, compare, shard, json } } => {
-            settings.resolve().map_err(|e| BadInput(e.to_string()))?;
+            settings.resolve().map_err(|e| BadInput::cause(e))?;
             if let Some(file) = &compare {
                 Settings { file: Some(file.clone()), ..settings.clone() }
                     .resolve()
-                    .map_err(|e| BadInput(format!("--compare: {e}")))?;
+                    .map_err(|e| BadInput::input(format!("--compare"), e))?;
             }
             let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
             let plan =
@@ -798,7 +804,7 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         }
         Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
         Command::Config { check, preset } => {
-            let config = InhandConfig::load(preset, check.as_deref()).map_err(|e| BadInput(e.to_string()))?;
+            let config = InhandConfig::load(preset, check.as_deref()).map_err(|e| BadInput::cause(e))?;
             print!("{}", config.to_toml());
             Ok(())
         }
@@ -812,9 +818,9 @@ fn print_scene(args: &EpisodeArgs, run_id: Option<&str>) -> anyhow::Result<()> {
         #[serde(flatten)]
         scenario: inhand_model::scenario::Scenario,
     }
-    let episode = args.resolve().map_err(|e| BadInput(e.to_string()))?;
+    let episode = args.resolve().map_err(|e| BadInput::cause(e))?;
     if let Some(id) = run_id {
-        inhand_runtime::run::validate_run_id(id).map_err(|e| BadInput(e.to_string()))?;
+        inhand_runtime::run::validate_run_id(id).map_err(|e| BadInput::cause(e))?;
     }
     let scenario = inhand_model::scenario::Scenario::for_episode(&episode)?;
     let run_tag = run_id.map_or(0, inhand_runtime::run::run_tag);

@@ -151,7 +151,7 @@ pub fn run(plan: &CrossvalPlan) -> Result<CrossvalReport, LaunchError> {
     let n = plan.engines.len();
     let mut episodes = Vec::new();
     for (k, (object, motion)) in episodes_planned.iter().enumerate() {
-        let task = Task::from_name(motion).ok_or_else(|| LaunchError::BadInput(format!("--motion {motion}")))?;
+        let task = Task::from_name(motion).ok_or_else(|| LaunchError::rule(format!("--motion {motion}")))?;
         let mut runs = Vec::new();
         let mut logs = Vec::new();
         for (e, &engine) in plan.engines.iter().enumerate() {

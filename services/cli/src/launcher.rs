@@ -3,6 +3,7 @@
 //! see [`crate::root_cause`]). Inputs are validated before anything starts, so bad input
 //! leaves no process and no shared memory behind.
 
+use crate::bad_input::BadInput;
 use crate::root_cause::{Cause, Ending, root_cause};
 use inhand_recorder::Summary;
 use inhand_runtime::exit::ExitKind;
@@ -17,8 +18,8 @@ use std::time::{Duration, Instant};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum LaunchError {
-    #[error("{0}")]
-    BadInput(String),
+    #[error(transparent)]
+    BadInput(#[from] BadInput),
     #[error(
         "cannot find {binary} next to inhand in {dir}: build them first: cargo build --release --workspace --bins (or bash scripts/run.sh)"
     )]
@@ -40,20 +41,29 @@ pub enum LaunchError {
 }
 
 impl LaunchError {
+    /// A rule of the command line, broken: bad input.
+    pub fn rule(message: impl Into<String>) -> Self {
+        LaunchError::BadInput(BadInput::rule(message))
+    }
+
     /// Whether the user's input is at fault (exit code 2) rather than the run (exit code 1).
     pub fn is_bad_input(&self) -> bool {
         matches!(self, LaunchError::BadInput(_) | LaunchError::NoBridgeEnv { .. })
     }
 }
 
+/// The peer timeout of an episode of a batch: generous, for a machine running as many
+/// episodes at once as it has cores (a starved peer can be descheduled for seconds).
+pub const BATCH_PEER_TIMEOUT_MS: u64 = 20_000;
+
 /// The options of one episode of a batch (sweeps, the report, crossval, benchmarks): lockstep,
-/// with a peer timeout generous enough for a machine running many episodes at once.
+/// with the batch's peer timeout.
 pub fn batch_run(episode: EpisodeArgs, out: PathBuf, run_id: String) -> RunOptions {
-    RunOptions { peer_timeout_ms: 20_000, ..RunOptions::lockstep(episode, run_id, out) }
+    RunOptions { peer_timeout_ms: BATCH_PEER_TIMEOUT_MS, ..RunOptions::lockstep(episode, run_id, out) }
 }
 
 fn binary_path(name: &str) -> Result<PathBuf, LaunchError> {
-    let exe = std::env::current_exe().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+    let exe = std::env::current_exe().map_err(|e| BadInput::cause(e))?;
     let dir = exe.parent().unwrap_or(Path::new("."));
     // Test binaries live one level below the binaries, in deps/.
     for candidate in [dir.join(name), dir.join("..").join(name)] {
@@ -66,7 +76,7 @@ fn binary_path(name: &str) -> Result<PathBuf, LaunchError> {
 
 /// Runs one episode as four processes; returns the summary the recorder wrote.
 pub fn launch(options: &RunOptions) -> Result<Summary, LaunchError> {
-    let run = options.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+    let run = options.resolve().map_err(|e| BadInput::cause(e))?;
     launch_run(&run)
 }
 
@@ -75,7 +85,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, run.sim())).collect::<Result<_, _>>()?;
     let name_of = |component: Component| component.process_name(run.sim());
     std::fs::create_dir_all(&run.out)
-        .map_err(|e| LaunchError::BadInput(format!("--out {}: {e}", run.out.display())))?;
+        .map_err(|e| LaunchError::BadInput(BadInput::input(format!("--out {}", run.out.display()), e)))?;
 
     // What killed runs of earlier launches left behind (runs with no live process).
     let _ = inhand_runtime::with_service!(run.events(), S => remove_stale_nodes::<S>(None));

@@ -3,6 +3,7 @@
 //! engines' cross-validation and the benchmarks.
 
 pub mod ablate;
+pub mod bad_input;
 pub mod batch;
 pub mod bench;
 pub mod bridge;
@@ -10,7 +11,9 @@ pub mod cli;
 pub mod crossval;
 pub mod launcher;
 pub mod local_run;
+pub mod paper;
 pub mod placement;
+pub mod rate;
 pub mod replay;
 pub mod report;
 pub mod root_cause;

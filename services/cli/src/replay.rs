@@ -6,7 +6,7 @@
 //! commands (the controller process plays them) and compares the object's trajectory with the
 //! recorded one.
 
-use crate::cli::BadInput;
+use crate::bad_input::BadInput;
 use crate::launcher::LaunchError;
 use inhand_controller_process::ControllerStage;
 use inhand_frames::{FINGERS, JointCommand, Phase};
@@ -74,25 +74,26 @@ pub struct OpenLoopReplay {
 
 fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
     let log = inhand_runtime::log::log_path(run_dir);
-    let contents = read_log(&log).map_err(|e| BadInput(e.to_string()))?;
+    let contents = read_log(&log).map_err(|e| BadInput::cause(e))?;
     if contents.records.iter().all(|r| r.command.is_none()) {
-        return Err(BadInput(format!("{}: the log holds no command", log.display())));
+        return Err(BadInput::rule(format!("{}: the log holds no command", log.display())));
     }
     Ok((log, contents))
 }
 
 pub(crate) fn task_of(header: &LogHeader) -> Result<Task, BadInput> {
-    Task::from_name(&header.motion).ok_or_else(|| BadInput(format!("the log's motion {:?} is unknown", header.motion)))
+    Task::from_name(&header.motion)
+        .ok_or_else(|| BadInput::rule(format!("the log's motion {:?} is unknown", header.motion)))
 }
 
 /// The recorded configuration, with `config`'s keys set over it.
 pub(crate) fn configuration(header: &LogHeader, config: Option<&Path>) -> Result<InhandConfig, BadInput> {
     let recorded = InhandConfig::from_toml_str_over(Preset::Inhand, &header.config_toml, "the log's configuration")
-        .map_err(|e| BadInput(e.to_string()))?;
+        .map_err(|e| BadInput::cause(e))?;
     let Some(file) = config else { return Ok(recorded) };
-    let text = std::fs::read_to_string(file).map_err(|e| BadInput(format!("config {}: {e}", file.display())))?;
+    let text = std::fs::read_to_string(file).map_err(|e| BadInput::input(format!("config {}", file.display()), e))?;
     InhandConfig::from_toml_str_over_config(&recorded, &text, &file.display().to_string())
-        .map_err(|e| BadInput(e.to_string()))
+        .map_err(|e| BadInput::cause(e))
 }
 
 /// Whether two commands are the same, bit for bit.
@@ -124,7 +125,7 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
     let config_values = configuration(header, config)?;
     let task = task_of(header)?;
     let fault = <Fault as clap::ValueEnum>::from_str(&header.inject_fault, false)
-        .map_err(|_| BadInput(format!("the log's injected fault {:?} is unknown", header.inject_fault)))?;
+        .map_err(|_| BadInput::rule(format!("the log's injected fault {:?} is unknown", header.inject_fault)))?;
     let faults = FaultPlan { fault, every: header.inject_every.max(1) };
     let mut stage = ControllerStage::for_episode(&config_values, task, faults);
     let hand = HandModel::shadow();
@@ -172,7 +173,7 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
             (0..FINGERS).map(|i| (FINGER_NAMES[i].to_string(), std::mem::take(&mut lines[i]), colours[i])).collect();
         let title = format!("replay of {}: replayed − recorded joint targets", header.object);
         overlay_svg(plot, &title, "simulated time (s)", "largest |difference| of a joint target (rad)", &series)
-            .map_err(|e| BadInput(format!("{}: {e}", plot.display())))?;
+            .map_err(|e| BadInput::input(format!("{}", plot.display()), e))?;
     }
     Ok(result)
 }
@@ -181,12 +182,12 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
 /// recorded commands. The configuration and the object are written into `out` as the files
 /// the log's header holds.
 pub fn open_loop_options(log: &Path, header: &LogHeader, sim: Engine, out: &Path) -> Result<RunOptions, BadInput> {
-    let io = |file: &Path, e: std::io::Error| BadInput(format!("{}: {e}", file.display()));
+    let io = |file: &Path, e: std::io::Error| BadInput::input(format!("{}", file.display()), e);
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     let (config, object) = (out.join("config.toml"), out.join("object.toml"));
     std::fs::write(&config, &header.config_toml).map_err(|e| io(&config, e))?;
     std::fs::write(&object, &header.object_toml).map_err(|e| io(&object, e))?;
-    let gravity: Gravity = header.gravity.parse().map_err(|e| BadInput(format!("the log's gravity: {e}")))?;
+    let gravity: Gravity = header.gravity.parse().map_err(|e| BadInput::input(format!("the log's gravity"), e))?;
     let episode = EpisodeArgs {
         object: object.display().to_string(),
         motion: header.motion.clone(),
@@ -212,7 +213,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     let sim = match sim {
         Some(sim) => sim,
         None => <Engine as clap::ValueEnum>::from_str(&recorded_sim, false)
-            .map_err(|_| BadInput(format!("the log's simulator {recorded_sim:?} is unknown")))?,
+            .map_err(|_| BadInput::rule(format!("the log's simulator {recorded_sim:?} is unknown")))?,
     };
     let task = task_of(header)?;
     if header.realtime {
@@ -220,7 +221,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     }
     let out = out.map_or_else(|| log.with_file_name("replay-open-loop"), Path::to_path_buf);
     let options = open_loop_options(&log, header, sim, &out)?;
-    let run = options.resolve().map_err(|e| BadInput(e.to_string()))?;
+    let run = options.resolve().map_err(|e| BadInput::cause(e))?;
     let summary =
         crate::launcher::launch_run(&run).map_err(|e: LaunchError| anyhow::anyhow!("the replay's run: {e}"))?;
     let replayed = read_log(&out.join("episode.log"))?;

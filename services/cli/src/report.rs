@@ -5,6 +5,7 @@
 
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
+use crate::paper;
 use crate::settings::Settings;
 use crate::sweep::stats::{FailureCounts, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
@@ -18,15 +19,6 @@ use plotters::style::RGBColor;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The paper's figures (§4).
-pub const PAPER_MAX_TRACKING_ERROR: f64 = 0.2;
-pub const PAPER_SUCCESS_RATE: f64 = 0.873;
-pub const PAPER_GRASP_FAILURES: usize = 19;
-pub const PAPER_FINGER_COLLISIONS: usize = 22;
-pub const PAPER_SURFACE_CHANGES: usize = 1;
-
-/// The paper's noise for Fig. 7–9: σ_p = 0.5 cm, σ_f = 0.3 N.
-const FIGURE_NOISE: (f64, f64) = (0.005, 0.3);
 const OBJECTS: [&str; 3] = ["sphere", "cylinder", "box"];
 const COLOURS: [RGBColor; 3] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 const NOISY_COLOURS: [RGBColor; 3] = [RGBColor(140, 190, 230), RGBColor(150, 215, 150), RGBColor(200, 175, 225)];
@@ -48,7 +40,7 @@ fn figure_launches(plan: &ReportPlan) -> Vec<RunOptions> {
     let mut launches = Vec::new();
     for task in Task::ALL {
         for object in OBJECTS {
-            for (noisy, noise) in [(false, (0.0, 0.0)), (true, FIGURE_NOISE)] {
+            for (noisy, noise) in [(false, (0.0, 0.0)), (true, paper::NOISE)] {
                 let name = format!("{object}-{}{}", task.name(), if noisy { "-noise" } else { "" });
                 let episode = plan.settings.episode(object, task.name(), noise, 1);
                 let (out, run_id) = (plan.out.join("episodes").join(&name), format!("{tag}f{}", launches.len()));
@@ -79,7 +71,7 @@ pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
             out: plan.out.join(exp.name()),
             first_seed: 1,
             settings: plan.settings.clone(),
-            peer_timeout_ms: 20_000,
+            peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
             keep_logs: false,
             sim: inhand_runtime::Engine::Rapier,
         };
@@ -162,9 +154,9 @@ fn markdown(
         md,
         "Noise, where marked: σ_p = {} cm on contact positions, σ_f = {} N on force magnitudes (the paper's). \
          Paper: maximum tracking error below {:.0} %.\n",
-        FIGURE_NOISE.0 * 100.0,
-        FIGURE_NOISE.1,
-        PAPER_MAX_TRACKING_ERROR * 100.0
+        paper::NOISE.0 * 100.0,
+        paper::NOISE.1,
+        paper::MAX_TRACKING_ERROR * 100.0
     );
     let _ = writeln!(md, "| motion | object | noise | success | failure | max tracking error | rms | final error |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
@@ -197,7 +189,7 @@ fn markdown(
         md,
         "\nWorst maximum tracking error: **{:.1} %** (paper: below {:.0} %).\n",
         worst * 100.0,
-        PAPER_MAX_TRACKING_ERROR * 100.0
+        paper::MAX_TRACKING_ERROR * 100.0
     );
     for task in Task::ALL {
         let _ = writeln!(md, "![{0}]({0}.svg)\n", task.name());
@@ -208,7 +200,7 @@ fn markdown(
     let runs = sweeps.first().and_then(|s| s.levels.first()).map_or(0, |l| l.runs);
     let failures = FailureCounts::over(levels.iter().copied());
     let (paper_formula, all_runs) = overall_rates(levels.iter().copied());
-    let papers = crate::ablate::paper_rate();
+    let papers = paper::paper_rate();
     let _ = writeln!(
         md,
         "Cylinder, 0.5 cm {sweeps_reference} along y, {runs} runs per level with distinct seeds. Every rate two ways, \
@@ -238,9 +230,9 @@ fn markdown(
             sweep.rate_all_runs.display()
         );
     }
-    let _ = writeln!(md, "| grasp failures | {} | {PAPER_GRASP_FAILURES} |", failures.grasp);
-    let _ = writeln!(md, "| finger collisions | {} | {PAPER_FINGER_COLLISIONS} |", failures.finger_collision);
-    let _ = writeln!(md, "| surface changes | {} | {PAPER_SURFACE_CHANGES} |", failures.surface_change);
+    let _ = writeln!(md, "| grasp failures | {} | {} |", failures.grasp, paper::GRASP_FAILURES);
+    let _ = writeln!(md, "| finger collisions | {} | {} |", failures.finger_collision, paper::FINGER_COLLISIONS);
+    let _ = writeln!(md, "| surface changes | {} | {} |", failures.surface_change, paper::SURFACE_CHANGES);
     let _ = writeln!(md, "| objects lost | {} | – |", failures.object_lost);
     let _ = writeln!(md, "| timeouts, components died | {}, {} | – |", failures.timeout, failures.component_died);
     let lost: usize = levels.iter().map(|l| l.episodes_with_contacts_lost).sum();

@@ -2,6 +2,7 @@
 //! `--reference`, `--sensor`, `--gravity`): checked once before any episode starts, and handed to each episode as its
 //! own command-line options.
 
+use crate::bad_input::BadInput;
 use crate::launcher::LaunchError;
 use inhand_model::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use inhand_model::gravity::Gravity;
@@ -38,7 +39,7 @@ pub fn write_config(
     file: &Path,
     note: &str,
 ) -> Result<(), LaunchError> {
-    let fail = |path: &Path, e: String| LaunchError::BadInput(format!("{}: {e}", path.display()));
+    let fail = |path: &Path, e: String| LaunchError::BadInput(BadInput::input(format!("{}", path.display()), e));
     let mut table = match base {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| fail(path, e.to_string()))?;
@@ -49,7 +50,7 @@ pub fn write_config(
     for (section, key, value) in keys {
         let entry = table.entry(*section).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         let toml::Value::Table(keys) = entry else {
-            return Err(LaunchError::BadInput(format!("[{section}] in the base config is not a table")));
+            return Err(LaunchError::rule(format!("[{section}] in the base config is not a table")));
         };
         keys.insert(key.to_string(), value.clone());
     }

@@ -10,6 +10,7 @@
 //! do not change a result): the merge checks that all parts come from the same command, that
 //! every part is there once, and runs the command's report on the merged results.
 
+use crate::bad_input::BadInput;
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::LaunchError;
 use inhand_runtime::RunOptions;
@@ -126,7 +127,7 @@ pub fn run_study(
         Batch::All => Ok(Some(StudyResults { results: run_all(launches, jobs, label)?, merged_wall_s: None })),
         Batch::Merged(Merged { results, wall_s, .. }) => {
             if results.len() != launches.len() {
-                return Err(LaunchError::BadInput(format!(
+                return Err(LaunchError::rule(format!(
                     "merge: the parts hold {} episodes, the study has {}",
                     results.len(),
                     launches.len()
@@ -149,7 +150,8 @@ pub fn run_study(
                 results: indices.into_iter().zip(results).collect(),
             };
             let path = out.join(SHARD_FILE);
-            std::fs::create_dir_all(out).map_err(|e| LaunchError::BadInput(format!("{}: {e}", out.display())))?;
+            std::fs::create_dir_all(out)
+                .map_err(|e| LaunchError::BadInput(BadInput::input(format!("{}", out.display()), e)))?;
             let text = serde_json::to_string_pretty(&file).expect("the shard serialises");
             std::fs::write(&path, text + "\n").map_err(|e| LaunchError::Summary(format!("{}: {e}", path.display())))?;
             Ok(None)

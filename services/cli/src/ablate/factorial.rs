@@ -11,6 +11,7 @@
 //! one is given), so that any cell can be rerun by hand.
 
 use super::mechanism::{self, RunTrace};
+use crate::bad_input::BadInput;
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
@@ -100,7 +101,7 @@ pub fn cells(engines: &[&str]) -> Result<Vec<Cell>, LaunchError> {
     let names: Vec<&str> = ENGINES.iter().map(|l| l.name).collect();
     for name in engines {
         if !names.contains(name) {
-            return Err(LaunchError::BadInput(format!("--engines {name}: not one of {}", names.join(", "))));
+            return Err(LaunchError::rule(format!("--engines {name}: not one of {}", names.join(", "))));
         }
     }
     let mut cells = Vec::new();
@@ -244,7 +245,7 @@ fn launches(plan: &FactorialPlan) -> Result<Vec<RunOptions>, LaunchError> {
             reference: Some(Reference::Step),
             ..Settings::default()
         };
-        settings.resolve().map_err(|e| LaunchError::BadInput(format!("cell {}: {e}", cell.name())))?;
+        settings.resolve().map_err(|e| LaunchError::BadInput(BadInput::input(format!("cell {}", cell.name()), e)))?;
         for (r, seed) in seeds(plan.runs_per_cell).into_iter().enumerate() {
             let episode = settings.episode("cylinder", "translate-y", NOISE, seed);
             let out = plan.out.join(cell.name()).join(format!("run-{:02}", r + 1));

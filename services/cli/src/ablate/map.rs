@@ -10,6 +10,7 @@
 //! controller, which plans from the raw readings; for inhand's, which plans from filtered
 //! ones, the unfiltered approximation (noise-free, the two differ little).
 
+use crate::bad_input::BadInput;
 use crate::batch::{EpisodeResult, run_all};
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
@@ -72,7 +73,7 @@ fn spread_m(length_m: f64) -> f64 {
 /// Runs the map's episodes for both presets; `base_file` (if any) is every episode's config.
 pub fn run(out: &Path, jobs: usize, base_file: Option<&Path>) -> Result<FrictionMap, LaunchError> {
     let started = std::time::Instant::now();
-    let fail = |file: &Path, e: String| LaunchError::BadInput(format!("{}: {e}", file.display()));
+    let fail = |file: &Path, e: String| LaunchError::BadInput(BadInput::input(format!("{}", file.display()), e));
     let objects = out.join("objects");
     std::fs::create_dir_all(&objects).map_err(|e| fail(&objects, e.to_string()))?;
     let tag = inhand_runtime::run::fresh_run_id();

@@ -11,8 +11,9 @@ pub mod map;
 pub mod mechanism;
 mod plot;
 
+use crate::bad_input::BadInput;
 use crate::launcher::LaunchError;
-use crate::report::{PAPER_FINGER_COLLISIONS, PAPER_GRASP_FAILURES, PAPER_SUCCESS_RATE, PAPER_SURFACE_CHANGES};
+use crate::paper::{self, paper_rate};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
@@ -200,7 +201,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
             reference: Some(Reference::Step),
             ..Settings::default()
         };
-        settings.resolve().map_err(|e| LaunchError::BadInput(e.to_string()))?;
+        settings.resolve().map_err(|e| LaunchError::from(BadInput::cause(e)))?;
         let sweep = |exp: Experiment| SweepPlan {
             exp,
             runs: plan.runs,
@@ -208,7 +209,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
             out: plan.out.join(variant.name).join(exp.name()),
             first_seed: 1,
             settings: settings.clone(),
-            peer_timeout_ms: 20_000,
+            peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
             keep_logs: false,
             sim: inhand_runtime::Engine::Rapier,
         };
@@ -221,8 +222,8 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
 /// `ablation.md`, `ablation.svg` and each sweep's own outputs.
 pub fn run(plan: &AblationPlan, batch: Batch) -> Result<Option<AblationReport>, LaunchError> {
     if plan.map && !matches!(batch, Batch::All) {
-        return Err(LaunchError::BadInput(
-            "--shard: the friction map is not sharded; run the shards with --no-map (and the map alone)".into(),
+        return Err(LaunchError::rule(
+            "--shard: the friction map is not sharded; run the shards with --no-map (and the map alone)",
         ));
     }
     let started = std::time::Instant::now();
@@ -266,14 +267,6 @@ pub fn run(plan: &AblationPlan, batch: Batch) -> Result<Option<AblationReport>, 
     };
     write(&report, &plan.out)?;
     Ok(Some(report))
-}
-
-/// The paper's 200 runs: 19 grasp failures, 22 finger collisions, 1 surface change.
-pub fn paper_rate() -> Rate {
-    let runs = 200 - PAPER_GRASP_FAILURES;
-    let rate = Rate::new(runs - PAPER_FINGER_COLLISIONS - PAPER_SURFACE_CHANGES, runs);
-    debug_assert!((rate.rate.unwrap_or(0.0) - PAPER_SUCCESS_RATE).abs() < 5e-4);
-    rate
 }
 
 fn row(variant: &Variant, settings: &Settings, exp1: SweepReport, exp2: SweepReport) -> AblationRow {
@@ -348,9 +341,9 @@ pub fn table(report: &AblationReport) -> String {
         "| the paper (Vortex, its own runs) | | {} | {} | {} | {} | {} | – | – | – | – | below 0.2 |",
         report.paper.display(),
         Rate::new(report.paper.successes, 200).display(),
-        PAPER_GRASP_FAILURES,
-        PAPER_FINGER_COLLISIONS,
-        PAPER_SURFACE_CHANGES,
+        paper::GRASP_FAILURES,
+        paper::FINGER_COLLISIONS,
+        paper::SURFACE_CHANGES,
     );
     md
 }

@@ -7,6 +7,7 @@
 //! (`/dev/shm`, sampled every few milliseconds), and with `--syscalls` the system calls per
 //! cycle of one more episode under `strace -f -c`.
 
+use crate::bad_input::BadInput;
 use crate::launcher::{LaunchError, ProcessUsage, RunUsage, launch};
 use crate::sweep::stats::median;
 use inhand_runtime::run::fresh_run_id;
@@ -140,7 +141,7 @@ fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
 
 /// One default episode under `strace -f -c`: (calls per cycle, the commonest per cycle).
 fn syscalls(out: &Path) -> Result<(f64, Vec<(String, f64)>), LaunchError> {
-    let fail = |e: String| LaunchError::BadInput(format!("--syscalls: {e}"));
+    let fail = |e: String| LaunchError::BadInput(BadInput::input(format!("--syscalls"), e));
     let exe = std::env::current_exe().map_err(|e| fail(e.to_string()))?;
     let dir = out.join("strace-run");
     let table = out.join("strace.txt");
@@ -188,7 +189,8 @@ pub fn run(
     with_syscalls: bool,
     out: &Path,
 ) -> Result<EpisodeBench, LaunchError> {
-    std::fs::create_dir_all(out).map_err(|e| LaunchError::BadInput(format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| LaunchError::BadInput(BadInput::input(format!("{}", out.display()), e)))?;
     let mut results: Vec<Vec<Measured>> = vec![Vec::new(); placements.len()];
     for k in 0..runs {
         for (p, &placement) in placements.iter().enumerate() {

@@ -16,6 +16,7 @@
 //!   (σ_p 5 mm, σ_f 0.3 N) on half of the objects.
 
 use super::objects_plot;
+use crate::bad_input::BadInput;
 use crate::batch::EpisodeResult;
 use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
@@ -31,8 +32,6 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// The paper's noise, on half of the objects.
-pub const PAPER_NOISE: (f64, f64) = (0.005, 0.3);
 const SHAPES: [&str; 4] = ["sphere", "cylinder", "box", "capsule"];
 const MOTIONS: [&str; 3] = ["translate-y", "rotate-y", "figure-eight"];
 /// Bands of the rates.
@@ -275,18 +274,23 @@ fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, 
         .iter()
         .zip(files)
         .map(|(d, file)| {
-            let noise = if d.noisy { PAPER_NOISE } else { (0.0, 0.0) };
+            // The paper's noise, on half of the objects.
+            let noise = if d.noisy { crate::paper::NOISE } else { (0.0, 0.0) };
             let seed = 1 + d.index as u64;
             let episode = settings.episode(&file.display().to_string(), &d.motion, noise, seed);
             let out = dir.join(format!("object-{:03}", d.index));
-            RunOptions { peer_timeout_ms: 20_000, ..batch_run(episode, out, format!("{tag}o{}", d.index)) }
+            RunOptions {
+                peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
+                ..batch_run(episode, out, format!("{tag}o{}", d.index))
+            }
         })
         .collect()
 }
 
 pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, LaunchError> {
     let started = std::time::Instant::now();
-    let fail = |path: &Path, e: std::io::Error| LaunchError::BadInput(format!("{}: {e}", path.display()));
+    let fail =
+        |path: &Path, e: std::io::Error| LaunchError::BadInput(BadInput::input(format!("{}", path.display()), e));
     let draws = draw(plan.n, plan.seed);
     let objects_dir = plan.out.join("objects");
     std::fs::create_dir_all(&objects_dir).map_err(|e| fail(&objects_dir, e))?;
