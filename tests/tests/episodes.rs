@@ -51,7 +51,7 @@ fn processes_and_threads_give_the_same_episode() {
         EpisodeArgs { object: "box".into(), pos_noise: 0.002, force_noise: 0.1, seed: 5, ..EpisodeArgs::default() };
     let out = fresh_dir("local");
     let run = RunOptions::lockstep(args, inhand_tests::run_id("local"), out.to_path_buf()).resolve().unwrap();
-    let local = inhand_cli::local_run::run_local(&run).unwrap();
+    let local = inhand_launcher::local_run::run_local(&run).unwrap();
     let local = without_wall_time(serde_json::to_value(&local).unwrap());
 
     let out2 = fresh_dir("ipc");

@@ -53,7 +53,7 @@ fn mujoco_holds_through_corrupt_commands_and_counts_them() {
 fn a_bridge_environment_without_mujoco_names_the_command_that_sets_it_up() {
     let out = fresh_dir("nomujoco");
     let wrapper = out.join("python-without-site");
-    let python = inhand_cli::bridge::locate().python;
+    let python = inhand_launcher::bridge::locate().python;
     std::fs::write(&wrapper, format!("#!/bin/sh\nexec {} -S \"$@\"\n", python.display())).unwrap();
     std::fs::set_permissions(&wrapper, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
     let run_out = out.join("run");

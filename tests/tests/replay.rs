@@ -17,7 +17,7 @@ fn the_controller_replays_a_noisy_episode_bit_exactly_and_names_a_change() {
     let args = ["--object", "sphere", "--motion", "rotate-y", "--pos-noise", "0.003", "--force-noise", "0.2"];
     summary_of(&inhand_run(&args, &out));
     let plot = out.join("replay.svg");
-    let same = inhand_cli::replay::controller(&out, None, &plot).unwrap();
+    let same = inhand_studies::replay::controller(&out, None, &plot).unwrap();
     assert!(same.bit_exact && same.first_difference.is_none(), "{same:?}");
     assert_eq!((same.commands, same.identical), (3000, 3000));
     assert!(!plot.exists(), "no plot without a difference");
@@ -90,7 +90,7 @@ fn episodes_with_injected_faults_replay_bit_exactly() {
         let config = inhand_tests::short_config();
         let args = ["--config", config.to_str().unwrap(), "--inject-fault", fault, "--inject-every", "50"];
         inhand_run(&args, &out);
-        let result = inhand_cli::replay::controller(&out, None, &out.join("replay.svg")).unwrap();
+        let result = inhand_studies::replay::controller(&out, None, &out.join("replay.svg")).unwrap();
         assert!(result.bit_exact, "{fault}: {result:?}");
         assert_eq!(result.commands as u64, inhand_tests::SHORT_CYCLES, "{fault}");
     }

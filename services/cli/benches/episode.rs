@@ -33,7 +33,7 @@ fn episode(c: &mut Criterion) {
             k += 1;
             let id = format!("bench{}x{k}", std::process::id());
             let run = RunOptions::lockstep(EpisodeArgs::default(), id, out.clone()).resolve().expect("default episode");
-            inhand_cli::local_run::run_local(&run).expect("local episode");
+            inhand_launcher::local_run::run_local(&run).expect("local episode");
         })
     });
     group.finish();

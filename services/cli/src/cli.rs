@@ -1,14 +1,14 @@
 //! The `inhand` command line: argument types and the subcommands' bodies.
 
-use crate::batch::default_jobs;
-use crate::launcher::LaunchError;
-use crate::settings::Settings;
-use crate::shard::{Batch, Merged};
-use crate::sweep::{Experiment, SweepPlan};
 use clap::{Parser, Subcommand};
+use inhand_launcher::batch::default_jobs;
+use inhand_launcher::launcher::LaunchError;
 use inhand_model::config::{InhandConfig, Preset, Reference};
 use inhand_runtime::layout::protocol_layout;
 use inhand_runtime::{EpisodeArgs, RunOptions};
+use inhand_studies::settings::Settings;
+use inhand_studies::shard::{Batch, Merged};
+use inhand_studies::sweep::{Experiment, SweepPlan};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -248,7 +248,7 @@ pub enum BenchCommand {
         /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
         /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
         #[arg(long)]
-        shard: Option<crate::shard::Shard>,
+        shard: Option<inhand_studies::shard::Shard>,
         /// Print objects.json on the last line of standard output.
         #[arg(long)]
         json: bool,
@@ -295,7 +295,7 @@ pub struct SweepCommand {
     /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
     /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
     #[arg(long)]
-    pub shard: Option<crate::shard::Shard>,
+    pub shard: Option<inhand_studies::shard::Shard>,
     /// Print sweep.json on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -340,7 +340,7 @@ pub struct AblateCommand {
     /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
     /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
     #[arg(long)]
-    pub shard: Option<crate::shard::Shard>,
+    pub shard: Option<inhand_studies::shard::Shard>,
     /// Print ablation.json on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -352,10 +352,10 @@ pub struct CrossvalCommand {
     #[arg(long, default_value = "runs/crossval")]
     pub out: PathBuf,
     /// Objects (presets or FILE.toml), comma-separated or repeated.
-    #[arg(long = "object", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_OBJECTS.map(String::from))]
+    #[arg(long = "object", value_delimiter = ',', default_values_t = inhand_studies::crossval::DEFAULT_OBJECTS.map(String::from))]
     pub objects: Vec<String>,
     /// Motions, comma-separated or repeated.
-    #[arg(long = "motion", value_delimiter = ',', default_values_t = crate::crossval::DEFAULT_MOTIONS.map(String::from))]
+    #[arg(long = "motion", value_delimiter = ',', default_values_t = inhand_studies::crossval::DEFAULT_MOTIONS.map(String::from))]
     pub motions: Vec<String>,
     /// Engines, comma-separated or repeated (at least two).
     #[arg(long = "engines", value_delimiter = ',', value_enum, default_values_t = inhand_runtime::Engine::ALL)]
@@ -389,7 +389,7 @@ pub struct ReportCommand {
     pub settings: Settings,
 }
 
-pub use crate::bad_input::BadInput;
+pub use inhand_launcher::bad_input::BadInput;
 
 /// A launch error as `main` reports it: the user's input (exit 2) or the run's failure (exit 1).
 fn user_or_run_error(e: LaunchError) -> anyhow::Error {
@@ -402,9 +402,9 @@ fn user_or_run_error(e: LaunchError) -> anyhow::Error {
 
 fn run(args: RunCommand) -> anyhow::Result<()> {
     // Everything is checked before any process starts.
-    let run = args.options.resolve().map_err(|e| BadInput::cause(e))?;
+    let run = args.options.resolve().map_err(BadInput::cause)?;
     let out = run.out.clone();
-    let launched = crate::launcher::launch_run(&run);
+    let launched = inhand_launcher::launcher::launch_run(&run);
     // The recording is written for a failed episode too: its log holds what happened.
     if args.mcap && out.join("episode.log").is_file() {
         match (export_mcap(&out, None), &launched) {
@@ -442,10 +442,11 @@ fn replay(args: ReplayCommand) -> anyhow::Result<()> {
     let log = inhand_runtime::log::log_path(&args.run_dir);
     let dir = log.parent().unwrap_or(std::path::Path::new("."));
     if args.controller {
-        let result = crate::replay::controller(&args.run_dir, args.config.as_deref(), &dir.join("replay.svg"))?;
+        let result =
+            inhand_studies::replay::controller(&args.run_dir, args.config.as_deref(), &dir.join("replay.svg"))?;
         let json = serde_json::to_string_pretty(&result)?;
         std::fs::write(dir.join("replay.json"), &json)?;
-        eprintln!("{}", crate::replay::controller_table(&result));
+        eprintln!("{}", inhand_studies::replay::controller_table(&result));
         if args.json {
             println!("{}", serde_json::to_string(&result)?);
         }
@@ -454,9 +455,9 @@ fn replay(args: ReplayCommand) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let result = crate::replay::open_loop(&args.run_dir, args.sim, args.out.as_deref())?;
+    let result = inhand_studies::replay::open_loop(&args.run_dir, args.sim, args.out.as_deref())?;
     std::fs::write(std::path::Path::new(&result.out).join("replay.json"), serde_json::to_string_pretty(&result)?)?;
-    eprintln!("{}", crate::replay::open_loop_table(&result));
+    eprintln!("{}", inhand_studies::replay::open_loop_table(&result));
     if args.json {
         println!("{}", serde_json::to_string(&result)?);
     }
@@ -468,7 +469,7 @@ fn replay(args: ReplayCommand) -> anyhow::Result<()> {
 
 fn export_mcap(run_dir: &std::path::Path, out: Option<&std::path::Path>) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let written = inhand_export::export_run(run_dir, out).map_err(|e| BadInput::cause(e))?;
+    let written = inhand_export::export_run(run_dir, out).map_err(BadInput::cause)?;
     eprintln!(
         "{}: {} messages, {:.1} MB in {:.2} s",
         written.path.display(),
@@ -480,16 +481,16 @@ fn export_mcap(run_dir: &std::path::Path, out: Option<&std::path::Path>) -> anyh
 }
 
 /// How a study's episodes are to be had: a part of them (`--shard`), merged parts, or all.
-fn batch_of(shard: Option<crate::shard::Shard>, merged: Option<Merged>) -> Batch {
+fn batch_of(shard: Option<inhand_studies::shard::Shard>, merged: Option<Merged>) -> Batch {
     merged.map(Batch::Merged).or(shard.map(Batch::Part)).unwrap_or_default()
 }
 
 /// What a study that ran only its part says.
-fn part_written(shard: Option<crate::shard::Shard>, out: &std::path::Path) {
+fn part_written(shard: Option<inhand_studies::shard::Shard>, out: &std::path::Path) {
     if let Some(shard) = shard {
         eprintln!(
             "part {shard} -> {}; `inhand merge` with the other parts' directories writes the whole study",
-            out.join(crate::shard::SHARD_FILE).display()
+            out.join(inhand_studies::shard::SHARD_FILE).display()
         );
     }
 }
@@ -502,12 +503,14 @@ fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
         first_seed: args.seed,
         settings: args.settings,
-        peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
+        peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
         keep_logs: args.keep_logs,
         sim: args.sim,
     };
-    plan.episode_settings().resolve().map_err(|e| BadInput::cause(e))?;
-    let Some(report) = crate::sweep::run_batch(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
+    plan.episode_settings().resolve().map_err(BadInput::cause)?;
+    let Some(report) =
+        inhand_studies::sweep::run_batch(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    else {
         part_written(args.shard, &plan.out);
         return Ok(());
     };
@@ -539,7 +542,7 @@ fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
             failures.join(", ")
         );
     }
-    let failures = crate::sweep::stats::FailureCounts::over(&report.levels);
+    let failures = inhand_studies::sweep::stats::FailureCounts::over(&report.levels);
     eprintln!(
         "{}: success rate {} as the paper counts it (successes / (runs − grasp failures); the paper, its own \
          controller on Vortex, Exp1 + Exp2: 0.873), {} over all runs; {} grasp failures, {} finger collisions, \
@@ -565,7 +568,7 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
     // Every episode's input is checked before any process starts.
     for object in &args.objects {
         for motion in &args.motions {
-            args.settings.episode(object, motion, (0.0, 0.0), args.seed).resolve().map_err(|e| BadInput::cause(e))?;
+            args.settings.episode(object, motion, (0.0, 0.0), args.seed).resolve().map_err(BadInput::cause)?;
         }
     }
     let mut engines = Vec::new();
@@ -584,10 +587,10 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
         .into());
     }
     if let Some(&python) = engines.iter().find(|e| e.is_python()) {
-        crate::launcher::require_bridge(python).map_err(user_or_run_error)?;
+        inhand_launcher::launcher::require_bridge(python).map_err(user_or_run_error)?;
     }
     std::fs::create_dir_all(&args.out).map_err(|e| BadInput::input(format!("--out {}", args.out.display()), e))?;
-    let plan = crate::crossval::CrossvalPlan {
+    let plan = inhand_studies::crossval::CrossvalPlan {
         out: args.out.clone(),
         objects: args.objects,
         motions: args.motions,
@@ -596,8 +599,8 @@ fn crossval(args: CrossvalCommand) -> anyhow::Result<()> {
         settings: args.settings,
         jobs: args.jobs as usize,
     };
-    let report = crate::crossval::run(&plan).map_err(user_or_run_error)?;
-    eprintln!("{}", crate::crossval::table(&report));
+    let report = inhand_studies::crossval::run(&plan).map_err(user_or_run_error)?;
+    eprintln!("{}", inhand_studies::crossval::table(&report));
     eprintln!("-> {}", args.out.display());
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
@@ -610,21 +613,21 @@ fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         return factorial(args, merged);
     }
     let variants = if args.variants.is_empty() {
-        crate::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
+        inhand_studies::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
     } else {
-        let names: Vec<&str> = crate::ablate::VARIANTS.iter().map(|v| v.name).collect();
+        let names: Vec<&str> = inhand_studies::ablate::VARIANTS.iter().map(|v| v.name).collect();
         args.variants
             .iter()
             .map(|name| {
-                crate::ablate::variant(name)
+                inhand_studies::ablate::variant(name)
                     .ok_or_else(|| BadInput::rule(format!("--variants {name}: not one of {}", names.join(", "))))
             })
             .collect::<Result<_, _>>()?
     };
     if let Some(config) = &args.config {
-        InhandConfig::from_toml_file(config).map_err(|e| BadInput::cause(e))?;
+        InhandConfig::from_toml_file(config).map_err(BadInput::cause)?;
     }
-    let plan = crate::ablate::AblationPlan {
+    let plan = inhand_studies::ablate::AblationPlan {
         out: args.out.clone(),
         runs: args.runs as usize,
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
@@ -632,11 +635,12 @@ fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         base_file: args.config,
         map: !args.no_map,
     };
-    let Some(report) = crate::ablate::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)? else {
+    let Some(report) = inhand_studies::ablate::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    else {
         part_written(args.shard, &plan.out);
         return Ok(());
     };
-    eprintln!("{}", crate::ablate::table(&report));
+    eprintln!("{}", inhand_studies::ablate::table(&report));
     eprintln!(
         "{} episodes in {:.0} s -> {}",
         report.rows.iter().map(|r| r.episodes).sum::<usize>(),
@@ -657,15 +661,15 @@ fn report(args: ReportCommand) -> anyhow::Result<()> {
     // The figures run with the settings as given, the sweeps with the paper's step by default.
     let step = args.settings.or_reference(Reference::Step);
     for settings in [&args.settings, &step] {
-        settings.resolve().map_err(|e| BadInput::cause(e))?;
+        settings.resolve().map_err(BadInput::cause)?;
     }
-    let plan = crate::report::ReportPlan {
+    let plan = inhand_studies::report::ReportPlan {
         out: args.out,
         runs: args.runs as usize,
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
         settings: args.settings,
     };
-    let page = crate::report::run(&plan).map_err(user_or_run_error)?;
+    let page = inhand_studies::report::run(&plan).map_err(user_or_run_error)?;
     println!("{}", page.display());
     Ok(())
 }
@@ -681,22 +685,23 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
         return Err(BadInput::rule("--factorial: its cells are fixed; --variants names the other table's rows").into());
     }
     if let Some(config) = &args.config {
-        InhandConfig::from_toml_file(config).map_err(|e| BadInput::cause(e))?;
+        InhandConfig::from_toml_file(config).map_err(BadInput::cause)?;
     }
     let engines: Vec<&str> = args.engines.iter().map(String::as_str).collect();
-    let plan = crate::ablate::factorial::FactorialPlan {
+    let plan = inhand_studies::ablate::factorial::FactorialPlan {
         out: args.out.clone(),
         runs_per_cell: args.cell_runs as usize,
         jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
-        cells: crate::ablate::factorial::cells(&engines).map_err(user_or_run_error)?,
+        cells: inhand_studies::ablate::factorial::cells(&engines).map_err(user_or_run_error)?,
         base_file: args.config,
     };
-    let Some(report) = crate::ablate::factorial::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    let Some(report) =
+        inhand_studies::ablate::factorial::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
     else {
         part_written(args.shard, &plan.out);
         return Ok(());
     };
-    eprintln!("{}", crate::ablate::factorial::table(&report));
+    eprintln!("{}", inhand_studies::ablate::factorial::table(&report));
     eprintln!(
         "{} episodes in {:.0} s -> {}",
         report.rows.iter().map(|r| r.runs).sum::<usize>(),
@@ -711,7 +716,7 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
 
 /// Merges the parts in `dirs` and runs their study's report on the merged results.
 fn merge(dirs: &[PathBuf], out: Option<PathBuf>, json: bool) -> anyhow::Result<()> {
-    let merged = crate::shard::merge(dirs).map_err(|e| BadInput::cause(e))?;
+    let merged = inhand_studies::shard::merge(dirs).map_err(BadInput::cause)?;
     let mut args = vec!["inhand".to_string()];
     args.extend(merged.command.iter().cloned());
     if let Some(out) = out {
@@ -750,21 +755,22 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         Command::Replay(args) => replay(args),
         Command::Export { what: ExportCommand::Mcap { run_dir, out } } => export_mcap(&run_dir, out.as_deref()),
         Command::Bench { what: BenchCommand::Objects { n, seed, jobs, out, settings, compare, shard, json } } => {
-            settings.resolve().map_err(|e| BadInput::cause(e))?;
+            settings.resolve().map_err(BadInput::cause)?;
             if let Some(file) = &compare {
                 Settings { file: Some(file.clone()), ..settings.clone() }
                     .resolve()
-                    .map_err(|e| BadInput::input(format!("--compare"), e))?;
+                    .map_err(|e| BadInput::input("--compare", e))?;
             }
             let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
             let plan =
-                crate::bench::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
-            let Some(report) = crate::bench::objects::run(&plan, batch_of(shard, merged)).map_err(user_or_run_error)?
+                inhand_studies::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
+            let Some(report) =
+                inhand_studies::objects::run(&plan, batch_of(shard, merged)).map_err(user_or_run_error)?
             else {
                 part_written(shard, &out);
                 return Ok(());
             };
-            eprintln!("{}", crate::bench::objects::table(&report));
+            eprintln!("{}", inhand_studies::objects::table(&report));
             eprintln!("-> {}", out.display());
             if json {
                 println!("{}", serde_json::to_string(&report)?);
@@ -804,7 +810,7 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         }
         Command::Scene { episode, run_id } => print_scene(&episode, run_id.as_deref()),
         Command::Config { check, preset } => {
-            let config = InhandConfig::load(preset, check.as_deref()).map_err(|e| BadInput::cause(e))?;
+            let config = InhandConfig::load(preset, check.as_deref()).map_err(BadInput::cause)?;
             print!("{}", config.to_toml());
             Ok(())
         }
@@ -818,9 +824,9 @@ fn print_scene(args: &EpisodeArgs, run_id: Option<&str>) -> anyhow::Result<()> {
         #[serde(flatten)]
         scenario: inhand_model::scenario::Scenario,
     }
-    let episode = args.resolve().map_err(|e| BadInput::cause(e))?;
+    let episode = args.resolve().map_err(BadInput::cause)?;
     if let Some(id) = run_id {
-        inhand_runtime::run::validate_run_id(id).map_err(|e| BadInput::cause(e))?;
+        inhand_runtime::run::validate_run_id(id).map_err(BadInput::cause)?;
     }
     let scenario = inhand_model::scenario::Scenario::for_episode(&episode)?;
     let run_tag = run_id.map_or(0, inhand_runtime::run::run_tag);

@@ -43,7 +43,7 @@ pub fn real_time_is_refused_before_anything_starts(sim: &str, message: &str) {
 pub fn refuses_a_peer_of_another_frame_version_naming_both(sim: &str) {
     let run_id = inhand_tests::run_id(&format!("{sim}old"));
     let old = inhand_tests::OldPeer::hold(&run_id);
-    let bridge = inhand_cli::bridge::locate();
+    let bridge = inhand_launcher::bridge::locate();
     let out = fresh_dir(&format!("{sim}old"));
     let output = Command::new(&bridge.python)
         .args(["-m", "bridge_pybullet", "--sim", sim, "--run-id", &run_id, "--out", out.to_str().unwrap()])

@@ -7,11 +7,11 @@
 //! (`/dev/shm`, sampled every few milliseconds), and with `--syscalls` the system calls per
 //! cycle of one more episode under `strace -f -c`.
 
-use crate::bad_input::BadInput;
-use crate::launcher::{LaunchError, ProcessUsage, RunUsage, launch};
-use crate::sweep::stats::median;
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::launcher::{LaunchError, ProcessUsage, RunUsage, launch};
 use inhand_runtime::run::fresh_run_id;
 use inhand_runtime::{EpisodeArgs, Placement, RunOptions};
+use inhand_studies::sweep::stats::median;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -141,7 +141,7 @@ fn figures(placement: Placement, runs: &[Measured]) -> PlacementFigures {
 
 /// One default episode under `strace -f -c`: (calls per cycle, the commonest per cycle).
 fn syscalls(out: &Path) -> Result<(f64, Vec<(String, f64)>), LaunchError> {
-    let fail = |e: String| LaunchError::BadInput(BadInput::input(format!("--syscalls"), e));
+    let fail = |e: String| LaunchError::BadInput(BadInput::input("--syscalls", e));
     let exe = std::env::current_exe().map_err(|e| fail(e.to_string()))?;
     let dir = out.join("strace-run");
     let table = out.join("strace.txt");

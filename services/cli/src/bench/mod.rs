@@ -20,12 +20,10 @@
 //! ping-pong, with the same frame sizes and waiting strategy (see [`pingpong`]).
 
 pub mod episode;
-pub mod objects;
-mod objects_plot;
 pub mod pingpong;
 pub mod plot;
 
-use crate::launcher::{LaunchError, batch_run};
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_recorder::Percentiles;
 use inhand_recorder::read_log;
 use inhand_runtime::Placement;
@@ -164,14 +162,14 @@ pub fn latency(
         events: Some(events),
         ..batch_run(episode, run_dir.clone(), fresh_run_id())
     };
-    crate::launcher::launch(&launch)?;
+    inhand_launcher::launcher::launch(&launch)?;
     let mut samples = loop_samples(&run_dir.join("episode.log"))?;
 
     // The baselines, one after the other, with nothing else running; pinned, both ends
     // share the control path's core.
-    let cores = crate::placement::Cores::take(placement);
-    if let Some(core) = crate::placement::core_of(placement, false, cores.as_ref(), Component::Simulator) {
-        crate::placement::pin(0, core).map_err(|e| BenchError::Other(e.to_string()))?;
+    let cores = inhand_launcher::placement::Cores::take(placement);
+    if let Some(core) = inhand_launcher::placement::core_of(placement, false, cores.as_ref(), Component::Simulator) {
+        inhand_launcher::placement::pin(0, core).map_err(|e| BenchError::Other(e.to_string()))?;
     }
     let name = format!("{}pp", fresh_run_id());
     let peer = spawn_peer(&["--transport", "iceoryx2", "--name", &name, "--events", events.name()], spin)?;

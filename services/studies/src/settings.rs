@@ -2,8 +2,8 @@
 //! `--reference`, `--sensor`, `--gravity`): checked once before any episode starts, and handed to each episode as its
 //! own command-line options.
 
-use crate::bad_input::BadInput;
-use crate::launcher::LaunchError;
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::launcher::LaunchError;
 use inhand_model::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
 use inhand_model::gravity::Gravity;
 use inhand_runtime::EpisodeArgs;

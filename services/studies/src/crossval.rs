@@ -4,10 +4,10 @@
 //! with the same scenario, seed and controller; their object trajectories, contact forces and
 //! loop rates are compared from the episode logs.
 
-use crate::batch::{EpisodeResult, run_all};
-use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use inhand_frames::{FINGERS, Phase};
+use inhand_launcher::batch::{EpisodeResult, run_all};
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_model::task::Task;
 use inhand_recorder::Summary;
 use inhand_recorder::{LogRecord, read_log};

@@ -2,7 +2,7 @@
 //! Wilson interval: as the paper counts it, successes / (runs − grasp failures), since a
 //! failed grasp never reaches the manipulation the experiment is about; and over all runs.
 
-use crate::batch::EpisodeResult;
+use inhand_launcher::batch::EpisodeResult;
 use inhand_recorder::Failure;
 use serde::{Deserialize, Serialize};
 

@@ -10,9 +10,9 @@
 //! do not change a result): the merge checks that all parts come from the same command, that
 //! every part is there once, and runs the command's report on the merged results.
 
-use crate::bad_input::BadInput;
-use crate::batch::{EpisodeResult, run_all};
-use crate::launcher::LaunchError;
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::batch::{EpisodeResult, run_all};
+use inhand_launcher::launcher::LaunchError;
 use inhand_runtime::RunOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! friction: a filled circle when it succeeded, a cross when it failed; one panel per
 //! configuration) and the hold's sag along the contact normals against mass.
 
-use super::objects::{GRIPPABLE_FRICTION, ObjectRow, ObjectsReport, Result1, sag_ratio};
+use super::{GRIPPABLE_FRICTION, ObjectRow, ObjectsReport, Result1, sag_ratio};
 use inhand_recorder::use_embedded_font;
 use plotters::prelude::*;
 use std::path::Path;

@@ -63,7 +63,7 @@ pub fn batch_run(episode: EpisodeArgs, out: PathBuf, run_id: String) -> RunOptio
 }
 
 fn binary_path(name: &str) -> Result<PathBuf, LaunchError> {
-    let exe = std::env::current_exe().map_err(|e| BadInput::cause(e))?;
+    let exe = std::env::current_exe().map_err(BadInput::cause)?;
     let dir = exe.parent().unwrap_or(Path::new("."));
     // Test binaries live one level below the binaries, in deps/.
     for candidate in [dir.join(name), dir.join("..").join(name)] {
@@ -76,7 +76,7 @@ fn binary_path(name: &str) -> Result<PathBuf, LaunchError> {
 
 /// Runs one episode as four processes; returns the summary the recorder wrote.
 pub fn launch(options: &RunOptions) -> Result<Summary, LaunchError> {
-    let run = options.resolve().map_err(|e| BadInput::cause(e))?;
+    let run = options.resolve().map_err(BadInput::cause)?;
     launch_run(&run)
 }
 

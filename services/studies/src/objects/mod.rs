@@ -15,13 +15,13 @@
 //! - motion: translate-y, rotate-y or figure-eight, equally likely; the paper's noise
 //!   (σ_p 5 mm, σ_f 0.3 N) on half of the objects.
 
-use super::objects_plot;
-use crate::bad_input::BadInput;
-use crate::batch::EpisodeResult;
-use crate::launcher::{LaunchError, batch_run};
+mod plot;
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, Rate, median};
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::batch::EpisodeResult;
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_model::object::{ObjectSpec, Shape};
 use inhand_model::scenario::Scenario;
 use inhand_model::task::Task;
@@ -280,7 +280,7 @@ fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, 
             let episode = settings.episode(&file.display().to_string(), &d.motion, noise, seed);
             let out = dir.join(format!("object-{:03}", d.index));
             RunOptions {
-                peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
+                peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
                 ..batch_run(episode, out, format!("{tag}o{}", d.index))
             }
         })
@@ -349,9 +349,9 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
     let text = serde_json::to_string_pretty(&report).expect("the report serialises");
     std::fs::write(&json, text + "\n").map_err(|e| fail(&json, e))?;
     let svg = plan.out.join("objects.svg");
-    objects_plot::success_map(&report, &svg).map_err(|e| LaunchError::Summary(format!("{}: {e}", svg.display())))?;
+    plot::success_map(&report, &svg).map_err(|e| LaunchError::Summary(format!("{}: {e}", svg.display())))?;
     let sag_svg = plan.out.join("objects-sag.svg");
-    objects_plot::sag_against_mass(&report, &sag_svg)
+    plot::sag_against_mass(&report, &sag_svg)
         .map_err(|e| LaunchError::Summary(format!("{}: {e}", sag_svg.display())))?;
     Ok(Some(report))
 }

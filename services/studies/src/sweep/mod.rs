@@ -5,10 +5,10 @@
 pub mod plot;
 pub mod stats;
 
-use crate::batch::EpisodeResult;
-use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
+use inhand_launcher::batch::EpisodeResult;
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_model::config::Reference;
 use inhand_runtime::{Engine, RunOptions};
 use serde::{Deserialize, Serialize};

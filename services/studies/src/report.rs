@@ -3,12 +3,12 @@
 //! figure eight of the three objects with and without noise; Fig. 10–12: both sweeps.
 //! Nothing on the page is copied from an earlier run.
 
-use crate::batch::{EpisodeResult, run_all};
-use crate::launcher::{LaunchError, batch_run};
 use crate::paper;
 use crate::settings::Settings;
 use crate::sweep::stats::{FailureCounts, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
+use inhand_launcher::batch::{EpisodeResult, run_all};
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_model::config::Preset;
 use inhand_model::task::Task;
 use inhand_recorder::read_log;
@@ -71,7 +71,7 @@ pub fn run(plan: &ReportPlan) -> Result<PathBuf, LaunchError> {
             out: plan.out.join(exp.name()),
             first_seed: 1,
             settings: plan.settings.clone(),
-            peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
+            peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
             keep_logs: false,
             sim: inhand_runtime::Engine::Rapier,
         };
@@ -129,7 +129,7 @@ fn markdown(
          (Vortex physics engine).\n",
         results.len() + sweeps.iter().map(|s| s.episodes).sum::<usize>(),
         wall_s,
-        crate::batch::default_jobs()
+        inhand_launcher::batch::default_jobs()
     );
     let figures_reference = plan.settings.resolve().map_or("?", |c| c.timing.reference.name());
     let sweeps_reference = sweeps.first().map_or("?", |s| s.reference.as_str());

@@ -6,10 +6,10 @@
 //! commands (the controller process plays them) and compares the object's trajectory with the
 //! recorded one.
 
-use crate::bad_input::BadInput;
-use crate::launcher::LaunchError;
 use inhand_controller_process::ControllerStage;
 use inhand_frames::{FINGERS, JointCommand, Phase};
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::launcher::LaunchError;
 use inhand_model::config::{InhandConfig, Preset};
 use inhand_model::gravity::Gravity;
 use inhand_model::hand::HandModel;
@@ -74,7 +74,7 @@ pub struct OpenLoopReplay {
 
 fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
     let log = inhand_runtime::log::log_path(run_dir);
-    let contents = read_log(&log).map_err(|e| BadInput::cause(e))?;
+    let contents = read_log(&log).map_err(BadInput::cause)?;
     if contents.records.iter().all(|r| r.command.is_none()) {
         return Err(BadInput::rule(format!("{}: the log holds no command", log.display())));
     }
@@ -89,11 +89,11 @@ pub(crate) fn task_of(header: &LogHeader) -> Result<Task, BadInput> {
 /// The recorded configuration, with `config`'s keys set over it.
 pub(crate) fn configuration(header: &LogHeader, config: Option<&Path>) -> Result<InhandConfig, BadInput> {
     let recorded = InhandConfig::from_toml_str_over(Preset::Inhand, &header.config_toml, "the log's configuration")
-        .map_err(|e| BadInput::cause(e))?;
+        .map_err(BadInput::cause)?;
     let Some(file) = config else { return Ok(recorded) };
     let text = std::fs::read_to_string(file).map_err(|e| BadInput::input(format!("config {}", file.display()), e))?;
     InhandConfig::from_toml_str_over_config(&recorded, &text, &file.display().to_string())
-        .map_err(|e| BadInput::cause(e))
+        .map_err(BadInput::cause)
 }
 
 /// Whether two commands are the same, bit for bit.
@@ -187,7 +187,7 @@ pub fn open_loop_options(log: &Path, header: &LogHeader, sim: Engine, out: &Path
     let (config, object) = (out.join("config.toml"), out.join("object.toml"));
     std::fs::write(&config, &header.config_toml).map_err(|e| io(&config, e))?;
     std::fs::write(&object, &header.object_toml).map_err(|e| io(&object, e))?;
-    let gravity: Gravity = header.gravity.parse().map_err(|e| BadInput::input(format!("the log's gravity"), e))?;
+    let gravity: Gravity = header.gravity.parse().map_err(|e| BadInput::input("the log's gravity", e))?;
     let episode = EpisodeArgs {
         object: object.display().to_string(),
         motion: header.motion.clone(),
@@ -221,9 +221,9 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     }
     let out = out.map_or_else(|| log.with_file_name("replay-open-loop"), Path::to_path_buf);
     let options = open_loop_options(&log, header, sim, &out)?;
-    let run = options.resolve().map_err(|e| BadInput::cause(e))?;
-    let summary =
-        crate::launcher::launch_run(&run).map_err(|e: LaunchError| anyhow::anyhow!("the replay's run: {e}"))?;
+    let run = options.resolve().map_err(BadInput::cause)?;
+    let summary = inhand_launcher::launcher::launch_run(&run)
+        .map_err(|e: LaunchError| anyhow::anyhow!("the replay's run: {e}"))?;
     let replayed = read_log(&out.join("episode.log"))?;
     let recorded_success = Summary::read(&log.with_file_name("summary.json")).is_ok_and(|s| s.outcome.success);
     let mut result = OpenLoopReplay {

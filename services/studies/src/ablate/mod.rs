@@ -11,13 +11,13 @@ pub mod map;
 pub mod mechanism;
 mod plot;
 
-use crate::bad_input::BadInput;
-use crate::launcher::LaunchError;
 use crate::paper::{self, paper_rate};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, overall_rates};
 use crate::sweep::{Experiment, SweepPlan, SweepReport};
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::launcher::LaunchError;
 use inhand_model::config::{Preset, Reference};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -209,7 +209,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
             out: plan.out.join(variant.name).join(exp.name()),
             first_seed: 1,
             settings: settings.clone(),
-            peer_timeout_ms: crate::launcher::BATCH_PEER_TIMEOUT_MS,
+            peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
             keep_logs: false,
             sim: inhand_runtime::Engine::Rapier,
         };

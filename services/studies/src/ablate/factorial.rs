@@ -11,13 +11,13 @@
 //! one is given), so that any cell can be rerun by hand.
 
 use super::mechanism::{self, RunTrace};
-use crate::bad_input::BadInput;
-use crate::batch::EpisodeResult;
-use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use crate::shard::{Batch, run_study};
 use crate::sweep::stats::{FailureCounts, LevelStats, Rate, median};
 use inhand_frames::component::Engine;
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::batch::EpisodeResult;
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_model::config::{Preset, Reference};
 use inhand_recorder::Failure;
 use inhand_runtime::RunOptions;

@@ -10,12 +10,12 @@
 //! controller, which plans from the raw readings; for inhand's, which plans from filtered
 //! ones, the unfiltered approximation (noise-free, the two differ little).
 
-use crate::bad_input::BadInput;
-use crate::batch::{EpisodeResult, run_all};
-use crate::launcher::{LaunchError, batch_run};
 use crate::settings::Settings;
 use inhand_controller::plan_forces;
 use inhand_frames::{FINGERS, Phase};
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::batch::{EpisodeResult, run_all};
+use inhand_launcher::launcher::{LaunchError, batch_run};
 use inhand_model::config::{Preset, Reference};
 use inhand_model::hand::palm_in_world;
 use inhand_model::object::PRESET_MASS_KG;
