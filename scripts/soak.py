@@ -1,12 +1,13 @@
 """The soak: N short episodes of the built `inhand`, cycling through objects, motions, core
 placements and both event kinds, each under a hang timeout. Every episode must end with a
-summary judged by the recorder — a success, or a failure the recorder classed — and `inhand`'s
-exit status must agree with it; anything else (a hang, a missing summary, a crash, a status
+summary judged by the recorder — a success, or a failure it judged (a failure class, or the
+final error above the bound) — and `inhand`'s exit status must agree with it; anything else (a hang, a missing summary, a crash, a status
 without a class) is unexplained. Prints one line per 500 episodes and the totals; exit 1 on any
 hang or unexplained failure. Usage: python3 scripts/soak.py [N] [OUT]"""
 
 import itertools
 import json
+import os
 import pathlib
 import shutil
 import subprocess
@@ -14,7 +15,8 @@ import sys
 import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-INHAND = REPO / "target" / "release" / "inhand"
+# The binary under test (`INHAND_BIN`: a copy, so that a rebuild during the soak cannot swap it).
+INHAND = pathlib.Path(os.environ.get("INHAND_BIN", REPO / "target" / "release" / "inhand"))
 HANG_S = 60
 
 # Short episodes (the default phases, a quicker motion and hold) so that thousands fit an hour.
@@ -62,10 +64,12 @@ def main():
                 tally["success"] += 1
                 if done.returncode != 0:
                     why = f"a success but exit {done.returncode}"
-            elif summary.get("failure"):
-                tally["classed"][summary["failure"]] = tally["classed"].get(summary["failure"], 0) + 1
             else:
-                why = "failed without a class"
+                # A failure class, or none: the final error above the bound (judged all the same).
+                judged = summary.get("failure") or "final_error_above_bound"
+                tally["classed"][judged] = tally["classed"].get(judged, 0) + 1
+                if done.returncode not in (0, 1):
+                    why = f"a judged failure but exit {done.returncode}"
         if why:
             tally["unexplained"].append((k, " ".join(args[2:]), why))
         # Keep the logs of what is unexplained only: thousands of logs fill a disk.

@@ -92,8 +92,7 @@ pub(crate) fn configuration(header: &LogHeader, config: Option<&Path>) -> Result
         .map_err(BadInput::cause)?;
     let Some(file) = config else { return Ok(recorded) };
     let text = std::fs::read_to_string(file).map_err(|e| BadInput::input(format!("config {}", file.display()), e))?;
-    InhandConfig::from_toml_str_over_config(&recorded, &text, &file.display().to_string())
-        .map_err(BadInput::cause)
+    InhandConfig::from_toml_str_over_config(&recorded, &text, &file.display().to_string()).map_err(BadInput::cause)
 }
 
 /// Whether two commands are the same, bit for bit.

@@ -1,0 +1,133 @@
+//! `inhand ablate`: the ablation's rows, or (`--factorial`) the factorial's cells.
+
+use super::{batch_of, part_written, user_or_run_error};
+use inhand_launcher::bad_input::BadInput;
+use inhand_launcher::batch::default_jobs;
+use inhand_model::config::InhandConfig;
+use inhand_studies::shard::Merged;
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct AblateCommand {
+    /// Output directory.
+    #[arg(long, default_value = "runs/ablation")]
+    pub out: PathBuf,
+    /// Episodes per noise level (the paper: 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// The rows to run, comma-separated (default: paper, paper+opposition-blend,
+    /// paper+spacing-guard, paper+contact-filter, paper+force-filter, paper+adaptive-grip,
+    /// inhand); also inhand-opposition-blend, inhand-spacing-guard, inhand-contact-filter,
+    /// inhand-force-filter, inhand-adaptive-grip (inhand's controller with that one change
+    /// taken back).
+    #[arg(long, value_delimiter = ',')]
+    pub variants: Vec<String>,
+    /// A config file every row's key is set over (e.g. other timing).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Skip the friction × spread map of where the paper's planner works.
+    #[arg(long)]
+    pub no_map: bool,
+    /// Instead of the rows, the factorial over what the paper leaves open: the reading of u
+    /// (accumulate, offset) × the force reading (normal, total) × when the force branch starts
+    /// (grasp, release) × the engine (rapier, mujoco-elliptic, mujoco-pyramidal) × the
+    /// fingertips' spread (20, 22, 34 mm), the paper preset at σ_p 0.5 cm and σ_f 0.3 N.
+    #[arg(long)]
+    pub factorial: bool,
+    /// The factorial's episodes per cell (the same seeds 1 … N in every cell).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub cell_runs: u32,
+    /// The factorial's engines, comma-separated (default: all three).
+    #[arg(long, value_delimiter = ',')]
+    pub engines: Vec<String>,
+    /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
+    /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
+    #[arg(long)]
+    pub shard: Option<inhand_studies::shard::Shard>,
+    /// Print ablation.json on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
+    if args.factorial {
+        return factorial(args, merged);
+    }
+    let variants = if args.variants.is_empty() {
+        inhand_studies::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
+    } else {
+        let names: Vec<&str> = inhand_studies::ablate::VARIANTS.iter().map(|v| v.name).collect();
+        args.variants
+            .iter()
+            .map(|name| {
+                inhand_studies::ablate::variant(name)
+                    .ok_or_else(|| BadInput::rule(format!("--variants {name}: not one of {}", names.join(", "))))
+            })
+            .collect::<Result<_, _>>()?
+    };
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(BadInput::cause)?;
+    }
+    let plan = inhand_studies::ablate::AblationPlan {
+        out: args.out.clone(),
+        runs: args.runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        variants,
+        base_file: args.config,
+        map: !args.no_map,
+    };
+    let Some(report) = inhand_studies::ablate::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    else {
+        part_written(args.shard, &plan.out);
+        return Ok(());
+    };
+    eprintln!("{}", inhand_studies::ablate::table(&report));
+    eprintln!(
+        "{} episodes in {:.0} s -> {}",
+        report.rows.iter().map(|r| r.episodes).sum::<usize>(),
+        report.wall_s,
+        args.out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}
+
+/// `inhand ablate --factorial`: the cells' episodes, or a part of them, or merged parts.
+fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
+    if !args.variants.is_empty() {
+        return Err(BadInput::rule("--factorial: its cells are fixed; --variants names the other table's rows").into());
+    }
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(BadInput::cause)?;
+    }
+    let engines: Vec<&str> = args.engines.iter().map(String::as_str).collect();
+    let plan = inhand_studies::ablate::factorial::FactorialPlan {
+        out: args.out.clone(),
+        runs_per_cell: args.cell_runs as usize,
+        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        cells: inhand_studies::ablate::factorial::cells(&engines).map_err(user_or_run_error)?,
+        base_file: args.config,
+    };
+    let Some(report) =
+        inhand_studies::ablate::factorial::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    else {
+        part_written(args.shard, &plan.out);
+        return Ok(());
+    };
+    eprintln!("{}", inhand_studies::ablate::factorial::table(&report));
+    eprintln!(
+        "{} episodes in {:.0} s -> {}",
+        report.rows.iter().map(|r| r.runs).sum::<usize>(),
+        report.wall_s,
+        args.out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    }
+    Ok(())
+}

@@ -1,0 +1,56 @@
+//! `inhand run`: one episode as four processes, its summary's line.
+
+use super::export::export_mcap;
+use super::user_or_run_error;
+use inhand_launcher::bad_input::BadInput;
+use inhand_runtime::RunOptions;
+
+#[derive(Debug, clap::Args)]
+pub struct RunCommand {
+    #[command(flatten)]
+    pub options: RunOptions,
+    /// Also write DIR/episode.mcap (as `inhand export mcap`) after the episode.
+    #[arg(long)]
+    pub mcap: bool,
+    /// Print the summary as JSON on the last line of standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: RunCommand) -> anyhow::Result<()> {
+    // Everything is checked before any process starts.
+    let run = args.options.resolve().map_err(BadInput::cause)?;
+    let out = run.out.clone();
+    let launched = inhand_launcher::launcher::launch_run(&run);
+    // The recording is written for a failed episode too: its log holds what happened.
+    if args.mcap && out.join("episode.log").is_file() {
+        match (export_mcap(&out, None), &launched) {
+            (Err(e), Ok(_)) => return Err(e),
+            // The run's own failure is the error to report.
+            (Err(e), Err(_)) => eprintln!("inhand: --mcap: {e:#}"),
+            (Ok(()), _) => {}
+        }
+    }
+    let summary = launched.map_err(user_or_run_error)?;
+    let o = &summary.outcome;
+    eprintln!(
+        "{} {}: {}, final error {:.3}, max tracking error {:.3}, rms {:.3}; {} cycles in {:.2} s -> {}",
+        summary.object,
+        summary.motion,
+        match o.failure {
+            Some(failure) => format!("failed ({})", failure.name()),
+            None if o.success => "success".to_string(),
+            None => "failed (final error above the bound)".to_string(),
+        },
+        o.final_error_ratio,
+        o.max_tracking_error_ratio,
+        o.rms_tracking_error_ratio,
+        o.cycles,
+        summary.wall_s,
+        out.display()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    }
+    Ok(())
+}
