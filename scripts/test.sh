@@ -8,5 +8,8 @@ cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
 bash scripts/setup-bridge.sh
 bash scripts/setup-ray.sh
+# Both environments are made: a test that needs one fails without it (a bare `cargo test`
+# skips it, saying how to make it).
+export INHAND_REQUIRE_ENVS=1
 cargo test --release --workspace --all-targets
 INHAND_BIN="$PWD/target/release/inhand" bridge-pybullet/.venv/bin/python -m pytest -q bridge-pybullet/tests

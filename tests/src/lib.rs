@@ -5,15 +5,46 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The directory of the workspace's binaries (the test executable lives in its `deps/`).
+/// When they are missing (a bare `cargo test` on a fresh checkout), they are built first, in
+/// the tests' own profile; scripts/test.sh builds them before any test.
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
     let deps = exe.parent().expect("deps dir");
     let dir = deps.parent().expect("profile dir").to_path_buf();
-    assert!(
-        dir.join("inhand").is_file() && dir.join("inhand-sim-rapier").is_file(),
-        "build the binaries first: cargo build --release --workspace --bins (scripts/test.sh does)"
-    );
+    let built = || dir.join("inhand").is_file() && dir.join("inhand-sim-rapier").is_file();
+    static BUILD: std::sync::Once = std::sync::Once::new();
+    if !built() {
+        BUILD.call_once(|| {
+            let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+            let profile = dir.file_name().and_then(|p| p.to_str()).unwrap_or("debug");
+            let profile = if profile == "debug" { "dev" } else { profile };
+            eprintln!("building the workspace's binaries ({profile} profile) for the tests that run them");
+            let status = Command::new(cargo)
+                .args(["build", "--workspace", "--bins", "--profile", profile])
+                .current_dir(env!("CARGO_MANIFEST_DIR"))
+                .status()
+                .expect("cargo runs");
+            assert!(status.success(), "cargo build --workspace --bins failed");
+        });
+    }
+    assert!(built(), "build the binaries first: cargo build --release --workspace --bins (scripts/test.sh does)");
     dir
+}
+
+/// Whether the Python environment of `python` (made by `setup`) is there. Without it, a test
+/// that needs it says how to make it and is skipped — unless `INHAND_REQUIRE_ENVS` is set, as
+/// scripts/test.sh sets it after making both environments: then its absence fails the test.
+pub fn python_env(python: &Path, setup: &str) -> bool {
+    if python.is_file() {
+        return true;
+    }
+    assert!(
+        std::env::var_os("INHAND_REQUIRE_ENVS").is_none(),
+        "{} is missing: {setup} (scripts/test.sh does)",
+        python.display()
+    );
+    eprintln!("skipped: {} is missing; make it with: {setup}", python.display());
+    false
 }
 
 pub fn binary(name: &str) -> PathBuf {

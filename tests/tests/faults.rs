@@ -90,6 +90,9 @@ fn any_component_killed_in_real_time_ends_the_run_within_two_seconds_naming_it()
 
 #[test]
 fn any_component_of_a_pybullet_run_killed_mid_episode_ends_it_within_two_seconds_naming_it() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     for victim in ["bridge-pybullet", "inhand-noise", "inhand-controller", "inhand-recorder"] {
         kill_mid_episode_on(victim, false, "pybullet");
     }
@@ -97,6 +100,9 @@ fn any_component_of_a_pybullet_run_killed_mid_episode_ends_it_within_two_seconds
 
 #[test]
 fn the_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     kill_mid_episode_on("bridge-mujoco", false, "mujoco");
 }
 

@@ -9,6 +9,9 @@ use std::process::Command;
 
 #[test]
 fn mujoco_translates_the_cylinder_within_the_papers_bound_and_replays_to_the_bit() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     let out = fresh_dir("mujoco");
     let summary =
         summary_of(&inhand_run(&["--sim", "mujoco", "--object", "cylinder", "--motion", "translate-y"], &out));
@@ -44,6 +47,9 @@ fn mujoco_translates_the_cylinder_within_the_papers_bound_and_replays_to_the_bit
 /// the episode still succeeds.
 #[test]
 fn mujoco_holds_through_corrupt_commands_and_counts_them() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     bridge_engine::holds_through_corrupt_commands_and_counts_them("mujoco");
 }
 
@@ -51,6 +57,9 @@ fn mujoco_holds_through_corrupt_commands_and_counts_them() {
 /// named, with the command that sets it up, and the run ends with bad input.
 #[test]
 fn a_bridge_environment_without_mujoco_names_the_command_that_sets_it_up() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     let out = fresh_dir("nomujoco");
     let wrapper = out.join("python-without-site");
     let python = inhand_launcher::bridge::locate().python;
@@ -76,10 +85,16 @@ fn a_bridge_environment_without_mujoco_names_the_command_that_sets_it_up() {
 
 #[test]
 fn real_time_on_mujoco_is_refused_before_anything_starts() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     bridge_engine::real_time_is_refused_before_anything_starts("mujoco", "bridge-mujoco steps in lockstep only");
 }
 
 #[test]
 fn the_mujoco_process_refuses_a_peer_of_another_frame_version_naming_both() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     bridge_engine::refuses_a_peer_of_another_frame_version_naming_both("mujoco");
 }

@@ -9,6 +9,9 @@ use std::process::Command;
 
 #[test]
 fn pybullet_translates_the_cylinder_within_the_papers_bound() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     let out = fresh_dir("pybullet");
     let summary =
         summary_of(&inhand_run(&["--sim", "pybullet", "--object", "cylinder", "--motion", "translate-y"], &out));
@@ -40,6 +43,9 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
 /// two parallel runs of the same noisy episode give the very same summary.
 #[test]
 fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     let config = short_config().display().to_string();
     let runs: Vec<_> = (0..2)
         .map(|_| {
@@ -65,6 +71,9 @@ fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
 /// the motion's scale in every episode, and crossval.json has the shape.
 #[test]
 fn crossval_runs_three_engines_on_the_default_episodes() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     let out = fresh_dir("crossval");
     let output =
         Command::new(binary("inhand")).args(["crossval", "--out", out.to_str().unwrap(), "--json"]).output().unwrap();
@@ -149,15 +158,24 @@ fn a_missing_bridge_environment_names_the_command_that_sets_it_up() {
 /// joints hold their last targets), and the episode still succeeds.
 #[test]
 fn the_bridge_holds_through_corrupt_commands_and_counts_them() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     bridge_engine::holds_through_corrupt_commands_and_counts_them("pybullet");
 }
 
 #[test]
 fn real_time_on_pybullet_is_refused_before_anything_starts() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     bridge_engine::real_time_is_refused_before_anything_starts("pybullet", "lockstep only");
 }
 
 #[test]
 fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
+    if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
+        return;
+    }
     bridge_engine::refuses_a_peer_of_another_frame_version_naming_both("pybullet");
 }
