@@ -1,4 +1,4 @@
-"""The simulator's side of the lockstep protocol, as `sim-rapier/src/process.rs` speaks it, for
+"""The simulator's side of the lockstep protocol, as the Rust source role speaks it (`shared/runtime/src/source/lockstep.rs`), for
 either engine of the bridge:
 publish ground truth then state `k`, wait for the command answering `k` (and the recorder no
 more than RECORDER_LAG cycles behind), ring the recorder after every RECORDER_BATCH-th command,

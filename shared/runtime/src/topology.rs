@@ -5,15 +5,14 @@
 //!
 //! Lockstep's hops: the simulator's state wakes the noise injector, the sensed state wakes the
 //! controller, the command wakes the simulator. The recorder is off that path: it reads the
-//! four streams of a cycle when the simulator rings it once every [`RECORDER_BATCH`] cycles
+//! four streams of a cycle when the simulator rings it once every
+//! [`RECORDER_BATCH`](crate::transport::RECORDER_BATCH) cycles
 //! (after the batch's last command) and at the last state, and answers each batch with an
 //! acknowledgement. In real time the simulator rings the recorder every cycle instead.
 
 use crate::transport::topic;
 use inhand_frames::component::Component;
 use serde::Serialize;
-
-pub use crate::transport::{RECORDER_BATCH, RECORDER_LAG};
 
 /// What a stream carries, for the type-erased readiness check and the contract.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

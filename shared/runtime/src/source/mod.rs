@@ -10,8 +10,9 @@ pub mod realtime;
 
 use crate::peer::PeerError;
 use crate::ports::{Publish, Receive, Ring, TransportError, Waiter, send_rejections};
+use crate::topology;
 use crate::transport::topic;
-use crate::{topology, transport};
+pub use crate::transport::{RECORDER_BATCH, RECORDER_LAG};
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection, check_command};
 use inhand_frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, RejectionReport, SimState};
@@ -176,5 +177,3 @@ fn drain_acks(acks: &dyn Receive<FrameHeader>, run_tag: u64, acked: &mut Option<
     }
     Ok(())
 }
-
-pub use transport::{RECORDER_BATCH, RECORDER_LAG};
