@@ -5,4 +5,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 INHAND_FUZZ_FRAMES="${1:-1000000}" cargo test --release -p inhand-tests --test fuzz -- --nocapture --test-threads 2 2>&1 \
-  | grep -E "frames in|commands in|test result|panicked|FAILED"
+  | grep --line-buffered -E "frames in|commands in|test result|panicked|FAILED"

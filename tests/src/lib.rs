@@ -188,30 +188,3 @@ impl Drop for OldPeer {
         let _ = self.0.wait();
     }
 }
-
-/// A ground truth of the cycle `header` names: the object at the origin, every fingertip in
-/// contact (for the recorder's fuzz target, which needs frames, not physics).
-pub fn fuzz_truth(header: inhand_frames::FrameHeader) -> inhand_frames::GroundTruth {
-    let contact = inhand_frames::TrueContact {
-        point_world_m: [0.0; 3],
-        normal_world: [0.0, 0.0, 1.0],
-        normal_object: [0.0, 0.0, 1.0],
-        force_n: 0.5,
-        in_contact: 1,
-        _reserved: 0,
-    };
-    inhand_frames::GroundTruth {
-        header,
-        object_pose_world: inhand_frames::Pose::IDENTITY,
-        object_linear_velocity_m_s: [0.0; 3],
-        object_angular_velocity_rad_s: [0.0; 3],
-        contacts: [contact; inhand_frames::FINGERS],
-        finger_collisions: 0,
-        non_tip_object_contacts: 0,
-        object_fixed: 0,
-        late_commands: 0,
-        deadline_misses: 0,
-        stale_steps: 0,
-        step_lateness_ns: 0,
-    }
-}

@@ -35,8 +35,11 @@ fn short_run(dir: &std::path::Path) -> inhand_runtime::Run {
     RunOptions::lockstep(args, RUN, "unused").resolve().expect("valid")
 }
 
+/// The hand's joint limits, read from its URDF once (parsing it per frame would be the
+/// targets' whole cost).
 fn limits() -> [(f64, f64); JOINTS] {
-    HandModel::shadow().joint_limits()
+    static LIMITS: std::sync::OnceLock<[(f64, f64); JOINTS]> = std::sync::OnceLock::new();
+    *LIMITS.get_or_init(|| HandModel::shadow().joint_limits())
 }
 
 /// A value no frame may carry.
@@ -302,7 +305,9 @@ fn recorder_records_each_cycle_of_its_run_once_in_order() {
         let phase = |k: u64| if k + 1 == cycles { Phase::Done } else { Phase::Manipulate };
         let state = |k| sensed(k, tag, phase(k));
         let clean = SinkInputs {
-            truths: (0..cycles).map(|k| inhand_tests::fuzz_truth(state(k).header)).collect(),
+            truths: (0..cycles)
+                .map(|k| inhand_frames::GroundTruth { header: state(k).header, ..inhand_frames::GroundTruth::ZERO })
+                .collect(),
             states: (0..cycles).map(state).collect(),
             sensed: (0..cycles).map(state).collect(),
             commands: (0..cycles - 1)

@@ -198,7 +198,7 @@ mod tests {
     use inhand_frames::component::Component;
     use inhand_frames::validate::RejectCounts;
     use inhand_frames::{
-        FINGERS, FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, Pose, RejectionReport, SimState, TrueContact,
+        FINGERS, FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, Pose, RejectionReport, SimState,
     };
     use inhand_runtime::memory::{MemorySinkRun, SinkInputs, run_sink_in_memory};
     use inhand_runtime::run::run_tag;
@@ -213,28 +213,7 @@ mod tests {
     }
 
     fn truth(seq: u64, tag: u64) -> GroundTruth {
-        let contact = TrueContact {
-            point_world_m: [0.0; 3],
-            normal_world: [0.0, 0.0, 1.0],
-            normal_object: [0.0, 0.0, 1.0],
-            force_n: 0.5,
-            in_contact: 1,
-            _reserved: 0,
-        };
-        GroundTruth {
-            header: header(seq, tag),
-            object_pose_world: Pose::IDENTITY,
-            object_linear_velocity_m_s: [0.0; 3],
-            object_angular_velocity_rad_s: [0.0; 3],
-            contacts: [contact; FINGERS],
-            finger_collisions: 0,
-            non_tip_object_contacts: 0,
-            object_fixed: 1,
-            late_commands: 0,
-            deadline_misses: 0,
-            stale_steps: 0,
-            step_lateness_ns: 0,
-        }
+        GroundTruth { header: header(seq, tag), object_fixed: 1, ..GroundTruth::ZERO }
     }
 
     fn state(seq: u64, tag: u64) -> SimState {

@@ -352,7 +352,7 @@ mod tests {
             header,
             object_pose_world: Pose::from_isometry(&at(object_y)),
             contacts: [touching; FINGERS],
-            ..zeroed_truth()
+            ..GroundTruth::ZERO
         };
         let command = JointCommand {
             header,
@@ -361,23 +361,6 @@ mod tests {
             planned_force_n: [1.0; FINGERS],
         };
         metrics.add(&truth, &command);
-    }
-
-    fn zeroed_truth() -> GroundTruth {
-        GroundTruth {
-            header: FrameHeader::ZERO,
-            object_pose_world: Pose::IDENTITY,
-            object_linear_velocity_m_s: [0.0; 3],
-            object_angular_velocity_rad_s: [0.0; 3],
-            contacts: [TrueContact::NONE; FINGERS],
-            finger_collisions: 0,
-            non_tip_object_contacts: 0,
-            object_fixed: 0,
-            late_commands: 0,
-            deadline_misses: 0,
-            stale_steps: 0,
-            step_lateness_ns: 0,
-        }
     }
 
     fn step_timing() -> TimingConfig {

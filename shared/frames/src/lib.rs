@@ -220,6 +220,25 @@ pub struct GroundTruth {
     pub step_lateness_ns: u64,
 }
 
+impl GroundTruth {
+    /// The object at the origin, at rest and free, no contact, nothing counted: a frame to
+    /// start from (the simulator fills in every field).
+    pub const ZERO: Self = Self {
+        header: FrameHeader::ZERO,
+        object_pose_world: Pose::IDENTITY,
+        object_linear_velocity_m_s: [0.0; 3],
+        object_angular_velocity_rad_s: [0.0; 3],
+        contacts: [TrueContact::NONE; FINGERS],
+        finger_collisions: 0,
+        non_tip_object_contacts: 0,
+        object_fixed: 0,
+        late_commands: 0,
+        deadline_misses: 0,
+        stale_steps: 0,
+        step_lateness_ns: 0,
+    };
+}
+
 /// Set in a command's header flags when the force planner found no strictly positive solution
 /// and fell back to equal forces.
 pub const COMMAND_FLAG_NO_POSITIVE_FORCES: u32 = 1 << 0;
