@@ -53,10 +53,8 @@ mod tests {
         Simulation::for_episode(&run.episode, run_tag(RUN)).expect("scene")
     }
 
-    /// Read from the URDF once: parsing it per command would be the tests' whole cost.
     fn limits() -> [(f64, f64); JOINTS] {
-        static LIMITS: std::sync::OnceLock<[(f64, f64); JOINTS]> = std::sync::OnceLock::new();
-        *LIMITS.get_or_init(|| HandModel::shadow().joint_limits())
+        HandModel::shadow().joint_limits()
     }
 
     /// The command holding the state's joints where they are (within their limits: a servo

@@ -35,11 +35,8 @@ fn short_run(dir: &std::path::Path) -> inhand_runtime::Run {
     RunOptions::lockstep(args, RUN, "unused").resolve().expect("valid")
 }
 
-/// The hand's joint limits, read from its URDF once (parsing it per frame would be the
-/// targets' whole cost).
 fn limits() -> [(f64, f64); JOINTS] {
-    static LIMITS: std::sync::OnceLock<[(f64, f64); JOINTS]> = std::sync::OnceLock::new();
-    *LIMITS.get_or_init(|| HandModel::shadow().joint_limits())
+    HandModel::shadow().joint_limits()
 }
 
 /// A value no frame may carry.

@@ -126,9 +126,15 @@ pub fn palm_in_world() -> Isometry3<f64> {
 pub const MAX_DOFS: usize = 5;
 
 impl HandModel {
-    /// The repository's hand model.
+    /// The repository's hand model, parsed from its URDF once per process (tools and tests
+    /// ask for it per frame; parsing is thousands of times a clone's cost).
     pub fn shadow() -> Self {
-        Self::from_urdf_str(HAND_URDF, "shadow_hand_4f.urdf").expect("the embedded hand URDF is valid (tested)")
+        static SHADOW: std::sync::OnceLock<HandModel> = std::sync::OnceLock::new();
+        SHADOW
+            .get_or_init(|| {
+                Self::from_urdf_str(HAND_URDF, "shadow_hand_4f.urdf").expect("the embedded hand URDF is valid (tested)")
+            })
+            .clone()
     }
 
     /// Reads a URDF file; errors name the file and what is wrong.
