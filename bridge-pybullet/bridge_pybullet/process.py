@@ -135,6 +135,9 @@ def _lockstep(node, scenario, args, filter_):
             if ack.run_tag == node.run_tag:
                 acked[0] = ack.seq if acked[0] is None else max(acked[0], ack.seq)
 
+    # Whom each step's frames wake, by whether it is the last: read from the graph once.
+    truth_wakes = {last: woken_by(GROUND_TRUTH, last=last) for last in (False, True)}
+    state_wakes = {last: woken_by(SIM_STATE, last=last) for last in (False, True)}
     command_received_ns = 0
     applied = list(episode.scene.joint_angles())
     trace = Trace.from_environment()
@@ -150,9 +153,9 @@ def _lockstep(node, scenario, args, filter_):
             # Every command has been filtered: the counts are final.
             rejections.send(filter_.report(node.run_tag), wake=woken_by(SIMULATOR_REJECTIONS, last=True))
         truth.header.send_time_ns = monotonic_ns()
-        truths.send_loaned(truth_sample, wake=woken_by(GROUND_TRUTH, last=done))
+        truths.send_loaned(truth_sample, wake=truth_wakes[done])
         state.header.send_time_ns = monotonic_ns()
-        states.send_loaned(state_sample, wake=woken_by(SIM_STATE, last=done))
+        states.send_loaned(state_sample, wake=state_wakes[done])
 
         def silent(what, who):
             return PeerSilent(f"no {what} for cycle {seq} within {peer_timeout_s} s: {who} stopped answering")

@@ -10,6 +10,3 @@ pub mod launcher;
 pub mod local_run;
 pub mod placement;
 pub mod root_cause;
-
-pub use bad_input::BadInput;
-pub use launcher::{BATCH_PEER_TIMEOUT_MS, LaunchError};

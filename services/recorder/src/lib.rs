@@ -72,6 +72,8 @@ pub fn summary_from_log(path: &std::path::Path, run: &Run) -> Result<Summary, Re
 /// The recorder as the runtime's sink: each joined cycle goes to the log, the metrics, the
 /// plots and the counts.
 pub struct Recorder {
+    /// The log's header, which the summary repeats.
+    header: LogHeader,
     log: LogWriter,
     metrics: EpisodeMetrics,
     trajectory: plot::Trajectory,
@@ -107,8 +109,10 @@ impl Recorder {
     /// The recorder of `run`, its log at `log` (created, with the run's header).
     pub fn create(run: &Run, log: &std::path::Path) -> Result<Self, RecorderError> {
         let episode = &run.episode;
+        let header = log_header(run);
         Ok(Recorder {
-            log: LogWriter::create(log, &log_header(run))?,
+            log: LogWriter::create(log, &header)?,
+            header,
             metrics: EpisodeMetrics::new(episode.task, &episode.config.timing),
             trajectory: plot::Trajectory::default(),
             forces: Forces::default(),
@@ -145,7 +149,6 @@ fn log_header(run: &Run) -> LogHeader {
 pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     let started = std::time::Instant::now();
     let episode = &run.episode;
-    let header = log_header(run);
     let build = || -> Result<Recorder, RecorderError> {
         std::fs::create_dir_all(&run.out)
             .map_err(|e| RecorderError::Output { file: run.out.display().to_string(), message: e.to_string() })?;
@@ -163,7 +166,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     };
 
     // Written in every case: a run that lost a component still leaves its log and summary.
-    let Recorder { mut metrics, trajectory, forces, realtime, mut rejected, .. } = recorder;
+    let Recorder { header, mut metrics, trajectory, forces, realtime, mut rejected, .. } = recorder;
     rejected.controller_inputs = report.controller_inputs;
     rejected.simulator_commands = report.simulator_commands;
     rejected.recorder_frames = report.rejected;

@@ -7,7 +7,7 @@
 use crate::peer::PeerError;
 use crate::ports::{Patience, Publish, Receive, Ring, Waiter};
 use crate::sink::{self, Sink, SinkContext, SinkError, SinkPorts, SinkReport};
-use crate::source::{self, CommandFilter, Pacing, Source, SourceContext, SourcePorts, SourceReport};
+use crate::source::{self, Pacing, Source, SourceContext, SourcePorts, SourceReport};
 use crate::stage::{Stage, StageContext, StageReport, drive};
 use crate::transport::TransportError;
 use inhand_frames::component::{Component, Engine};
@@ -241,9 +241,8 @@ pub fn run_source_in_memory(
         waiter: &waiter,
     };
     let context = SourceContext { run_tag, peer_timeout: PATIENCE.peer, sim: Engine::Rapier, pacing };
-    let mut filter = CommandFilter::new(limits);
     let mut report = SourceReport::default();
-    let result = source::drive(source, &ports, context, &mut filter, &mut report);
+    let result = source::drive(source, &ports, context, limits, &mut report);
     MemorySourceRun {
         result,
         report,

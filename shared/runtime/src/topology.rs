@@ -163,11 +163,6 @@ pub fn topics() -> Vec<&'static str> {
     STREAMS.iter().map(|s| s.topic).collect()
 }
 
-/// The streams `component` consumes.
-pub fn inputs(component: Component) -> impl Iterator<Item = &'static Stream> {
-    STREAMS.iter().filter(move |s| s.consumers.iter().any(|c| c.component == component))
-}
-
 /// The stream a component reports its rejection counts on, if it reports any.
 pub fn rejections_topic(component: Component) -> Option<&'static str> {
     STREAMS.iter().find(|s| s.producer == component && s.role == Role::Rejections).map(|s| s.topic)
@@ -288,7 +283,7 @@ mod tests {
         assert_eq!(rejections_topic(Simulator), Some(topic::SIMULATOR_REJECTIONS));
         assert_eq!(rejections_topic(Controller), Some(topic::CONTROLLER_REJECTIONS));
         assert_eq!(rejections_topic(Noise), None);
-        let recorder_inputs: Vec<_> = inputs(Recorder).map(|s| s.topic).collect();
-        assert_eq!(recorder_inputs.len(), 6);
+        let recorder_inputs = STREAMS.iter().filter(|s| s.consumer_components().contains(&Recorder)).count();
+        assert_eq!(recorder_inputs, 6);
     }
 }

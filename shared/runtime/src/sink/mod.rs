@@ -75,6 +75,12 @@ pub enum SinkError<E> {
     Sink(E),
 }
 
+impl<E> From<TransportError> for SinkError<E> {
+    fn from(e: TransportError) -> Self {
+        SinkError::Peer(PeerError::Transport(e))
+    }
+}
+
 /// The frames of one cycle as they arrive.
 #[derive(Default)]
 struct Cycle {
@@ -205,12 +211,12 @@ fn join<K: Sink>(
     report: &mut SinkReport,
 ) -> Result<(), SinkError<K::Error>> {
     let tag = context.run_tag;
+    let ack_wakes = topology::stream(topic::RECORDER_ACK).woken_by(false);
     let mut cycles: BTreeMap<u64, Cycle> = BTreeMap::new();
     let mut next = 0u64;
     loop {
         let timeout = if next == 0 { context.patience.startup } else { context.patience.peer };
-        let mut failed: Option<K::Error> = None;
-        let waited = wait_until(ports.waiter, timeout, || -> Result<Option<bool>, TransportError> {
+        let waited = wait_until(ports.waiter, timeout, || -> Result<Option<bool>, SinkError<K::Error>> {
             let rejected = &mut report.rejected;
             sort_in(ports.truths, tag, next, &mut cycles, rejected, |c| &mut c.truth)?;
             sort_in(ports.states, tag, next, &mut cycles, rejected, |c| &mut c.state)?;
@@ -246,10 +252,7 @@ fn join<K: Sink>(
                     unreachable!("a ready cycle is observed")
                 };
                 let record = LogRecord { truth, state, sensed, command: cycle.command };
-                if let Err(e) = sink.record(&record) {
-                    failed = Some(e);
-                    return Ok(Some(true));
-                }
+                sink.record(&record).map_err(SinkError::Sink)?;
                 report.written += 1;
                 written = Some(record.state.header);
                 next += 1;
@@ -260,20 +263,11 @@ fn join<K: Sink>(
             }
             // One flush and one acknowledgement for all the cycles this wake-up wrote.
             if let Some(header) = written {
-                if let Err(e) = sink.flush() {
-                    failed = Some(e);
-                    return Ok(Some(true));
-                }
-                ports.acks.publish(
-                    FrameHeader { send_time_ns: ports.waiter.stamp_ns(), ..header },
-                    &topology::stream(topic::RECORDER_ACK).woken_by(false),
-                )?;
+                sink.flush().map_err(SinkError::Sink)?;
+                ports.acks.publish(FrameHeader { send_time_ns: ports.waiter.stamp_ns(), ..header }, &ack_wakes)?;
             }
             Ok(progressed)
         });
-        if let Some(e) = failed {
-            return Err(SinkError::Sink(e));
-        }
         let missing = || {
             let missing = cycles.get(&next).map_or_else(
                 || {
@@ -293,7 +287,8 @@ fn join<K: Sink>(
                 let (what, who) = missing();
                 return Err(silent(what, next, timeout, who).into());
             }
-            Err(e) => return Err(waiting_for(missing().0, next)(e).into()),
+            Err(SinkError::Peer(PeerError::Transport(e))) => return Err(waiting_for(missing().0, next)(e).into()),
+            Err(e) => return Err(e),
         }
     }
 }

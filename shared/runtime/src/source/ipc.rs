@@ -1,6 +1,6 @@
 //! A source on iceoryx2: its node and ports in a run, the start-up handshake, then its loop.
 
-use super::{CommandFilter, Pacing, Source, SourceContext, SourcePorts, SourceReport, drive};
+use super::{Pacing, Source, SourceContext, SourcePorts, SourceReport, drive};
 use crate::peer::{PeerError, await_peers};
 use crate::run::Run;
 use crate::topology::stream;
@@ -60,9 +60,8 @@ pub fn run_source<S: Service, Src: Source, E>(
         recorder: &recorder,
         waiter: &wake,
     };
-    let mut filter = CommandFilter::new(limits);
     let mut report = SourceReport::default();
-    drive(&mut source, &ports, context, &mut filter, &mut report)?;
+    drive(&mut source, &ports, context, limits, &mut report)?;
     Ok(report)
 }
 

@@ -4,21 +4,16 @@
 //! acknowledgement of it: the log is then complete.
 
 use super::{
-    CommandFilter, RECORDER_BATCH, RECORDER_LAG, Source, SourceContext, SourcePorts, SourceReport, drain_acks, holding,
-    publish_step, wait_for_last_ack,
+    Episode, RECORDER_BATCH, RECORDER_LAG, Source, SourceReport, drain_acks, holding, publish_step, wait_for_last_ack,
 };
 use crate::peer::{PeerError, silent, waiting_for};
 use crate::ports::{TransportError, wait_until};
 use inhand_frames::JointCommand;
 use inhand_frames::component::Component;
 
-pub(super) fn run(
-    source: &mut dyn Source,
-    ports: &SourcePorts,
-    context: SourceContext,
-    filter: &mut CommandFilter,
-    report: &mut SourceReport,
-) -> Result<(), PeerError> {
+pub(super) fn run(source: &mut dyn Source, episode: &mut Episode, report: &mut SourceReport) -> Result<(), PeerError> {
+    let Episode { ports, context, wakes, filter } = episode;
+    let context = *context;
     let run_tag = context.run_tag;
     let mut acked: Option<u64> = None;
     let mut command_received_ns = 0;
@@ -28,7 +23,7 @@ pub(super) fn run(
         let (mut state, mut truth) = source.observe();
         state.header.recv_time_ns = command_received_ns;
         truth.header.recv_time_ns = command_received_ns;
-        let done = publish_step(ports, &context, filter, state, truth)?;
+        let done = publish_step(ports, &context, wakes, filter, state, truth)?;
         let seq = state.header.seq;
         report.cycles = seq;
         if done {

@@ -105,21 +105,49 @@ pub struct SourceReport {
     pub rejected: RejectCounts,
 }
 
-/// Runs `source` over its ports until the recorder has acknowledged the episode's last state.
-/// The report is filled in either case.
+/// Runs `source` over its ports until the recorder has acknowledged the episode's last state,
+/// letting through only commands within `limits`. The report (with the filter's counts) is
+/// filled in either case.
 pub fn drive(
     source: &mut dyn Source,
     ports: &SourcePorts,
     context: SourceContext,
-    filter: &mut CommandFilter,
+    limits: [(f64, f64); JOINTS],
     report: &mut SourceReport,
 ) -> Result<(), PeerError> {
+    let mut episode = Episode { ports, context, wakes: StepWakes::from_topology(), filter: CommandFilter::new(limits) };
     let result = match context.pacing {
-        Pacing::Lockstep => lockstep::run(source, ports, context, filter, report),
-        Pacing::Realtime { period, spin } => realtime::run(source, ports, context, filter, report, period, spin),
+        Pacing::Lockstep => lockstep::run(source, &mut episode, report),
+        Pacing::Realtime { period, spin } => realtime::run(source, &mut episode, report, period, spin),
     };
-    report.rejected = filter.counts;
+    report.rejected = episode.filter.counts;
     result
+}
+
+/// What both pacings' loops work with: the ports, the run, whom each step wakes, and the
+/// command filter.
+struct Episode<'a> {
+    ports: &'a SourcePorts<'a>,
+    context: SourceContext,
+    wakes: StepWakes,
+    filter: CommandFilter,
+}
+
+/// Whom a step's ground truth and state wake, by whether it is the episode's last: read from
+/// the topology once, not every cycle.
+struct StepWakes {
+    truth: [Vec<Component>; 2],
+    state: [Vec<Component>; 2],
+}
+
+impl StepWakes {
+    fn from_topology() -> Self {
+        let (truth, state) = (topology::stream(topic::GROUND_TRUTH), topology::stream(topic::SIM_STATE));
+        Self {
+            truth: [false, true].map(|last| truth.woken_by(last)),
+            state: [false, true].map(|last| state.woken_by(last)),
+        }
+    }
 }
 
 /// The state and ground truth of the current step, published: the truth first, the state
@@ -128,6 +156,7 @@ pub fn drive(
 fn publish_step(
     ports: &SourcePorts,
     context: &SourceContext,
+    wakes: &StepWakes,
     filter: &CommandFilter,
     mut state: SimState,
     mut truth: GroundTruth,
@@ -145,9 +174,9 @@ fn publish_step(
     truth.header.send_time_ns = ports.waiter.stamp_ns();
     // The recorder is woken once a batch's last command is in; only the last state, which no
     // command answers, wakes it itself (as the topology has it).
-    ports.truths.publish(truth, &topology::stream(topic::GROUND_TRUTH).woken_by(done))?;
+    ports.truths.publish(truth, &wakes.truth[usize::from(done)])?;
     state.header.send_time_ns = ports.waiter.stamp_ns();
-    ports.states.publish(state, &topology::stream(topic::SIM_STATE).woken_by(done))?;
+    ports.states.publish(state, &wakes.state[usize::from(done)])?;
     Ok(done)
 }
 

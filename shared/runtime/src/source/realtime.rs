@@ -4,8 +4,7 @@
 //! ground truth carries the counts (late commands, stale steps, deadline misses) and each
 //! step's lateness, for the recorder's summary.
 
-use super::wait_for_last_ack;
-use super::{CommandFilter, Source, SourceContext, SourcePorts, SourceReport, drain_acks, holding, publish_step};
+use super::{Episode, Source, SourceReport, drain_acks, holding, publish_step, wait_for_last_ack};
 use crate::peer::{PeerError, silent, waiting_for};
 use inhand_frames::JointCommand;
 use inhand_frames::component::Component;
@@ -24,13 +23,13 @@ struct Counts {
 
 pub(super) fn run(
     source: &mut dyn Source,
-    ports: &SourcePorts,
-    context: SourceContext,
-    filter: &mut CommandFilter,
+    episode: &mut Episode,
     report: &mut SourceReport,
     period: Duration,
     spin: bool,
 ) -> Result<(), PeerError> {
+    let Episode { ports, context, wakes, filter } = episode;
+    let context = *context;
     let waiter = ports.waiter;
     let start = waiter.now();
     let mut counts = Counts::default();
@@ -47,7 +46,7 @@ pub(super) fn run(
         truth.stale_steps = counts.stale_steps;
         truth.deadline_misses = counts.deadline_misses;
         truth.step_lateness_ns = lateness.as_nanos() as u64;
-        let done = publish_step(ports, &context, filter, state, truth)?;
+        let done = publish_step(ports, &context, wakes, filter, state, truth)?;
         report.cycles = seq;
         if done {
             return wait_for_last_ack(ports, &context, &mut acked, seq);
