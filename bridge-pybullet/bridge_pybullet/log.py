@@ -19,6 +19,7 @@ with every complete record before the cut.
 import ctypes
 import dataclasses
 import json
+import pathlib
 import struct
 
 import numpy as np
@@ -26,7 +27,8 @@ import numpy as np
 from . import frames
 
 LOG_MAGIC = b"INHNDLOG"
-LOG_VERSION = 5
+# The log format this reader reads: the contract's (beside this file, kept current by a Rust test).
+LOG_VERSION = json.loads(pathlib.Path(__file__).with_name("contract.json").read_text())["log_version"]
 
 TRUTH = np.dtype(frames.GroundTruth)
 STATE = np.dtype(frames.SimState)

@@ -1,6 +1,7 @@
 //! Helpers shared by the cross-process tests: where the built binaries are, and how to run
 //! an episode and read what it wrote.
 
+use inhand_runtime::RunOptions;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -153,15 +154,25 @@ pub fn inhand_short_json(args: &[&str], out: &Path) -> serde_json::Value {
     json_of(&output)
 }
 
+pub use inhand_recorder::{Failure, Summary};
+
 /// The summary a successful `inhand run --json` printed last.
-pub fn summary_of(output: &Output) -> serde_json::Value {
-    json_of(output)
+pub fn summary_of(output: &Output) -> Summary {
+    serde_json::from_value(json_of(output)).expect("the last line is a summary")
 }
 
-/// The summary without its wall time, for comparing runs.
-pub fn without_wall_time(mut summary: serde_json::Value) -> serde_json::Value {
-    summary.as_object_mut().unwrap().remove("wall_s");
-    summary
+/// The `summary.json` of the run in `dir`.
+pub fn read_summary(dir: &Path) -> Summary {
+    Summary::read(&dir.join("summary.json")).unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+}
+
+/// The summary without what two runs of one episode need not share: the wall time and the
+/// options that say how the run executed (its id, directory, timeouts, placement), keeping
+/// what it computes (the episode's options and the engine).
+pub fn comparable(summary: Summary) -> Summary {
+    let options =
+        RunOptions { episode: summary.options.episode.clone(), sim: summary.options.sim, ..RunOptions::default() };
+    Summary { wall_s: 0.0, options, ..summary }
 }
 
 /// A peer built from frame version 1 (`old_peer`) holding a run's state stream until dropped.

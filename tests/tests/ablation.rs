@@ -3,7 +3,7 @@
 //! their controller and reference, the rates are the paper's formula and the one over all
 //! runs with intervals that hold them, and the friction map has every cell with its geometry.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, inhand_short_json, json_of, short_config};
+use inhand_tests::{binary, fresh_dir, inhand_run, inhand_short_json, json_of, short_config, summary_of};
 use std::process::Command;
 
 #[test]
@@ -16,14 +16,13 @@ fn the_paper_preset_prints_and_runs_as_the_papers_controller() {
     }
     assert!(text.contains("reference = \"step\""), "{text}");
     let out = fresh_dir("paper-preset");
-    let summary = json_of(&inhand_run(
+    let summary = summary_of(&inhand_run(
         &["--preset", "paper", "--object", "sphere", "--config", short_config().to_str().unwrap()],
         &out,
     ));
-    assert_eq!(summary["preset"], "paper");
-    assert_eq!(summary["reference"], "step");
-    assert!(summary["orientation_drift_rad"].as_f64().is_some(), "{summary}");
-    assert!(summary["contacts_lost"].as_u64().is_some(), "{summary}");
+    assert_eq!((summary.preset.as_str(), summary.reference.as_str()), ("paper", "step"));
+    assert_eq!(summary.options.episode.settings.preset, inhand_model::config::Preset::Paper);
+    assert!(summary.outcome.orientation_drift_rad.is_some(), "{summary:?}");
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -3,17 +3,17 @@
 //! presets and on objects from files, with and without noise, with the same blind controller;
 //! the process-per-component loop and the in-process `local` loop give the same episode.
 
-use inhand_tests::{fresh_dir, inhand_run, summary_of, without_wall_time};
+use inhand_tests::{Summary, comparable, fresh_dir, inhand_run, summary_of};
 
-fn assert_succeeds(args: &[&str]) -> serde_json::Value {
+fn assert_succeeds(args: &[&str]) -> Summary {
     let out = fresh_dir("episode");
     let summary = summary_of(&inhand_run(args, &out));
-    let max = summary["max_tracking_error_ratio"].as_f64().unwrap();
-    assert!(summary["success"] == true && max < 0.2, "{args:?}: {summary}");
+    let outcome = &summary.outcome;
+    assert!(outcome.success && outcome.max_tracking_error_ratio < 0.2, "{args:?}: {summary:?}");
     // The log holds every cycle and the plot exists.
     let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert!(!log.truncated);
-    assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
+    assert_eq!(log.records.len() as u64, summary.outcome.cycles + 1);
     assert!(std::fs::metadata(out.join("trajectory.svg")).unwrap().len() > 1000);
     std::fs::remove_dir_all(out).unwrap();
     summary
@@ -40,8 +40,8 @@ fn objects_from_files_run_with_the_same_controller() {
     let b = assert_succeeds(&["--object", &capsule, "--motion", "translate-y"]);
     assert_succeeds(&["--object", &capsule, "--motion", "rotate-y", "--pos-noise", "0.005", "--force-noise", "0.3"]);
     // Each ran the object of its file (its physics differs: so do the trajectories).
-    assert_eq!((a["object"].as_str(), b["object"].as_str()), (Some(heavy.as_str()), Some(capsule.as_str())));
-    assert_ne!(a["rms_tracking_error_ratio"], b["rms_tracking_error_ratio"]);
+    assert_eq!((a.object, b.object), (heavy, capsule));
+    assert_ne!(a.outcome.rms_tracking_error_ratio, b.outcome.rms_tracking_error_ratio);
 }
 
 #[test]
@@ -52,14 +52,14 @@ fn processes_and_threads_give_the_same_episode() {
     let out = fresh_dir("local");
     let run = RunOptions::lockstep(args, inhand_tests::run_id("local"), out.to_path_buf()).resolve().unwrap();
     let local = inhand_launcher::local_run::run_local(&run).unwrap();
-    let local = without_wall_time(serde_json::to_value(&local).unwrap());
+    let local = comparable(local);
 
     let out2 = fresh_dir("ipc");
     let ipc = summary_of(&inhand_run(
         &["--object", "box", "--motion", "translate-y", "--pos-noise", "0.002", "--force-noise", "0.1", "--seed", "5"],
         &out2,
     ));
-    assert_eq!(local, without_wall_time(ipc));
+    assert_eq!(local, comparable(ipc));
     std::fs::remove_dir_all(out).unwrap();
     std::fs::remove_dir_all(out2).unwrap();
 }

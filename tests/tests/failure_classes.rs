@@ -15,7 +15,7 @@ use inhand_model::scenario::Scenario;
 use inhand_model::task::Task;
 use inhand_recorder::{EpisodeMetrics, Failure, Outcome};
 use inhand_sim_rapier::Simulation;
-use inhand_tests::{binary, fresh_dir};
+use inhand_tests::{Summary, binary, fresh_dir};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -200,7 +200,7 @@ fn a_contact_that_flickers_at_the_release_is_not_a_failed_grasp() {
 const FLICKER_BEFORE_S: f64 = 0.003;
 
 /// Starts `inhand run` and, once the episode runs, sends `signal` to the component `victim`.
-fn run_and_signal(victim: &str, signal: libc::c_int, name: &str) -> (std::process::Output, serde_json::Value) {
+fn run_and_signal(victim: &str, signal: libc::c_int, name: &str) -> (std::process::Output, Summary) {
     let out = fresh_dir(name);
     let child = Command::new(binary("inhand"))
         .args(["run", "--out", out.to_str().unwrap(), "--peer-timeout-ms", "1500"])
@@ -219,8 +219,7 @@ fn run_and_signal(victim: &str, signal: libc::c_int, name: &str) -> (std::proces
     // SAFETY: kill(2) on a process this test's child started.
     assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
     let output = child.wait_with_output().unwrap();
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = inhand_tests::read_summary(&out);
     std::fs::remove_dir_all(&out).ok();
     (output, summary)
 }
@@ -243,7 +242,7 @@ fn a_stopped_peer_is_a_timeout_and_is_named() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     assert!(stderr.contains("inhand-controller stopped answering"), "{stderr}");
-    assert_eq!(summary["failure"], "timeout", "{summary}");
+    assert_eq!(summary.outcome.failure, Some(Failure::Timeout), "{summary:?}");
 }
 
 #[test]
@@ -252,5 +251,5 @@ fn a_killed_peer_is_a_dead_component_and_is_named() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     assert!(stderr.contains("inhand-noise failed (signal: 9"), "{stderr}");
-    assert_eq!(summary["failure"], "component_died", "{summary}");
+    assert_eq!(summary.outcome.failure, Some(Failure::ComponentDied), "{summary:?}");
 }

@@ -1,7 +1,7 @@
 //! A component that dies ends the run with an error naming it and a non-zero exit, leaving a
 //! readable log; bad input starts nothing.
 
-use inhand_tests::{binary, fresh_dir};
+use inhand_tests::{Failure, binary, fresh_dir};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -65,10 +65,9 @@ fn kill_mid_episode_on(victim: &str, realtime: bool, sim: &str) {
     assert!(took < Duration::from_secs(2), "{what}: the run took {took:?} to end");
     let contents = inhand_recorder::read_log(&log).unwrap();
     assert!(contents.records.len() > 100, "{what}: {} records", contents.records.len());
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["failure"], "component_died", "{what}");
-    assert!(summary["cycles"].as_u64().unwrap() > 100, "{what}: {summary}");
+    let summary = inhand_tests::read_summary(&out);
+    assert_eq!(summary.outcome.failure, Some(Failure::ComponentDied), "{what}");
+    assert!(summary.outcome.cycles > 100, "{what}: {summary:?}");
     let dead = inhand_runtime::transport::dead_components::<iceoryx2::prelude::ipc::Service>(&run_id).unwrap();
     assert!(dead.is_empty(), "{what}: dead nodes left behind: {dead:?}");
     std::fs::remove_dir_all(out).unwrap();

@@ -13,7 +13,7 @@ use inhand_runtime::memory::{Answer, SinkInputs, run_in_memory, run_sink_in_memo
 use inhand_runtime::ports::Frame;
 use inhand_runtime::run::run_tag;
 use inhand_runtime::source::Pacing;
-use inhand_runtime::{EpisodeArgs, RunOptions};
+use inhand_runtime::{EpisodeArgs, RunOptions, Settings};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -31,7 +31,8 @@ fn run() -> inhand_runtime::Run {
 fn short_run(dir: &std::path::Path) -> inhand_runtime::Run {
     let config = dir.join("short.toml");
     std::fs::write(&config, "[timing]\nmotion_s = 0.3\nhold_s = 0.2\n").expect("config");
-    let args = EpisodeArgs { config: Some(config), ..EpisodeArgs::default() };
+    let args =
+        EpisodeArgs { settings: Settings { config: Some(config), ..Settings::default() }, ..EpisodeArgs::default() };
     RunOptions::lockstep(args, RUN, "unused").resolve().expect("valid")
 }
 
@@ -183,9 +184,13 @@ fn noise_passes_every_state_of_its_run_on_once() {
     while frames_done < frames_per_component() {
         let (frames, kinds) = state_stream(1_000, &mut rng);
         let sensor = if episodes % 2 == 0 { Some(inhand_model::config::SensorPreset::Realistic) } else { None };
-        let run = RunOptions::lockstep(EpisodeArgs { sensor, ..EpisodeArgs::default() }, RUN, "unused")
-            .resolve()
-            .expect("valid");
+        let run = RunOptions::lockstep(
+            EpisodeArgs { settings: Settings { sensor, ..Settings::default() }, ..EpisodeArgs::default() },
+            RUN,
+            "unused",
+        )
+        .resolve()
+        .expect("valid");
         let done = run_in_memory(&mut inhand_noise::NoiseStage::new(&run), frames.clone(), run_tag(RUN), &[]);
         assert!(done.result.is_ok(), "{:?}", done.result);
         let (foreign, stale) = expected_counts(&kinds);

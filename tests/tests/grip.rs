@@ -12,7 +12,7 @@ use inhand_model::hand::HandModel;
 use inhand_model::object::{ObjectSpec, Shape};
 use inhand_model::scenario::Scenario;
 use inhand_model::task::Task;
-use inhand_recorder::{EpisodeMetrics, Failure, Outcome};
+use inhand_recorder::{EpisodeMetrics, Failure, Outcome, Summary};
 use inhand_sim_rapier::Simulation;
 
 fn heavy_slippery() -> ObjectSpec {
@@ -112,13 +112,13 @@ fn a_heavy_object_palm_down_ends_its_translation_on_target_only_with_the_load_ca
 
 #[test]
 fn gravity_reaches_the_simulator_process_and_the_summary() {
-    use inhand_tests::{fresh_dir, inhand_run, json_of, short_config};
+    use inhand_tests::{fresh_dir, inhand_run, short_config, summary_of};
     let out = fresh_dir("gravity-vector");
     let short = short_config();
-    let summary = json_of(&inhand_run(&["--gravity", "0,0.5,-5", "--config", short.to_str().unwrap()], &out));
-    assert_eq!(summary["gravity"], "0,0.5,-5");
-    assert_eq!(summary["gravity_m_s2"], serde_json::json!([0.0, 0.5, -5.0]));
-    assert_eq!(summary["success"], true, "{summary}");
+    let summary = summary_of(&inhand_run(&["--gravity", "0,0.5,-5", "--config", short.to_str().unwrap()], &out));
+    assert_eq!((summary.gravity.as_str(), summary.gravity_m_s2), ("0,0.5,-5", [0.0, 0.5, -5.0]));
+    assert_eq!(summary.options.episode.settings.gravity, Gravity::Vector([0.0, 0.5, -5.0]));
+    assert!(summary.outcome.success, "{summary:?}");
     let bad = inhand_run(&["--gravity", "down"], &out);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("palm-down"));
@@ -146,9 +146,9 @@ fn the_object_benchmark_runs_the_same_objects_under_both_configurations() {
         let spec = ObjectSpec::from_toml_file(file).expect("a valid object file");
         assert_eq!(spec.mass_kg, row["mass_kg"].as_f64().unwrap());
         let summary = out.join("compare").join(format!("object-{k:03}")).join("summary.json");
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-        assert_eq!(summary["object"], row["file"]);
-        let grip = summary["max_grip_n"].as_f64().unwrap();
+        let summary = Summary::read(&summary).unwrap();
+        assert_eq!(Some(summary.object.as_str()), row["file"].as_str());
+        let grip = summary.outcome.max_grip_n;
         assert!((grip - 1.0).abs() < 1e-9, "the comparison's grip is fixed: {grip}");
         assert!(row["result"]["success"].is_boolean() && row["compare"]["success"].is_boolean());
     }

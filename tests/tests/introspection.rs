@@ -2,12 +2,12 @@
 //! an extra subscriber on every stream, reading as iceoryx2's CLI does (every millisecond) or
 //! never reading at all, neither blocks a lockstep episode nor changes it.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, run_id, summary_of, without_wall_time};
+use inhand_tests::{Summary, binary, comparable, fresh_dir, inhand_run, run_id, summary_of};
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
 /// The episode's outcome and its true object trajectory, bit for bit.
-fn episode(out: &std::path::Path, summary: serde_json::Value) -> (serde_json::Value, Vec<[u64; 7]>) {
+fn episode(out: &std::path::Path, summary: Summary) -> (Summary, Vec<[u64; 7]>) {
     let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     let poses = log
         .records
@@ -18,7 +18,7 @@ fn episode(out: &std::path::Path, summary: serde_json::Value) -> (serde_json::Va
             std::array::from_fn(|k| v[k].to_bits())
         })
         .collect();
-    (without_wall_time(summary), poses)
+    (comparable(summary), poses)
 }
 
 #[test]

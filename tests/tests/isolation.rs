@@ -2,7 +2,7 @@
 //! the very summaries they give one at a time; and a process of another user cannot reach a
 //! run's shared memory.
 
-use inhand_tests::{binary, fresh_dir, inhand_run, summary_of, without_wall_time};
+use inhand_tests::{Summary, binary, comparable, fresh_dir, inhand_run, summary_of};
 use std::os::unix::process::CommandExt;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -20,18 +20,18 @@ fn episode_args(k: usize) -> Vec<String> {
         .collect()
 }
 
-fn run(k: usize) -> serde_json::Value {
+fn run(k: usize) -> Summary {
     let out = fresh_dir(&format!("iso{k}"));
     let args = episode_args(k);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let summary = without_wall_time(summary_of(&inhand_run(&args, &out)));
+    let summary = comparable(summary_of(&inhand_run(&args, &out)));
     std::fs::remove_dir_all(out).unwrap();
     summary
 }
 
 #[test]
 fn parallel_runs_give_the_summaries_of_sequential_ones() {
-    let parallel: Vec<serde_json::Value> = std::thread::scope(|s| {
+    let parallel: Vec<Summary> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..PARALLEL).map(|k| s.spawn(move || run(k))).collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });

@@ -4,7 +4,7 @@
 //! (lockstep is deterministic whatever the waiting). Timings themselves are benchmark figures,
 //! never asserted here.
 
-use inhand_tests::{SHORT_CYCLES, binary, fresh_dir, inhand_run, json_of, short_config, summary_of, without_wall_time};
+use inhand_tests::{SHORT_CYCLES, binary, comparable, fresh_dir, inhand_run, json_of, short_config, summary_of};
 use std::process::Command;
 use std::sync::Mutex;
 
@@ -60,23 +60,25 @@ fn a_real_time_episode_keeps_wall_time_with_simulated_time_and_reports_its_count
     let config = short_config();
     let short = ["--config", config.to_str().unwrap()];
     let summary = summary_of(&inhand_run(&[&short[..], &["--realtime"]].concat(), &out));
-    assert_eq!(summary["success"], true, "{summary}");
-    let realtime = &summary["realtime"];
-    assert_eq!(realtime["rate_hz"], 1000.0);
-    let steps = realtime["steps"].as_u64().unwrap();
+    assert!(summary.outcome.success, "{summary:?}");
+    let realtime = summary.realtime.as_ref().expect("a real-time run reports its counts");
+    assert_eq!(realtime.rate_hz, 1000.0);
+    let steps = realtime.steps;
     // Every step of the 1.1 s episode and its last state, recorded or (a starved recorder) lost.
-    let lost = realtime["lost_cycles"].as_u64().unwrap();
-    assert_eq!(steps + lost, SHORT_CYCLES + 1, "{realtime}");
-    for count in ["deadline_misses", "late_commands", "stale_steps"] {
-        assert!(realtime[count].as_u64().unwrap() <= steps, "{count}: {realtime}");
+    assert_eq!(steps + realtime.lost_cycles, SHORT_CYCLES + 1, "{realtime:?}");
+    for (count, n) in [
+        ("deadline_misses", realtime.deadline_misses),
+        ("late_commands", realtime.late_commands),
+        ("stale_steps", realtime.stale_steps),
+    ] {
+        assert!(n <= steps, "{count}: {realtime:?}");
     }
-    let jitter = |k: &str| realtime[k].as_f64().unwrap();
-    assert!(jitter("jitter_p50_us") <= jitter("jitter_p99_us") && jitter("jitter_p99_us") <= jitter("jitter_max_us"));
+    assert!(realtime.jitter_p50_us <= realtime.jitter_p99_us && realtime.jitter_p99_us <= realtime.jitter_max_us);
     // Stepping at 1 kHz the episode cannot take less wall time than it simulates.
-    assert!(summary["wall_s"].as_f64().unwrap() >= SHORT_CYCLES as f64 / 1000.0, "{summary}");
+    assert!(summary.wall_s >= SHORT_CYCLES as f64 / 1000.0, "{summary:?}");
     // A lockstep run reports no real-time block.
     let lockstep = summary_of(&inhand_run(&short, &out));
-    assert!(lockstep.get("realtime").is_none(), "{lockstep}");
+    assert!(lockstep.realtime.is_none(), "{lockstep:?}");
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -87,9 +89,8 @@ fn busy_polling_gives_the_very_same_episode_as_blocking() {
     let dir = fresh_dir("spin");
     let config = short_config();
     let args = ["--config", config.to_str().unwrap()];
-    let blocking = without_wall_time(summary_of(&inhand_run(&args, &dir.join("blocking"))));
-    let spinning =
-        without_wall_time(summary_of(&inhand_run(&[&args[..], &["--spin"]].concat(), &dir.join("spinning"))));
+    let blocking = comparable(summary_of(&inhand_run(&args, &dir.join("blocking"))));
+    let spinning = comparable(summary_of(&inhand_run(&[&args[..], &["--spin"]].concat(), &dir.join("spinning"))));
     assert_eq!(blocking, spinning);
     std::fs::remove_dir_all(&dir).ok();
 }

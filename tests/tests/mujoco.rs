@@ -15,12 +15,13 @@ fn mujoco_translates_the_cylinder_within_the_papers_bound_and_replays_to_the_bit
     let out = fresh_dir("mujoco");
     let summary =
         summary_of(&inhand_run(&["--sim", "mujoco", "--object", "cylinder", "--motion", "translate-y"], &out));
-    assert_eq!(summary["sim"], "mujoco", "{summary}");
-    assert!(summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2, "{summary}");
-    assert_eq!(summary["contacts_lost"], 0, "{summary}");
+    let outcome = &summary.outcome;
+    assert_eq!(summary.sim, "mujoco", "{summary:?}");
+    assert!(outcome.success && outcome.max_tracking_error_ratio < 0.2, "{summary:?}");
+    assert_eq!(outcome.contacts_lost, 0, "{summary:?}");
     let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert_eq!(log.header.sim, "mujoco");
-    assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
+    assert_eq!(log.records.len() as u64, outcome.cycles + 1);
     // The object is held where it started through the grasp (the weld), then free.
     let grasp_end = log.records.iter().rposition(|r| r.truth.object_fixed == 1).unwrap();
     let held = log.records[grasp_end].truth.object_pose_world.position_m;

@@ -4,7 +4,7 @@
 
 mod bridge_engine;
 
-use inhand_tests::{binary, fresh_dir, inhand_run, json_of, short_config, summary_of, without_wall_time};
+use inhand_tests::{Summary, binary, comparable, fresh_dir, inhand_run, json_of, short_config, summary_of};
 use std::process::Command;
 
 #[test]
@@ -15,14 +15,15 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
     let out = fresh_dir("pybullet");
     let summary =
         summary_of(&inhand_run(&["--sim", "pybullet", "--object", "cylinder", "--motion", "translate-y"], &out));
-    assert_eq!(summary["sim"], "pybullet", "{summary}");
-    assert!(summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2, "{summary}");
+    let outcome = &summary.outcome;
+    assert_eq!(summary.sim, "pybullet", "{summary:?}");
+    assert!(outcome.success && outcome.max_tracking_error_ratio < 0.2, "{summary:?}");
     let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert_eq!(log.header.sim, "pybullet");
-    assert_eq!(log.records.len() as u64, summary["cycles"].as_u64().unwrap() + 1);
+    assert_eq!(log.records.len() as u64, outcome.cycles + 1);
     // The bridge's command filter counted nothing: every command was for its cycle and sound.
-    assert_eq!(summary["rejected"]["simulator_commands"]["repeats"], 0, "{summary}");
-    assert_eq!(summary["rejected"]["simulator_commands"]["non_finite"], 0, "{summary}");
+    let filtered = summary.rejected.simulator_commands.expect("the bridge reports its counts");
+    assert_eq!((filtered.repeats, filtered.non_finite), (0, 0), "{summary:?}");
     // Bullet in lockstep is deterministic too: its recorded commands, played to a fresh bridge,
     // move the object along the recorded trajectory to the bit; the controller replays them.
     let replay = |mode: &str| {
@@ -56,13 +57,13 @@ fn parallel_pybullet_runs_of_one_episode_give_the_same_summary() {
                 let args = [&args[..], &["--seed", "3", "--config", &config]].concat();
                 let summary = summary_of(&inhand_run(&args, &out));
                 std::fs::remove_dir_all(out).unwrap();
-                without_wall_time(summary)
+                comparable(summary)
             })
         })
         .collect();
-    let summaries: Vec<serde_json::Value> = runs.into_iter().map(|r| r.join().unwrap()).collect();
+    let summaries: Vec<Summary> = runs.into_iter().map(|r| r.join().unwrap()).collect();
     assert_eq!(summaries[0], summaries[1]);
-    assert_eq!(summaries[0]["success"], true, "{}", summaries[0]);
+    assert!(summaries[0].outcome.success, "{:?}", summaries[0]);
 }
 
 /// Every engine succeeds on the translations and rotations of the default episodes with the
@@ -96,10 +97,12 @@ fn crossval_runs_three_engines_on_the_default_episodes() {
         for (run, engine) in runs.iter().zip(engines) {
             assert_eq!(run["engine"], engine, "{what}");
             // The figure eight is reported for every engine; PyBullet may lose the cylinder's.
-            assert_eq!(run["summary"]["sim"], engine, "{what} {engine}: {}", run["error"]);
-            assert_eq!(run["summary"]["object"], e["object"], "{what}");
+            let summary: Summary = serde_json::from_value(run["summary"].clone())
+                .unwrap_or_else(|e| panic!("{what} {engine}: {e}: {}", run["error"]));
+            assert_eq!(summary.sim, engine, "{what}");
+            assert_eq!(summary.object, e["object"].as_str().unwrap(), "{what}");
             if !figure_eight || engine != "pybullet" {
-                assert_eq!(run["summary"]["success"], true, "{what} {engine}: {stderr}");
+                assert!(summary.outcome.success, "{what} {engine}: {stderr}");
             }
             let forces = &run["forces"];
             let total = forces["mean_total_n"].as_f64().unwrap();

@@ -57,14 +57,15 @@ fn open_loop_replay_reproduces_a_rapier_episode_bit_exactly() {
     let output = replay(&[out.to_str().unwrap(), "--open-loop", "--json"]);
     let result = json_of(&output);
     assert_eq!(result["bit_exact"], true, "{result}");
-    assert_eq!(result["cycles"].as_u64(), Some(recorded["cycles"].as_u64().unwrap() + 1));
+    assert_eq!(result["cycles"].as_u64(), Some(recorded.outcome.cycles + 1));
     assert_eq!(result["max_position_difference_m"].as_f64(), Some(0.0));
-    assert_eq!(result["success"], recorded["success"]);
-    // The replay is a run of its own: its summary reports the recorded outcome.
-    let again: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("replay-open-loop/summary.json")).unwrap()).unwrap();
-    assert_eq!(again["max_tracking_error_ratio"], recorded["max_tracking_error_ratio"]);
-    assert_eq!(again["max_grip_n"], recorded["max_grip_n"]);
+    assert_eq!(result["success"].as_bool(), Some(recorded.outcome.success));
+    // The replay is a run of its own: its summary reports the recorded outcome, and its options
+    // are the recorded episode's, its controller playing the log.
+    let again = inhand_tests::read_summary(&out.join("replay-open-loop"));
+    assert_eq!(again.outcome, recorded.outcome);
+    assert_eq!((again.options.episode.seed, again.options.sim), (recorded.options.episode.seed, recorded.options.sim));
+    assert!(again.options.play_commands.is_some_and(|log| log.ends_with("episode.log")));
 }
 
 #[test]

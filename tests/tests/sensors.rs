@@ -2,36 +2,36 @@
 //! flags' white noise over the preset's), and a sensor sweep writes each level's config file
 //! and its swept value.
 
-use inhand_tests::{fresh_dir, inhand_run, inhand_short_json, json_of, short_config};
+use inhand_tests::{Failure, Summary, fresh_dir, inhand_run, inhand_short_json, short_config, summary_of};
 
 #[test]
 fn a_sensor_preset_is_run_and_recorded() {
     let out = fresh_dir("sensor");
     let short = short_config();
-    let summary =
-        json_of(&inhand_run(&["--sensor", "paper", "--object", "sphere", "--config", short.to_str().unwrap()], &out));
-    assert_eq!(summary["sensor"], "paper");
-    assert_eq!(summary["sensing"]["tactel_pitch_m"], 0.003);
-    assert_eq!(summary["sensing"]["contact_threshold_n"], 0.05);
-    assert_eq!(summary["pos_noise_m"], 0.005, "the sensor's white noise is the episode's");
+    let summary = summary_of(&inhand_run(
+        &["--sensor", "paper", "--object", "sphere", "--config", short.to_str().unwrap()],
+        &out,
+    ));
+    assert_eq!(summary.sensor.as_deref(), Some("paper"));
+    assert_eq!((summary.sensing.tactel_pitch_m, summary.sensing.contact_threshold_n), (0.003, 0.05));
+    assert_eq!(summary.pos_noise_m, 0.005, "the sensor's white noise is the episode's");
     // A flag sets the white noise over the sensor's.
-    let flagged = json_of(&inhand_run(
+    let flagged = summary_of(&inhand_run(
         &["--sensor", "paper", "--pos-noise", "0.001", "--object", "sphere", "--config", short.to_str().unwrap()],
         &out,
     ));
-    assert_eq!(flagged["pos_noise_m"], 0.001);
-    assert_eq!(flagged["sensing"]["position_sigma_m"], 0.001);
-    assert_eq!(flagged["sensing"]["correlation_time_s"], 0.05);
+    assert_eq!(flagged.pos_noise_m, 0.001);
+    assert_eq!((flagged.sensing.position_sigma_m, flagged.sensing.correlation_time_s), (0.001, 0.05));
     // The realistic sensor: the fingertips' and the tracker's own timing, recorded.
-    let realistic = json_of(&inhand_run(
+    let realistic = summary_of(&inhand_run(
         &["--sensor", "realistic", "--object", "sphere", "--config", short.to_str().unwrap()],
         &out,
     ));
-    assert_eq!(realistic["sensor"], "realistic");
-    let sensing = &realistic["sensing"];
-    assert_eq!((sensing["tactile_rate_hz"].as_f64(), sensing["tactile_latency_s"].as_f64()), (Some(100.0), Some(0.01)));
-    assert_eq!((sensing["pose_rate_hz"].as_f64(), sensing["pose_latency_s"].as_f64()), (Some(30.0), Some(0.04)));
-    assert_eq!(sensing["dropout_fraction"], 0.05);
+    assert_eq!(realistic.sensor.as_deref(), Some("realistic"));
+    let sensing = &realistic.sensing;
+    assert_eq!((sensing.tactile_rate_hz, sensing.tactile_latency_s), (100.0, 0.01));
+    assert_eq!((sensing.pose_rate_hz, sensing.pose_latency_s), (30.0, 0.04));
+    assert_eq!(sensing.dropout_fraction, 0.05);
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -51,9 +51,9 @@ fn a_sensor_sweep_writes_each_levels_config_and_swept_value() {
         let text = std::fs::read_to_string(&file).unwrap();
         assert!(text.contains("dropout_fraction") && text.contains("motion_s = 0.3"), "{text}");
         let summary = out.join(format!("level-{:02}", k + 1)).join("run-01").join("summary.json");
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-        assert!((summary["sensing"]["dropout_fraction"].as_f64().unwrap() - p).abs() < 1e-12);
-        assert_eq!(summary["sensing"]["dropout_burst_max_s"], 0.02, "bursts of 1–20 ms");
+        let sensing = Summary::read(&summary).unwrap().sensing;
+        assert!((sensing.dropout_fraction - p).abs() < 1e-12);
+        assert_eq!(sensing.dropout_burst_max_s, 0.02, "bursts of 1–20 ms");
     }
     std::fs::remove_dir_all(&out).ok();
 }
@@ -63,9 +63,9 @@ fn the_box_is_translated_under_the_realistic_sensor_within_the_bound() {
     // 100 Hz fingertips 10 ms late with 5 % of their samples lost, a 30 Hz tracker 40 ms late
     // with 1 mm of noise: the contact-state and pose estimators carry the grasp through.
     let out = fresh_dir("realistic");
-    let summary = json_of(&inhand_run(&["--sensor", "realistic", "--object", "box"], &out));
-    assert_eq!(summary["success"], true, "{summary}");
-    assert!(summary["max_tracking_error_ratio"].as_f64().unwrap() <= 0.2, "{summary}");
+    let summary = summary_of(&inhand_run(&["--sensor", "realistic", "--object", "box"], &out));
+    assert!(summary.outcome.success, "{summary:?}");
+    assert!(summary.outcome.max_tracking_error_ratio <= 0.2, "{summary:?}");
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -80,11 +80,11 @@ fn a_step_under_late_readings_is_lost_without_the_contacts_speed_bound_and_the_p
     let neither = out.join("neither.toml");
     std::fs::write(&neither, "[controller]\nlate_contact_speed_m_s = 0.0\nnull_space_rate_rad_s = 0.0\n").unwrap();
     let args = ["--sensor", "realistic", "--reference", "step", "--pos-noise", "0.001", "--seed", "1000"];
-    let default = json_of(&inhand_run(&args, &out.join("default")));
-    assert_eq!(default["success"], true, "{default}");
+    let default = summary_of(&inhand_run(&args, &out.join("default")));
+    assert!(default.outcome.success, "{default:?}");
     let mut bare = args.to_vec();
     bare.extend(["--config", neither.to_str().unwrap()]);
-    let lost = json_of(&inhand_run(&bare, &out.join("neither")));
-    assert_eq!(lost["failure"], "object_lost", "{lost}");
+    let lost = summary_of(&inhand_run(&bare, &out.join("neither")));
+    assert_eq!(lost.outcome.failure, Some(Failure::ObjectLost), "{lost:?}");
     std::fs::remove_dir_all(&out).ok();
 }

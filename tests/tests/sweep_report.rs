@@ -2,7 +2,7 @@
 //! shape the issue fixes, the counts add up, the seeds are distinct, the figures exist, and
 //! the report's page states measured figures next to the paper's.
 
-use inhand_tests::{binary, fresh_dir, inhand_short_json, short_config};
+use inhand_tests::{Summary, binary, fresh_dir, inhand_short_json, short_config};
 use std::process::Command;
 
 #[test]
@@ -24,21 +24,23 @@ fn a_sweep_reports_every_level_with_distinct_seeds_and_consistent_counts() {
         // Every episode wrote its summary, under its own directory; the level counts it once,
         // in the one column its outcome belongs to.
         let summary = out.join(format!("level-{:02}", k + 1)).join("run-01").join("summary.json");
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-        assert_eq!(summary["seed"], level["seeds"][0]);
-        assert_eq!(summary["force_noise"], level["force_noise"]);
+        let summary = Summary::read(&summary).unwrap();
+        let outcome = &summary.outcome;
+        assert_eq!(Some(summary.seed), level["seeds"][0].as_u64());
+        assert_eq!(Some(summary.force_noise), level["force_noise"].as_f64());
         let failures = level["failures"].as_object().unwrap();
         let classes = ["grasp", "finger_collision", "surface_change", "object_lost", "timeout", "component_died"];
         assert_eq!(failures.len(), classes.len());
         for class in classes {
-            assert_eq!(failures[class].as_u64().unwrap(), u64::from(summary["failure"] == class), "{class}: {summary}");
+            let is_class = outcome.failure.is_some_and(|f| f.name() == class);
+            assert_eq!(failures[class].as_u64().unwrap(), u64::from(is_class), "{class}: {summary:?}");
         }
         let ok = level["successes"].as_u64().unwrap();
-        assert_eq!(ok, u64::from(summary["success"] == true), "{summary}");
-        let inaccurate = summary["success"] == false && summary["failure"].is_null();
-        assert_eq!(level["inaccurate"].as_u64().unwrap(), u64::from(inaccurate), "{summary}");
+        assert_eq!(ok, u64::from(outcome.success), "{summary:?}");
+        let inaccurate = !outcome.success && outcome.failure.is_none();
+        assert_eq!(level["inaccurate"].as_u64().unwrap(), u64::from(inaccurate), "{summary:?}");
         if inaccurate {
-            assert!(summary["final_error_ratio"].as_f64().unwrap() > 0.2, "{summary}");
+            assert!(outcome.final_error_ratio > 0.2, "{summary:?}");
         }
         let grasp = failures["grasp"].as_u64().unwrap();
         match level["success_rate"].as_f64() {

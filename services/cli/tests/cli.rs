@@ -2,6 +2,8 @@
 //! the same seed gives the same summary (lockstep determinism), and bad input is a one-line
 //! error with exit code 2.
 
+use inhand_recorder::Summary;
+use inhand_runtime::RunOptions;
 use std::process::Command;
 
 fn inhand(args: &[&str]) -> std::process::Output {
@@ -23,8 +25,8 @@ fn run_summary(dir: &std::path::Path) -> serde_json::Value {
 #[test]
 fn an_episode_writes_its_summary_and_repeats_exactly() {
     let base = std::env::temp_dir().join(format!("inhand-cli-{}", std::process::id()));
-    let mut first = run_summary(&base.join("a"));
-    let mut second = run_summary(&base.join("b"));
+    let first = run_summary(&base.join("a"));
+    let second = run_summary(&base.join("b"));
     for key in [
         "sim",
         "object",
@@ -43,9 +45,14 @@ fn an_episode_writes_its_summary_and_repeats_exactly() {
     ] {
         assert!(first.get(key).is_some(), "summary lacks {key}");
     }
-    assert_eq!(first["cycles"], 3000);
-    first.as_object_mut().unwrap().remove("wall_s");
-    second.as_object_mut().unwrap().remove("wall_s");
+    // The same episode, apart from the wall time and the run's own id and directory.
+    let episode = |summary: serde_json::Value| {
+        let summary: Summary = serde_json::from_value(summary).expect("a summary");
+        let options = RunOptions { run_id: None, out: None, ..summary.options.clone() };
+        Summary { wall_s: 0.0, options, ..summary }
+    };
+    let (first, second) = (episode(first), episode(second));
+    assert_eq!(first.outcome.cycles, 3000);
     assert_eq!(first, second, "the same seed must give the same episode");
     std::fs::remove_dir_all(base).unwrap();
 }

@@ -37,8 +37,6 @@ pub enum ExportError {
     Log(#[from] inhand_runtime::log::LogError),
     #[error("{file}: {message}")]
     Io { file: String, message: String },
-    #[error("the log's object: {0}")]
-    Object(String),
     #[error("the hand model: {0}")]
     Hand(String),
 }
@@ -124,8 +122,7 @@ fn object_schema(properties: &[(&str, &str)]) -> serde_json::Value {
 /// Writes the recording; returns the number of messages.
 pub fn export(contents: &LogContents, summary: Option<&str>, path: &Path) -> Result<u64, ExportError> {
     let header = &contents.header;
-    let object = ObjectSpec::from_toml_str(&header.object_toml, &header.object)
-        .map_err(|e| ExportError::Object(e.to_string()))?;
+    let object = &header.episode.object;
     let tree = LinkTree::shadow().map_err(ExportError::Hand)?;
     let file = path.display().to_string();
     let io = |e: std::io::Error| ExportError::Io { file: file.clone(), message: e.to_string() };
@@ -164,8 +161,8 @@ pub fn export(contents: &LogContents, summary: Option<&str>, path: &Path) -> Res
         ("gravity", header.gravity.clone()),
         ("pos_noise_m", header.pos_noise_m.to_string()),
         ("force_noise_n", header.force_noise.to_string()),
-        ("object_toml", header.object_toml.clone()),
-        ("config_toml", header.config_toml.clone()),
+        ("object_toml", header.episode.object.to_toml()),
+        ("config_toml", header.episode.config.to_toml()),
         ("truncated", contents.truncated.to_string()),
     ]
     .into_iter()
@@ -186,7 +183,7 @@ pub fn export(contents: &LogContents, summary: Option<&str>, path: &Path) -> Res
     let hand = SceneUpdate { deletions: vec![], entities: scene::hand_entities(&tree) };
     rec.write_proto("/scene/hand", start_ns, &hand)?;
     for record in &contents.records {
-        write_cycle(&mut rec, &tree, &object, record)?;
+        write_cycle(&mut rec, &tree, object, record)?;
     }
     let end_ns = contents.records.last().map_or(0, |r| r.truth.header.sim_time_ns);
     if let Some(text) = summary

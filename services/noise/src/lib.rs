@@ -197,8 +197,13 @@ mod tests {
 
         /// The realistic sensors, which draw noise, delay and drop readings.
         fn noisy_stage() -> NoiseStage {
-            let args =
-                EpisodeArgs { sensor: Some(inhand_model::config::SensorPreset::Realistic), ..EpisodeArgs::default() };
+            let args = EpisodeArgs {
+                settings: inhand_runtime::Settings {
+                    sensor: Some(inhand_model::config::SensorPreset::Realistic),
+                    ..Default::default()
+                },
+                ..EpisodeArgs::default()
+            };
             NoiseStage::new(&RunOptions::lockstep(args, "unit", "unused").resolve().expect("valid"))
         }
 

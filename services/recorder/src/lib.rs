@@ -16,7 +16,7 @@ pub use plot::{Line, TaskLines, Trajectory, overlay_svg, use_embedded_font};
 pub use summary::{RealtimeSummary, Rejected, Summary};
 
 use iceoryx2::prelude::Service;
-use inhand_frames::{COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FRAME_VERSION};
+use inhand_frames::{COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD};
 use inhand_runtime::Run;
 use inhand_runtime::exit::{Classify, ExitKind};
 use inhand_runtime::peer::PeerError;
@@ -109,7 +109,7 @@ impl Recorder {
     /// The recorder of `run`, its log at `log` (created, with the run's header).
     pub fn create(run: &Run, log: &std::path::Path) -> Result<Self, RecorderError> {
         let episode = &run.episode;
-        let header = log_header(run);
+        let header = LogHeader::of(run);
         Ok(Recorder {
             log: LogWriter::create(log, &header)?,
             header,
@@ -119,29 +119,6 @@ impl Recorder {
             realtime: run.options.realtime.then(summary::RealtimeTally::default),
             rejected: summary::Rejected::default(),
         })
-    }
-}
-
-/// The log's header for `run`.
-fn log_header(run: &Run) -> LogHeader {
-    let episode = &run.episode;
-    LogHeader {
-        frame_version: FRAME_VERSION,
-        run_id: run.run_id.clone(),
-        sim: run.sim().name().to_string(),
-        object: episode.object.name.clone(),
-        motion: episode.task.name().to_string(),
-        pos_noise_m: episode.pos_noise_m,
-        force_noise: episode.force_noise_n,
-        seed: episode.seed,
-        sensing: episode.sensing(),
-        config_toml: episode.config.to_toml(),
-        object_toml: episode.object.to_toml(),
-        gravity: episode.gravity.to_string(),
-        gravity_m_s2: episode.gravity.world_m_s2(),
-        realtime: run.options.realtime,
-        inject_fault: run.options.inject_fault.name(),
-        inject_every: run.options.inject_every,
     }
 }
 

@@ -110,15 +110,25 @@ pub struct EpisodeMetrics {
     pub sim_time_s: f64,
 }
 
+/// A number JSON wrote as null (serde_json's NaN and infinities) read back as NaN.
+fn null_is_nan<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+    Ok(<Option<f64> as serde::Deserialize>::deserialize(deserializer)?.unwrap_or(f64::NAN))
+}
+
 /// The figures `summary.json` reports.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Outcome {
     pub success: bool,
     pub failure: Option<Failure>,
+    // An episode cut short has no final error (NaN, written as JSON's null): read back as NaN.
+    #[serde(deserialize_with = "null_is_nan")]
     pub final_error_ratio: f64,
+    #[serde(deserialize_with = "null_is_nan")]
     pub max_tracking_error_ratio: f64,
+    #[serde(deserialize_with = "null_is_nan")]
     pub rms_tracking_error_ratio: f64,
     pub cycles: u64,
+    #[serde(deserialize_with = "null_is_nan")]
     pub sim_time_s: f64,
     /// Translation tasks: the angle the object turned by, at the end and at most (rad).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -138,7 +148,7 @@ pub struct Outcome {
     /// The largest mean planned contact force (the grip) the controller asked for: above its
     /// `grip_force_n`, the load-adaptive grip sensed slip or lifted for the release, or the
     /// plan carried a load.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_nan")]
     pub max_grip_n: f64,
     /// How far the object moved along the contact normals (world y, the grasp axis from the
     /// thumb to the fingers) while held at its release pose: from the release to the hold's

@@ -8,8 +8,8 @@ use inhand_frames::GroundTruth;
 use inhand_frames::validate::RejectCounts;
 use inhand_model::config::{Preset, Reference, SensingConfig};
 use inhand_model::gravity::Gravity;
-use inhand_runtime::Run;
 use inhand_runtime::log::LogHeader;
+use inhand_runtime::{Run, RunOptions};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -49,6 +49,9 @@ pub struct Summary {
     /// Bad frames rejected on the way, and commands the guard changed.
     #[serde(default)]
     pub rejected: Rejected,
+    /// The run's options as given, whole (the fields above name what they resolved to).
+    #[serde(default)]
+    pub options: RunOptions,
 }
 
 /// What the components refused or changed (frames of another run, repeats, non-finite or
@@ -143,7 +146,7 @@ fn default_reference() -> String {
 impl Summary {
     /// The summary of the episode the log `header` describes, run as `run` says.
     pub fn new(header: &LogHeader, run: &Run, outcome: Outcome, wall_s: f64) -> Self {
-        let episode = &run.options.episode;
+        let settings = &run.options.episode.settings;
         Self {
             sim: header.sim.clone(),
             object: header.object.clone(),
@@ -151,17 +154,18 @@ impl Summary {
             pos_noise_m: header.pos_noise_m,
             force_noise: header.force_noise,
             seed: header.seed,
-            preset: episode.preset.name().into(),
-            config_file: episode.config.as_ref().map(|c| c.display().to_string()),
+            preset: settings.preset.name().into(),
+            config_file: settings.config.as_ref().map(|c| c.display().to_string()),
             reference: run.episode.task.reference(&run.episode.config.timing).name().into(),
-            sensor: episode.sensor.map(|s| s.name().to_string()),
+            sensor: settings.sensor.map(|s| s.name().to_string()),
             sensing: header.sensing.clone(),
-            gravity: episode.gravity.to_string(),
-            gravity_m_s2: episode.gravity.world_m_s2(),
+            gravity: settings.gravity.to_string(),
+            gravity_m_s2: settings.gravity.world_m_s2(),
             outcome,
             wall_s,
             realtime: None,
             rejected: Rejected::default(),
+            options: run.options.clone(),
         }
     }
 
@@ -176,5 +180,42 @@ impl Summary {
         let text = std::fs::read_to_string(path)
             .map_err(|e| RecorderError::Output { file: file.clone(), message: e.to_string() })?;
         serde_json::from_str(&text).map_err(|e| RecorderError::Output { file, message: e.to_string() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::Failure;
+
+    #[test]
+    fn a_summary_reads_back_also_when_the_episode_was_cut_short() {
+        let run = RunOptions { run_id: Some("t".into()), ..RunOptions::default() }.resolve().unwrap();
+        let header = LogHeader::of(&run);
+        let outcome = Outcome {
+            success: false,
+            failure: Some(Failure::ComponentDied),
+            final_error_ratio: f64::NAN,
+            max_tracking_error_ratio: 0.01,
+            rms_tracking_error_ratio: 0.005,
+            cycles: 120,
+            sim_time_s: 0.12,
+            orientation_drift_rad: None,
+            max_orientation_drift_rad: None,
+            translation_drift_m: None,
+            max_translation_drift_m: None,
+            contacts_lost: 0,
+            max_grip_n: 1.5,
+            hold_sag_m: None,
+        };
+        let summary = Summary::new(&header, &run, outcome, 0.2);
+        let file = std::env::temp_dir().join(format!("inhand-summary-{}.json", std::process::id()));
+        summary.write(&file).unwrap();
+        let back = Summary::read(&file).unwrap();
+        std::fs::remove_file(&file).unwrap();
+        assert!(back.outcome.final_error_ratio.is_nan());
+        let known =
+            |s: &Summary| Summary { outcome: Outcome { final_error_ratio: 0.0, ..s.outcome.clone() }, ..s.clone() };
+        assert_eq!(known(&back), known(&summary));
     }
 }

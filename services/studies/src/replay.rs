@@ -10,13 +10,11 @@ use inhand_controller_process::ControllerStage;
 use inhand_frames::{FINGERS, JointCommand, Phase};
 use inhand_launcher::bad_input::BadInput;
 use inhand_launcher::launcher::LaunchError;
-use inhand_model::config::{InhandConfig, Preset};
-use inhand_model::gravity::Gravity;
+use inhand_model::config::InhandConfig;
 use inhand_model::hand::HandModel;
-use inhand_model::task::Task;
 use inhand_recorder::{LogContents, LogHeader, Summary, overlay_svg, read_log};
-use inhand_runtime::run::{Fault, FaultPlan};
-use inhand_runtime::{Engine, EpisodeArgs, RunOptions};
+use inhand_runtime::run::FaultPlan;
+use inhand_runtime::{Engine, EpisodeArgs, RunOptions, Settings};
 use plotters::style::{BLUE, GREEN, MAGENTA, RED};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -81,15 +79,9 @@ fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
     Ok((log, contents))
 }
 
-pub(crate) fn task_of(header: &LogHeader) -> Result<Task, BadInput> {
-    Task::from_name(&header.motion)
-        .ok_or_else(|| BadInput::rule(format!("the log's motion {:?} is unknown", header.motion)))
-}
-
 /// The recorded configuration, with `config`'s keys set over it.
 pub(crate) fn configuration(header: &LogHeader, config: Option<&Path>) -> Result<InhandConfig, BadInput> {
-    let recorded = InhandConfig::from_toml_str_over(Preset::Inhand, &header.config_toml, "the log's configuration")
-        .map_err(BadInput::cause)?;
+    let recorded = header.episode.config.clone();
     let Some(file) = config else { return Ok(recorded) };
     let text = std::fs::read_to_string(file).map_err(|e| BadInput::input(format!("config {}", file.display()), e))?;
     InhandConfig::from_toml_str_over_config(&recorded, &text, &file.display().to_string()).map_err(BadInput::cause)
@@ -122,10 +114,8 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
     let (log, contents) = read(run_dir)?;
     let header = &contents.header;
     let config_values = configuration(header, config)?;
-    let task = task_of(header)?;
-    let fault = <Fault as clap::ValueEnum>::from_str(&header.inject_fault, false)
-        .map_err(|_| BadInput::rule(format!("the log's injected fault {:?} is unknown", header.inject_fault)))?;
-    let faults = FaultPlan { fault, every: header.inject_every.max(1) };
+    let task = header.episode.task;
+    let faults = FaultPlan { fault: header.options.inject_fault, every: header.options.inject_every.max(1) };
     let mut stage = ControllerStage::for_episode(&config_values, task, faults);
     let hand = HandModel::shadow();
     let mut result = ControllerReplay {
@@ -183,21 +173,18 @@ pub fn controller(run_dir: &Path, config: Option<&Path>, plot: &Path) -> Result<
 pub fn open_loop_options(log: &Path, header: &LogHeader, sim: Engine, out: &Path) -> Result<RunOptions, BadInput> {
     let io = |file: &Path, e: std::io::Error| BadInput::input(format!("{}", file.display()), e);
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
+    // The files the options named may be gone or elsewhere: the resolved episode's own.
+    let recorded = &header.episode;
     let (config, object) = (out.join("config.toml"), out.join("object.toml"));
-    std::fs::write(&config, &header.config_toml).map_err(|e| io(&config, e))?;
-    std::fs::write(&object, &header.object_toml).map_err(|e| io(&object, e))?;
-    let gravity: Gravity = header.gravity.parse().map_err(|e| BadInput::input("the log's gravity", e))?;
+    std::fs::write(&config, recorded.config.to_toml()).map_err(|e| io(&config, e))?;
+    std::fs::write(&object, recorded.object.to_toml()).map_err(|e| io(&object, e))?;
     let episode = EpisodeArgs {
         object: object.display().to_string(),
-        motion: header.motion.clone(),
-        pos_noise: header.pos_noise_m,
-        force_noise: header.force_noise,
-        seed: header.seed,
-        config: Some(config),
-        preset: Preset::Inhand,
-        reference: None,
-        sensor: None,
-        gravity,
+        motion: recorded.task.name().to_string(),
+        pos_noise: recorded.pos_noise_m,
+        force_noise: recorded.force_noise_n,
+        seed: recorded.seed,
+        settings: Settings { config: Some(config), gravity: recorded.gravity, ..Settings::default() },
     };
     let log = std::path::absolute(log).map_err(|e| io(log, e))?;
     Ok(RunOptions { episode, sim, out: Some(out.to_path_buf()), play_commands: Some(log), ..RunOptions::default() })
@@ -208,14 +195,10 @@ pub fn open_loop_options(log: &Path, header: &LogHeader, sim: Engine, out: &Path
 pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> anyhow::Result<OpenLoopReplay> {
     let (log, recorded) = read(run_dir)?;
     let header = &recorded.header;
-    let recorded_sim = header.sim.clone();
-    let sim = match sim {
-        Some(sim) => sim,
-        None => <Engine as clap::ValueEnum>::from_str(&recorded_sim, false)
-            .map_err(|_| BadInput::rule(format!("the log's simulator {recorded_sim:?} is unknown")))?,
-    };
-    let task = task_of(header)?;
-    if header.realtime {
+    let recorded_sim = header.options.sim;
+    let sim = sim.unwrap_or(recorded_sim);
+    let task = header.episode.task;
+    if header.options.realtime {
         eprintln!("inhand replay: the log is of a --realtime run; the replay steps in lockstep and need not match it");
     }
     let out = out.map_or_else(|| log.with_file_name("replay-open-loop"), Path::to_path_buf);
@@ -228,7 +211,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
     let mut result = OpenLoopReplay {
         log: log.display().to_string(),
         sim: sim.name().to_string(),
-        recorded_sim,
+        recorded_sim: recorded_sim.name().to_string(),
         out: out.display().to_string(),
         cycles: 0,
         identical_poses: 0,
@@ -239,7 +222,7 @@ pub fn open_loop(run_dir: &Path, sim: Option<Engine>, out: Option<&Path>) -> any
         max_difference_of_scale: 0.0,
         success: summary.outcome.success,
         recorded_success,
-        expected_bit_exact: sim.name() == header.sim && !header.realtime,
+        expected_bit_exact: sim == recorded_sim && !header.options.realtime,
     };
     for (a, b) in recorded.records.iter().zip(&replayed.records) {
         result.cycles += 1;

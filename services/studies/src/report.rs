@@ -139,8 +139,8 @@ fn markdown(
          (the paper's: a step). Every number is set beside the paper's only with this controller named; where it is \
          not the paper's (`--preset paper`), the difference is inhand's changes: `inhand ablate` measures each alone.\n",
         plan.settings.preset.name(),
-        plan.settings.file.as_ref().map_or(String::new(), |f| format!(" with {} over it", f.display())),
-        if plan.settings.preset == Preset::Paper && plan.settings.file.is_none() {
+        plan.settings.config.as_ref().map_or(String::new(), |f| format!(" with {} over it", f.display())),
+        if plan.settings.preset == Preset::Paper && plan.settings.config.is_none() {
             "This is what the paper specifies (eq. 1–6, raw readings, no spacing guard), with inhand's choices where it is silent (docs/design.md)."
         } else {
             "This is not the paper preset: see `inhand config --preset paper` for that."
@@ -167,7 +167,7 @@ fn markdown(
         match o {
             Some(o) => {
                 worst = worst.max(o.max_tracking_error_ratio);
-                let failure = o.failure.map_or("–".to_string(), |f| format!("{f:?}"));
+                let failure = o.failure.map_or("–".to_string(), |f| f.name().to_string());
                 let _ = writeln!(
                     md,
                     "| {} | {} | {noise} | {} | {failure} | {:.1} % | {:.1} % | {:.1} % |",
@@ -180,7 +180,7 @@ fn markdown(
                 );
             }
             None => {
-                let failure = result.failure().map_or("–".to_string(), |f| format!("{f:?}"));
+                let failure = result.failure().map_or("–".to_string(), |f| f.name().to_string());
                 let _ = writeln!(md, "| {} | {} | {noise} | false | {failure} | – | – | – |", e.motion, e.object);
             }
         }

@@ -1,35 +1,12 @@
 //! The configuration choice of the commands that run many episodes (`--preset`, `--config`,
 //! `--reference`, `--sensor`, `--gravity`): checked once before any episode starts, and handed to each episode as its
-//! own command-line options.
+//! own command-line options. `Settings` is the runtime's (an episode's own), so both
+//! spell each option once.
 
 use inhand_launcher::bad_input::BadInput;
 use inhand_launcher::launcher::LaunchError;
-use inhand_model::config::{ConfigError, InhandConfig, Preset, Reference, SensorPreset};
-use inhand_model::gravity::Gravity;
-use inhand_runtime::EpisodeArgs;
-use std::path::{Path, PathBuf};
-use std::str::FromStr;
-
-#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
-pub struct Settings {
-    /// The configuration the file's keys override: `inhand` (this project's controller) or
-    /// `paper` (what the paper specifies, with step references).
-    #[arg(long, value_enum, default_value = "inhand")]
-    pub preset: Preset,
-    /// Controller gains and episode timing over the preset's (see `inhand config`).
-    #[arg(long = "config")]
-    pub file: Option<PathBuf>,
-    /// Shape of the translate-y and rotate-y references (default: the command's or the
-    /// configuration's).
-    #[arg(long, value_enum)]
-    pub reference: Option<Reference>,
-    /// The tactile sensor the noise injector models (see `inhand run --sensor`).
-    #[arg(long, value_enum)]
-    pub sensor: Option<SensorPreset>,
-    /// Where gravity points, relative to the hand (see `inhand run --gravity`).
-    #[arg(long, default_value = "axis", value_parser = clap::builder::ValueParser::new(Gravity::from_str))]
-    pub gravity: Gravity,
-}
+pub use inhand_runtime::Settings;
+use std::path::Path;
 
 /// Writes a config file: `base`'s keys (if any), then each `(table, key, value)` over them,
 /// under a comment line `note`.
@@ -58,32 +35,4 @@ pub fn write_config(
         std::fs::create_dir_all(dir).map_err(|e| fail(dir, e.to_string()))?;
     }
     std::fs::write(file, format!("# {note}\n{table}")).map_err(|e| fail(file, e.to_string()))
-}
-
-impl Settings {
-    /// The configuration every episode will run with, or the file's error.
-    pub fn resolve(&self) -> Result<InhandConfig, ConfigError> {
-        InhandConfig::load_with(self.preset, self.sensor, self.file.as_deref(), self.reference)
-    }
-
-    /// These settings with `reference` where they name none (the sweeps' default: the step).
-    pub fn or_reference(&self, reference: Reference) -> Self {
-        Self { reference: Some(self.reference.unwrap_or(reference)), ..self.clone() }
-    }
-
-    /// One episode of these settings.
-    pub fn episode(&self, object: &str, motion: &str, noise: (f64, f64), seed: u64) -> EpisodeArgs {
-        EpisodeArgs {
-            object: object.into(),
-            motion: motion.into(),
-            pos_noise: noise.0,
-            force_noise: noise.1,
-            seed,
-            config: self.file.clone(),
-            preset: self.preset,
-            reference: self.reference,
-            sensor: self.sensor,
-            gravity: self.gravity,
-        }
-    }
 }

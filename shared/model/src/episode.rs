@@ -7,7 +7,7 @@ use crate::object::ObjectSpec;
 use crate::task::Task;
 
 /// The validated episode: what every component computes from.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Episode {
     pub object: ObjectSpec,
     pub task: Task,

@@ -97,6 +97,21 @@ impl FromStr for Gravity {
     }
 }
 
+/// Stored as spelled on the command line (a name, or `X,Y,Z`: Rust prints each number so that it
+/// parses back to the same bits).
+impl serde::Serialize for Gravity {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Gravity {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

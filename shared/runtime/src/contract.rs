@@ -18,6 +18,8 @@ use std::collections::BTreeMap;
 #[derive(Debug, Serialize)]
 pub struct Contract {
     pub frame_version: u32,
+    /// The episode log's format version (its magic and layout: `log.rs`).
+    pub log_version: u32,
     pub iceoryx2_version: &'static str,
     /// Every frame type's layout (as `inhand layout --json`).
     pub layout: ProtocolLayout,
@@ -112,6 +114,7 @@ pub fn contract() -> Contract {
     let phases = [Phase::Grasp, Phase::Stabilise, Phase::Manipulate, Phase::Done];
     Contract {
         frame_version: inhand_frames::FRAME_VERSION,
+        log_version: crate::log::LOG_VERSION,
         iceoryx2_version: inhand_frames::ICEORYX2_VERSION,
         layout: protocol_layout(),
         domain_prefix: transport::PREFIX_PATTERN,

@@ -107,6 +107,7 @@ impl Classify for RunError {
     }
 }
 
+#[cfg(feature = "clap")]
 /// The `main` of a component binary: parse the run's options, validate them, run `body`,
 /// and turn any error into one line on stderr and the exit status of its kind.
 pub fn component_main<E: std::fmt::Display + Classify>(

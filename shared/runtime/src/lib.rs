@@ -4,7 +4,12 @@
 //! input), `sink` (joins the streams by cycle) — with their handshake and peer errors
 //! (`peer`) and their in-memory driver (`memory`), exit statuses, the contract, the frames'
 //! layouts and the episode log. The frames are `inhand-frames`, the model `inhand-model`.
+//!
+//! The `clap` feature adds the command line: the run options' clap derives, the component
+//! binaries' `main` and the contract (which lists those options). Binaries turn it on; a
+//! library linking the runtime need not.
 
+#[cfg(feature = "clap")]
 pub mod contract;
 pub mod exit;
 pub mod futex_event;
@@ -25,4 +30,4 @@ pub mod transport;
 
 pub use inhand_frames::{Component, Engine};
 pub use inhand_model::Episode;
-pub use run::{EpisodeArgs, Fault, Placement, Run, RunOptions};
+pub use run::{EpisodeArgs, Fault, Placement, Run, RunOptions, Settings};

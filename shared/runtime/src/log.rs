@@ -7,10 +7,12 @@
 //! field by field (the frames' `#[repr(C)]` layout, which has no implicit padding) with a
 //! one-byte tag before the optional command, so readers in other languages decode it with
 //! the frames' own layout (`bridge_pybullet.log` does, into numpy arrays). The header is JSON
-//! and carries everything a replay needs: the configuration and the object as the files that
-//! give them back, and gravity.
+//! and carries everything a replay needs: the run's options and the resolved episode (object,
+//! configuration, gravity), each whole.
 
+use crate::run::{Run, RunOptions};
 use inhand_frames::{GroundTruth, JointCommand, SimState};
+use inhand_model::Episode;
 use inhand_model::config::SensingConfig;
 use serde::{Deserialize, Serialize};
 use std::io::{BufWriter, Read, Write};
@@ -18,15 +20,21 @@ use std::path::Path;
 
 pub const LOG_MAGIC: &[u8; 8] = b"INHNDLOG";
 /// Bump when [`LogHeader`] or [`LogRecord`] change.
-pub const LOG_VERSION: u32 = 5;
+pub const LOG_VERSION: u32 = 6;
 /// No record is this large; a larger length prefix is garbage.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
 
-/// Who and what the episode was.
+/// Who and what the episode was: the run's options and the episode they resolved to, each
+/// whole (what `inhand replay` runs again from), and the names `summary.json` gives them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LogHeader {
     pub frame_version: u32,
     pub run_id: String,
+    /// The run's options as given (`inhand run`'s flags).
+    pub options: RunOptions,
+    /// What they resolved to: the object, task, noise, seed, configuration and gravity.
+    pub episode: Episode,
+    /// At a glance, named as in `summary.json`.
     pub sim: String,
     pub object: String,
     pub motion: String,
@@ -35,18 +43,31 @@ pub struct LogHeader {
     pub seed: u64,
     /// The sensor model the noise injector ran (`--sensor`, `[sensing]`, the white noise).
     pub sensing: SensingConfig,
-    /// The configuration the episode ran, as a file that gives it back over either preset.
-    pub config_toml: String,
-    /// The object, as an object file.
-    pub object_toml: String,
     /// `--gravity` as given, and the world vector it was.
     pub gravity: String,
     pub gravity_m_s2: [f64; 3],
-    /// The run stepped at wall-clock rate (a replay cannot reproduce it exactly).
-    pub realtime: bool,
-    /// `--inject-fault` and `--inject-every`: a replay injects the same faults.
-    pub inject_fault: String,
-    pub inject_every: u64,
+}
+
+impl LogHeader {
+    /// The header of `run`'s log.
+    pub fn of(run: &Run) -> Self {
+        let episode = &run.episode;
+        LogHeader {
+            frame_version: inhand_frames::FRAME_VERSION,
+            run_id: run.run_id.clone(),
+            options: run.options.clone(),
+            episode: episode.clone(),
+            sim: run.sim().name().to_string(),
+            object: episode.object.name.clone(),
+            motion: episode.task.name().to_string(),
+            pos_noise_m: episode.pos_noise_m,
+            force_noise: episode.force_noise_n,
+            seed: episode.seed,
+            sensing: episode.sensing(),
+            gravity: episode.gravity.to_string(),
+            gravity_m_s2: episode.gravity.world_m_s2(),
+        }
+    }
 }
 
 /// One cycle: the true state, what the controller sensed, and its answer (none for the last).
@@ -227,24 +248,8 @@ mod tests {
     }
 
     fn header() -> LogHeader {
-        LogHeader {
-            frame_version: 1,
-            run_id: "t".into(),
-            sim: "rapier".into(),
-            object: "cylinder".into(),
-            motion: "translate-y".into(),
-            pos_noise_m: 0.0,
-            force_noise: 0.0,
-            seed: 1,
-            sensing: SensingConfig::default(),
-            config_toml: "[controller]\n".into(),
-            object_toml: "shape = \"sphere\"\n".into(),
-            gravity: "axis".into(),
-            gravity_m_s2: [0.0, 0.0, -9.81],
-            realtime: false,
-            inject_fault: "none".into(),
-            inject_every: 100,
-        }
+        let run = RunOptions { run_id: Some("t".into()), ..RunOptions::default() }.resolve().expect("the defaults");
+        LogHeader::of(&run)
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! A run, defined once: [`RunOptions`] holds every option of one episode and of the run that
 //! executes it. `inhand run` and every component binary flatten it into their command line,
 //! [`RunOptions::to_args`] turns it back into a child's arguments, and [`RunOptions::resolve`]
-//! is the one place that validates it, so that processes started one by one agree.
+//! is the one place that validates it, so that processes started one by one agree. The options
+//! are serde too (keys named as the flags, with underscores): the episode log's header and
+//! `summary.json` store them whole.
 
 use crate::service::Events;
 use inhand_frames::component::Engine;
@@ -11,48 +13,32 @@ use inhand_model::gravity::Gravity;
 use inhand_model::object::{ObjectError, ObjectSpec};
 use inhand_model::task::Task;
 use std::path::PathBuf;
-use std::str::FromStr;
 use std::time::Duration;
 
 /// What an episode computes: object, motion, noise, seed and the controller's config.
-#[derive(Debug, Clone, PartialEq, clap::Args)]
-#[command(allow_negative_numbers = true)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[cfg_attr(feature = "clap", command(allow_negative_numbers = true))]
+#[serde(default)]
 pub struct EpisodeArgs {
     /// Object preset (sphere, cylinder, box) or an object FILE.toml.
-    #[arg(long, default_value = "cylinder")]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "cylinder"))]
     pub object: String,
     /// Task: translate-y, rotate-y or figure-eight.
-    #[arg(long, default_value = "translate-y")]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "translate-y"))]
     pub motion: String,
     /// Contact position noise σ_p, metres per axis.
-    #[arg(long, default_value_t = 0.0)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0.0))]
     pub pos_noise: f64,
     /// Contact force noise σ_f, newtons.
-    #[arg(long, default_value_t = 0.0)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0.0))]
     pub force_noise: f64,
     /// Seed of the noise injector.
-    #[arg(long, default_value_t = 1)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub seed: u64,
-    /// Controller gains and episode timing over the preset's (see `inhand config`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// The configuration the file's keys override: `inhand` (this project's controller) or
-    /// `paper` (what the paper specifies, with step references).
-    #[arg(long, value_enum, default_value = "inhand")]
-    pub preset: Preset,
-    /// Shape of the translate-y and rotate-y references (default: the configuration's,
-    /// `timing.reference`).
-    #[arg(long, value_enum)]
-    pub reference: Option<Reference>,
-    /// The tactile sensor the noise injector models (its `[sensing]` table, under the
-    /// `--config` file's keys); `--pos-noise`/`--force-noise`, when given, set its white noise.
-    #[arg(long, value_enum)]
-    pub sensor: Option<SensorPreset>,
-    /// Where gravity points, relative to the hand: axis (along the object's axis), palm-down,
-    /// palm-up, thumb-down, thumb-up (along the contact normals), sideways, or a world vector
-    /// X,Y,Z in m/s².
-    #[arg(long, default_value = "axis", value_parser = clap::builder::ValueParser::new(Gravity::from_str))]
-    pub gravity: Gravity,
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub settings: Settings,
 }
 
 impl Default for EpisodeArgs {
@@ -63,54 +49,105 @@ impl Default for EpisodeArgs {
             pos_noise: 0.0,
             force_noise: 0.0,
             seed: 1,
-            config: None,
-            preset: Preset::Inhand,
-            reference: None,
-            sensor: None,
-            gravity: Gravity::Axis,
+            settings: Settings::default(),
+        }
+    }
+}
+
+/// The configuration an episode runs with: a preset, a file over it, the reference's shape,
+/// the sensor and gravity. The commands that run many episodes take it once for all of them.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct Settings {
+    /// Controller gains and episode timing over the preset's (see `inhand config`).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub config: Option<PathBuf>,
+    /// The configuration the file's keys override: `inhand` (this project's controller) or
+    /// `paper` (what the paper specifies, with step references).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "inhand"))]
+    pub preset: Preset,
+    /// Shape of the translate-y and rotate-y references (default: the command's, else the
+    /// configuration's `timing.reference`).
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
+    pub reference: Option<Reference>,
+    /// The tactile sensor the noise injector models (its `[sensing]` table, under the
+    /// `--config` file's keys); `--pos-noise`/`--force-noise`, when given, set its white noise.
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
+    pub sensor: Option<SensorPreset>,
+    /// Where gravity points, relative to the hand: axis (along the object's axis), palm-down,
+    /// palm-up, thumb-down, thumb-up (along the contact normals), sideways, or a world vector
+    /// X,Y,Z in m/s².
+    #[cfg_attr(feature = "clap", arg(long, default_value = "axis", value_parser = clap::builder::ValueParser::new(<Gravity as std::str::FromStr>::from_str)))]
+    pub gravity: Gravity,
+}
+
+impl Settings {
+    /// The configuration every episode of these settings runs with, or the file's error.
+    pub fn resolve(&self) -> Result<InhandConfig, ConfigError> {
+        InhandConfig::load_with(self.preset, self.sensor, self.config.as_deref(), self.reference)
+    }
+
+    /// These settings with `reference` where they name none (the sweeps' default: the step).
+    pub fn or_reference(&self, reference: Reference) -> Self {
+        Self { reference: Some(self.reference.unwrap_or(reference)), ..self.clone() }
+    }
+
+    /// One episode of these settings.
+    pub fn episode(&self, object: &str, motion: &str, noise: (f64, f64), seed: u64) -> EpisodeArgs {
+        EpisodeArgs {
+            object: object.into(),
+            motion: motion.into(),
+            pos_noise: noise.0,
+            force_noise: noise.1,
+            seed,
+            settings: self.clone(),
         }
     }
 }
 
 /// Every option of one run: the episode and how the run executes it.
-#[derive(Debug, Clone, PartialEq, clap::Args)]
-#[command(allow_negative_numbers = true)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[cfg_attr(feature = "clap", command(allow_negative_numbers = true))]
+#[serde(default)]
 pub struct RunOptions {
-    #[command(flatten)]
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
     pub episode: EpisodeArgs,
     /// The physics engine of the run's simulator process.
-    #[arg(long, value_enum, default_value = "rapier")]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "rapier"))]
     pub sim: Engine,
     /// The run id every process of one run shares (isolates its shared memory); `inhand run`
     /// makes a fresh one, a component started by hand must be given it.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub run_id: Option<String>,
     /// Where the recorder writes the log, the summary and the plots (default
     /// runs/OBJECT-MOTION-SEED).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: Option<PathBuf>,
     /// A peer silent this long is taken for dead.
-    #[arg(long, default_value_t = 2000)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 2000))]
     pub peer_timeout_ms: u64,
     /// How long to wait for every component to be up.
-    #[arg(long, default_value_t = 20000)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 20000))]
     pub startup_timeout_ms: u64,
     /// Step at wall-clock rate (`--rate`) with the latest command, instead of in lockstep; the
     /// summary adds deadline misses, late commands and the step jitter.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub realtime: bool,
     /// Steps per second of wall time with `--realtime` (the step's simulated length stays
     /// `timing.step_s`: 1000 Hz with the default 1 ms is real time).
-    #[arg(long, default_value_t = 1000.0)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1000.0))]
     pub rate: f64,
     /// Busy-poll instead of blocking on events: for latency measurements on machines with a
     /// core per process to spare; never the default.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub spin: bool,
     /// The wake-up events of the run's processes: `futex` (a semaphore in shared memory; the
     /// default with rapier) or `socket` (iceoryx2's standard `ipc` service, which the Python
     /// bridge speaks; the default and the only choice with PyBullet and MuJoCo).
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub events: Option<Events>,
     /// Where the launcher puts the run's processes (components ignore it): `core`, the control
     /// path on a core of its own and the recorder on another idle one, if any (the default in
@@ -118,18 +155,18 @@ pub struct RunOptions {
     /// an idle one); `split`, the control path on the last
     /// core and the recorder on the first; `free`, wherever the scheduler likes (the default in
     /// real time).
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub placement: Option<Placement>,
     /// Fault injection for robustness tests: the noise injector corrupts sensed states, or the
     /// controller its commands (after its guard), every `--inject-every` cycles.
-    #[arg(long, value_enum, default_value = "none")]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "none"))]
     pub inject_fault: Fault,
     /// Cycles between two injected faults.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..)))]
     pub inject_every: u64,
     /// The controller process plays the commands of this episode log, cycle by cycle, instead
     /// of computing them (`inhand replay --open-loop`).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub play_commands: Option<PathBuf>,
 }
 
@@ -155,7 +192,9 @@ impl Default for RunOptions {
 }
 
 /// A fault to inject (`--inject-fault`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
 pub enum Fault {
     None,
     /// A NaN force in a sensed state.
@@ -170,14 +209,17 @@ pub enum Fault {
     OutOfRangeCommand,
 }
 
-/// The command-line spelling of a value-enum variant.
-fn value_name(value: &impl clap::ValueEnum) -> String {
-    value.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
-}
-
 impl Fault {
-    pub fn name(self) -> String {
-        value_name(&self)
+    /// The command-line spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::None => "none",
+            Fault::NanState => "nan-state",
+            Fault::ForeignState => "foreign-state",
+            Fault::RepeatState => "repeat-state",
+            Fault::NanCommand => "nan-command",
+            Fault::OutOfRangeCommand => "out-of-range-command",
+        }
     }
 }
 
@@ -250,7 +292,7 @@ impl EpisodeArgs {
             }
         }
         let object = ObjectSpec::resolve(&self.object)?;
-        let config = InhandConfig::load_with(self.preset, self.sensor, self.config.as_deref(), self.reference)?;
+        let config = self.settings.resolve()?;
         Ok(Episode {
             object,
             task,
@@ -259,7 +301,7 @@ impl EpisodeArgs {
             force_noise_n: if self.force_noise > 0.0 { self.force_noise } else { config.sensing.force_sigma_n },
             seed: self.seed,
             config,
-            gravity: self.gravity,
+            gravity: self.settings.gravity,
         })
     }
 
@@ -336,17 +378,18 @@ impl RunOptions {
             format!("--force-noise={}", e.force_noise),
             format!("--seed={}", e.seed),
         ];
-        if let Some(config) = &e.config {
+        let settings = &e.settings;
+        if let Some(config) = &settings.config {
             args.push(format!("--config={}", config.display()));
         }
-        args.push(format!("--preset={}", e.preset.name()));
-        if let Some(reference) = e.reference {
+        args.push(format!("--preset={}", settings.preset.name()));
+        if let Some(reference) = settings.reference {
             args.push(format!("--reference={}", reference.name()));
         }
-        if let Some(sensor) = e.sensor {
+        if let Some(sensor) = settings.sensor {
             args.push(format!("--sensor={}", sensor.name()));
         }
-        args.push(format!("--gravity={}", e.gravity));
+        args.push(format!("--gravity={}", settings.gravity));
         args.push(format!("--sim={}", self.sim.name()));
         if let Some(events) = self.events {
             args.push(format!("--events={}", events.name()));
@@ -378,7 +421,8 @@ impl RunOptions {
 }
 
 /// How the launcher places a run's processes on the cores.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Placement {
     /// The control path on a core that no other run of this user holds (else free), the
@@ -465,7 +509,7 @@ pub fn validate_run_id(run_id: &str) -> Result<(), RunIdError> {
     if ok { Ok(()) } else { Err(RunIdError(run_id.to_string())) }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "clap"))]
 mod tests {
     //! Serialising run options and parsing them back gives the same options, for any values.
     use super::*;
@@ -547,11 +591,13 @@ mod tests {
                         pos_noise: finite(pos),
                         force_noise: finite(force),
                         seed,
-                        config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
-                        preset,
-                        reference,
-                        sensor,
-                        gravity,
+                        settings: Settings {
+                            config: config.filter(|c| !c.is_empty()).map(PathBuf::from),
+                            preset,
+                            reference,
+                            sensor,
+                            gravity,
+                        },
                     },
                     sim,
                     run_id,
@@ -576,6 +622,25 @@ mod tests {
         fn parse_of_to_args_gives_the_options_back(options in options()) {
             prop_assert_eq!(parse(&options.to_args()), options);
         }
+    }
+
+    proptest! {
+        #[test]
+        fn serde_of_the_options_gives_them_back(mut options in options()) {
+            // JSON has no infinities; every finite value must come back to the bit.
+            for v in [&mut options.rate, &mut options.episode.pos_noise, &mut options.episode.force_noise] {
+                *v = if v.is_finite() { *v } else { 1.5 };
+            }
+            let json = serde_json::to_string(&options).expect("serialises");
+            prop_assert_eq!(serde_json::from_str::<RunOptions>(&json).expect("parses back"), options);
+        }
+    }
+
+    #[test]
+    fn missing_keys_are_the_defaults() {
+        let options: RunOptions = serde_json::from_str(r#"{"sim": "mujoco", "seed": 7}"#).expect("parses");
+        let expected = EpisodeArgs { seed: 7, ..EpisodeArgs::default() };
+        assert_eq!(options, RunOptions { sim: Engine::Mujoco, episode: expected, ..RunOptions::default() });
     }
 
     #[test]
@@ -611,7 +676,7 @@ mod tests {
         std::fs::write(&file, "[engine]\nfriction_cone = \"pyramidal\"\n").unwrap();
         let with = |sim| {
             let mut o = RunOptions { sim, ..RunOptions::default() };
-            o.episode.config = Some(file.clone());
+            o.episode.settings.config = Some(file.clone());
             o.resolve().err().map(|e| e.to_string())
         };
         let (rapier, pybullet, mujoco) = (with(Engine::Rapier), with(Engine::Pybullet), with(Engine::Mujoco));

@@ -51,7 +51,8 @@ impl iceoryx2::service::Service for FutexIpc {
 impl iceoryx2::service::internal::ServiceInternal<FutexIpc> for FutexIpc {}
 
 /// Which wake-up events a run's processes use: every process of a run must use the same.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Events {
     /// A futex in shared memory ([`FutexIpc`]): runs of Rust processes only.

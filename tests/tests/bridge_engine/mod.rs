@@ -1,6 +1,7 @@
 //! What every engine of the Python bridge must do the same way, as one check each for
 //! `pybullet.rs` and `mujoco.rs` to call with their `--sim`.
 
+use inhand_frames::validate::RejectCounts;
 use inhand_tests::{SHORT_CYCLES, binary, fresh_dir, inhand_run, short_config, summary_of};
 use std::process::Command;
 
@@ -8,17 +9,18 @@ use std::process::Command;
 /// 100 cycles from the first, as the Rust simulator counts them), never applied (the joints
 /// hold their last targets), and the episode still succeeds.
 pub fn holds_through_corrupt_commands_and_counts_them(sim: &str) {
-    for (fault, counter) in [("nan-command", "non_finite"), ("out-of-range-command", "out_of_range")] {
+    type Count = fn(&RejectCounts) -> u64;
+    let counters: [(&str, Count); 2] =
+        [("nan-command", |c| c.non_finite), ("out-of-range-command", |c| c.out_of_range)];
+    for (fault, counter) in counters {
         let out = fresh_dir(&format!("{sim}fault"));
         let config = short_config();
         let args = ["--sim", sim, "--motion", "rotate-y", "--inject-fault", fault, "--config"];
         let summary = summary_of(&inhand_run(&[&args[..], &[config.to_str().unwrap()]].concat(), &out));
-        let counted = summary["rejected"]["simulator_commands"][counter].as_u64().unwrap();
-        assert_eq!(counted, SHORT_CYCLES / 100, "{sim} {fault}: {summary}");
-        assert!(
-            summary["success"] == true && summary["max_tracking_error_ratio"].as_f64().unwrap() < 0.2,
-            "{sim} {fault}: {summary}"
-        );
+        let counts = summary.rejected.simulator_commands.expect("the bridge reports its counts");
+        assert_eq!(counter(&counts), SHORT_CYCLES / 100, "{sim} {fault}: {summary:?}");
+        let outcome = &summary.outcome;
+        assert!(outcome.success && outcome.max_tracking_error_ratio < 0.2, "{sim} {fault}: {summary:?}");
         std::fs::remove_dir_all(out).unwrap();
     }
 }

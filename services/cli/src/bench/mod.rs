@@ -152,8 +152,7 @@ pub fn latency(
         pos_noise: 0.0,
         force_noise: 0.0,
         seed: 1,
-        config: Some(config),
-        ..EpisodeArgs::default()
+        settings: inhand_runtime::Settings { config: Some(config), ..Default::default() },
     };
     let run_dir = out.join("loop");
     let launch = RunOptions {

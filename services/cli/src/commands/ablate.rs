@@ -1,23 +1,16 @@
 //! `inhand ablate`: the ablation's rows, or (`--factorial`) the factorial's cells.
 
-use super::{batch_of, part_written, user_or_run_error};
+use super::{StudyArgs, batch_of, part_written, user_or_run_error};
 use inhand_launcher::bad_input::BadInput;
-use inhand_launcher::batch::default_jobs;
 use inhand_model::config::InhandConfig;
 use inhand_studies::shard::Merged;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct AblateCommand {
-    /// Output directory.
-    #[arg(long, default_value = "runs/ablation")]
-    pub out: PathBuf,
     /// Episodes per noise level (the paper: 10).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub runs: u32,
-    /// Episodes run in parallel (default: the number of cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
-    pub jobs: Option<u32>,
     /// The rows to run, comma-separated (default: paper, paper+opposition-blend,
     /// paper+spacing-guard, paper+contact-filter, paper+force-filter, paper+adaptive-grip,
     /// inhand); also inhand-opposition-blend, inhand-spacing-guard, inhand-contact-filter,
@@ -43,13 +36,9 @@ pub struct AblateCommand {
     /// The factorial's engines, comma-separated (default: all three).
     #[arg(long, value_delimiter = ',')]
     pub engines: Vec<String>,
-    /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
-    /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
-    #[arg(long)]
-    pub shard: Option<inhand_studies::shard::Shard>,
-    /// Print ablation.json on the last line of standard output.
-    #[arg(long)]
-    pub json: bool,
+    /// Where it writes (default runs/ablation), in parallel, in part.
+    #[command(flatten)]
+    pub study: StudyArgs,
 }
 
 pub fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
@@ -72,16 +61,17 @@ pub fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()>
         InhandConfig::from_toml_file(config).map_err(BadInput::cause)?;
     }
     let plan = inhand_studies::ablate::AblationPlan {
-        out: args.out.clone(),
+        out: args.study.out_or("runs/ablation"),
         runs: args.runs as usize,
-        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        jobs: args.study.jobs(),
         variants,
         base_file: args.config,
         map: !args.no_map,
     };
-    let Some(report) = inhand_studies::ablate::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+    let Some(report) =
+        inhand_studies::ablate::run(&plan, batch_of(args.study.shard, merged)).map_err(user_or_run_error)?
     else {
-        part_written(args.shard, &plan.out);
+        part_written(args.study.shard, &plan.out);
         return Ok(());
     };
     eprintln!("{}", inhand_studies::ablate::table(&report));
@@ -89,12 +79,9 @@ pub fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()>
         "{} episodes in {:.0} s -> {}",
         report.rows.iter().map(|r| r.episodes).sum::<usize>(),
         report.wall_s,
-        args.out.display()
+        plan.out.display()
     );
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    }
-    Ok(())
+    args.study.print_json(&report)
 }
 
 /// `inhand ablate --factorial`: the cells' episodes, or a part of them, or merged parts.
@@ -107,16 +94,16 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
     }
     let engines: Vec<&str> = args.engines.iter().map(String::as_str).collect();
     let plan = inhand_studies::ablate::factorial::FactorialPlan {
-        out: args.out.clone(),
+        out: args.study.out_or("runs/ablation"),
         runs_per_cell: args.cell_runs as usize,
-        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
+        jobs: args.study.jobs(),
         cells: inhand_studies::ablate::factorial::cells(&engines).map_err(user_or_run_error)?,
         base_file: args.config,
     };
     let Some(report) =
-        inhand_studies::ablate::factorial::run(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+        inhand_studies::ablate::factorial::run(&plan, batch_of(args.study.shard, merged)).map_err(user_or_run_error)?
     else {
-        part_written(args.shard, &plan.out);
+        part_written(args.study.shard, &plan.out);
         return Ok(());
     };
     eprintln!("{}", inhand_studies::ablate::factorial::table(&report));
@@ -124,10 +111,7 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
         "{} episodes in {:.0} s -> {}",
         report.rows.iter().map(|r| r.runs).sum::<usize>(),
         report.wall_s,
-        args.out.display()
+        plan.out.display()
     );
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    }
-    Ok(())
+    args.study.print_json(&report)
 }

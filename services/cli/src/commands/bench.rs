@@ -1,9 +1,8 @@
 //! `inhand bench`: the episode and latency benchmarks (this crate's `bench`) and the object benchmark (the studies').
 
-use super::{batch_of, part_written, user_or_run_error};
+use super::{StudyArgs, batch_of, part_written, user_or_run_error};
 use clap::Subcommand;
 use inhand_launcher::bad_input::BadInput;
-use inhand_launcher::batch::default_jobs;
 use inhand_studies::settings::Settings;
 use inhand_studies::shard::Merged;
 use std::path::PathBuf;
@@ -67,24 +66,14 @@ pub enum BenchCommand {
         /// Seed of the draw (the same seed gives the same objects).
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Episodes run in parallel (default: the number of cores).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
-        jobs: Option<u32>,
-        /// Output directory.
-        #[arg(long, default_value = "runs/bench-objects")]
-        out: PathBuf,
         #[command(flatten)]
         settings: Settings,
         /// A second config file (over the same preset), run on the same objects side by side.
         #[arg(long)]
         compare: Option<PathBuf>,
-        /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
-        /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
-        #[arg(long)]
-        shard: Option<inhand_studies::shard::Shard>,
-        /// Print objects.json on the last line of standard output.
-        #[arg(long)]
-        json: bool,
+        /// Where it writes (default runs/bench-objects), in parallel, in part.
+        #[command(flatten)]
+        study: StudyArgs,
     },
 }
 
@@ -97,28 +86,25 @@ pub enum PeerTransport {
 /// `inhand bench …`; the object benchmark takes its results from `merged` if given.
 pub fn bench(what: BenchCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     match what {
-        BenchCommand::Objects { n, seed, jobs, out, settings, compare, shard, json } => {
+        BenchCommand::Objects { n, seed, settings, compare, study } => {
             settings.resolve().map_err(BadInput::cause)?;
             if let Some(file) = &compare {
-                Settings { file: Some(file.clone()), ..settings.clone() }
+                Settings { config: Some(file.clone()), ..settings.clone() }
                     .resolve()
                     .map_err(|e| BadInput::input("--compare", e))?;
             }
-            let jobs = jobs.map_or_else(default_jobs, |j| j as usize);
+            let (jobs, out) = (study.jobs(), study.out_or("runs/bench-objects"));
             let plan =
                 inhand_studies::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
             let Some(report) =
-                inhand_studies::objects::run(&plan, batch_of(shard, merged)).map_err(user_or_run_error)?
+                inhand_studies::objects::run(&plan, batch_of(study.shard, merged)).map_err(user_or_run_error)?
             else {
-                part_written(shard, &out);
+                part_written(study.shard, &out);
                 return Ok(());
             };
             eprintln!("{}", inhand_studies::objects::table(&report));
             eprintln!("-> {}", out.display());
-            if json {
-                println!("{}", serde_json::to_string(&report)?);
-            }
-            Ok(())
+            study.print_json(&report)
         }
         BenchCommand::Episode { runs, placement, syscalls, out, json } => {
             let report = crate::bench::episode::run(runs as usize, &placement, syscalls, &out)?;

@@ -1,5 +1,6 @@
 //! One module per command of `inhand`: its arguments and its body. What several share:
-//! how a launch error becomes the user's or the run's, and how a sharded study runs.
+//! how a launch error becomes the user's or the run's, how a sharded study runs, and the
+//! options of every sharded study (`StudyArgs`).
 
 pub mod ablate;
 pub mod bench;
@@ -15,6 +16,47 @@ pub mod sweep;
 use inhand_launcher::bad_input::BadInput;
 use inhand_launcher::launcher::LaunchError;
 use inhand_studies::shard::{Batch, Merged, Shard};
+use std::path::{Path, PathBuf};
+
+/// How a study of many episodes runs and where it writes: the options the sharded studies
+/// (`sweep`, `ablate`, `bench objects`) share, each with one meaning. What they run (the
+/// runs per level, the rows, the objects, the configuration) stays each study's own.
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    /// Episodes run in parallel (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// Output directory (default: the study's own under runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
+    /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
+    #[arg(long)]
+    pub shard: Option<Shard>,
+    /// Print the study's JSON (what it writes as DIR/STUDY.json) on the last line of standard
+    /// output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl StudyArgs {
+    pub fn jobs(&self) -> usize {
+        self.jobs.map_or_else(inhand_launcher::batch::default_jobs, |j| j as usize)
+    }
+
+    /// `--out`, else the study's `default`.
+    pub fn out_or(&self, default: impl AsRef<Path>) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| default.as_ref().to_path_buf())
+    }
+
+    /// Prints `report` as the last line of standard output, if asked to.
+    pub fn print_json(&self, report: &impl serde::Serialize) -> anyhow::Result<()> {
+        if self.json {
+            println!("{}", serde_json::to_string(report)?);
+        }
+        Ok(())
+    }
+}
 
 /// A launch error as `main` reports it: the user's input (exit 2) or the run's failure (exit 1).
 pub(crate) fn user_or_run_error(e: LaunchError) -> anyhow::Error {

@@ -1,8 +1,7 @@
 //! `inhand sweep`: the paper's noise sweeps and the sensor models'.
 
-use super::{batch_of, optional, part_written, user_or_run_error};
+use super::{StudyArgs, batch_of, optional, part_written, user_or_run_error};
 use inhand_launcher::bad_input::BadInput;
-use inhand_launcher::batch::default_jobs;
 use inhand_studies::settings::Settings;
 use inhand_studies::shard::Merged;
 use inhand_studies::sweep::{Experiment, SweepPlan};
@@ -21,12 +20,6 @@ pub struct SweepCommand {
     /// Episodes per noise level, each with its own seed.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub runs: u32,
-    /// Episodes run in parallel (default: the number of cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
-    pub jobs: Option<u32>,
-    /// Output directory (default runs/sweep-EXP).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
     /// Seed of the first episode; the others count up from it.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -39,21 +32,17 @@ pub struct SweepCommand {
     /// The simulator every episode runs on (pybullet and mujoco through the Python bridge).
     #[arg(long, value_enum, default_value_t = inhand_runtime::Engine::Rapier)]
     pub sim: inhand_runtime::Engine,
-    /// Run only the K-th of N disjoint parts of the episodes (same seeds as the whole) and
-    /// write them to DIR/shard.json; `inhand merge DIR…` combines the parts.
-    #[arg(long)]
-    pub shard: Option<inhand_studies::shard::Shard>,
-    /// Print sweep.json on the last line of standard output.
-    #[arg(long)]
-    pub json: bool,
+    /// Where it writes (default runs/sweep-EXP), in parallel, in part.
+    #[command(flatten)]
+    pub study: StudyArgs,
 }
 
 pub fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     let plan = SweepPlan {
         exp: args.exp,
         runs: args.runs as usize,
-        jobs: args.jobs.map_or_else(default_jobs, |j| j as usize),
-        out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
+        jobs: args.study.jobs(),
+        out: args.study.out_or(PathBuf::from("runs").join(format!("sweep-{}", args.exp.name()))),
         first_seed: args.seed,
         settings: args.settings,
         peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
@@ -62,9 +51,9 @@ pub fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     };
     plan.episode_settings().resolve().map_err(BadInput::cause)?;
     let Some(report) =
-        inhand_studies::sweep::run_batch(&plan, batch_of(args.shard, merged)).map_err(user_or_run_error)?
+        inhand_studies::sweep::run_batch(&plan, batch_of(args.study.shard, merged)).map_err(user_or_run_error)?
     else {
-        part_written(args.shard, &plan.out);
+        part_written(args.study.shard, &plan.out);
         return Ok(());
     };
     eprintln!(
@@ -111,8 +100,5 @@ pub fn sweep(args: SweepCommand, merged: Option<Merged>) -> anyhow::Result<()> {
         report.wall_s,
         plan.out.display()
     );
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    }
-    Ok(())
+    args.study.print_json(&report)
 }

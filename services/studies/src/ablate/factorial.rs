@@ -241,7 +241,7 @@ fn launches(plan: &FactorialPlan) -> Result<Vec<RunOptions>, LaunchError> {
     for (c, cell) in plan.cells.iter().enumerate() {
         let settings = Settings {
             preset: Preset::Paper,
-            file: Some(config_file(plan, cell)?),
+            config: Some(config_file(plan, cell)?),
             reference: Some(Reference::Step),
             ..Settings::default()
         };
@@ -482,7 +482,7 @@ mod tests {
         let plan = FactorialPlan { out: dir.clone(), runs_per_cell: 1, jobs: 1, cells: all.clone(), base_file: None };
         for cell in &all {
             let file = config_file(&plan, cell).unwrap();
-            let config = Settings { preset: Preset::Paper, file: Some(file), ..Settings::default() }.resolve();
+            let config = Settings { preset: Preset::Paper, config: Some(file), ..Settings::default() }.resolve();
             assert!(config.is_ok(), "{}: {:?}", cell.name(), config.err());
         }
         let offset_release_total = all
@@ -490,7 +490,7 @@ mod tests {
             .find(|c| c.name() == "offset_total_from-release_mujoco-pyramidal_20mm")
             .map(|c| Settings {
                 preset: Preset::Paper,
-                file: Some(config_file(&plan, c).unwrap()),
+                config: Some(config_file(&plan, c).unwrap()),
                 ..Settings::default()
             })
             .unwrap()

@@ -82,7 +82,7 @@ pub fn run(out: &Path, jobs: usize, base_file: Option<&Path>) -> Result<Friction
     for preset in [Preset::Paper, Preset::Inhand] {
         let settings = Settings {
             preset,
-            file: base_file.map(Path::to_path_buf),
+            config: base_file.map(Path::to_path_buf),
             reference: Some(Reference::Step),
             ..Settings::default()
         };

@@ -5,7 +5,7 @@
 //! controller, which answers them bit for bit as it did (checked, counted when not) and holds
 //! them.
 
-use crate::replay::{configuration, task_of};
+use crate::replay::configuration;
 use inhand_controller_process::ControllerStage;
 use inhand_frames::{FINGERS, Phase};
 use inhand_model::hand::HandModel;
@@ -70,7 +70,7 @@ pub fn trace(log_path: &Path) -> Option<RunTrace> {
     let config = configuration(header, None).ok()?;
     let limit = config.controller.force_integral_bound_n_s();
     let mut stage =
-        ControllerStage::for_episode(&config, task_of(header).ok()?, FaultPlan { fault: Fault::None, every: 1 });
+        ControllerStage::for_episode(&config, header.episode.task, FaultPlan { fault: Fault::None, every: 1 });
     let hand = HandModel::shadow();
     let mut trace = RunTrace { replay_exact: true, ..RunTrace::default() };
     let mut apart_cycles = 0;

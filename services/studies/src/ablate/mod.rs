@@ -197,7 +197,7 @@ fn plans(plan: &AblationPlan) -> Result<Vec<(Variant, [SweepPlan; 2])>, LaunchEr
     for variant in &plan.variants {
         let settings = Settings {
             preset: variant.preset,
-            file: Some(config_file(plan, variant)?),
+            config: Some(config_file(plan, variant)?),
             reference: Some(Reference::Step),
             ..Settings::default()
         };
@@ -280,7 +280,7 @@ fn row(variant: &Variant, settings: &Settings, exp1: SweepReport, exp2: SweepRep
         variant: variant.name.into(),
         preset: variant.preset.name().into(),
         change: variant.key.map(|(section, key, value)| format!("{section}.{key} = {value}")),
-        config_file: settings.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
+        config_file: settings.config.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
         episodes: exp1.episodes + exp2.episodes,
         successes: paper_rate.successes,
         paper_rate,

@@ -303,7 +303,7 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
     let tag = inhand_runtime::run::fresh_run_id();
     let mut all = launches(&draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
     let compare_settings =
-        plan.compare.as_ref().map(|file| Settings { file: Some(file.clone()), ..plan.settings.clone() });
+        plan.compare.as_ref().map(|file| Settings { config: Some(file.clone()), ..plan.settings.clone() });
     if let Some(settings) = &compare_settings {
         all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
@@ -330,12 +330,12 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
         })
         .collect();
     let name =
-        |s: &Settings| s.file.as_ref().map_or(format!("{} preset", s.preset.name()), |f| f.display().to_string());
+        |s: &Settings| s.config.as_ref().map_or(format!("{} preset", s.preset.name()), |f| f.display().to_string());
     let report = ObjectsReport {
         n: plan.n,
         seed: plan.seed,
         preset: plan.settings.preset.name().into(),
-        config_file: plan.settings.file.as_ref().map(|f| f.display().to_string()),
+        config_file: plan.settings.config.as_ref().map(|f| f.display().to_string()),
         compare_file: plan.compare.as_ref().map(|f| f.display().to_string()),
         gravity: plan.settings.gravity.to_string(),
         distribution: DISTRIBUTION.into(),

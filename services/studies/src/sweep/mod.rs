@@ -234,8 +234,8 @@ fn level_settings(plan: &SweepPlan, l: usize, level: &Level) -> Result<Settings,
         level.sensing.iter().map(|(key, value)| ("sensing", *key, value.clone())).collect();
     let file = plan.out.join("configs").join(format!("level-{:02}.toml", l + 1));
     let note = format!("inhand sweep --exp {}: level {}", plan.exp.name(), l + 1);
-    crate::settings::write_config(settings.file.as_deref(), &keys, &file, &note)?;
-    Ok(Settings { file: Some(file), ..settings })
+    crate::settings::write_config(settings.config.as_deref(), &keys, &file, &note)?;
+    Ok(Settings { config: Some(file), ..settings })
 }
 
 /// The episodes of a plan, level by level.
@@ -306,7 +306,7 @@ pub fn report_of(plan: &SweepPlan, launches: &[RunOptions], results: &[EpisodeRe
         object: "cylinder".into(),
         motion: "translate-y".into(),
         preset: settings.preset.name().into(),
-        config_file: settings.file.as_ref().map(|f| f.display().to_string()),
+        config_file: settings.config.as_ref().map(|f| f.display().to_string()),
         reference: settings.reference.unwrap_or_default().name().into(),
         sim: plan.sim.name().into(),
         overall_success_rate: paper_rate.rate,

@@ -190,6 +190,7 @@ mod tests {
             sensing: Default::default(),
             gravity: "axis".into(),
             gravity_m_s2: [0.0, 0.0, -9.81],
+            options: Default::default(),
             outcome: Outcome {
                 success: failure.is_none() && final_error_ratio <= 0.2,
                 failure,
