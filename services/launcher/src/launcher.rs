@@ -179,7 +179,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     drop(cores);
     write_usage(&run.out, wall_s, &usages);
     if let Some(failure) = failure {
-        let _ = inhand_runtime::with_service!(run.events(), S => remove_stale_nodes::<S>(Some(&run.run_id)));
+        remove_dead_nodes(run);
         // A dead recorder wrote no summary: the recorder's library makes it from the log it
         // flushed as it went.
         let summary = run.out.join("summary.json");
@@ -278,6 +278,23 @@ fn kill_all(pids: &[(Component, u32)], which: &[Component]) {
             // SAFETY: kill(2) on a child we spawned and have not reaped.
             unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) };
         }
+    }
+}
+
+/// Removes what the run's dead processes left in shared memory. Another launcher's sweep of
+/// stale nodes may be removing the same node at that moment (the removal then fails here and
+/// there is not done): a few tries, until none of the run's nodes is left dead.
+fn remove_dead_nodes(run: &Run) {
+    use inhand_runtime::transport::dead_components;
+    for _ in 0..5 {
+        let left = inhand_runtime::with_service!(run.events(), S => {
+            let _ = remove_stale_nodes::<S>(Some(&run.run_id));
+            dead_components::<S>(&run.run_id)
+        });
+        if left.is_ok_and(|dead| dead.is_empty()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
 

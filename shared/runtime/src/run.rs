@@ -67,8 +67,8 @@ pub struct Settings {
     /// `paper` (what the paper specifies, with step references).
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "inhand"))]
     pub preset: Preset,
-    /// Shape of the translate-y and rotate-y references (default: the command's, else the
-    /// configuration's `timing.reference`).
+    /// Shape of the translate-y and rotate-y references (default: the configuration's
+    /// `timing.reference`; in the sweeps, the paper's step).
     #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub reference: Option<Reference>,
     /// The tactile sensor the noise injector models (its `[sensing]` table, under the

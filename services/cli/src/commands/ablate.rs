@@ -7,6 +7,10 @@ use inhand_studies::shard::Merged;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("out", |a| a.help("Output directory (default runs/ablation)")),
+    mut_arg("json", |a| a.help("Print ablation.json on the last line of standard output"))
+)]
 pub struct AblateCommand {
     /// Episodes per noise level (the paper: 10).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
@@ -36,7 +40,6 @@ pub struct AblateCommand {
     /// The factorial's engines, comma-separated (default: all three).
     #[arg(long, value_delimiter = ',')]
     pub engines: Vec<String>,
-    /// Where it writes (default runs/ablation), in parallel, in part.
     #[command(flatten)]
     pub study: StudyArgs,
 }

@@ -59,6 +59,10 @@ pub enum BenchCommand {
     /// 0.3–1.2), each with a motion, half with the paper's noise, run as ordinary episodes;
     /// writes DIR/objects.json (every object, its outcome, rates with 95 % intervals by shape,
     /// mass, friction and motion) and DIR/objects.svg (the success map over mass × friction).
+    #[command(
+        mut_arg("out", |a| a.help("Output directory (default runs/bench-objects)")),
+        mut_arg("json", |a| a.help("Print objects.json on the last line of standard output"))
+    )]
     Objects {
         /// Objects to draw.
         #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=100_000))]
@@ -71,7 +75,6 @@ pub enum BenchCommand {
         /// A second config file (over the same preset), run on the same objects side by side.
         #[arg(long)]
         compare: Option<PathBuf>,
-        /// Where it writes (default runs/bench-objects), in parallel, in part.
         #[command(flatten)]
         study: StudyArgs,
     },

@@ -8,6 +8,10 @@ use inhand_studies::sweep::{Experiment, SweepPlan};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("out", |a| a.help("Output directory (default runs/sweep-EXP)")),
+    mut_arg("json", |a| a.help("Print sweep.json on the last line of standard output"))
+)]
 pub struct SweepCommand {
     /// Exp1: σ_f = 0, σ_p = 0.1 … 1.0 cm; Exp2: σ_p = 0.5 cm, σ_f = 0.1 … 1.0 N; the sensor
     /// models: correlation (τ 5 ms … 1 s at the paper's σ), tactel-pitch (1 … 10 mm),
@@ -32,7 +36,6 @@ pub struct SweepCommand {
     /// The simulator every episode runs on (pybullet and mujoco through the Python bridge).
     #[arg(long, value_enum, default_value_t = inhand_runtime::Engine::Rapier)]
     pub sim: inhand_runtime::Engine,
-    /// Where it writes (default runs/sweep-EXP), in parallel, in part.
     #[command(flatten)]
     pub study: StudyArgs,
 }
