@@ -3,10 +3,13 @@
 //! that answers a rejected input by holding the last targets.
 
 use crate::Controller;
+use inhand_frames::validate::{Rejection, check_state};
 use inhand_frames::{
-    COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FINGERS, FrameHeader, JOINTS, JointCommand, Pose, SimState,
+    COMMAND_FLAG_CLAMPED, COMMAND_FLAG_HELD, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
+use inhand_model::config::InhandConfig;
 use inhand_model::hand::HandModel;
+use inhand_model::task::Task;
 
 #[derive(Debug, Clone)]
 pub struct GuardedController {
@@ -19,6 +22,28 @@ pub struct GuardedController {
 impl GuardedController {
     pub fn new(controller: Controller, hand: &HandModel, max_step_rad: f64) -> Self {
         Self { controller, limits: hand.joint_limits(), max_step_rad, last: None }
+    }
+
+    /// inhand's controller for an episode's configuration and task, guarded: what the
+    /// controller process runs, and what its Python module runs.
+    pub fn for_episode(config: &InhandConfig, task: Task) -> Self {
+        let hand = HandModel::shadow();
+        let controller = Controller::new(hand.clone(), config.controller.clone(), config.timing.clone(), task);
+        Self::new(controller, &hand, config.controller.max_target_step_rad)
+    }
+
+    /// The command answering a sensed state (none for the last one) and the state's check: a
+    /// corrupt state is never acted on, it is answered by holding.
+    pub fn answer(&mut self, state: &SimState) -> Option<(JointCommand, Result<(), Rejection>)> {
+        if state.header.phase() == Some(Phase::Done) {
+            return None;
+        }
+        let checked = check_state(state);
+        let command = match checked {
+            Ok(()) => self.step(state),
+            Err(_) => self.hold(state),
+        };
+        Some((command, checked))
     }
 
     /// The controller inside the guard.

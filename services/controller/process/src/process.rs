@@ -3,11 +3,10 @@
 //! In an open-loop replay the stage plays a log's commands instead of computing them.
 
 use crate::player::CommandPlayer;
-use inhand_controller::{Controller, GuardedController};
-use inhand_frames::validate::{Rejection, check_state};
+use inhand_controller::GuardedController;
+use inhand_frames::validate::Rejection;
 use inhand_frames::{JointCommand, Phase, SimState};
 use inhand_model::config::InhandConfig;
-use inhand_model::hand::HandModel;
 use inhand_model::task::Task;
 use inhand_runtime::run::FaultPlan;
 use inhand_runtime::stage::{Clock, Outputs, Stage};
@@ -32,9 +31,7 @@ impl ControllerStage {
 
     /// The stage of an episode's configuration and task (a replay builds it from a log).
     pub fn for_episode(config: &InhandConfig, task: Task, faults: FaultPlan) -> Self {
-        let hand = HandModel::shadow();
-        let controller = Controller::new(hand.clone(), config.controller.clone(), config.timing.clone(), task);
-        let guarded = GuardedController::new(controller, &hand, config.controller.max_target_step_rad);
+        let guarded = GuardedController::for_episode(config, task);
         Self { source: Source::Controller(Box::new(guarded)), faults }
     }
 
@@ -54,17 +51,10 @@ impl ControllerStage {
     /// The command answering a state (none for the last one) and the state's check: a
     /// corrupt state is answered by holding.
     pub fn answer(&mut self, state: &SimState) -> Option<(JointCommand, Result<(), Rejection>)> {
-        if state.header.phase() == Some(Phase::Done) {
-            return None;
-        }
-        let controller = match &mut self.source {
-            Source::Controller(controller) => controller,
+        let (mut command, checked) = match &mut self.source {
+            Source::Controller(controller) => controller.answer(state)?,
+            Source::Recorded(_) if state.header.phase() == Some(Phase::Done) => return None,
             Source::Recorded(player) => return Some((player.answer(state), Ok(()))),
-        };
-        let checked = check_state(state);
-        let mut command = match checked {
-            Ok(()) => controller.step(state),
-            Err(_) => controller.hold(state),
         };
         self.inject_fault(&mut command);
         Some((command, checked))
@@ -105,6 +95,7 @@ mod tests {
     use super::*;
     use inhand_frames::validate::RejectCounts;
     use inhand_frames::{COMMAND_FLAG_HELD, FingertipContact, FrameHeader, Pose};
+    use inhand_model::hand::HandModel;
     use inhand_runtime::memory::run_in_memory;
     use inhand_runtime::peer::PeerError;
     use inhand_runtime::run::run_tag;

@@ -1,0 +1,94 @@
+//! inhand's controller as a Python module: `Controller(task, config, preset).step(sensed)`
+//! answers a sensed state (the `SimState` frame's bytes, its `#[repr(C)]` layout) with the
+//! command the controller process would send (the `JointCommand` frame's bytes), bit for bit:
+//! both run `GuardedController::answer`. Only the send and receive stamps, which the transport
+//! writes, are not the process's.
+
+use ::inhand_controller::GuardedController;
+use inhand_frames::{FRAME_VERSION, JointCommand, SimState};
+use inhand_model::config::{InhandConfig, Preset};
+use inhand_model::task::Task;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+
+/// inhand's controller for one episode, guarded (joint limits, the largest step, a held
+/// command for a rejected state).
+#[pyclass(module = "inhand_controller")]
+struct Controller {
+    guarded: GuardedController,
+}
+
+#[pymethods]
+impl Controller {
+    /// `task`: translate-y, rotate-y or figure-eight. `config`: TOML text over the preset's
+    /// keys (as `--config` reads), or a whole configuration as JSON (a log header's
+    /// `episode.config`); none for the preset's own. `preset`: inhand or paper.
+    #[new]
+    #[pyo3(signature = (task, config = None, preset = "inhand"))]
+    fn new(task: &str, config: Option<&str>, preset: &str) -> PyResult<Self> {
+        let preset = match preset {
+            "inhand" => Preset::Inhand,
+            "paper" => Preset::Paper,
+            other => return Err(PyValueError::new_err(format!("preset {other:?} is not one of inhand, paper"))),
+        };
+        let task = Task::from_name(task).ok_or_else(|| {
+            PyValueError::new_err(format!("task {task:?} is not one of translate-y, rotate-y, figure-eight"))
+        })?;
+        let config = match config {
+            None => preset.config(),
+            Some(text) if text.trim_start().starts_with('{') => {
+                let config: InhandConfig =
+                    serde_json::from_str(text).map_err(|e| PyValueError::new_err(format!("config (JSON): {e}")))?;
+                config.validate().map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
+                config
+            }
+            Some(text) => InhandConfig::from_toml_str_over(preset, text, "config")
+                .map_err(|e| PyValueError::new_err(e.to_string()))?,
+        };
+        Ok(Self { guarded: GuardedController::for_episode(&config, task) })
+    }
+
+    /// The command answering `sensed` (a `SimState` frame's bytes), as a `JointCommand` frame's
+    /// bytes; `None` for the episode's last state (phase done). A state that fails the
+    /// frame checks (non-finite, out of range) is answered by holding, as the process does.
+    fn step<'py>(&mut self, py: Python<'py>, sensed: &[u8]) -> PyResult<Option<Bound<'py, PyBytes>>> {
+        let state: SimState = frame(sensed)?;
+        Ok(self.guarded.answer(&state).map(|(command, _)| PyBytes::new(py, bytes_of(&command))))
+    }
+
+    /// The outer fingers' and the others' force integrals, N·s (thumb, first, middle, ring).
+    fn force_integrals_n_s(&self) -> [f64; inhand_frames::FINGERS] {
+        self.guarded.controller().force_integrals_n_s()
+    }
+}
+
+/// A frame read from its bytes. Every field of the frames is a number or an array of them, so
+/// any bytes of the right length are a frame (the checks then judge its values).
+fn frame<T: Copy>(bytes: &[u8]) -> PyResult<T> {
+    if bytes.len() != size_of::<T>() {
+        return Err(PyValueError::new_err(format!(
+            "{} bytes given, a frame of this type has {}",
+            bytes.len(),
+            size_of::<T>()
+        )));
+    }
+    // SAFETY: the length is checked; the frames are `#[repr(C)]` plain numbers without
+    // padding, valid for every bit pattern; `read_unaligned` needs no alignment.
+    Ok(unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<T>()) })
+}
+
+fn bytes_of(command: &JointCommand) -> &[u8] {
+    // SAFETY: a `#[repr(C)]` frame of plain numbers without padding: every byte is initialised.
+    unsafe { std::slice::from_raw_parts((command as *const JointCommand).cast::<u8>(), size_of::<JointCommand>()) }
+}
+
+#[pymodule]
+#[pyo3(name = "inhand_controller")]
+fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Controller>()?;
+    m.add("FRAME_VERSION", FRAME_VERSION)?;
+    m.add("SIM_STATE_SIZE", size_of::<SimState>())?;
+    m.add("JOINT_COMMAND_SIZE", size_of::<JointCommand>())?;
+    Ok(())
+}
