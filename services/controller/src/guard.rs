@@ -125,6 +125,21 @@ mod tests {
     }
 
     #[test]
+    fn a_sound_state_is_stepped_a_corrupt_one_held_and_the_last_one_not_answered() {
+        let mut guard = GuardedController::for_episode(&InhandConfig::default(), Task::TranslateY);
+        let (first, checked) = guard.answer(&state([0.3; JOINTS], 0)).expect("answered");
+        assert!(checked.is_ok() && first.header.flags & COMMAND_FLAG_HELD == 0);
+        let mut corrupt = state([0.3; JOINTS], 1);
+        corrupt.fingertips[2].force_n = f64::NAN;
+        let (held, checked) = guard.answer(&corrupt).expect("answered");
+        assert!(checked.is_err() && held.header.flags & COMMAND_FLAG_HELD != 0);
+        assert_eq!(held.target_joint_angles_rad, first.target_joint_angles_rad);
+        let mut last = state([0.3; JOINTS], 2);
+        last.header.phase = Phase::Done as u32;
+        assert!(guard.answer(&last).is_none());
+    }
+
+    #[test]
     fn targets_stay_within_limits_and_the_step_bound() {
         let mut guard = guarded(0.001);
         let limits = HandModel::shadow().joint_limits();
