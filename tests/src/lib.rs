@@ -167,11 +167,20 @@ pub fn read_summary(dir: &Path) -> Summary {
 }
 
 /// The summary without what two runs of one episode need not share: the wall time and the
-/// options that say how the run executed (its id, directory, timeouts, placement), keeping
-/// what it computes (the episode's options and the engine).
+/// options that say only how the run executed (its id and directory, timeouts, placement,
+/// events, busy-polling), keeping every option that changes what it computes.
 pub fn comparable(summary: Summary) -> Summary {
-    let options =
-        RunOptions { episode: summary.options.episode.clone(), sim: summary.options.sim, ..RunOptions::default() };
+    let defaults = RunOptions::default();
+    let options = RunOptions {
+        run_id: None,
+        out: None,
+        peer_timeout_ms: defaults.peer_timeout_ms,
+        startup_timeout_ms: defaults.startup_timeout_ms,
+        placement: None,
+        events: None,
+        spin: false,
+        ..summary.options.clone()
+    };
     Summary { wall_s: 0.0, options, ..summary }
 }
 
