@@ -5,9 +5,9 @@
 //! writes, are not the process's.
 
 use ::inhand_controller::GuardedController;
-use inhand_frames::{FRAME_VERSION, JointCommand, SimState};
-use inhand_model::config::{InhandConfig, Preset};
-use inhand_model::task::Task;
+use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, JointCommand, SimState};
+use ::inhand_controller::model::config::{InhandConfig, Preset};
+use ::inhand_controller::model::task::Task;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -58,7 +58,7 @@ impl Controller {
     }
 
     /// The outer fingers' and the others' force integrals, N·s (thumb, first, middle, ring).
-    fn force_integrals_n_s(&self) -> [f64; inhand_frames::FINGERS] {
+    fn force_integrals_n_s(&self) -> [f64; FINGERS] {
         self.guarded.controller().force_integrals_n_s()
     }
 }
