@@ -33,6 +33,9 @@ USED_OPTIONS = ("--run-id", "--out", "--peer-timeout-ms", "--startup-timeout-ms"
                 "--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config")
 SCENE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config", "--preset",
                  "--reference", "--gravity", "--run-id")
+# The options of `inhand episode` (what a controller may know of the episode).
+EPISODE_OPTIONS = ("--object", "--motion", "--pos-noise", "--force-noise", "--seed", "--config", "--preset",
+                   "--reference", "--sensor", "--gravity")
 
 
 def parser(contract):

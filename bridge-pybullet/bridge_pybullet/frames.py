@@ -82,6 +82,9 @@ def state_flag_tip_invalid(finger):
 
 STATE_FLAG_POSE_INVALID = 1 << FINGERS
 
+# A command's header flag: the command holds the last targets (its state was not acted on).
+COMMAND_FLAG_HELD = 1 << 2
+
 
 class GroundTruth(ctypes.Structure):
     _fields_ = [

@@ -39,6 +39,13 @@ BINARIES = {
     c["name"]: " or ".join(dict.fromkeys(c["process"][e] for e in BRIDGE_ENGINES)) for c in CONTRACT["components"]
 }
 
+
+
+def process_names(sim):
+    """Each component's process in a run on engine `sim`, as the Rust components name them."""
+    return {c["name"]: c["process"][sim] for c in CONTRACT["components"]}
+
+
 # The run's graph: topic → stream (frame, producer, consumers and when each is woken).
 STREAMS = {s["topic"]: s for s in CONTRACT["streams"]}
 
@@ -54,7 +61,10 @@ SENSED_STATE = _topic("noise", "SimState")
 COMMAND = _topic("controller", "JointCommand")
 RECORDER_ACK = _topic("recorder", "FrameHeader")
 SIMULATOR_REJECTIONS = next(c["rejections_topic"] for c in CONTRACT["components"] if c["name"] == "simulator")
-TOPICS = (SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS)
+CONTROLLER_REJECTIONS = next(c["rejections_topic"] for c in CONTRACT["components"] if c["name"] == "controller")
+# The components by role (the contract's names, checked by tests/test_contract.py).
+SIMULATOR, NOISE, CONTROLLER, RECORDER = "simulator", "noise", "controller", "recorder"
+TOPICS = (SIM_STATE, GROUND_TRUTH, SENSED_STATE, COMMAND, RECORDER_ACK, SIMULATOR_REJECTIONS, CONTROLLER_REJECTIONS)
 
 
 def consumers(topic):
@@ -114,8 +124,9 @@ class TransportError(Exception):
 
 
 class PeerDied(TransportError):
-    def __init__(self, components):
-        super().__init__(f"{', '.join(BINARIES[c] for c in components)} died (its iceoryx2 node is dead)")
+    def __init__(self, components, names=None):
+        names = names or BINARIES
+        super().__init__(f"{', '.join(names[c] for c in components)} died (its iceoryx2 node is dead)")
         self.components = components
 
 
@@ -322,6 +333,11 @@ class Inbox:
     def __init__(self, subscriber):
         self.subscriber = subscriber
 
+    def receive(self):
+        """The next sample (its frame in shared memory: `sample.payload().contents`), or None;
+        the caller deletes it when done reading."""
+        return self.subscriber.receive()
+
     def take(self):
         """The next frame (a copy), or None."""
         sample = self.subscriber.receive()
@@ -337,6 +353,8 @@ class Wake:
     def __init__(self, listener, node):
         self.listener = listener
         self.node = node
+        # How a dead peer is named (the bridge's simulator: the bridge's engines).
+        self.names = BINARIES
 
     def wait(self, timeout_s):
         self.listener.timed_wait(iox2.Duration.from_secs_f64(max(timeout_s, 0.0)))
@@ -357,7 +375,7 @@ class Wake:
             if now >= next_check:
                 dead = dead_components(self.node.run_id, self.node.config)
                 if dead:
-                    raise PeerDied(dead)
+                    raise PeerDied(dead, self.names)
                 next_check = now + DEAD_PEER_CHECK_S
             if now >= deadline:
                 return None

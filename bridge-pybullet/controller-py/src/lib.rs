@@ -3,9 +3,15 @@
 //! command the controller process would send (the `JointCommand` frame's bytes), bit for bit:
 //! both run `GuardedController::answer`. Only the send and receive stamps, which the transport
 //! writes, are not the process's.
+//!
+//! Beside it: `check_state`, the frame checks every consumer of a sensed state runs, and
+//! `Judge`, the recorder's episode metrics step by step (the Gymnasium environment's reward,
+//! and its ending on a failure class).
 
 use ::inhand_controller::GuardedController;
-use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, JointCommand, SimState};
+use ::inhand_controller::frames::validate::{Rejection, check_state as check};
+use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, GroundTruth, JointCommand, SimState};
+use inhand_metrics::EpisodeMetrics;
 use ::inhand_controller::model::config::{InhandConfig, Preset};
 use ::inhand_controller::model::task::Task;
 use pyo3::exceptions::PyValueError;
@@ -27,25 +33,7 @@ impl Controller {
     #[new]
     #[pyo3(signature = (task, config = None, preset = "inhand"))]
     fn new(task: &str, config: Option<&str>, preset: &str) -> PyResult<Self> {
-        let preset = match preset {
-            "inhand" => Preset::Inhand,
-            "paper" => Preset::Paper,
-            other => return Err(PyValueError::new_err(format!("preset {other:?} is not one of inhand, paper"))),
-        };
-        let task = Task::from_name(task).ok_or_else(|| {
-            PyValueError::new_err(format!("task {task:?} is not one of translate-y, rotate-y, figure-eight"))
-        })?;
-        let config = match config {
-            None => preset.config(),
-            Some(text) if text.trim_start().starts_with('{') => {
-                let config: InhandConfig =
-                    serde_json::from_str(text).map_err(|e| PyValueError::new_err(format!("config (JSON): {e}")))?;
-                config.validate().map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
-                config
-            }
-            Some(text) => InhandConfig::from_toml_str_over(preset, text, "config")
-                .map_err(|e| PyValueError::new_err(e.to_string()))?,
-        };
+        let (task, config) = episode_of(task, config, preset)?;
         Ok(Self { guarded: GuardedController::for_episode(&config, task) })
     }
 
@@ -61,6 +49,85 @@ impl Controller {
     fn force_integrals_n_s(&self) -> [f64; FINGERS] {
         self.guarded.controller().force_integrals_n_s()
     }
+}
+
+/// The task and the configuration the constructors take.
+fn episode_of(task: &str, config: Option<&str>, preset: &str) -> PyResult<(Task, InhandConfig)> {
+    let preset = match preset {
+        "inhand" => Preset::Inhand,
+        "paper" => Preset::Paper,
+        other => return Err(PyValueError::new_err(format!("preset {other:?} is not one of inhand, paper"))),
+    };
+    let task = Task::from_name(task).ok_or_else(|| {
+        PyValueError::new_err(format!("task {task:?} is not one of translate-y, rotate-y, figure-eight"))
+    })?;
+    let config = match config {
+        None => preset.config(),
+        Some(text) if text.trim_start().starts_with('{') => {
+            let config: InhandConfig =
+                serde_json::from_str(text).map_err(|e| PyValueError::new_err(format!("config (JSON): {e}")))?;
+            config.validate().map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
+            config
+        }
+        Some(text) => {
+            InhandConfig::from_toml_str_over(preset, text, "config").map_err(|e| PyValueError::new_err(e.to_string()))?
+        }
+    };
+    Ok((task, config))
+}
+
+/// The recorder's metrics of one episode, step by step: give it each cycle's ground truth and
+/// the command that answered it, and read the failure class and the tracking error so far.
+#[pyclass(module = "inhand_controller")]
+struct Judge {
+    metrics: EpisodeMetrics,
+}
+
+#[pymethods]
+impl Judge {
+    /// `task` and `config` as `Controller` takes them (the timing decides the phases' windows).
+    #[new]
+    #[pyo3(signature = (task, config = None, preset = "inhand"))]
+    fn new(task: &str, config: Option<&str>, preset: &str) -> PyResult<Self> {
+        let (task, config) = episode_of(task, config, preset)?;
+        Ok(Self { metrics: EpisodeMetrics::new(task, &config.timing) })
+    }
+
+    /// Adds one cycle: the `GroundTruth` frame's bytes and the `JointCommand` frame's bytes.
+    fn add(&mut self, truth: &[u8], command: &[u8]) -> PyResult<()> {
+        let (truth, command): (GroundTruth, JointCommand) = (frame(truth)?, frame(command)?);
+        self.metrics.add(&truth, &command);
+        Ok(())
+    }
+
+    /// The failure class so far (as `summary.json` names it), or None.
+    #[getter]
+    fn failure(&self) -> Option<&'static str> {
+        self.metrics.failure().map(|f| f.name())
+    }
+
+    /// The last manipulate cycle's tracking error over the task's scale, or None before.
+    #[getter]
+    fn tracking_error_ratio(&self) -> Option<f64> {
+        self.metrics.tracking_error_ratio()
+    }
+
+    /// The episode's outcome so far, as `summary.json`'s fields (JSON text).
+    fn outcome_json(&mut self) -> PyResult<String> {
+        serde_json::to_string(&self.metrics.outcome()).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+}
+
+/// The frame checks of a sensed state (the `SimState` frame's bytes): None when it may be
+/// acted on, else what is wrong (`non_finite: FIELD` or `out_of_range: FIELD`).
+#[pyfunction]
+fn check_state(sensed: &[u8]) -> PyResult<Option<String>> {
+    let state: SimState = frame(sensed)?;
+    Ok(check(&state).err().map(|rejection| match rejection {
+        Rejection::NonFinite(field) => format!("non_finite: {field}"),
+        Rejection::OutOfRange(field) => format!("out_of_range: {field}"),
+        other => format!("{other:?}"),
+    }))
 }
 
 /// A frame read from its bytes. Every field of the frames is a number or an array of them, so
@@ -87,6 +154,9 @@ fn bytes_of(command: &JointCommand) -> &[u8] {
 #[pyo3(name = "inhand_controller")]
 fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
+    m.add_class::<Judge>()?;
+    m.add_function(wrap_pyfunction!(check_state, m)?)?;
+    m.add("GROUND_TRUTH_SIZE", size_of::<GroundTruth>())?;
     m.add("FRAME_VERSION", FRAME_VERSION)?;
     m.add("SIM_STATE_SIZE", size_of::<SimState>())?;
     m.add("JOINT_COMMAND_SIZE", size_of::<JointCommand>())?;

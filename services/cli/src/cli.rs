@@ -114,6 +114,14 @@ pub enum Command {
         #[arg(long)]
         run_id: Option<String>,
     },
+    /// Print what a controller may know of an episode, as JSON: the task, its reference's
+    /// displacement per manipulate cycle, the timing and phases, the hand's joint names and
+    /// limits, the palm's pose, gravity and the configuration; nothing of the object. A Python
+    /// controller's `reset` and the Gymnasium environment read it.
+    Episode {
+        #[command(flatten)]
+        episode: EpisodeArgs,
+    },
     /// Print the iceoryx2 configuration inhand's processes use (its per-user prefix and root
     /// path), as the file iceoryx2's own tools read: `mkdir -p config && inhand iox2-config >
     /// config/iceoryx2.toml`, then `iox2 service list` from that directory lists a run's streams.
@@ -158,6 +166,11 @@ pub(crate) fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result
         }
         Command::Iox2Config => {
             print!("{}", toml::to_string(&inhand_runtime::transport::inhand_config()?)?);
+            Ok(())
+        }
+        Command::Episode { episode } => {
+            let episode = episode.resolve().map_err(BadInput::cause)?;
+            println!("{}", serde_json::to_string(&inhand_model::brief::Brief::of(&episode))?);
             Ok(())
         }
         Command::Scene { episode, run_id } => commands::introspect::print_scene(&episode, run_id.as_deref()),

@@ -8,7 +8,7 @@ use crate::root_cause::{Cause, Ending, root_cause};
 use inhand_recorder::Summary;
 use inhand_runtime::exit::ExitKind;
 use inhand_runtime::transport::remove_stale_nodes;
-use inhand_runtime::{Component, Engine, EpisodeArgs, Run, RunOptions};
+use inhand_runtime::{Component, ControllerChoice, Engine, EpisodeArgs, Run, RunOptions};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -25,9 +25,9 @@ pub enum LaunchError {
     )]
     MissingBinary { binary: String, dir: String },
     #[error(
-        "--sim {sim}: the Python bridge's environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
+        "{what}: the Python bridge's environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
     )]
-    NoBridgeEnv { sim: &'static str, python: String },
+    NoBridgeEnv { what: String, python: String },
     #[error("could not start {binary}: {message}")]
     Spawn { binary: String, message: String },
     #[error("{binary} failed ({status}): {message}")]
@@ -82,8 +82,13 @@ pub fn launch(options: &RunOptions) -> Result<Summary, LaunchError> {
 
 /// Runs a validated run as four processes.
 pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
-    let programs: Vec<Program> = Component::ALL.iter().map(|&c| program(c, run.sim())).collect::<Result<_, _>>()?;
-    let name_of = |component: Component| component.process_name(run.sim());
+    // An external controller is no process of the launcher's: it joins the run by its id.
+    let programs: Vec<Program> = Component::ALL
+        .iter()
+        .filter(|&&c| !(c == Component::Controller && run.options.controller == ControllerChoice::External))
+        .map(|&c| program(c, run))
+        .collect::<Result<_, _>>()?;
+    let name_of = |component: Component| run.process_name(component);
     std::fs::create_dir_all(&run.out)
         .map_err(|e| LaunchError::BadInput(BadInput::input(format!("--out {}", run.out.display()), e)))?;
 
@@ -104,7 +109,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         crate::placement::place(&mut command, core);
         let mut child = command
             .spawn()
-            .map_err(|e| LaunchError::Spawn { binary: name_of(program.component).into(), message: e.to_string() })?;
+            .map_err(|e| LaunchError::Spawn { binary: name_of(program.component), message: e.to_string() })?;
         pids.push((program.component, child.id()));
         let tx = done_tx.clone();
         let component = program.component;
@@ -129,7 +134,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     while exits.len() < programs.len() {
         match done_rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
             Ok((component, status, stderr, usage)) => {
-                usages.extend(usage.map(|u| ProcessUsage { process: name_of(component).to_string(), ..u }));
+                usages.extend(usage.map(|u| ProcessUsage { process: name_of(component), ..u }));
                 for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
                     tracing::info!(component = name_of(component), "{line}");
                 }
@@ -171,7 +176,7 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     } else {
         root_cause(&endings).map(|cause| {
             let exit = exits.iter().find(|e| e.component == cause.component()).expect("the cause ended");
-            exit.error(cause, name_of(cause.component()), run.options.peer_timeout_ms)
+            exit.error(cause, &name_of(cause.component()), run.options.peer_timeout_ms)
         })
     };
     let wall_s = started.elapsed().as_secs_f64();
@@ -206,15 +211,34 @@ struct Program {
 
 /// The bridge's package and Python, or the error naming the command that sets them up.
 pub fn require_bridge(sim: Engine) -> Result<crate::bridge::Bridge, LaunchError> {
+    require_bridge_for(&format!("--sim {}", sim.name()))
+}
+
+/// As [`require_bridge`], for what needs the bridge's Python (an engine, a controller).
+fn require_bridge_for(what: &str) -> Result<crate::bridge::Bridge, LaunchError> {
     let bridge = crate::bridge::locate();
     if bridge.python.is_file() {
         Ok(bridge)
     } else {
-        Err(LaunchError::NoBridgeEnv { sim: sim.name(), python: bridge.python.display().to_string() })
+        Err(LaunchError::NoBridgeEnv { what: what.to_string(), python: bridge.python.display().to_string() })
     }
 }
 
-fn program(component: Component, sim: Engine) -> Result<Program, LaunchError> {
+fn program(component: Component, run: &Run) -> Result<Program, LaunchError> {
+    let sim = run.sim();
+    if component == Component::Controller && run.options.controller.is_python() {
+        let bridge = require_bridge_for(&run.process_name(component))?;
+        // The user's module is found on the Python path of the launch, and in its directory.
+        let mut path = vec![bridge.package_dir.display().to_string(), ".".to_string()];
+        path.extend(std::env::var("PYTHONPATH").ok().filter(|p| !p.is_empty()));
+        return Ok(Program {
+            component,
+            path: bridge.python,
+            args_before: vec!["-m".into(), "inhand.controller".into()],
+            args_after: vec!["--inhand".into(), binary_path("inhand")?.display().to_string()],
+            env: vec![("PYTHONPATH".into(), path.join(":"))],
+        });
+    }
     if component == Component::Simulator && sim.is_python() {
         let bridge = require_bridge(sim)?;
         return Ok(Program {

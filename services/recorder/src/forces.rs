@@ -7,7 +7,7 @@ use inhand_frames::{FINGERS, JointCommand, Phase, SimState};
 use plotters::prelude::*;
 use std::path::Path;
 
-const FINGER_NAMES: [&str; FINGERS] = ["thumb", "first", "middle", "ring"];
+use inhand_model::hand::FINGER_NAMES;
 
 /// One cycle's forces: time (s), sensed and planned magnitude (N) per finger.
 type Sample = (f64, [f64; FINGERS], [f64; FINGERS]);

@@ -2,7 +2,7 @@
 //! metrics, the wall time, and what the components rejected.
 
 use super::RecorderError;
-use super::metrics::Outcome;
+use inhand_metrics::Outcome;
 use super::percentiles::Percentiles;
 use inhand_frames::GroundTruth;
 use inhand_frames::validate::RejectCounts;
@@ -16,6 +16,9 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub sim: String,
+    /// Who answered the sensed states: inhand, python:MODULE:CLASS or external.
+    #[serde(default)]
+    pub controller: String,
     pub object: String,
     pub motion: String,
     pub pos_noise_m: f64,
@@ -149,6 +152,7 @@ impl Summary {
         let settings = &run.options.episode.settings;
         Self {
             sim: header.sim.clone(),
+            controller: run.options.controller.to_string(),
             object: header.object.clone(),
             motion: header.motion.clone(),
             pos_noise_m: header.pos_noise_m,
@@ -186,7 +190,7 @@ impl Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::Failure;
+    use inhand_metrics::Failure;
 
     #[test]
     fn a_summary_reads_back_also_when_the_episode_was_cut_short() {

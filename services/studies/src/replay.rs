@@ -19,7 +19,7 @@ use plotters::style::{BLUE, GREEN, MAGENTA, RED};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-const FINGER_NAMES: [&str; FINGERS] = ["thumb", "first", "middle", "ring"];
+use inhand_model::hand::FINGER_NAMES;
 
 /// The first cycle whose replayed command is not bit-identical to the recorded one.
 #[derive(Debug, Clone, Serialize)]

@@ -2,6 +2,7 @@
 //! objects, gravity, the configuration and the scenario a simulator sets up. Pure: no IPC,
 //! no clock.
 
+pub mod brief;
 pub mod config;
 pub mod episode;
 pub mod gravity;

@@ -39,6 +39,18 @@ pub struct PhaseSteps {
 }
 
 impl PhaseSteps {
+    /// The phases of `task`'s episode under `timing`.
+    pub fn of(task: crate::task::Task, timing: &crate::config::TimingConfig) -> Self {
+        let total_steps = (task.episode_s(timing) / timing.step_s).round() as u64;
+        // The first step whose start time is past each boundary (as the step's time is seq × dt).
+        let first_at = |t: f64| (0..=total_steps).find(|&k| k as f64 * timing.step_s >= t).unwrap_or(total_steps);
+        Self {
+            grasp_end: first_at(timing.grasp_s),
+            stabilise_end: first_at(timing.grasp_s + timing.stabilise_s),
+            total_steps,
+        }
+    }
+
     pub fn phase_at(&self, seq: u64) -> Phase {
         if seq >= self.total_steps {
             Phase::Done
@@ -111,9 +123,6 @@ impl Scenario {
             spread_m,
         )?;
         let y = object_placement_m(object.half_width_y_m());
-        let total_steps = (task.episode_s(timing) / timing.step_s).round() as u64;
-        // The first step whose start time is past each boundary (as the step's time is seq × dt).
-        let first_at = |t: f64| (0..=total_steps).find(|&k| k as f64 * timing.step_s >= t).unwrap_or(total_steps);
         Ok(Self {
             frame_version: inhand_frames::FRAME_VERSION,
             iceoryx2_version: inhand_frames::ICEORYX2_VERSION,
@@ -125,11 +134,7 @@ impl Scenario {
             object: object.clone(),
             object_pose_world: Pose { position_m: [0.0, y, 0.0], orientation_xyzw: [0.0, 0.0, 0.0, 1.0] },
             step_s: timing.step_s,
-            phases: PhaseSteps {
-                grasp_end: first_at(timing.grasp_s),
-                stabilise_end: first_at(timing.grasp_s + timing.stabilise_s),
-                total_steps,
-            },
+            phases: PhaseSteps::of(task, timing),
             servo: SERVO,
             finger_friction: FINGER_FRICTION,
             gravity_m_s2: gravity.world_m_s2(),

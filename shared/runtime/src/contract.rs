@@ -62,6 +62,10 @@ pub struct Contract {
     pub exit_codes: BTreeMap<&'static str, u8>,
     /// Every option of a component's command line.
     pub run_options: Vec<OptionContract>,
+    /// `--controller python:MODULE:CLASS`: the prefix, and how messages name the process
+    /// (`{module}` and `{class}` are placeholders).
+    pub python_controller_prefix: &'static str,
+    pub python_controller_name: String,
 }
 
 #[derive(Debug, Serialize)]
@@ -160,6 +164,9 @@ pub fn contract() -> Contract {
         rejection_keys: RejectCounts::KEYS,
         exit_codes: ExitKind::ALL.into_iter().map(|k| (k.name(), k.code())).collect(),
         run_options: run_options(),
+        python_controller_prefix: crate::controller_choice::PYTHON_PREFIX,
+        python_controller_name: crate::ControllerChoice::Python { module: "{module}".into(), class: "{class}".into() }
+            .process_name(),
     }
 }
 

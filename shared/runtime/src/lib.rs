@@ -11,6 +11,7 @@
 
 #[cfg(feature = "clap")]
 pub mod contract;
+pub mod controller_choice;
 pub mod exit;
 pub mod futex_event;
 pub mod layout;
@@ -30,4 +31,5 @@ pub mod transport;
 
 pub use inhand_frames::{Component, Engine};
 pub use inhand_model::Episode;
+pub use controller_choice::ControllerChoice;
 pub use run::{EpisodeArgs, Fault, Placement, Run, RunOptions, Settings};

@@ -5,6 +5,7 @@
 //! are serde too (keys named as the flags, with underscores): the episode log's header and
 //! `summary.json` store them whole.
 
+use crate::controller_choice::ControllerChoice;
 use crate::service::Events;
 use inhand_frames::component::Engine;
 use inhand_model::Episode;
@@ -168,6 +169,12 @@ pub struct RunOptions {
     /// of computing them (`inhand replay --open-loop`).
     #[cfg_attr(feature = "clap", arg(long))]
     pub play_commands: Option<PathBuf>,
+    /// Who answers the sensed states: `inhand` (the controller process), `python:MODULE:CLASS`
+    /// (your class, MODULE a module on the Python path or a .py file, run by the bridge's
+    /// Python as the controller process), or `external` (no process is started: a program
+    /// joins the run under its id, as the Gymnasium environment does).
+    #[cfg_attr(feature = "clap", arg(long, default_value = "inhand"))]
+    pub controller: ControllerChoice,
 }
 
 impl Default for RunOptions {
@@ -187,6 +194,7 @@ impl Default for RunOptions {
             inject_fault: Fault::None,
             inject_every: 100,
             play_commands: None,
+            controller: ControllerChoice::Inhand,
         }
     }
 }
@@ -265,6 +273,12 @@ pub enum RunError {
     FutexWithPython(&'static str),
     #[error("engine.friction_cone = \"pyramidal\": {0} has no pyramidal cones, only MuJoCo does (use --sim mujoco)")]
     PyramidalOutsideMujoco(&'static str),
+    #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
+    FutexWithPythonController(String),
+    #[error("--{0} is a part of inhand's controller process, not of {1} (use --controller inhand)")]
+    OnlyInhandController(&'static str, String),
+    #[error("--controller python:{0}:…: no such file")]
+    NoControllerFile(String),
 }
 
 /// A run id that cannot name files in /dev/shm.
@@ -352,6 +366,7 @@ impl RunOptions {
         if self.events == Some(Events::Futex) && self.sim.is_python() {
             return Err(RunError::FutexWithPython(self.sim.process_name()));
         }
+        self.check_controller()?;
         if episode.config.engine.friction_cone == inhand_model::config::FrictionCone::Pyramidal
             && self.sim != Engine::Mujoco
         {
@@ -365,6 +380,31 @@ impl RunOptions {
             None => fresh_run_id(),
         };
         Ok(Run { episode, options: self.clone(), run_id, out: self.out_dir() })
+    }
+
+    /// The rules of `--controller`: a Python controller wakes on sockets, and only inhand's
+    /// controller process plays a log or injects command faults.
+    fn check_controller(&self) -> Result<(), RunError> {
+        let controller = &self.controller;
+        if !controller.is_python() {
+            return Ok(());
+        }
+        if self.events == Some(Events::Futex) {
+            return Err(RunError::FutexWithPythonController(controller.process_name()));
+        }
+        if self.play_commands.is_some() {
+            return Err(RunError::OnlyInhandController("play-commands", controller.process_name()));
+        }
+        if matches!(self.inject_fault, Fault::NanCommand | Fault::OutOfRangeCommand) {
+            return Err(RunError::OnlyInhandController("inject-fault", controller.process_name()));
+        }
+        if let ControllerChoice::Python { module, .. } = controller
+            && module.ends_with(".py")
+            && !std::path::Path::new(module).is_file()
+        {
+            return Err(RunError::NoControllerFile(module.clone()));
+        }
+        Ok(())
     }
 
     /// The command-line arguments that parse back into these options: every option, spelled
@@ -411,6 +451,7 @@ impl RunOptions {
         if let Some(placement) = self.placement {
             args.push(format!("--placement={}", placement.name()));
         }
+        args.push(format!("--controller={}", self.controller));
         for (on, flag) in [(self.realtime, "--realtime"), (self.spin, "--spin")] {
             if on {
                 args.push(flag.into());
@@ -453,9 +494,18 @@ impl Run {
     /// The wake-up events of this run: as asked, else futexes unless a Python process takes part.
     pub fn events(&self) -> Events {
         self.options.events.unwrap_or(match self.sim() {
+            _ if self.options.controller.is_python() => Events::Socket,
             Engine::Rapier => Events::Futex,
             Engine::Pybullet | Engine::Mujoco => Events::Socket,
         })
+    }
+
+    /// The process of `component` in this run, as messages name it.
+    pub fn process_name(&self, component: inhand_frames::Component) -> String {
+        match (component, &self.options.controller) {
+            (inhand_frames::Component::Controller, choice) if choice.is_python() => choice.process_name(),
+            _ => component.process_name(self.sim()).into(),
+        }
     }
 
     /// Where the launcher puts this run's processes: as asked, else one core in lockstep.
@@ -566,6 +616,12 @@ mod tests {
             fault,
             1..u64::MAX,
             proptest::option::of(text()),
+            prop_oneof![
+                Just(ControllerChoice::Inhand),
+                Just(ControllerChoice::External),
+                ("[a-z][a-z_./]{0,12}", "[A-Z][A-Za-z0-9_]{0,8}")
+                    .prop_map(|(module, class)| ControllerChoice::Python { module, class })
+            ],
         );
         (episode, run).prop_map(
             |((object, motion, pos, force, seed, config, (preset, reference, sensor, gravity)), run)| {
@@ -580,6 +636,7 @@ mod tests {
                     inject_fault,
                     inject_every,
                     play,
+                    controller,
                 ) = run;
                 // NaN is the one value unequal to itself, and clap refuses an empty path: any other
                 // value must survive.
@@ -612,6 +669,7 @@ mod tests {
                     inject_fault,
                     inject_every,
                     play_commands: play.filter(|p| !p.is_empty()).map(PathBuf::from),
+                    controller,
                 }
             },
         )

@@ -32,6 +32,9 @@ impl Finger {
     }
 }
 
+/// The fingers, in the order of every per-finger array of the frames.
+pub const FINGER_NAMES: [&str; inhand_frames::FINGERS] = ["thumb", "first", "middle", "ring"];
+
 /// Joint order of every `joint_angles_rad` array, palm to tip within each finger.
 pub const JOINT_NAMES: [&str; JOINTS] = [
     "THJ5", "THJ4", "THJ3", "THJ2", "THJ1", //

@@ -287,6 +287,19 @@ impl EpisodeMetrics {
         }
     }
 
+    /// The failure class the steps added so far show, if any: what ends an episode early (the
+    /// Gymnasium environment's `terminated`).
+    pub fn failure(&self) -> Option<Failure> {
+        self.failure
+    }
+
+    /// The last manipulate step's tracking error over the task's scale (none before the
+    /// manipulation): the Gymnasium environment's reward.
+    pub fn tracking_error_ratio(&self) -> Option<f64> {
+        let task = self.task?;
+        (self.manipulate_cycles > 0).then(|| self.last_error_vector / task.scale())
+    }
+
     /// The episode's figures from what was added so far (a short episode's grasp is judged on
     /// the part of the window it reached).
     pub fn outcome(&mut self) -> Outcome {

@@ -1,0 +1,15 @@
+"""inhand from Python: your controller in a run (`inhand run --controller
+python:MODULE:CLASS`, see `inhand.controller`), the object-blind `Episode` and `Sensed`
+state it is given, and the Gymnasium environment `inhand/InHand-v0` (`inhand.env`)."""
+
+from .episode import Episode
+from .sensed import Sensed
+
+__all__ = ["Episode", "Sensed"]
+
+try:
+    import gymnasium
+
+    gymnasium.register(id="inhand/InHand-v0", entry_point="inhand.env:InHandEnv")
+except ImportError:  # the environment needs gymnasium; a controller does not
+    pass

@@ -1,0 +1,176 @@
+"""`python -m inhand.controller`: your Python class as a run's controller process
+(`inhand run --controller python:MODULE:CLASS`), with the command line of every component
+binary plus `--inhand`, the inhand binary that describes the episode.
+
+The class is made with no arguments; `reset(episode)` gets the object-blind `Episode`, and
+`step(sensed)` a `Sensed` (numpy views of the frame, valid during the call) and returns 17
+joint targets (rad, in the order of `episode.joint_names`). The process speaks the lockstep
+protocol for it: a state that fails the frame checks is answered by holding (and counted), as
+inhand's controller process does; an exception of the class ends the run, its traceback
+written to the run directory."""
+
+import argparse
+import ctypes
+import importlib
+import importlib.util
+import os
+import pathlib
+import sys
+import traceback
+
+import numpy as np
+
+from bridge_pybullet import __main__ as bridge_cli
+from bridge_pybullet import frames
+
+TRACEBACK_FILE = "controller-traceback.txt"
+
+
+class UserError(Exception):
+    """The user's class raised, or answered with something that is not 17 targets."""
+
+
+def load_class(module, name):
+    """The class `name` of `module` (a module on the path, or a .py file)."""
+    try:
+        if module.endswith(".py"):
+            spec = importlib.util.spec_from_file_location(pathlib.Path(module).stem, module)
+            if spec is None:
+                raise bridge_cli.BadInput(f"{module}: not a Python file")
+            loaded = importlib.util.module_from_spec(spec)
+            sys.modules[spec.name] = loaded
+            spec.loader.exec_module(loaded)
+        else:
+            loaded = importlib.import_module(module)
+    except bridge_cli.BadInput:
+        raise
+    except Exception as e:  # noqa: BLE001 - an import that fails is the user's input
+        raise bridge_cli.BadInput(f"cannot import {module}: {type(e).__name__}: {e}") from e
+    cls = getattr(loaded, name, None)
+    if not isinstance(cls, type):
+        raise bridge_cli.BadInput(f"{module} has no class {name}")
+    for method in ("reset", "step"):
+        if not callable(getattr(cls, method, None)):
+            raise bridge_cli.BadInput(f"{module}:{name} has no {method} method")
+    return cls
+
+
+def spec_of(choice, contract):
+    """(module, class) of a `--controller python:MODULE:CLASS` value."""
+    prefix = contract["python_controller_prefix"]
+    if not choice.startswith(prefix) or ":" not in choice[len(prefix):]:
+        raise bridge_cli.BadInput(f"--controller {choice!r}: this process runs python:MODULE:CLASS controllers")
+    module, name = choice[len(prefix):].rsplit(":", 1)
+    return module, name
+
+
+def process_name(contract, module, name):
+    return contract["python_controller_name"].format(**{"module": module, "class": name})
+
+
+class Runner:
+    """The user's instance, called as the protocol needs: its failures become UserError with
+    the traceback written to the run directory."""
+
+    def __init__(self, instance, name, out):
+        self.instance, self.name, self.out = instance, name, out
+
+    def call(self, method, *args, cycle=None):
+        try:
+            return getattr(self.instance, method)(*args)
+        except Exception as e:  # noqa: BLE001 - the user's code may raise anything
+            where = "" if cycle is None else f" at cycle {cycle}"
+            path = pathlib.Path(self.out) / TRACEBACK_FILE
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(traceback.format_exc())
+                kept = f" (traceback in {path})"
+            except OSError:
+                kept = ""
+            raise UserError(f"{self.name}.{method} raised {type(e).__name__}: {e}{where}{kept}") from e
+
+    def targets(self, sensed, seq):
+        targets = self.call("step", sensed, cycle=seq)
+        try:
+            targets = np.asarray(targets, dtype=np.float64).reshape(frames.JOINTS)
+        except (TypeError, ValueError) as e:
+            raise UserError(f"{self.name}.step returned {targets!r} at cycle {seq}: not {frames.JOINTS} joint targets") from e
+        return targets
+
+
+def run(args, inhand, contract):
+    from inhand_controller import check_state
+
+    from .episode import Episode, Reference, brief_of
+    from .lockstep import STATE_BYTES, ControllerLink, hold
+    from .sensed import Sensed
+
+    module, name = spec_of(args.controller, contract)
+    cls = load_class(module, name)
+    episode = Episode.from_brief(brief_of(inhand, args), args.run_id, int(args.seed))
+    out = args.out or "."
+    try:
+        instance = cls()
+    except Exception as e:  # noqa: BLE001
+        raise UserError(f"{name}() raised {type(e).__name__}: {e}") from e
+    runner = Runner(instance, name, out)
+    runner.call("reset", episode)
+    link = ControllerLink(args.run_id, args.sim, args.peer_timeout_ms / 1000, args.startup_timeout_ms / 1000)
+    reference = Reference(episode)
+    limits = episode.joint_limits_rad
+    last = None
+    try:
+        while True:
+            sample, state, received = link.next_state()
+            try:
+                seq = state.header.seq
+                if state.header.phase == frames.PHASE_DONE:
+                    link.finish()
+                    return link.processed
+                address = ctypes.addressof(state)
+                problem = check_state(ctypes.string_at(address, STATE_BYTES))
+                flags = 0
+                if problem is None:
+                    targets = runner.targets(Sensed.at(address), seq)
+                else:
+                    link.counts[problem.split(":")[0]] += 1
+                    targets, flags = hold(last, state, limits), frames.COMMAND_FLAG_HELD
+                pose = state.object_pose_palm
+                ref = reference.at(seq, pose.position_m, pose.orientation_xyzw) if problem is None else None
+                link.answer(state, targets, received, flags=flags, reference=ref)
+                last = targets
+            finally:
+                sample.delete()
+    finally:
+        link.close()
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    early = argparse.ArgumentParser(add_help=False)
+    early.add_argument("--inhand")
+    early.add_argument("--controller", default="")
+    known = early.parse_known_args(argv)[0]
+    binary = f"python controller {known.controller.partition(':')[2] or '?'}"
+    try:
+        inhand = bridge_cli.find_inhand(known.inhand)
+        contract = bridge_cli.inhand_json(inhand, ["contract", "--json"])
+        module, name = spec_of(known.controller, contract)
+        binary = process_name(contract, module, name)
+        parser = bridge_cli.parser(contract)
+        # The bridge's parser defaults to its own engine; a controller runs beside any.
+        parser.set_defaults(sim=next(o["default"] for o in contract["run_options"] if o["flag"] == "--sim"))
+        args = parser.parse_args(argv)
+        if args.run_id is None:
+            raise bridge_cli.BadInput("--run-id is required: every component of one run must be given the same id")
+        args.peer_timeout_ms, args.startup_timeout_ms = int(args.peer_timeout_ms), int(args.startup_timeout_ms)
+        cycles = run(args, inhand, contract)
+    except Exception as e:  # noqa: BLE001 - one line naming the cause, never a traceback
+        print(f"{binary}: error: {e}", file=sys.stderr)
+        return bridge_cli.exit_code(e)
+    print(f"{binary}: episode done, {cycles} states answered", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
