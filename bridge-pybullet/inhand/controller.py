@@ -59,7 +59,7 @@ def spec_of(choice, contract):
     """(module, class) of a `--controller python:MODULE:CLASS` value."""
     prefix = contract["python_controller_prefix"]
     if not choice.startswith(prefix) or ":" not in choice[len(prefix):]:
-        raise bridge_cli.BadInput(f"--controller {choice!r}: this process runs python:MODULE:CLASS controllers")
+        raise bridge_cli.BadInput(f"controller {choice!r}: this process runs python:MODULE:CLASS controllers")
     module, name = choice[len(prefix):].rsplit(":", 1)
     return module, name
 
@@ -147,22 +147,24 @@ def run(args, inhand, contract):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    # The contract comes from the inhand binary, the one option read before it.
     early = argparse.ArgumentParser(add_help=False)
     early.add_argument("--inhand")
-    early.add_argument("--controller", default="")
     known = early.parse_known_args(argv)[0]
-    binary = f"python controller {known.controller.partition(':')[2] or '?'}"
+    binary = "python controller"
     try:
         inhand = bridge_cli.find_inhand(known.inhand)
         contract = bridge_cli.inhand_json(inhand, ["contract", "--json"])
-        module, name = spec_of(known.controller, contract)
-        binary = process_name(contract, module, name)
         parser = bridge_cli.parser(contract)
         # The bridge's parser defaults to its own engine; a controller runs beside any.
-        parser.set_defaults(sim=next(o["default"] for o in contract["run_options"] if o["flag"] == "--sim"))
+        from .options import RunOptions
+
+        parser.set_defaults(sim=RunOptions(contract).sim)
         args = parser.parse_args(argv)
+        module, name = spec_of(args.controller, contract)
+        binary = process_name(contract, module, name)
         if args.run_id is None:
-            raise bridge_cli.BadInput("--run-id is required: every component of one run must be given the same id")
+            raise bridge_cli.BadInput("the run id is required: every component of one run must be given the same id")
         args.peer_timeout_ms, args.startup_timeout_ms = int(args.peer_timeout_ms), int(args.startup_timeout_ms)
         cycles = run(args, inhand, contract)
     except Exception as e:  # noqa: BLE001 - one line naming the cause, never a traceback

@@ -19,6 +19,8 @@ from bridge_pybullet.transport import (
 
 JOINT_BYTES = ctypes.sizeof(ctypes.c_double) * frames.JOINTS
 STATE_BYTES = ctypes.sizeof(frames.SimState)
+# The rejection counts' keys, in the report frame's order (checked against the contract).
+OTHER_RUN, REPEATS, NON_FINITE, OUT_OF_RANGE, GAPS = frames.REJECTION_KEYS
 # Whom a silent input names.
 SENSED_PRODUCER = STREAMS[SENSED_STATE]["producer"]
 
@@ -58,12 +60,12 @@ class ControllerLink:
                 state = sample.payload().contents
                 header = state.header
                 if header.run_tag != self.node.run_tag:
-                    self.counts["other_run"] += 1
+                    self.counts[OTHER_RUN] += 1
                 elif self.last_seq is not None and header.seq <= self.last_seq:
-                    self.counts["repeats"] += 1
+                    self.counts[REPEATS] += 1
                 else:
                     if self.last_seq is not None:
-                        self.counts["gaps"] += header.seq - self.last_seq - 1
+                        self.counts[GAPS] += header.seq - self.last_seq - 1
                     self.last_seq = header.seq
                     return sample, state, monotonic_ns()
                 sample.delete()

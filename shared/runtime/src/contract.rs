@@ -66,6 +66,8 @@ pub struct Contract {
     /// (`{module}` and `{class}` are placeholders).
     pub python_controller_prefix: &'static str,
     pub python_controller_name: String,
+    /// `--controller` of a run whose controller joins it by itself (the Gymnasium environment).
+    pub external_controller: String,
 }
 
 #[derive(Debug, Serialize)]
@@ -167,6 +169,7 @@ pub fn contract() -> Contract {
         python_controller_prefix: crate::controller_choice::PYTHON_PREFIX,
         python_controller_name: crate::ControllerChoice::Python { module: "{module}".into(), class: "{class}".into() }
             .process_name(),
+        external_controller: crate::ControllerChoice::External.to_string(),
     }
 }
 

@@ -1,0 +1,319 @@
+"""The Gymnasium environment `inhand/InHand-v0`: one inhand run per episode, with this
+process in the controller's place.
+
+`reset(seed)` starts `inhand run --controller external` (the simulator, the noise injector and
+the recorder as processes) and joins the run as its controller; `step(action)` answers the
+sensed state with joint targets and waits for the next one: one lockstep control cycle. See
+docs/python.md for the spaces, their units, the reward and the ending."""
+
+import ctypes
+import itertools
+import json
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import tempfile
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from bridge_pybullet import __main__ as bridge_cli
+from bridge_pybullet import frames
+
+from .episode import Episode, Reference, brief_of
+from .options import RunOptions
+from .lockstep import STATE_BYTES, ControllerLink, hold, wait_for_exit
+
+# Phase numbers of the observation: grasp 0, stabilise 1, manipulate 2, done 3.
+PHASE_INDEX = {frames.PHASE_GRASP: 0, frames.PHASE_STABILISE: 1, frames.PHASE_MANIPULATE: 2, frames.PHASE_DONE: 3}
+# The reward's weights (docs/python.md): per fingertip off the object, per cycle of finger
+# collision, and once for a failure.
+LOST_CONTACT_PENALTY = 0.1
+COLLISION_PENALTY = 0.1
+FAILURE_PENALTY = 1.0
+_runs = itertools.count()
+
+
+class InHandEnv(gymnasium.Env):
+    """inhand's in-hand manipulation as a Gymnasium environment (see the module's doc)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
+                 force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=20000,
+                 startup_timeout_ms=20000):
+        self.inhand = bridge_cli.find_inhand(inhand)
+        self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])
+        # Every option a run of the launcher takes; None is the command line's default.
+        self.options = RunOptions(self.contract, object=object, motion=motion, sensor=sensor, gravity=gravity,
+                                  sim=sim, preset=preset, pos_noise=pos_noise, force_noise=force_noise,
+                                  config=config, reference=reference, peer_timeout_ms=peer_timeout_ms,
+                                  startup_timeout_ms=startup_timeout_ms,
+                                  controller=self.contract["external_controller"])
+        self.peer_timeout_ms, self.startup_timeout_ms = peer_timeout_ms, startup_timeout_ms
+        # What the episode is, checked before any process starts (a bad object or motion here).
+        self.brief = brief_of(self.inhand, self.options)
+        self.episode = Episode.from_brief(self.brief, run_id="", seed=1)
+        self._temporary = out is None
+        self.out = pathlib.Path(out) if out is not None else pathlib.Path(tempfile.mkdtemp(prefix="inhand-gym-"))
+        limits = self.episode.joint_limits_rad
+        self.low, self.high = limits[:, 0], limits[:, 1]
+        self.action_space = spaces.Box(-1.0, 1.0, (frames.JOINTS,), np.float32)
+        unbounded = dict(low=-np.inf, high=np.inf, dtype=np.float64)
+        fingers = frames.FINGERS
+        self.observation_space = spaces.Dict({
+            "joint_angles_rad": spaces.Box(shape=(frames.JOINTS,), **unbounded),
+            "tip_locations_palm_m": spaces.Box(shape=(fingers, 3), **unbounded),
+            "tip_forces_n": spaces.Box(shape=(fingers,), **unbounded),
+            "tip_in_contact": spaces.MultiBinary(fingers),
+            "tip_valid": spaces.MultiBinary(fingers),
+            "object_pose_palm": spaces.Box(shape=(7,), **unbounded),
+            "pose_valid": spaces.MultiBinary(1),
+            "reference_pose_palm": spaces.Box(shape=(7,), **unbounded),
+            "phase": spaces.Discrete(len(PHASE_INDEX)),
+            "time_s": spaces.Box(low=0.0, high=np.inf, shape=(1,), dtype=np.float64),
+        })
+        self._launcher = None
+        self._link = None
+        self._log = None
+        self._state = None
+
+    # -- the episode's run -------------------------------------------------------------------
+
+    def _start(self, seed):
+        from inhand_controller import Judge
+
+        run_id = f"gym{os.getpid()}x{next(_runs)}"
+        self.options.seed, self.options.run_id, self.options.out = seed, run_id, self.out
+        self.episode = Episode.from_brief(self.brief, run_id=run_id, seed=seed)
+        self.out.mkdir(parents=True, exist_ok=True)
+        argv = [self.inhand, "run", *self.options.argv()]
+        self._log = open(self.out / "launcher.log", "w")
+        # A session of its own: the run can be ended as one group, and a terminal's Ctrl-C
+        # reaches this process only.
+        self._launcher = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=self._log, stderr=self._log,
+                                          start_new_session=True)
+        self._link = ControllerLink(run_id, self.options.sim, self.peer_timeout_ms / 1000,
+                                    self.startup_timeout_ms / 1000, truth=True)
+        self._judge = Judge(self.episode.task, self.episode.config_json)
+        self._reference = Reference(self.episode)
+        self._last_targets = None
+        self._done = False
+
+    def _receive(self):
+        """The next sensed state and its ground truth, copied out of shared memory."""
+        try:
+            sample, state, received = self._link.next_state()
+        except Exception as e:
+            self._abort()
+            raise RuntimeError(f"inhand/InHand-v0: {e}{self._launcher_words()}") from e
+        try:
+            self._state = frames.SimState.from_buffer_copy(state)
+            self._sensed_bytes = ctypes.string_at(ctypes.addressof(state), STATE_BYTES)
+        finally:
+            sample.delete()
+        self._received = received
+        self._truth = self._link.truth(self._state.header.seq)
+        return self._state
+
+    def _observation(self, state):
+        pose = state.object_pose_palm
+        seq = state.header.seq
+        position, orientation = self._reference.at(seq, pose.position_m, pose.orientation_xyzw)
+        self._reference_pose = (position, orientation)
+        tips = state.fingertips
+        flags = state.header.flags
+        return {
+            "joint_angles_rad": np.array(state.joint_angles_rad, dtype=np.float64),
+            "tip_locations_palm_m": np.array([t.location_palm_m for t in tips], dtype=np.float64),
+            "tip_forces_n": np.array([t.force_n for t in tips], dtype=np.float64),
+            "tip_in_contact": np.array([t.in_contact != 0 for t in tips], dtype=np.int8),
+            "tip_valid": np.array([not flags & frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)],
+                                  dtype=np.int8),
+            "object_pose_palm": np.array([*pose.position_m, *pose.orientation_xyzw], dtype=np.float64),
+            "pose_valid": np.array([not flags & frames.STATE_FLAG_POSE_INVALID], dtype=np.int8),
+            "reference_pose_palm": np.concatenate([position, orientation]).astype(np.float64),
+            "phase": PHASE_INDEX.get(state.header.phase, 0),
+            "time_s": np.array([state.header.sim_time_ns * 1e-9], dtype=np.float64),
+        }
+
+    def _info(self):
+        truth = self._truth
+        info = {"seq": self._state.header.seq, "failure": self._judge.failure,
+                "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": str(self.out)}
+        if truth is not None:
+            pose = truth.object_pose_world
+            info.update({
+                "object_pose_world": np.array([*pose.position_m, *pose.orientation_xyzw]),
+                "object_velocity_m_s": np.array(truth.object_linear_velocity_m_s),
+                "true_contacts": np.array([c.in_contact != 0 for c in truth.contacts]),
+                "finger_collisions": int(truth.finger_collisions),
+            })
+        return info
+
+    def _judge_truth(self, command_bytes):
+        """Adds this cycle's truth to the metrics; the reward it earns."""
+        truth = self._truth
+        if truth is None:
+            return 0.0
+        self._judge.add(bytes(truth), command_bytes)
+        reward = 0.0
+        phase = truth.header.phase
+        if phase in (frames.PHASE_STABILISE, frames.PHASE_MANIPULATE):
+            off = sum(1 for c in truth.contacts if not c.in_contact)
+            reward -= LOST_CONTACT_PENALTY * off / frames.FINGERS
+            reward -= COLLISION_PENALTY * (truth.finger_collisions > 0)
+        if phase == frames.PHASE_MANIPULATE and self._judge.tracking_error_ratio is not None:
+            reward -= self._judge.tracking_error_ratio
+        return reward
+
+    def _answer(self, targets, flags=0):
+        command = self._link.answer(self._state, targets, self._received, flags=flags,
+                                    reference=self._reference_pose)
+        self._last_targets = targets
+        return bytes(command)
+
+    def _finish(self):
+        """The run's end: the rejection counts to the recorder, then the processes' exit."""
+        if self._link is None:
+            return
+        if not self._done:
+            # Answered with held targets to its last state: every process then ends as in any run.
+            try:
+                while self._state.header.phase != frames.PHASE_DONE:
+                    self._answer(hold(self._last_targets, self._state, self.episode.joint_limits_rad),
+                                 flags=frames.COMMAND_FLAG_HELD)
+                    self._receive()
+                self._done = True
+            except RuntimeError:
+                return
+        self._link.finish()
+        self._link.close()
+        self._link = None
+        if not wait_for_exit(self._launcher, self.peer_timeout_ms / 1000 + 30):
+            self._abort()
+        self._close_log()
+
+    def _abort(self):
+        """Ends the run at once: its processes killed, and what they leave in shared memory
+        removed by the launcher's sweep of dead nodes (`inhand run` starts with it)."""
+        if self._link is not None:
+            self._link.close()
+            self._link = None
+        if self._launcher is not None and self._launcher.poll() is None:
+            try:
+                os.killpg(self._launcher.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self._launcher.wait()
+        self._close_log()
+
+    def _close_log(self):
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+    def _launcher_words(self):
+        if self._launcher is None or self._launcher.poll() is None:
+            return ""
+        text = (self.out / "launcher.log").read_text(errors="replace").strip().splitlines()
+        return f" ({text[-1]})" if text else ""
+
+    # -- Gymnasium ---------------------------------------------------------------------------
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._finish()
+        episode_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31))
+        self._start(episode_seed)
+        state = self._receive()
+        observation = self._observation(state)
+        # The first cycle's truth is judged with the first command, in `step`.
+        return observation, self._info()
+
+    def targets_of(self, action):
+        """The joint targets (rad) of a normalised action: -1 each joint's lower limit, 1 its upper."""
+        action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return self.low + (action + 1.0) * 0.5 * (self.high - self.low)
+
+    def action_of(self, targets):
+        """The normalised action of joint targets (rad): `targets_of`'s inverse."""
+        return np.clip(2.0 * (np.asarray(targets) - self.low) / (self.high - self.low) - 1.0, -1.0, 1.0)
+
+    def step(self, action):
+        if self._link is None or self._done:
+            raise RuntimeError("inhand/InHand-v0: step() after the episode ended: call reset()")
+        command = self._answer(self.targets_of(action))
+        reward = self._judge_truth(command)
+        state = self._receive()
+        observation = self._observation(state)
+        failure = self._judge.failure
+        terminated = failure is not None
+        truncated = state.header.phase == frames.PHASE_DONE and not terminated
+        if terminated:
+            reward -= FAILURE_PENALTY
+        if state.header.phase == frames.PHASE_DONE:
+            self._done = True
+        return observation, reward, terminated, truncated, self._info()
+
+    @property
+    def sensed_bytes(self):
+        """The last sensed state's frame (bytes), as `inhand_controller.Controller.step` takes it."""
+        return self._sensed_bytes
+
+    def close(self):
+        try:
+            self._finish()
+        finally:
+            self._abort()
+            if self._temporary:
+                shutil.rmtree(self.out, ignore_errors=True)
+        super().close()
+
+
+class ResidualOnInhand(gymnasium.Wrapper):
+    """The action is a residual on inhand's controller's targets: `scale_rad × action` (action
+    in [-1, 1]) is added to what inhand's controller (the Python module, the same code as its
+    process) answers to the sensed state, and the sum clipped into the joint limits. The
+    observation gains `inhand_targets_rad`, that answer."""
+
+    def __init__(self, env, scale_rad=0.05, preset="inhand"):
+        super().__init__(env)
+        self.scale_rad, self.preset = scale_rad, preset
+        self.observation_space = spaces.Dict({
+            **env.observation_space.spaces,
+            "inhand_targets_rad": spaces.Box(low=-np.inf, high=np.inf, shape=(frames.JOINTS,), dtype=np.float64),
+        })
+
+    def _with_base(self, observation):
+        base = self.unwrapped
+        answer = self._controller.step(base.sensed_bytes)
+        if answer is None:
+            targets = np.array(self._base_targets)
+        else:
+            targets = np.array(frames.JointCommand.from_buffer_copy(answer).target_joint_angles_rad)
+        self._base_targets = targets
+        return {**observation, "inhand_targets_rad": targets}
+
+    def reset(self, *, seed=None, options=None):
+        from inhand_controller import Controller
+
+        observation, info = self.env.reset(seed=seed, options=options)
+        episode = self.unwrapped.episode
+        self._controller = Controller(episode.task, episode.config_json)
+        self._base_targets = None
+        return self._with_base(observation), info
+
+    def step(self, action):
+        base = self.unwrapped
+        targets = np.clip(self._base_targets + self.scale_rad * np.clip(action, -1.0, 1.0), base.low, base.high)
+        observation, reward, terminated, truncated, info = self.env.step(base.action_of(targets))
+        return self._with_base(observation), reward, terminated, truncated, info
+
+
+def read_summary(run_dir):
+    """The recorder's `summary.json` of the environment's last episode (after `reset` or `close`)."""
+    return json.loads((pathlib.Path(run_dir) / "summary.json").read_text())
