@@ -29,6 +29,10 @@ from .lockstep import STATE_BYTES, ControllerLink, hold, wait_for_exit
 
 # Phase numbers of the observation: grasp 0, stabilise 1, manipulate 2, done 3.
 PHASE_INDEX = {frames.PHASE_GRASP: 0, frames.PHASE_STABILISE: 1, frames.PHASE_MANIPULATE: 2, frames.PHASE_DONE: 3}
+SIM_STATE_DTYPE = np.dtype(frames.SimState)
+GROUND_TRUTH_DTYPE = np.dtype(frames.GroundTruth)
+# Each fingertip's invalid bit in a sensed state's flags.
+TIP_FLAGS = np.array([frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)])
 # The reward's weights (docs/python.md): per fingertip off the object, per cycle of finger
 # collision, and once for a failure.
 LOST_CONTACT_PENALTY = 0.1
@@ -40,7 +44,8 @@ _runs = itertools.count()
 class InHandEnv(gymnasium.Env):
     """inhand's in-hand manipulation as a Gymnasium environment (see the module's doc)."""
 
-    metadata = {"render_modes": []}
+    # AsyncVectorEnv and SyncVectorEnv reset an environment on the step after its episode ended.
+    metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
                  force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=20000,
@@ -58,6 +63,7 @@ class InHandEnv(gymnasium.Env):
         self.brief = brief_of(self.inhand, self.options)
         self.episode = Episode.from_brief(self.brief, run_id="", seed=1)
         self._temporary = out is None
+        self._out_text = str(out) if out is not None else None
         self.out = pathlib.Path(out) if out is not None else pathlib.Path(tempfile.mkdtemp(prefix="inhand-gym-"))
         limits = self.episode.joint_limits_rad
         self.low, self.high = limits[:, 0], limits[:, 1]
@@ -90,6 +96,7 @@ class InHandEnv(gymnasium.Env):
         self.options.seed, self.options.run_id, self.options.out = seed, run_id, self.out
         self.episode = Episode.from_brief(self.brief, run_id=run_id, seed=seed)
         self.out.mkdir(parents=True, exist_ok=True)
+        self._out_text = str(self.out)
         argv = [self.inhand, "run", *self.options.argv()]
         self._log = open(self.out / "launcher.log", "w")
         # A session of its own: the run can be ended as one group, and a terminal's Ctrl-C
@@ -117,40 +124,41 @@ class InHandEnv(gymnasium.Env):
             sample.delete()
         self._received = received
         self._truth = self._link.truth(self._state.header.seq)
+        self._truth_bytes = bytes(self._truth) if self._truth is not None else None
         return self._state
 
     def _observation(self, state):
-        pose = state.object_pose_palm
-        seq = state.header.seq
-        position, orientation = self._reference.at(seq, pose.position_m, pose.orientation_xyzw)
+        raw = np.frombuffer(self._sensed_bytes, dtype=SIM_STATE_DTYPE)[0]
+        header, tips, pose = raw["header"], raw["fingertips"], raw["object_pose_palm"]
+        seq, flags = int(header["seq"]), int(header["flags"])
+        object_pose = np.concatenate([pose["position_m"], pose["orientation_xyzw"]])
+        position, orientation = self._reference.at(seq, object_pose[:3], object_pose[3:])
         self._reference_pose = (position, orientation)
-        tips = state.fingertips
-        flags = state.header.flags
         return {
-            "joint_angles_rad": np.array(state.joint_angles_rad, dtype=np.float64),
-            "tip_locations_palm_m": np.array([t.location_palm_m for t in tips], dtype=np.float64),
-            "tip_forces_n": np.array([t.force_n for t in tips], dtype=np.float64),
-            "tip_in_contact": np.array([t.in_contact != 0 for t in tips], dtype=np.int8),
-            "tip_valid": np.array([not flags & frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)],
-                                  dtype=np.int8),
-            "object_pose_palm": np.array([*pose.position_m, *pose.orientation_xyzw], dtype=np.float64),
+            "joint_angles_rad": raw["joint_angles_rad"].copy(),
+            "tip_locations_palm_m": tips["location_palm_m"].copy(),
+            "tip_forces_n": tips["force_n"].copy(),
+            "tip_in_contact": (tips["in_contact"] != 0).astype(np.int8),
+            "tip_valid": ((flags & TIP_FLAGS) == 0).astype(np.int8),
+            "object_pose_palm": object_pose,
             "pose_valid": np.array([not flags & frames.STATE_FLAG_POSE_INVALID], dtype=np.int8),
-            "reference_pose_palm": np.concatenate([position, orientation]).astype(np.float64),
-            "phase": PHASE_INDEX.get(state.header.phase, 0),
-            "time_s": np.array([state.header.sim_time_ns * 1e-9], dtype=np.float64),
+            "reference_pose_palm": np.concatenate([position, orientation]),
+            "phase": PHASE_INDEX.get(int(header["phase"]), 0),
+            "time_s": np.array([int(header["sim_time_ns"]) * 1e-9]),
         }
 
     def _info(self):
-        truth = self._truth
         info = {"seq": self._state.header.seq, "failure": self._judge.failure,
-                "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": str(self.out)}
-        if truth is not None:
-            pose = truth.object_pose_world
+                "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
+        if self._truth is not None:
+            truth = np.frombuffer(self._truth_bytes, dtype=GROUND_TRUTH_DTYPE)[0]
+            pose = truth["object_pose_world"]
             info.update({
-                "object_pose_world": np.array([*pose.position_m, *pose.orientation_xyzw]),
-                "object_velocity_m_s": np.array(truth.object_linear_velocity_m_s),
-                "true_contacts": np.array([c.in_contact != 0 for c in truth.contacts]),
-                "finger_collisions": int(truth.finger_collisions),
+                "object_pose_world": np.concatenate([pose["position_m"], pose["orientation_xyzw"]]),
+                "object_velocity_m_s": truth["object_linear_velocity_m_s"].copy(),
+                "object_angular_velocity_rad_s": truth["object_angular_velocity_rad_s"].copy(),
+                "true_contacts": truth["contacts"]["in_contact"] != 0,
+                "finger_collisions": int(truth["finger_collisions"]),
             })
         return info
 
@@ -159,7 +167,7 @@ class InHandEnv(gymnasium.Env):
         truth = self._truth
         if truth is None:
             return 0.0
-        self._judge.add(bytes(truth), command_bytes)
+        self._judge.add(self._truth_bytes, command_bytes)
         reward = 0.0
         phase = truth.header.phase
         if phase in (frames.PHASE_STABILISE, frames.PHASE_MANIPULATE):
@@ -187,15 +195,20 @@ class InHandEnv(gymnasium.Env):
                     self._answer(hold(self._last_targets, self._state, self.episode.joint_limits_rad),
                                  flags=frames.COMMAND_FLAG_HELD)
                     self._receive()
-                self._done = True
+                self._end_of_episode()
             except RuntimeError:
                 return
-        self._link.finish()
         self._link.close()
         self._link = None
         if not wait_for_exit(self._launcher, self.peer_timeout_ms / 1000 + 30):
             self._abort()
         self._close_log()
+
+    def _end_of_episode(self):
+        """The last state is in: the rejection counts go to the recorder, which then completes
+        the log and the summary while the caller goes on."""
+        self._link.finish()
+        self._done = True
 
     def _abort(self):
         """Ends the run at once: its processes killed, and what they leave in shared memory
@@ -256,7 +269,7 @@ class InHandEnv(gymnasium.Env):
         if terminated:
             reward -= FAILURE_PENALTY
         if state.header.phase == frames.PHASE_DONE:
-            self._done = True
+            self._end_of_episode()
         return observation, reward, terminated, truncated, self._info()
 
     @property

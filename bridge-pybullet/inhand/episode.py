@@ -105,7 +105,7 @@ class Reference:
         """(position (3,), quaternion (4,)) of the reference at cycle `seq`, given the sensed pose."""
         phases = self.episode.phases
         if seq < phases["grasp_end"] or seq >= phases["total_steps"]:
-            return np.array(position, dtype=float), np.array(orientation, dtype=float)
+            return np.asarray(position, dtype=float), np.asarray(orientation, dtype=float)
         if seq < phases["stabilise_end"]:
             if self.hold is None:
                 self.hold = (np.array(position, dtype=float), np.array(orientation, dtype=float))

@@ -19,6 +19,7 @@ from bridge_pybullet.transport import (
 
 JOINT_BYTES = ctypes.sizeof(ctypes.c_double) * frames.JOINTS
 STATE_BYTES = ctypes.sizeof(frames.SimState)
+POSE_BYTES = ctypes.sizeof(frames.Pose)
 # The rejection counts' keys, in the report frame's order (checked against the contract).
 OTHER_RUN, REPEATS, NON_FINITE, OUT_OF_RANGE, GAPS = frames.REJECTION_KEYS
 # Whom a silent input names.
@@ -97,10 +98,11 @@ class ControllerLink:
         header.phase, header.flags, header.recv_time_ns = source.phase, flags, received_ns
         targets = np.ascontiguousarray(targets, dtype=np.float64)
         ctypes.memmove(ctypes.addressof(command.target_joint_angles_rad), targets.ctypes.data, JOINT_BYTES)
-        position, orientation = reference if reference is not None else (
-            state.object_pose_palm.position_m, state.object_pose_palm.orientation_xyzw)
-        command.reference_pose_palm.position_m[:] = [float(v) for v in position]
-        command.reference_pose_palm.orientation_xyzw[:] = [float(v) for v in orientation]
+        if reference is None:
+            command.reference_pose_palm = state.object_pose_palm
+        else:
+            pose = np.concatenate(reference).astype(np.float64)
+            ctypes.memmove(ctypes.addressof(command.reference_pose_palm), pose.ctypes.data, POSE_BYTES)
         if planned_force_n is not None:
             command.planned_force_n[:] = [float(v) for v in planned_force_n]
         kept = frames.JointCommand.from_buffer_copy(command)

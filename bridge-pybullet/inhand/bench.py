@@ -1,0 +1,142 @@
+"""`python -m inhand.bench`: the Gymnasium environment's steps per second for a trivial policy
+(a constant action), beside the loop rate of inhand's own controller process in the same run,
+alternated episode by episode (the machine's load drifts): medians of `--runs` episodes each.
+
+Rows: `inhand run` with the Rust controller (futex events, the default on rapier), the same
+with socket events (iceoryx2's standard events, which every Python process speaks), a Python
+controller process (`--controller python:…`, the same trivial policy), and the environment.
+Loop rates are the recorder's log's (cycles between the first and last state's send stamps,
+as `inhand crossval` computes them); the environment's steps/s is `step()` calls per second of
+its caller's wall time. Then where an environment step's time goes."""
+
+import argparse
+import json
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from bridge_pybullet import __main__ as bridge_cli
+from bridge_pybullet.log import read_log
+
+from .lockstep import wait_for_exit
+
+TRIVIAL = '''
+import numpy as np
+
+
+class Constant:
+    def reset(self, episode):
+        self.targets = episode.joint_limits_rad.mean(axis=1)
+
+    def step(self, sensed):
+        return self.targets
+'''
+
+
+def loop_rate(run_dir):
+    log = read_log(pathlib.Path(run_dir) / "episode.log")
+    stamps = log.sensed["header"]["send_time_ns"]
+    seqs = log.sensed["header"]["seq"]
+    return float(seqs[-1] - seqs[0]) / ((int(stamps[-1]) - int(stamps[0])) * 1e-9)
+
+
+def run_process(inhand, out, *args):
+    subprocess.run([inhand, "run", f"--out={out}", *args], check=True, capture_output=True)
+    return loop_rate(out)
+
+
+class Timers:
+    """Wall time per call of a few methods, accumulated."""
+
+    def __init__(self):
+        self.ns, self.calls = {}, {}
+
+    def wrap(self, owner, name, label):
+        method = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter_ns()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                self.ns[label] = self.ns.get(label, 0) + time.perf_counter_ns() - start
+                self.calls[label] = self.calls.get(label, 0) + 1
+
+        setattr(owner, name, timed)
+
+
+def env_episode(env, seed, timers=None):
+    """One whole episode at a constant action: (steps per second, the run directory)."""
+    observation, _ = env.reset(seed=seed)
+    if timers is not None:
+        base = env.unwrapped
+        timers.wrap(base._link, "answer", "send the command")
+        timers.wrap(base._link.wake, "wait", "wait for the next state (the simulator and noise injector)")
+        timers.wrap(base, "_receive", "take the state and the truth (includes the wait)")
+        timers.wrap(base, "_observation", "build the observation")
+        timers.wrap(base, "_judge_truth", "metrics and reward (inhand_controller.Judge)")
+        timers.wrap(base, "_info", "build info")
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    steps, start = 0, time.perf_counter()
+    while True:
+        observation, _, _, _, _ = env.step(action)
+        steps += 1
+        if observation["phase"] == 3:  # the last state: the episode's end
+            break
+    return steps / (time.perf_counter() - start), env.unwrapped.out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m inhand.bench", description=__doc__)
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--sim", default=None, help="the engine (the contract's default: rapier)")
+    p.add_argument("--json", help="also write the figures to this file")
+    args = p.parse_args(argv)
+    import gymnasium
+
+    import inhand  # noqa: F401 - registers the environment
+
+    inhand_bin = bridge_cli.find_inhand(None)
+    work = pathlib.Path(tempfile.mkdtemp(prefix="inhand-bench-"))
+    trivial = work / "trivial.py"
+    trivial.write_text(TRIVIAL)
+    sim = [f"--sim={args.sim}"] if args.sim else []
+    env = gymnasium.make("inhand/InHand-v0", sim=args.sim, out=str(work / "env"))
+    rows = {"rust controller, futex events": [], "rust controller, socket events": [],
+            "python controller process (--controller python:)": [], "gymnasium env: log loop rate": [],
+            "gymnasium env: step() calls/s": []}
+    for k in range(args.runs):
+        rows["rust controller, futex events"].append(run_process(inhand_bin, work / "futex", *sim))
+        rows["rust controller, socket events"].append(run_process(inhand_bin, work / "socket", *sim, "--events=socket"))
+        rows["python controller process (--controller python:)"].append(
+            run_process(inhand_bin, work / "python", *sim, f"--controller=python:{trivial}:Constant"))
+        steps_per_s, out = env_episode(env, seed=k + 1)
+        wait_for_exit(env.unwrapped._launcher, 60)  # the recorder completes the log
+        rows["gymnasium env: step() calls/s"].append(steps_per_s)
+        rows["gymnasium env: log loop rate"].append(loop_rate(out))
+        print(f"round {k + 1}: " + ", ".join(f"{v[-1]:.0f}" for v in rows.values()), file=sys.stderr)
+    timers = Timers()
+    steps_per_s, _ = env_episode(env, seed=99, timers=timers)
+    env.close()
+    medians = {name: statistics.median(values) for name, values in rows.items()}
+    rust = medians["rust controller, futex events"]
+    print(f"{args.runs} episodes each, alternated; median cycles (steps) per second, and ÷ the Rust controller's:")
+    for name, value in medians.items():
+        print(f"  {name:<52} {value:7.0f}   {value / rust:4.2f}   (all: {', '.join(f'{v:.0f}' for v in rows[name])})")
+    steps = timers.calls["send the command"]
+    print(f"where an environment step's time goes (one more episode, {steps} steps, {steps_per_s:.0f} steps/s):")
+    for label, ns in timers.ns.items():
+        print(f"  {label:<60} {ns / steps / 1000:6.1f} µs")
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps({"runs": rows, "medians": medians,
+                                                       "per_step_us": {k: v / steps / 1000 for k, v in timers.ns.items()}},
+                                                      indent=1))
+
+
+if __name__ == "__main__":
+    main()

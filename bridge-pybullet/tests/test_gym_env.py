@@ -1,0 +1,151 @@
+"""The Gymnasium environment `inhand/InHand-v0`: a real run per episode with the environment
+in the controller's place; Gymnasium's own checker, determinism per seed, vectorised runs,
+and nothing left behind by `close()` or a crash."""
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import inhand  # noqa: F401 - registers inhand/InHand-v0
+from inhand.env import InHandEnv, ResidualOnInhand, read_summary
+
+SHM = pathlib.Path("/dev/shm")
+
+
+def shared_memory():
+    """inhand's files in /dev/shm, but for iceoryx2's global management (shared by every run)."""
+    return {p.name for p in SHM.iterdir() if p.name.startswith("inhand_") and "global_mgmt" not in p.name}
+
+
+def processes_of(pattern):
+    return subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
+
+
+@pytest.fixture
+def leaves_nothing(inhand):
+    os.environ.setdefault("INHAND_BIN", inhand)
+    before = shared_memory()
+    yield
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and (shared_memory() - before or processes_of("--controller=external")):
+        time.sleep(0.1)
+    assert shared_memory() - before == set(), "shared memory left behind"
+    assert processes_of("--controller=external") == [], "processes left behind"
+
+
+def hold_action(env, observation):
+    return env.unwrapped.action_of(observation["joint_angles_rad"])
+
+
+def test_gymnasiums_checker_passes(leaves_nothing):
+    env = gymnasium.make("inhand/InHand-v0")
+    assert isinstance(env.unwrapped, InHandEnv)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_two_resets_with_one_seed_give_the_same_observations_and_another_seed_does_not(leaves_nothing):
+    env = gymnasium.make("inhand/InHand-v0", object="box", pos_noise=0.003, force_noise=0.2)
+
+    def episode(seed):
+        observation, _ = env.reset(seed=seed)
+        seen = [observation]
+        for _ in range(500):
+            observation, _, terminated, truncated, _ = env.step(hold_action(env, observation) * 0.5)
+            seen.append(observation)
+            assert not truncated
+            if terminated:
+                break
+        return seen
+
+    first, again, other = episode(7), episode(7), episode(8)
+    env.close()
+    assert len(first) == len(again) > 400
+    for k, (a, b) in enumerate(zip(first, again)):
+        for key in a:
+            assert np.array_equal(a[key], b[key]), f"step {k}: {key} differs"
+    assert any(not np.array_equal(a["tip_forces_n"], b["tip_forces_n"]) for a, b in zip(first, other))
+
+
+def test_inhands_controller_as_a_zero_residual_manipulates_as_its_process_does(leaves_nothing, inhand, tmp_path):
+    env = ResidualOnInhand(gymnasium.make("inhand/InHand-v0", out=str(tmp_path / "env")))
+    observation, info = env.reset(seed=1)
+    rewards, steps = [], 0
+    while True:
+        observation, reward, terminated, truncated, info = env.step(np.zeros(17))
+        rewards.append(reward)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and info["failure"] is None, info
+    assert steps == 3000 and info["tracking_error_ratio"] < 0.2
+    env.close()
+    summary = read_summary(tmp_path / "env")
+    # The recorder judged the episode as any run's: success, as `inhand run`'s default.
+    result = subprocess.run([inhand, "run", f"--out={tmp_path / 'run'}"], capture_output=True, text=True)
+    assert result.returncode == 0
+    process = read_summary(tmp_path / "run")
+    assert summary["success"] and process["success"]
+    assert summary["controller"] == "external"
+    assert abs(summary["final_error_ratio"] - process["final_error_ratio"]) < 0.01
+    assert max(rewards) <= 0.0 and sum(rewards) < 0.0
+
+
+def test_a_failure_class_terminates_with_the_ground_truth_in_info(leaves_nothing):
+    env = gymnasium.make("inhand/InHand-v0")
+    observation, info = env.reset(seed=2)
+    assert "object_pose_world" in info and "object_pose_world" not in observation
+    # Open hand: every joint at its lower limit; the grasp fails.
+    for _ in range(3000):
+        observation, reward, terminated, truncated, info = env.step(-np.ones(17))
+        if terminated or truncated:
+            break
+    assert terminated and not truncated and info["failure"] == "grasp", info
+    assert reward <= -1.0
+    env.close()
+
+
+def test_four_environments_run_at_once_and_clean_up(leaves_nothing):
+    envs = gymnasium.vector.AsyncVectorEnv([lambda: gymnasium.make("inhand/InHand-v0")] * 4)
+    observations, _ = envs.reset(seed=[1, 2, 3, 4])
+    assert observations["joint_angles_rad"].shape == (4, 17)
+    for _ in range(200):
+        observations, rewards, terminated, truncated, infos = envs.step(np.zeros((4, 17), dtype=np.float32))
+        assert rewards.shape == (4,)
+    times = observations["time_s"][:, 0]
+    assert np.all(times > 0.19)
+    envs.close()
+
+
+CRASHING_ENV = textwrap.dedent("""
+    import os, signal, sys
+    import gymnasium, inhand
+    env = gymnasium.make("inhand/InHand-v0", out=sys.argv[1])
+    env.reset(seed=1)
+    for _ in range(100):
+        env.step(env.action_space.sample() * 0)
+    print("stepping", flush=True)
+    os.kill(os.getpid(), signal.SIGKILL)
+""")
+
+
+def test_a_crashed_environment_leaves_no_process_and_no_shared_memory(leaves_nothing, tmp_path):
+    crashed = subprocess.run([sys.executable, "-c", CRASHING_ENV, str(tmp_path / "run")], capture_output=True,
+                             text=True, timeout=120)
+    assert crashed.returncode == -signal.SIGKILL and "stepping" in crashed.stdout, crashed.stderr
+    # Its run notices the dead controller, ends, and the launcher removes what the dead left
+    # (the fixture waits for both and checks).
+    deadline = time.monotonic() + 30
+    while processes_of(str(tmp_path / "run")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert processes_of(str(tmp_path / "run")) == []
+    assert "died" in (tmp_path / "run" / "launcher.log").read_text()
