@@ -48,7 +48,7 @@ class InHandEnv(gymnasium.Env):
     metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
-                 force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=20000,
+                 force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=600_000,
                  startup_timeout_ms=20000):
         self.inhand = bridge_cli.find_inhand(inhand)
         self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])

@@ -11,9 +11,9 @@
 use ::inhand_controller::GuardedController;
 use ::inhand_controller::frames::validate::{Rejection, check_state as check};
 use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, GroundTruth, JointCommand, SimState};
-use inhand_metrics::EpisodeMetrics;
 use ::inhand_controller::model::config::{InhandConfig, Preset};
 use ::inhand_controller::model::task::Task;
+use inhand_metrics::EpisodeMetrics;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -69,9 +69,8 @@ fn episode_of(task: &str, config: Option<&str>, preset: &str) -> PyResult<(Task,
             config.validate().map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
             config
         }
-        Some(text) => {
-            InhandConfig::from_toml_str_over(preset, text, "config").map_err(|e| PyValueError::new_err(e.to_string()))?
-        }
+        Some(text) => InhandConfig::from_toml_str_over(preset, text, "config")
+            .map_err(|e| PyValueError::new_err(e.to_string()))?,
     };
     Ok((task, config))
 }
@@ -118,6 +117,32 @@ impl Judge {
     }
 }
 
+/// A force plan as Python gets it: directions, magnitudes, centroid.
+type Plan = ([[f64; 3]; FINGERS], [f64; FINGERS], [f64; 3]);
+
+/// The paper's contact force planner (eq. 3–5) as inhand's controller runs it: `points` the
+/// four contact locations (m, any one frame), `used` which of them take part, `grip_force_n`
+/// the mean magnitude wanted, `opposition_blend` 0 for the paper's directions (towards the
+/// contacts' centroid). Returns (directions (4 × 3, unit, zero for unused contacts),
+/// magnitudes (4, N), the centroid (3,)), or raises ValueError when no plan exists.
+#[pyfunction]
+#[pyo3(signature = (points, used, grip_force_n, opposition_blend = 0.0))]
+fn plan_forces(
+    points: [[f64; 3]; FINGERS],
+    used: [bool; FINGERS],
+    grip_force_n: f64,
+    opposition_blend: f64,
+) -> PyResult<Plan> {
+    let points = points.map(::inhand_controller::nalgebra::Point3::from);
+    let plan = ::inhand_controller::plan_forces(&points, &used, grip_force_n, opposition_blend)
+        .map_err(|e| PyValueError::new_err(format!("no force plan: {e:?}")))?;
+    Ok((
+        plan.directions.map(|d| [d.x, d.y, d.z]),
+        plan.magnitudes_n,
+        [plan.centroid.x, plan.centroid.y, plan.centroid.z],
+    ))
+}
+
 /// The frame checks of a sensed state (the `SimState` frame's bytes): None when it may be
 /// acted on, else what is wrong (`non_finite: FIELD` or `out_of_range: FIELD`).
 #[pyfunction]
@@ -156,6 +181,7 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
     m.add_class::<Judge>()?;
     m.add_function(wrap_pyfunction!(check_state, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_forces, m)?)?;
     m.add("GROUND_TRUTH_SIZE", size_of::<GroundTruth>())?;
     m.add("FRAME_VERSION", FRAME_VERSION)?;
     m.add("SIM_STATE_SIZE", size_of::<SimState>())?;

@@ -22,7 +22,7 @@ pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
 /// The crates of the types its API takes (frames; the model's configuration and task), so that
 /// a binding links this one crate.
-pub use {inhand_frames as frames, inhand_model as model};
+pub use {inhand_frames as frames, inhand_model as model, nalgebra};
 
 use composite::{ForceIntegrator, force_branch_step, offset_force};
 use contact_filter::{ContactFilter, FilterTimes};

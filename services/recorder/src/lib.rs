@@ -8,8 +8,8 @@ mod plot;
 mod summary;
 
 pub use forces::Forces;
-pub use inhand_runtime::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
 pub use inhand_metrics::{EpisodeMetrics, Failure, LOST_DISTANCE_M, Outcome};
+pub use inhand_runtime::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
 pub use percentiles::Percentiles;
 pub use plot::{Line, TaskLines, Trajectory, overlay_svg, use_embedded_font};
 pub use summary::{RealtimeSummary, Rejected, Summary};

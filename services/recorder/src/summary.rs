@@ -2,10 +2,10 @@
 //! metrics, the wall time, and what the components rejected.
 
 use super::RecorderError;
-use inhand_metrics::Outcome;
 use super::percentiles::Percentiles;
 use inhand_frames::GroundTruth;
 use inhand_frames::validate::RejectCounts;
+use inhand_metrics::Outcome;
 use inhand_model::config::{Preset, Reference, SensingConfig};
 use inhand_model::gravity::Gravity;
 use inhand_runtime::log::LogHeader;

@@ -70,3 +70,60 @@ impl Brief {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Preset;
+    use crate::gravity::Gravity;
+    use crate::object::ObjectSpec;
+    use crate::task::Task;
+
+    fn brief(object: &str) -> String {
+        let episode = Episode {
+            object: ObjectSpec::resolve(object).expect("a preset"),
+            task: Task::FigureEight,
+            pos_noise_m: 0.0,
+            force_noise_n: 0.0,
+            seed: 1,
+            config: Preset::Inhand.config(),
+            gravity: Gravity::Axis,
+        };
+        serde_json::to_string(&Brief::of(&episode)).expect("plain data")
+    }
+
+    #[test]
+    fn the_brief_is_the_same_whatever_the_object() {
+        let (sphere, cylinder, block) = (brief("sphere"), brief("cylinder"), brief("box"));
+        assert_eq!(sphere, cylinder);
+        assert_eq!(sphere, block);
+        // No key of the object's own description appears.
+        let object = serde_json::to_value(ObjectSpec::resolve("box").unwrap()).unwrap();
+        let keys: Vec<&String> = object.as_object().expect("a table").keys().collect();
+        assert!(!keys.is_empty());
+        for key in keys {
+            assert!(!sphere.contains(&format!("\"{key}\"")), "the brief names the object's {key}");
+        }
+    }
+
+    #[test]
+    fn the_displacement_is_the_tasks_at_each_manipulate_cycle() {
+        let episode = Episode {
+            object: ObjectSpec::resolve("cylinder").unwrap(),
+            task: Task::TranslateY,
+            pos_noise_m: 0.0,
+            force_noise_n: 0.0,
+            seed: 1,
+            config: Preset::Inhand.config(),
+            gravity: Gravity::Axis,
+        };
+        let b = Brief::of(&episode);
+        let cycles = (b.phases.total_steps - b.phases.stabilise_end) as usize;
+        assert_eq!(b.displacement.translation_m.len(), cycles);
+        let timing = &episode.config.timing;
+        let k = cycles / 2;
+        let (shift, _) = Task::TranslateY.displacement(k as f64 * timing.step_s, timing);
+        assert_eq!(b.displacement.translation_m[k], [shift.x, shift.y, shift.z]);
+        assert_eq!(b.displacement.translation_m[0], [0.0, 0.0, 0.0]);
+    }
+}

@@ -104,7 +104,9 @@ mod tests {
         }
         let choice: ControllerChoice = "python:dir/x.py:Hold".parse().unwrap();
         assert_eq!(choice, ControllerChoice::Python { module: "dir/x.py".into(), class: "Hold".into() });
-        for bad in ["", "rust", "python:", "python:hold", "python::Hold", "python:hold:", "python:hold:1x", "python:m:a-b"] {
+        for bad in
+            ["", "rust", "python:", "python:hold", "python::Hold", "python:hold:", "python:hold:1x", "python:m:a-b"]
+        {
             let error = bad.parse::<ControllerChoice>().expect_err(bad);
             assert!(error.to_string().starts_with(&format!("--controller {bad:?}")), "{error}");
         }

@@ -29,7 +29,7 @@ pub mod stage;
 pub mod topology;
 pub mod transport;
 
+pub use controller_choice::ControllerChoice;
 pub use inhand_frames::{Component, Engine};
 pub use inhand_model::Episode;
-pub use controller_choice::ControllerChoice;
 pub use run::{EpisodeArgs, Fault, Placement, Run, RunOptions, Settings};

@@ -723,6 +723,20 @@ mod tests {
         assert!(bad(|o| o.episode.pos_noise = f64::NAN).contains("--pos-noise"));
         assert!(bad(|o| o.episode.motion = "jump".into()).contains("--motion"));
         assert!(RunOptions::default().resolve_component().err().is_some_and(|e| matches!(e, RunError::NoRunId)));
+        let python = || ControllerChoice::Python { module: "hold".into(), class: "Hold".into() };
+        let with_python = |f: fn(&mut RunOptions)| {
+            let mut o = RunOptions { controller: python(), ..RunOptions::default() };
+            f(&mut o);
+            o.resolve().err().map(|e| e.to_string()).unwrap_or_default()
+        };
+        assert!(with_python(|o| o.events = Some(Events::Futex)).contains("python controller hold:Hold speaks"));
+        assert!(with_python(|o| o.play_commands = Some("x.log".into())).contains("--play-commands is a part of"));
+        assert!(with_python(|o| o.inject_fault = Fault::NanCommand).contains("--inject-fault is a part of"));
+        assert!(with_python(|o| o.controller = "python:gone.py:X".parse().unwrap()).contains("gone.py"));
+        let run = RunOptions { controller: python(), ..RunOptions::default() }.resolve().expect("valid");
+        assert_eq!(run.events(), Events::Socket, "a Python controller wakes on sockets");
+        assert_eq!(run.process_name(inhand_frames::Component::Controller), "python controller hold:Hold");
+        assert_eq!(RunOptions::default().resolve().unwrap().events(), Events::Futex);
         let run = RunOptions { realtime: true, rate: 500.0, ..RunOptions::default() }.resolve().expect("valid");
         assert_eq!(run.out, PathBuf::from("runs/cylinder-translate-y-1"));
         assert!(validate_run_id(&run.run_id).is_ok());

@@ -178,6 +178,7 @@ mod tests {
     fn finished(failure: Option<Failure>, final_error_ratio: f64) -> EpisodeResult {
         EpisodeResult::Finished(Box::new(Summary {
             sim: "rapier".into(),
+            controller: "inhand".into(),
             object: "cylinder".into(),
             motion: "translate-y".into(),
             pos_noise_m: 0.005,

@@ -10,6 +10,6 @@ pub use grasp::{
 };
 pub use kinematics::{ChainPose, DofVector, IkStep, PointJacobian};
 pub use model::{
-    ChainJoint, Dof, FINGER_NAMES, Finger, FingerChain, GRASP_CENTRE_PALM, HAND_URDF, HAND_URDF_PATH, HandModel, JOINT_NAMES,
-    MAX_DOFS, ModelError, grasp_axis_palm, isometry as urdf_isometry, palm_in_world,
+    ChainJoint, Dof, FINGER_NAMES, Finger, FingerChain, GRASP_CENTRE_PALM, HAND_URDF, HAND_URDF_PATH, HandModel,
+    JOINT_NAMES, MAX_DOFS, ModelError, grasp_axis_palm, isometry as urdf_isometry, palm_in_world,
 };

@@ -1,0 +1,123 @@
+"""Trains a residual policy on inhand's controller with PPO (skrl, on JAX, CPU), in the
+Gymnasium environment, and draws its learning curve.
+
+    bash scripts/setup-rl.sh
+    scripts/.venv-rl/bin/python bridge-pybullet/examples/train_ppo.py --timesteps 150000 --out runs/ppo
+
+The policy sees the flattened observation (the sensed state, the reference pose, inhand's
+targets) and adds up to `--scale-rad` to each of inhand's joint targets. It starts with noise
+on every joint (the Gaussian policy's initial standard deviation, e^-1 of the scale), which
+costs tracking and grasps; what it learns first is how much of that noise the task tolerates. Each episode's
+return and outcome go to OUT/episodes.csv; the curve to OUT/learning_curve.svg."""
+
+import argparse
+import csv
+import pathlib
+import time
+
+import gymnasium
+import numpy as np
+
+import inhand  # noqa: F401 - registers inhand/InHand-v0
+from inhand.env import ResidualOnInhand
+
+
+class EpisodeLog(gymnasium.Wrapper):
+    """Each finished episode's return, length, failure and wall time, to a CSV file."""
+
+    def __init__(self, env, path):
+        super().__init__(env)
+        self.file = open(path, "w", newline="")
+        self.rows = csv.writer(self.file)
+        self.rows.writerow(["episode", "steps_total", "return", "length", "failure", "final_tracking_error", "wall_s"])
+        self.episodes, self.steps, self.started = 0, 0, time.monotonic()
+
+    def reset(self, **kwargs):
+        self.total, self.length = 0.0, 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self.total += float(reward)
+        self.length += 1
+        self.steps += 1
+        if terminated or truncated:
+            self.episodes += 1
+            self.rows.writerow([self.episodes, self.steps, round(self.total, 3), self.length, info["failure"] or "",
+                                info["tracking_error_ratio"], round(time.monotonic() - self.started, 1)])
+            self.file.flush()
+            print(f"episode {self.episodes}: return {self.total:.1f}, {self.length} steps, "
+                  f"failure {info['failure']}", flush=True)
+        return observation, reward, terminated, truncated, info
+
+
+def plot(csv_path, svg_path):
+    import matplotlib
+
+    matplotlib.use("svg")
+    import matplotlib.pyplot as plt
+
+    with open(csv_path) as f:
+        rows = list(csv.DictReader(f))
+    steps = np.array([int(r["steps_total"]) for r in rows])
+    returns = np.array([float(r["return"]) for r in rows])
+    failed = np.array([bool(r["failure"]) for r in rows])
+    window = max(1, len(returns) // 10)
+    smooth = np.convolve(returns, np.ones(window) / window, mode="valid")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(steps[~failed], returns[~failed], "o", ms=3, alpha=0.5, label="episode (held)")
+    ax.plot(steps[failed], returns[failed], "x", ms=4, alpha=0.7, label="episode (failed)")
+    ax.plot(steps[window - 1:], smooth, "-", label=f"mean of {window}")
+    ax.set_xlabel("environment steps (control cycles)")
+    ax.set_ylabel("episode return")
+    ax.set_title("PPO residual on inhand's controller, cylinder translate-y")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(svg_path)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--timesteps", type=int, default=150_000)
+    p.add_argument("--scale-rad", type=float, default=0.01)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="runs/ppo")
+    args = p.parse_args()
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    from skrl.agents.jax.ppo import PPO, PPO_CFG
+    from skrl.envs.wrappers.jax import wrap_env
+    from skrl.memories.jax import RandomMemory
+    from skrl.trainers.jax import SequentialTrainer
+    from skrl.utils import set_seed
+    from skrl.utils.model_instantiators.jax import deterministic_model, gaussian_model
+
+    set_seed(args.seed)
+    base = ResidualOnInhand(gymnasium.make("inhand/InHand-v0", out=str(out / "episode")), scale_rad=args.scale_rad)
+    env = wrap_env(EpisodeLog(gymnasium.wrappers.FlattenObservation(base), out / "episodes.csv"), wrapper="gymnasium")
+    network = [{"name": "net", "input": "OBSERVATIONS", "layers": [64, 64], "activations": "tanh"}]
+    models = {
+        "policy": gaussian_model(observation_space=env.observation_space, action_space=env.action_space,
+                                 device=env.device, clip_actions=True, initial_log_std=-1.0, network=network,
+                                 output="ACTIONS"),
+        "value": deterministic_model(observation_space=env.observation_space, action_space=env.action_space,
+                                     device=env.device, network=network, output="ONE"),
+    }
+    for model in models.values():
+        model.init_state_dict(role="")
+    memory = RandomMemory(memory_size=128, num_envs=env.num_envs, device=env.device)
+    cfg = PPO_CFG(rollouts=128, learning_epochs=4, mini_batches=4, learning_rate=3e-4, discount_factor=0.99)
+    cfg.experiment.directory = str(out)
+    cfg.experiment.write_interval = 0
+    cfg.experiment.checkpoint_interval = 0
+    agent = PPO(models=models, memory=memory, observation_space=env.observation_space,
+                action_space=env.action_space, device=env.device, cfg=cfg)
+    started = time.monotonic()
+    SequentialTrainer(env=env, agents=agent, cfg={"timesteps": args.timesteps, "headless": True, "disable_progressbar": True}).train()
+    print(f"{args.timesteps} steps in {time.monotonic() - started:.0f} s")
+    plot(out / "episodes.csv", out / "learning_curve.svg")
+
+
+if __name__ == "__main__":
+    main()
