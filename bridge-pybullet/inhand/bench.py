@@ -24,6 +24,7 @@ from bridge_pybullet import __main__ as bridge_cli
 from bridge_pybullet.log import read_log
 
 from .lockstep import wait_for_exit
+from .options import RunOptions
 
 TRIVIAL = '''
 import numpy as np
@@ -45,8 +46,9 @@ def loop_rate(run_dir):
     return float(seqs[-1] - seqs[0]) / ((int(stamps[-1]) - int(stamps[0])) * 1e-9)
 
 
-def run_process(inhand, out, *args):
-    subprocess.run([inhand, "run", f"--out={out}", *args], check=True, capture_output=True)
+def run_process(inhand, contract, out, *args):
+    """One `inhand run` into `out`; its loop rate."""
+    subprocess.run([inhand, "run", *RunOptions.given(contract, out=out), *args], check=True, capture_output=True)
     return loop_rate(out)
 
 
@@ -94,7 +96,7 @@ def env_episode(env, seed, timers=None):
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m inhand.bench", description=__doc__)
     p.add_argument("--runs", type=int, default=5)
-    p.add_argument("--sim", default=None, help="the engine (the contract's default: rapier)")
+    p.add_argument("--engine", default=None, help="the simulator's engine (default: inhand run's, rapier)")
     p.add_argument("--json", help="also write the figures to this file")
     args = p.parse_args(argv)
     import gymnasium
@@ -105,16 +107,19 @@ def main(argv=None):
     work = pathlib.Path(tempfile.mkdtemp(prefix="inhand-bench-"))
     trivial = work / "trivial.py"
     trivial.write_text(TRIVIAL)
-    sim = [f"--sim={args.sim}"] if args.sim else []
-    env = gymnasium.make("inhand/InHand-v0", sim=args.sim, out=str(work / "env"))
+    env = gymnasium.make("inhand/InHand-v0", sim=args.engine, out=str(work / "env"))
+    contract = env.unwrapped.contract
+    sim = RunOptions.given(contract, sim=args.engine)
+    sockets = RunOptions.given(contract, events="socket")
+    python = RunOptions.given(contract, controller=f"{contract['python_controller_prefix']}{trivial}:Constant")
     rows = {"rust controller, futex events": [], "rust controller, socket events": [],
             "python controller process (--controller python:)": [], "gymnasium env: log loop rate": [],
             "gymnasium env: step() calls/s": []}
     for k in range(args.runs):
-        rows["rust controller, futex events"].append(run_process(inhand_bin, work / "futex", *sim))
-        rows["rust controller, socket events"].append(run_process(inhand_bin, work / "socket", *sim, "--events=socket"))
+        rows["rust controller, futex events"].append(run_process(inhand_bin, contract, work / "futex", *sim))
+        rows["rust controller, socket events"].append(run_process(inhand_bin, contract, work / "socket", *sim, *sockets))
         rows["python controller process (--controller python:)"].append(
-            run_process(inhand_bin, work / "python", *sim, f"--controller=python:{trivial}:Constant"))
+            run_process(inhand_bin, contract, work / "python", *sim, *python))
         steps_per_s, out = env_episode(env, seed=k + 1)
         wait_for_exit(env.unwrapped._launcher, 60)  # the recorder completes the log
         rows["gymnasium env: step() calls/s"].append(steps_per_s)

@@ -14,6 +14,12 @@ class RunOptions:
             if value is not None:
                 setattr(self, name, value)
 
+    @classmethod
+    def given(cls, contract, **values):
+        """Only the options given (not None), as the launcher spells them."""
+        return [a for a in cls(contract, **values).argv() if attribute(a.split("=", 1)[0]) in values
+                and values[attribute(a.split("=", 1)[0])] is not None]
+
     def argv(self):
         """Every option with a value, as the launcher spells them (`--flag=value`)."""
         argv = []

@@ -32,14 +32,21 @@ def processes_of(pattern):
 
 @pytest.fixture
 def leaves_nothing(inhand):
+    """No process of the test's runs and no shared memory left after it (other inhand runs
+    must not start meanwhile: iceoryx2's file names do not say whose they are)."""
     os.environ.setdefault("INHAND_BIN", inhand)
-    before = shared_memory()
+    before, running = shared_memory(), set(processes_of("--controller=external"))
     yield
+
+    def left():
+        return shared_memory() - before, set(processes_of("--controller=external")) - running
+
     deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and (shared_memory() - before or processes_of("--controller=external")):
+    while time.monotonic() < deadline and any(left()):
         time.sleep(0.1)
-    assert shared_memory() - before == set(), "shared memory left behind"
-    assert processes_of("--controller=external") == [], "processes left behind"
+    files, processes = left()
+    assert files == set(), "shared memory left behind"
+    assert processes == set(), "processes left behind"
 
 
 def hold_action(env, observation):

@@ -176,3 +176,16 @@ def test_no_name_the_contract_carries_is_typed_in_the_controller_or_the_environm
         literals = set(re.findall(r'"([^"\n]*)"', source.read_text())) | set(re.findall(r"'([^'\n]*)'", source.read_text()))
         typed = literals & names
         assert not typed, f"{source.name} types {sorted(typed)}: read them from the contract"
+
+
+@pytest.mark.parametrize("fault", ["nan-state", "foreign-state", "repeat-state"])
+def test_corrupt_foreign_and_repeated_states_are_counted_as_inhands_controller_counts_them(inhand, tmp_path, fault):
+    counts = {}
+    for controller in ("inhand", HOLD):
+        out = tmp_path / controller.split(":")[0]
+        result = run(inhand, out, f"--controller={controller}", f"--inject-fault={fault}", "--inject-every=50")
+        assert result.returncode == 0, result.stderr
+        s = summary(out)
+        counts[controller] = (s["rejected"]["controller_inputs"], s["rejected"]["held_commands"])
+    assert counts["inhand"] == counts[HOLD], counts
+    assert sum(counts[HOLD][0].values()) + counts[HOLD][1] > 0, "the fault was injected and seen"
