@@ -6,6 +6,7 @@ the recorder as processes) and joins the run as its controller; `step(action)` a
 sensed state with joint targets and waits for the next one: one lockstep control cycle. See
 docs/python.md for the spaces, their units, the reward and the ending."""
 
+import atexit
 import ctypes
 import itertools
 import json
@@ -23,6 +24,8 @@ from gymnasium import spaces
 from bridge_pybullet import __main__ as bridge_cli
 from bridge_pybullet import frames
 
+from inhand_controller import SUCCESS_ERROR_RATIO
+
 from .episode import Episode, Reference, brief_of
 from .options import RunOptions
 from .lockstep import STATE_BYTES, ControllerLink, hold, wait_for_exit
@@ -31,13 +34,29 @@ from .lockstep import STATE_BYTES, ControllerLink, hold, wait_for_exit
 PHASE_INDEX = {frames.PHASE_GRASP: 0, frames.PHASE_STABILISE: 1, frames.PHASE_MANIPULATE: 2, frames.PHASE_DONE: 3}
 SIM_STATE_DTYPE = np.dtype(frames.SimState)
 GROUND_TRUTH_DTYPE = np.dtype(frames.GroundTruth)
+
+
+def _doubles(field, count):
+    """The slice of a sensed state's field among its 8-byte words."""
+    start = SIM_STATE_DTYPE.fields[field][1] // 8
+    return slice(start, start + count)
+
+
+JOINTS = _doubles("joint_angles_rad", frames.JOINTS)
+TIP_DOUBLES = ctypes.sizeof(frames.FingertipContact) // 8
+TIPS = _doubles("fingertips", frames.FINGERS * TIP_DOUBLES)
+POSE = _doubles("object_pose_palm", 7)
+# Each fingertip's contact flag among the frame's 4-byte words.
+IN_CONTACT = np.array([(SIM_STATE_DTYPE.fields["fingertips"][1] + i * ctypes.sizeof(frames.FingertipContact)
+                        + frames.FingertipContact.in_contact.offset) // 4 for i in range(frames.FINGERS)])
 # Each fingertip's invalid bit in a sensed state's flags.
 TIP_FLAGS = np.array([frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)])
-# The reward's weights (docs/python.md): per fingertip off the object, per cycle of finger
-# collision, and once for a failure.
-LOST_CONTACT_PENALTY = 0.1
-COLLISION_PENALTY = 0.1
-FAILURE_PENALTY = 1.0
+# The reward's weights (docs/python.md): per cycle held at most 1, less the tracking error over
+# the success bound, less these for all four fingertips off the object and for colliding
+# fingers; once for a failure. Holding on is worth more than failing early.
+LOST_CONTACT_PENALTY = 0.25
+COLLISION_PENALTY = 0.25
+FAILURE_PENALTY = 10.0
 _runs = itertools.count()
 
 
@@ -86,6 +105,9 @@ class InHandEnv(gymnasium.Env):
         self._link = None
         self._log = None
         self._state = None
+        # An environment never closed still ends its run when the interpreter exits (else the
+        # run's processes would wait for it for the peer timeout).
+        atexit.register(self.close)
 
     # -- the episode's run -------------------------------------------------------------------
 
@@ -128,23 +150,27 @@ class InHandEnv(gymnasium.Env):
         return self._state
 
     def _observation(self, state):
-        raw = np.frombuffer(self._sensed_bytes, dtype=SIM_STATE_DTYPE)[0]
-        header, tips, pose = raw["header"], raw["fingertips"], raw["object_pose_palm"]
-        seq, flags = int(header["seq"]), int(header["flags"])
-        object_pose = np.concatenate([pose["position_m"], pose["orientation_xyzw"]])
+        # The frame's bytes seen as 8-byte floats and 4-byte words: plain slices, no per-field
+        # lookups (the frame is `#[repr(C)]` with 8-byte alignment throughout).
+        f = np.frombuffer(self._sensed_bytes, dtype=np.float64)
+        words = np.frombuffer(self._sensed_bytes, dtype=np.uint32)
+        header = state.header
+        seq, flags = header.seq, header.flags
+        tips = f[TIPS].reshape(frames.FINGERS, TIP_DOUBLES)
+        object_pose = f[POSE].copy()
         position, orientation = self._reference.at(seq, object_pose[:3], object_pose[3:])
         self._reference_pose = (position, orientation)
         return {
-            "joint_angles_rad": raw["joint_angles_rad"].copy(),
-            "tip_locations_palm_m": tips["location_palm_m"].copy(),
-            "tip_forces_n": tips["force_n"].copy(),
-            "tip_in_contact": (tips["in_contact"] != 0).astype(np.int8),
+            "joint_angles_rad": f[JOINTS].copy(),
+            "tip_locations_palm_m": tips[:, :3].copy(),
+            "tip_forces_n": tips[:, 3].copy(),
+            "tip_in_contact": (words[IN_CONTACT] != 0).astype(np.int8),
             "tip_valid": ((flags & TIP_FLAGS) == 0).astype(np.int8),
             "object_pose_palm": object_pose,
             "pose_valid": np.array([not flags & frames.STATE_FLAG_POSE_INVALID], dtype=np.int8),
             "reference_pose_palm": np.concatenate([position, orientation]),
-            "phase": PHASE_INDEX.get(int(header["phase"]), 0),
-            "time_s": np.array([int(header["sim_time_ns"]) * 1e-9]),
+            "phase": PHASE_INDEX.get(header.phase, 0),
+            "time_s": np.array([header.sim_time_ns * 1e-9]),
         }
 
     def _info(self):
@@ -168,14 +194,14 @@ class InHandEnv(gymnasium.Env):
         if truth is None:
             return 0.0
         self._judge.add(self._truth_bytes, command_bytes)
-        reward = 0.0
         phase = truth.header.phase
-        if phase in (frames.PHASE_STABILISE, frames.PHASE_MANIPULATE):
-            off = sum(1 for c in truth.contacts if not c.in_contact)
-            reward -= LOST_CONTACT_PENALTY * off / frames.FINGERS
-            reward -= COLLISION_PENALTY * (truth.finger_collisions > 0)
-        if phase == frames.PHASE_MANIPULATE and self._judge.tracking_error_ratio is not None:
-            reward -= self._judge.tracking_error_ratio
+        if phase not in (frames.PHASE_STABILISE, frames.PHASE_MANIPULATE):
+            return 0.0
+        off = sum(1 for c in truth.contacts if not c.in_contact)
+        reward = 1.0 - LOST_CONTACT_PENALTY * off / frames.FINGERS - COLLISION_PENALTY * (truth.finger_collisions > 0)
+        error = self._judge.tracking_error_ratio
+        if phase == frames.PHASE_MANIPULATE and error is not None:
+            reward -= min(error / SUCCESS_ERROR_RATIO, 1.0)
         return reward
 
     def _answer(self, targets, flags=0):
@@ -284,6 +310,7 @@ class InHandEnv(gymnasium.Env):
             self._abort()
             if self._temporary:
                 shutil.rmtree(self.out, ignore_errors=True)
+            atexit.unregister(self.close)
         super().close()
 
 

@@ -49,7 +49,7 @@ def test_the_numpy_planner_plans_as_inhands_on_a_recorded_episode(inhand, tmp_pa
 def test_the_residual_example_runs_an_episode(inhand, monkeypatch):
     monkeypatch.setenv("INHAND_BIN", inhand)
     total, info = residual.episode(0.2)
-    assert info["failure"] is None and total < 0
+    assert info["failure"] is None and total > 0
 
 
 def test_the_examples_scripts_run(inhand, tmp_path):

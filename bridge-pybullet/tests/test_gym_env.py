@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import inhand  # noqa: F401 - registers inhand/InHand-v0
+import inhand  # registers inhand/InHand-v0
+import inhand.env
 from inhand.env import InHandEnv, ResidualOnInhand, read_summary
 
 SHM = pathlib.Path("/dev/shm")
@@ -104,21 +105,25 @@ def test_inhands_controller_as_a_zero_residual_manipulates_as_its_process_does(l
     assert summary["success"] and process["success"]
     assert summary["controller"] == "external"
     assert abs(summary["final_error_ratio"] - process["final_error_ratio"]) < 0.01
-    assert max(rewards) <= 0.0 and sum(rewards) < 0.0
+    # Held from the release to the end, and tracking within the bound: most of a point a cycle.
+    held = 3000 - 600
+    assert max(rewards) <= 1.0 and 0.8 * held < sum(rewards) <= held
 
 
 def test_a_failure_class_terminates_with_the_ground_truth_in_info(leaves_nothing):
     env = gymnasium.make("inhand/InHand-v0")
-    observation, info = env.reset(seed=2)
-    assert "object_pose_world" in info and "object_pose_world" not in observation
-    # Open hand: every joint at its lower limit; the grasp fails.
-    for _ in range(3000):
-        observation, reward, terminated, truncated, info = env.step(-np.ones(17))
-        if terminated or truncated:
-            break
-    assert terminated and not truncated and info["failure"] == "grasp", info
-    assert reward <= -1.0
-    env.close()
+    try:
+        observation, info = env.reset(seed=2)
+        assert "object_pose_world" in info and "object_pose_world" not in observation
+        # Open hand: every joint at its lower limit; the grasp fails.
+        for _ in range(3000):
+            observation, reward, terminated, truncated, info = env.step(-np.ones(17))
+            if terminated or truncated:
+                break
+        assert terminated and not truncated and info["failure"] == "grasp", info
+        assert reward <= 1.0 - inhand.env.FAILURE_PENALTY
+    finally:
+        env.close()
 
 
 def test_four_environments_run_at_once_and_clean_up(leaves_nothing):

@@ -183,6 +183,7 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_state, m)?)?;
     m.add_function(wrap_pyfunction!(plan_forces, m)?)?;
     m.add("GROUND_TRUTH_SIZE", size_of::<GroundTruth>())?;
+    m.add("SUCCESS_ERROR_RATIO", inhand_metrics::SUCCESS_ERROR_RATIO)?;
     m.add("FRAME_VERSION", FRAME_VERSION)?;
     m.add("SIM_STATE_SIZE", size_of::<SimState>())?;
     m.add("JOINT_COMMAND_SIZE", size_of::<JointCommand>())?;

@@ -45,6 +45,9 @@ const PERSIST_STEPS: u32 = 50;
 /// A fingertip's contact normal turning this far in the object frame means another face: past
 /// 45° the normal at a box's edge is nearer the neighbouring face's than its own.
 const SURFACE_CHANGE_RAD: f64 = std::f64::consts::FRAC_PI_4;
+/// The largest final error, over the task's scale or the motion asked for, of a success (the
+/// paper's bound).
+pub const SUCCESS_ERROR_RATIO: f64 = 0.2;
 /// The object this far from its reference is lost.
 pub const LOST_DISTANCE_M: f64 = 0.02;
 /// The grasp window: this long before the release and this long after it.
@@ -325,7 +328,7 @@ impl EpisodeMetrics {
             (true, true) => ((None, None), (Some(self.drift.0), Some(self.drift.1))),
         };
         Outcome {
-            success: failure.is_none() && final_error_ratio <= 0.2,
+            success: failure.is_none() && final_error_ratio <= SUCCESS_ERROR_RATIO,
             failure,
             final_error_ratio,
             max_tracking_error_ratio: max,
