@@ -119,6 +119,8 @@ def run(args, inhand, contract):
     reference = Reference(episode)
     limits = episode.joint_limits_rad
     last = None
+    # The reference a held command carries: the last sound state's (a corrupt pose is no reference).
+    last_reference = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
     try:
         while True:
             sample, state, received = link.next_state()
@@ -135,9 +137,10 @@ def run(args, inhand, contract):
                 else:
                     link.counts[problem.split(":")[0]] += 1
                     targets, flags = hold(last, state, limits), frames.COMMAND_FLAG_HELD
-                pose = state.object_pose_palm
-                ref = reference.at(seq, pose.position_m, pose.orientation_xyzw) if problem is None else None
-                link.answer(state, targets, received, flags=flags, reference=ref)
+                if problem is None:
+                    pose = state.object_pose_palm
+                    last_reference = reference.at(seq, pose.position_m, pose.orientation_xyzw)
+                link.answer(state, targets, received, flags=flags, reference=last_reference)
                 last = targets
             finally:
                 sample.delete()

@@ -24,7 +24,7 @@ from gymnasium import spaces
 from bridge_pybullet import __main__ as bridge_cli
 from bridge_pybullet import frames
 
-from inhand_controller import SUCCESS_ERROR_RATIO
+from inhand_controller import SUCCESS_ERROR_RATIO, check_state
 
 from .episode import Episode, Reference, brief_of
 from .options import RunOptions
@@ -175,6 +175,7 @@ class InHandEnv(gymnasium.Env):
 
     def _info(self):
         info = {"seq": self._state.header.seq, "failure": self._judge.failure,
+                "state_check": check_state(self._sensed_bytes),
                 "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
         if self._truth is not None:
             truth = np.frombuffer(self._truth_bytes, dtype=GROUND_TRUTH_DTYPE)[0]
