@@ -29,14 +29,16 @@ class EpisodeLog(gymnasium.Wrapper):
         super().__init__(env)
         self.file = open(path, "w", newline="")
         self.rows = csv.writer(self.file)
-        self.rows.writerow(["episode", "steps_total", "return", "length", "failure", "final_tracking_error", "wall_s"])
+        self.rows.writerow(["episode", "steps_total", "return", "length", "failure", "final_tracking_error",
+                            "nonfinite_actions", "wall_s"])
         self.episodes, self.steps, self.started = 0, 0, time.monotonic()
 
     def reset(self, **kwargs):
-        self.total, self.length = 0.0, 0
+        self.total, self.length, self.nonfinite = 0.0, 0, 0
         return self.env.reset(**kwargs)
 
     def step(self, action):
+        self.nonfinite += int(not np.all(np.isfinite(action)))
         observation, reward, terminated, truncated, info = self.env.step(action)
         self.total += float(reward)
         self.length += 1
@@ -44,7 +46,7 @@ class EpisodeLog(gymnasium.Wrapper):
         if terminated or truncated:
             self.episodes += 1
             self.rows.writerow([self.episodes, self.steps, round(self.total, 3), self.length, info["failure"] or "",
-                                info["tracking_error_ratio"], round(time.monotonic() - self.started, 1)])
+                                info["tracking_error_ratio"], self.nonfinite, round(time.monotonic() - self.started, 1)])
             self.file.flush()
             print(f"episode {self.episodes}: return {self.total:.1f}, {self.length} steps, "
                   f"failure {info['failure']}", flush=True)
@@ -89,6 +91,7 @@ def main():
     from skrl.agents.jax.ppo import PPO, PPO_CFG
     from skrl.envs.wrappers.jax import wrap_env
     from skrl.memories.jax import RandomMemory
+    from skrl.resources.preprocessors.jax import RunningStandardScaler
     from skrl.trainers.jax import SequentialTrainer
     from skrl.utils import set_seed
     from skrl.utils.model_instantiators.jax import deterministic_model, gaussian_model
@@ -107,7 +110,13 @@ def main():
     for model in models.values():
         model.init_state_dict(role="")
     memory = RandomMemory(memory_size=128, num_envs=env.num_envs, device=env.device)
-    cfg = PPO_CFG(rollouts=128, learning_epochs=4, mini_batches=4, learning_rate=3e-4, discount_factor=0.99)
+    # Standardised observations and values: the observation mixes metres, radians and newtons,
+    # and a cycle held is worth a point, so returns run to the hundreds (unscaled, the value
+    # loss blew the policy up to non-finite actions within 150 000 steps).
+    scaler = {"size": env.observation_space, "device": env.device}
+    cfg = PPO_CFG(rollouts=128, learning_epochs=4, mini_batches=4, learning_rate=3e-4, discount_factor=0.99,
+                  observation_preprocessor=RunningStandardScaler, observation_preprocessor_kwargs=scaler,
+                  value_preprocessor=RunningStandardScaler, value_preprocessor_kwargs={"size": 1, "device": env.device})
     cfg.experiment.directory = str(out)
     cfg.experiment.write_interval = 0
     cfg.experiment.checkpoint_interval = 0
