@@ -189,3 +189,25 @@ def test_corrupt_foreign_and_repeated_states_are_counted_as_inhands_controller_c
         counts[controller] = (s["rejected"]["controller_inputs"], s["rejected"]["held_commands"])
     assert counts["inhand"] == counts[HOLD], counts
     assert sum(counts[HOLD][0].values()) + counts[HOLD][1] > 0, "the fault was injected and seen"
+
+
+def test_a_dead_simulator_is_named_by_the_python_controller(inhand, tmp_path):
+    # The launcher logs each component's last words at level info.
+    launcher = subprocess.Popen([inhand, "run", f"--out={tmp_path / 'run'}", f"--controller={HOLD}"],
+                                stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
+    deadline, sim = time.monotonic() + 30, None
+    while sim is None and time.monotonic() < deadline:
+        found = subprocess.run(["pgrep", "-P", str(launcher.pid), "-f", "inhand-sim-rapier"], capture_output=True,
+                               text=True).stdout.split()
+        sim = int(found[0]) if found else None
+        time.sleep(0.05)
+    assert sim is not None
+    time.sleep(1.0)
+    os.kill(sim, signal.SIGKILL)
+    _, stderr = launcher.communicate(timeout=30)
+    contract = run_json(inhand, "contract", "--json")
+    assert "inhand-sim-rapier failed (signal: 9 (SIGKILL))" in stderr.strip().splitlines()[-1], stderr
+    # The Python controller saw the simulator's node dead, named it, and exited as a peer's death says.
+    words = [line for line in stderr.splitlines() if "python controller" in line and "error" in line]
+    assert any("inhand-sim-rapier died" in line for line in words), stderr
+    assert contract["exit_codes"]["peer_died"] == 3
