@@ -135,7 +135,7 @@ class InHandEnv(gymnasium.Env):
     def _receive(self):
         """The next sensed state and its ground truth, copied out of shared memory."""
         try:
-            sample, state, received = self._link.next_state()
+            sample, state, received = self._link.next_state(started=lambda: self._launcher.poll() is None)
         except Exception as e:
             self._abort()
             raise RuntimeError(f"inhand/InHand-v0: {e}{self._launcher_words()}") from e

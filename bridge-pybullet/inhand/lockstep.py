@@ -14,6 +14,7 @@ import numpy as np
 from bridge_pybullet import frames
 from bridge_pybullet.transport import (
     COMMAND, CONTROLLER, CONTROLLER_REJECTIONS, GROUND_TRUTH, SENSED_STATE, SIMULATOR, STREAMS, Node, PeerSilent,
+    TransportError,
     consumers, monotonic_ns, process_names, settle, woken_by,
 )
 
@@ -50,9 +51,10 @@ class ControllerLink:
         self.last_seq = None
         self.processed = 0
 
-    def next_state(self):
+    def next_state(self, started=None):
         """The next sensed state of this run: (its sample, the frame in shared memory, when it
-        was received). Delete the sample once answered."""
+        was received). Delete the sample once answered. `started`, while the first state is
+        awaited, says whether the run's launcher is still going (the environment's)."""
         timeout = self.startup_timeout_s if self.processed == 0 else self.peer_timeout_s
         awaited = 0 if self.last_seq is None else self.last_seq + 1
 
@@ -70,6 +72,8 @@ class ControllerLink:
                     self.last_seq = header.seq
                     return sample, state, monotonic_ns()
                 sample.delete()
+            if started is not None and self.processed == 0 and not started():
+                raise TransportError("the run ended before its first state")
             return None
 
         found = self.wake.wait_until(timeout, ready)

@@ -161,3 +161,15 @@ def test_a_crashed_environment_leaves_no_process_and_no_shared_memory(leaves_not
         time.sleep(0.1)
     assert processes_of(str(tmp_path / "run")) == []
     assert "died" in (tmp_path / "run" / "launcher.log").read_text()
+
+
+def test_a_run_that_cannot_start_is_named_at_once(leaves_nothing, tmp_path):
+    """A run the launcher refuses (here `--rate` without `--realtime`, which the episode's brief
+    does not check) ends `reset` at once, with the launcher's words."""
+    env = InHandEnv(out=str(tmp_path / "run"))
+    env.options.rate = 500.0  # only with --realtime: the launcher refuses it
+    started = time.monotonic()
+    with pytest.raises(RuntimeError, match="--rate applies only with --realtime"):
+        env.reset(seed=1)
+    assert time.monotonic() - started < 10
+    env.close()
