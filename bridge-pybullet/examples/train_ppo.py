@@ -102,8 +102,8 @@ def main():
     network = [{"name": "net", "input": "OBSERVATIONS", "layers": [64, 64], "activations": "tanh"}]
     models = {
         "policy": gaussian_model(observation_space=env.observation_space, action_space=env.action_space,
-                                 device=env.device, clip_actions=True, initial_log_std=-1.0, network=network,
-                                 output="ACTIONS"),
+                                 device=env.device, clip_actions=True, initial_log_std=-1.0, min_log_std=-4.0,
+                                 network=network, output="ACTIONS"),
         "value": deterministic_model(observation_space=env.observation_space, action_space=env.action_space,
                                      device=env.device, network=network, output="ONE"),
     }
@@ -114,7 +114,11 @@ def main():
     # and a cycle held is worth a point, so returns run to the hundreds (unscaled, the value
     # loss blew the policy up to non-finite actions within 150 000 steps).
     scaler = {"size": env.observation_space, "device": env.device}
-    cfg = PPO_CFG(rollouts=128, learning_epochs=4, mini_batches=4, learning_rate=3e-4, discount_factor=0.99,
+    # A floor under the policy's standard deviation (shrinking its noise is what pays here) and
+    # a KL bound on each update: without them, the first run's actions turned non-finite after
+    # 186 000 steps.
+    cfg = PPO_CFG(rollouts=128, learning_epochs=4, mini_batches=4, learning_rate=1e-4, discount_factor=0.99,
+                  kl_threshold=0.02,
                   observation_preprocessor=RunningStandardScaler, observation_preprocessor_kwargs=scaler,
                   value_preprocessor=RunningStandardScaler, value_preprocessor_kwargs={"size": 1, "device": env.device})
     cfg.experiment.directory = str(out)
