@@ -13,7 +13,6 @@ import argparse
 import ctypes
 import importlib
 import importlib.util
-import os
 import pathlib
 import sys
 import traceback
