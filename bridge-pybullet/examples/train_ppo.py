@@ -53,7 +53,20 @@ class EpisodeLog(gymnasium.Wrapper):
         return observation, reward, terminated, truncated, info
 
 
-def plot(csv_path, svg_path):
+def baseline_return(scale_rad, out):
+    """The return of one episode of the zero residual: inhand's controller alone."""
+    env = ResidualOnInhand(gymnasium.make("inhand/InHand-v0", out=str(out)), scale_rad=scale_rad)
+    env.reset(seed=0)
+    total = 0.0
+    while True:
+        _, reward, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape))
+        total += reward
+        if terminated or truncated:
+            env.close()
+            return total
+
+
+def plot(csv_path, svg_path, baseline=None):
     import matplotlib
 
     matplotlib.use("svg")
@@ -70,6 +83,8 @@ def plot(csv_path, svg_path):
     ax.plot(steps[~failed], returns[~failed], "o", ms=3, alpha=0.5, label="episode (held)")
     ax.plot(steps[failed], returns[failed], "x", ms=4, alpha=0.7, label="episode (failed)")
     ax.plot(steps[window - 1:], smooth, "-", label=f"mean of {window}")
+    if baseline is not None:
+        ax.axhline(baseline, color="grey", ls="--", label="zero residual (inhand's controller)")
     ax.set_xlabel("environment steps (control cycles)")
     ax.set_ylabel("episode return")
     ax.set_title("PPO residual on inhand's controller, cylinder translate-y")
@@ -129,7 +144,7 @@ def main():
     started = time.monotonic()
     SequentialTrainer(env=env, agents=agent, cfg={"timesteps": args.timesteps, "headless": True, "disable_progressbar": True}).train()
     print(f"{args.timesteps} steps in {time.monotonic() - started:.0f} s")
-    plot(out / "episodes.csv", out / "learning_curve.svg")
+    plot(out / "episodes.csv", out / "learning_curve.svg", baseline_return(args.scale_rad, out / "baseline"))
 
 
 if __name__ == "__main__":
