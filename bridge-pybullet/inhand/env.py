@@ -207,7 +207,7 @@ class InHandEnv(gymnasium.Env):
 
     def _answer(self, targets, flags=0):
         command = self._link.answer(self._state, targets, self._received, flags=flags,
-                                    reference=self._reference_pose)
+                                    reference=self._reference_pose, keep=True)
         self._last_targets = targets
         return bytes(command)
 

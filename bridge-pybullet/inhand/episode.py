@@ -3,7 +3,6 @@ pose it derives from it, as inhand's controller does: held where the object was 
 then the task's displacement of where the manipulation began."""
 
 import json
-import subprocess
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,15 +60,7 @@ class Episode:
 def brief_of(inhand, args):
     """`inhand episode` for the run options `args` (the command line the launcher gave)."""
     options = ((flag, getattr(args, flag[2:].replace("-", "_"), None)) for flag in bridge_cli.EPISODE_OPTIONS)
-    argv = [f"{flag}={value}" for flag, value in options if value is not None]
-    try:
-        result = subprocess.run([inhand, "episode", *argv], capture_output=True, text=True)
-    except OSError as e:
-        raise bridge_cli.BadInput(f"cannot run the inhand binary {inhand}: {e.strerror}") from e
-    if result.returncode != 0:
-        last = (result.stderr.strip().splitlines() or ["no message"])[-1]
-        raise bridge_cli.BadInput(f"{inhand} episode: {last}")
-    return json.loads(result.stdout)
+    return bridge_cli.inhand_json(inhand, ["episode", *(f"{flag}={value}" for flag, value in options if value is not None)])
 
 
 def quat_mul(a, b):

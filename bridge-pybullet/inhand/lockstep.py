@@ -7,7 +7,7 @@ dead peer ends the wait with an error naming its process.
 The user's Python controller process and the Gymnasium environment both speak through it."""
 
 import ctypes
-import time
+import subprocess
 
 import numpy as np
 
@@ -91,10 +91,10 @@ class ControllerLink:
                 found = frame
         return found
 
-    def answer(self, state, targets, received_ns, flags=0, reference=None, planned_force_n=None):
+    def answer(self, state, targets, received_ns, flags=0, reference=None, planned_force_n=None, keep=False):
         """Sends the command answering `state`: `targets` (17 joint angles, rad), and the
-        reference pose and planned forces it carries for the log; returns the command's frame
-        (a copy, for the environment's metrics)."""
+        reference pose and planned forces it carries for the log; with `keep`, returns a copy
+        of the command's frame (the environment's metrics need it)."""
         sample, command = self.commands.loan()
         header = command.header
         source = state.header
@@ -109,7 +109,7 @@ class ControllerLink:
             ctypes.memmove(ctypes.addressof(command.reference_pose_palm), pose.ctypes.data, POSE_BYTES)
         if planned_force_n is not None:
             command.planned_force_n[:] = [float(v) for v in planned_force_n]
-        kept = frames.JointCommand.from_buffer_copy(command)
+        kept = frames.JointCommand.from_buffer_copy(command) if keep else None
         header.send_time_ns = monotonic_ns()
         self.commands.send_loaned(sample, wake=self.command_wakes)
         return kept
@@ -137,7 +137,8 @@ def hold(last_targets, state, limits):
 
 def wait_for_exit(process, seconds):
     """Waits up to `seconds` for `process` to end; True when it did."""
-    deadline = time.monotonic() + seconds
-    while process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    return process.poll() is not None
+    try:
+        process.wait(timeout=seconds)
+    except subprocess.TimeoutExpired:
+        return False
+    return True
