@@ -15,6 +15,22 @@ fn assert_succeeds(args: &[&str]) -> Summary {
     assert!(!log.truncated);
     assert_eq!(log.records.len() as u64, summary.outcome.cycles + 1);
     assert!(std::fs::metadata(out.join("trajectory.svg")).unwrap().len() > 1000);
+    assert!(std::fs::metadata(out.join("margins.svg")).unwrap().len() > 1000);
+    // Every joint's margins, each share a share and each margin what the log's angles say.
+    assert_eq!(summary.joint_margins.len(), inhand_frames::JOINTS, "{:?}", summary.joint_margins);
+    let limits = inhand_model::hand::HandModel::shadow().joint_limits();
+    for (j, name) in inhand_model::hand::JOINT_NAMES.iter().enumerate() {
+        let margin = summary.joint_margins[*name];
+        assert!((0.0..=1.0).contains(&margin.share_within_0_02_rad), "{name}: {margin:?}");
+        let (lo, hi) = limits[j];
+        let logged = log
+            .records
+            .iter()
+            .filter(|r| r.command.is_some())
+            .map(|r| (r.state.joint_angles_rad[j] - lo).min(hi - r.state.joint_angles_rad[j]))
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(margin.min_margin_rad, logged, "{name}");
+    }
     std::fs::remove_dir_all(out).unwrap();
     summary
 }

@@ -69,6 +69,10 @@ pub struct Controller {
     lifted: bool,
 }
 
+/// The damping of the projection that keeps the turn off the limits in the contact's null
+/// space (m): small enough to be exact (the contact held, unlike the mobility turn, whose
+/// damped projection's leak is what frees a trapped thumb).
+const EXACT_PROJECTION_M: f64 = 1e-6;
 /// The tracker noise `pose_filter_s` is set for.
 const TRACKER_NOISE_REFERENCE_M: f64 = 0.001;
 /// A stream whose samples come further apart than this many cycles is slower than the
@@ -442,8 +446,15 @@ impl Controller {
             } else {
                 DofVector::zeros()
             };
-            let now = chain.dof_values(&q);
-            let step = chain.ik_step_at(&chain_poses[i], &q, &points[i], &steps[i], self.config.ik_damping_m);
+            // The step is limited where the joints are driven (the targets it moves), so that
+            // a DoF at its limit hands its share of the motion to the others.
+            let base = chain.dof_values(&previous);
+            let damping = self.config.ik_damping_m;
+            let (delta, _) = chain.ik_delta_at(&chain_poses[i], &points[i], &steps[i], damping, &base);
+            // A redundant finger turns, its contact held, out of the zone before a limit.
+            let zone = self.config.limit_zone_rad;
+            let off_limits = chain.limit_avoidance_at(&chain_poses[i], &points[i], EXACT_PROJECTION_M, zone, &base)
+                * (self.config.limit_avoidance_rate_rad_s * dt_s);
             // A redundant finger turns, barely moving its contact, away from a posture where
             // its contact cannot be moved one way (zero for the others and above the floor):
             // there the damped least squares drops that part of every step, and a position
@@ -456,17 +467,18 @@ impl Controller {
             } else {
                 DofVector::zeros()
             };
-            for (index, value) in step.targets {
-                let k = index - chain.joints[0].index;
-                let dof = chain.dofs.iter().position(|d| d.joints.contains(&k)).expect("every joint has a DoF");
-                let lead = self.config.max_target_lead_rad;
-                let joint = &chain.joints[k];
-                targets[index] = (previous[index]
-                    + (value - now[dof])
-                    + posture[dof]
-                    + force_lead[dof] / chain.dofs[dof].joints.len() as f64)
-                    .clamp(q[index] - lead, q[index] + lead)
-                    .clamp(joint.lower_rad, joint.upper_rad);
+            for (dof, d) in chain.dofs.iter().enumerate() {
+                for joint in d.joints.iter().map(|&k| &chain.joints[k]) {
+                    let index = joint.index;
+                    let lead = self.config.max_target_lead_rad;
+                    targets[index] = (previous[index]
+                        + delta[dof]
+                        + posture[dof]
+                        + off_limits[dof]
+                        + force_lead[dof] / d.joints.len() as f64)
+                        .clamp(q[index] - lead, q[index] + lead)
+                        .clamp(joint.lower_rad, joint.upper_rad);
+                }
             }
         }
         self.targets = Some(targets);

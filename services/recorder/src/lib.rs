@@ -3,13 +3,15 @@
 //! It acknowledges every recorded cycle so that the lockstep simulator never outruns it.
 
 mod forces;
+mod margins;
 mod percentiles;
 mod plot;
 mod summary;
 
 pub use forces::Forces;
-pub use inhand_metrics::{EpisodeMetrics, Failure, LOST_DISTANCE_M, Outcome};
+pub use inhand_metrics::{EpisodeMetrics, Failure, JointMargins, LOST_DISTANCE_M, Outcome, worst_joint};
 pub use inhand_runtime::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
+pub use margins::Margins;
 pub use percentiles::Percentiles;
 pub use plot::{Line, TaskLines, Trajectory, overlay_svg, use_embedded_font};
 pub use summary::{RealtimeSummary, Rejected, Summary};
@@ -57,15 +59,19 @@ impl From<SinkError<RecorderError>> for RecorderError {
 pub fn summary_from_log(path: &std::path::Path, run: &Run) -> Result<Summary, RecorderError> {
     let contents = read_log(path)?;
     let mut metrics = EpisodeMetrics::new(run.episode.task, &run.episode.config.timing);
+    let mut margins = Margins::default();
     for record in &contents.records {
         if let Some(command) = &record.command {
             metrics.add(&record.truth, command);
+            margins.add(&record.state);
         }
     }
     let mut outcome = metrics.outcome();
     outcome.failure = Some(Failure::ComponentDied);
     outcome.success = false;
-    Ok(Summary::new(&contents.header, run, outcome, 0.0))
+    let mut summary = Summary::new(&contents.header, run, outcome, 0.0);
+    summary.joint_margins = margins.by_joint();
+    Ok(summary)
 }
 
 /// The recorder as the runtime's sink: each joined cycle goes to the log, the metrics, the
@@ -77,6 +83,7 @@ pub struct Recorder {
     metrics: EpisodeMetrics,
     trajectory: plot::Trajectory,
     forces: Forces,
+    margins: Margins,
     realtime: Option<summary::RealtimeTally>,
     rejected: summary::Rejected,
 }
@@ -90,6 +97,7 @@ impl Sink for Recorder {
             self.metrics.add(&record.truth, command);
             self.trajectory.add(&record.truth, command);
             self.forces.add(&record.sensed, command);
+            self.margins.add(&record.state);
             self.rejected.held_commands += u64::from(command.header.flags & COMMAND_FLAG_HELD != 0);
             self.rejected.clamped_commands += u64::from(command.header.flags & COMMAND_FLAG_CLAMPED != 0);
         }
@@ -115,6 +123,7 @@ impl Recorder {
             metrics: EpisodeMetrics::new(episode.task, &episode.config.timing),
             trajectory: plot::Trajectory::default(),
             forces: Forces::default(),
+            margins: Margins::default(),
             realtime: run.options.realtime.then(summary::RealtimeTally::default),
             rejected: summary::Rejected::default(),
         })
@@ -142,7 +151,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     };
 
     // Written in every case: a run that lost a component still leaves its log and summary.
-    let Recorder { header, mut metrics, trajectory, forces, realtime, mut rejected, .. } = recorder;
+    let Recorder { header, mut metrics, trajectory, forces, margins, realtime, mut rejected, .. } = recorder;
     rejected.controller_inputs = report.controller_inputs;
     rejected.simulator_commands = report.simulator_commands;
     rejected.recorder_frames = report.rejected;
@@ -153,6 +162,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     }
     let mut summary = Summary::new(&header, run, outcome, started.elapsed().as_secs_f64());
     summary.rejected = rejected;
+    summary.joint_margins = margins.by_joint();
     if let Some(mut realtime) = realtime {
         realtime.lost_cycles = report.lost_cycles;
         summary.realtime = Some(realtime.summary(run.options.rate));
@@ -161,6 +171,8 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
     trajectory.write_svg(&run.out.join("trajectory.svg"), episode)?;
     let title = format!("{} {}: contact force per fingertip", episode.object.name, episode.task.name());
     forces.write_svg(&run.out.join("forces.svg"), &title)?;
+    let title = format!("{} {}: each joint's distance to its nearer limit", episode.object.name, episode.task.name());
+    margins.write_svg(&run.out.join("margins.svg"), &title)?;
     match finished {
         None => Ok(summary),
         Some((_, e)) => Err(e.into()),

@@ -5,7 +5,7 @@ use super::RecorderError;
 use super::percentiles::Percentiles;
 use inhand_frames::GroundTruth;
 use inhand_frames::validate::RejectCounts;
-use inhand_metrics::Outcome;
+use inhand_metrics::{JointMargins, Outcome};
 use inhand_model::config::{Preset, Reference, SensingConfig};
 use inhand_model::gravity::Gravity;
 use inhand_runtime::log::LogHeader;
@@ -44,6 +44,10 @@ pub struct Summary {
     pub gravity_m_s2: [f64; 3],
     #[serde(flatten)]
     pub outcome: Outcome,
+    /// Per joint, by name: the share of cycles within 0.02 rad of a limit and the smallest
+    /// margin (rad), from the measured angles of every answered cycle.
+    #[serde(default)]
+    pub joint_margins: JointMargins,
     /// Wall time of the run: the recorder's, from its start to its summary.
     pub wall_s: f64,
     /// With `--realtime` only.
@@ -166,6 +170,7 @@ impl Summary {
             gravity: settings.gravity.to_string(),
             gravity_m_s2: settings.gravity.world_m_s2(),
             outcome,
+            joint_margins: JointMargins::new(),
             wall_s,
             realtime: None,
             rejected: Rejected::default(),

@@ -349,13 +349,13 @@ pub fn table(report: &CrossvalReport) -> String {
         })
     };
     let mut out = format!(
-        "{:<10} {:<13} {:<9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7}\n",
-        "object", "motion", "engine", "outcome", "max err", "force", "force sd", "cyc/s", "step"
+        "{:<10} {:<13} {:<9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7}  {}\n",
+        "object", "motion", "engine", "outcome", "max err", "force", "force sd", "cyc/s", "step", "worst joint"
     );
     for e in &report.episodes {
         for r in &e.runs {
             out += &format!(
-                "{:<10} {:<13} {:<9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7}\n",
+                "{:<10} {:<13} {:<9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7}  {}\n",
                 e.object,
                 e.motion,
                 r.engine.name(),
@@ -365,6 +365,7 @@ pub fn table(report: &CrossvalReport) -> String {
                 opt(r.forces.as_ref().map(|f| f.std_total_n), 2),
                 opt(r.cycles_per_s, 0),
                 opt(r.sim_step_p50_us, 0),
+                r.summary.as_ref().map_or_else(|| "-".to_string(), |s| crate::worst_joint_text(&s.joint_margins)),
             );
         }
     }

@@ -15,3 +15,12 @@ pub mod report;
 pub mod settings;
 pub mod shard;
 pub mod sweep;
+
+/// A run's worst joint as the study tables print it: its name, the share of cycles it spent
+/// within 0.02 rad of a limit and its smallest margin ("-" without margins).
+pub fn worst_joint_text(margins: &inhand_recorder::JointMargins) -> String {
+    match inhand_recorder::worst_joint(margins) {
+        Some((name, m)) => format!("{name} {:.0} %, {:.3} rad", m.share_within_0_02_rad * 100.0, m.min_margin_rad),
+        None => "-".to_string(),
+    }
+}

@@ -158,19 +158,23 @@ fn markdown(
         paper::NOISE.1,
         paper::MAX_TRACKING_ERROR * 100.0
     );
-    let _ = writeln!(md, "| motion | object | noise | success | failure | max tracking error | rms | final error |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| motion | object | noise | success | failure | max tracking error | rms | final error | worst joint: cycles within 0.02 rad of a limit, smallest margin |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let mut worst: f64 = 0.0;
     for (launch, result) in launches.iter().zip(results) {
         let noise = if launch.episode.pos_noise > 0.0 { "yes" } else { "no" };
         let (e, o) = (&launch.episode, result.summary().map(|s| &s.outcome));
+        let joint = result.summary().map_or_else(|| "–".to_string(), |s| crate::worst_joint_text(&s.joint_margins));
         match o {
             Some(o) => {
                 worst = worst.max(o.max_tracking_error_ratio);
                 let failure = o.failure.map_or("–".to_string(), |f| f.name().to_string());
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {noise} | {} | {failure} | {:.1} % | {:.1} % | {:.1} % |",
+                    "| {} | {} | {noise} | {} | {failure} | {:.1} % | {:.1} % | {:.1} % | {joint} |",
                     e.motion,
                     e.object,
                     o.success,
@@ -181,7 +185,7 @@ fn markdown(
             }
             None => {
                 let failure = result.failure().map_or("–".to_string(), |f| f.name().to_string());
-                let _ = writeln!(md, "| {} | {} | {noise} | false | {failure} | – | – | – |", e.motion, e.object);
+                let _ = writeln!(md, "| {} | {} | {noise} | false | {failure} | – | – | – | – |", e.motion, e.object);
             }
         }
     }

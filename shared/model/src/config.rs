@@ -164,6 +164,13 @@ pub struct ControllerConfig {
     /// The contact's mobility (the least singular value of its point Jacobian, m/rad) below
     /// which the null-space turn acts.
     pub mobility_floor_m_per_rad: f64,
+    /// How fast a redundant finger (the thumb) turns in the null space of its contact's
+    /// Jacobian away from a joint limit (rad/s, with a joint at its limit; less as it leaves
+    /// the last `limit_zone_rad` before it, nothing beyond). A joint held at a limit takes a
+    /// DoF out of the IK; the turn keeps it off while the contact stays where it is. 0: off.
+    pub limit_avoidance_rate_rad_s: f64,
+    /// How far before each limit the turn away from it begins (rad).
+    pub limit_zone_rad: f64,
     /// When eq. 6's force branch starts acting: from the grasp of the fixed object (both
     /// presets), or only from its release, the phase the paper analyses. Before it, touching
     /// fingers hold their targets and the force integrals stay at zero.
@@ -225,6 +232,8 @@ impl Default for ControllerConfig {
             contact_memory_s: 0.05,
             null_space_rate_rad_s: 1.45,
             mobility_floor_m_per_rad: 0.02,
+            limit_avoidance_rate_rad_s: 0.5,
+            limit_zone_rad: 0.15,
             force_branch_from: ForceBranchStart::Grasp,
         }
     }
@@ -667,7 +676,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 65] = [
+        let checks: [(&str, f64, f64, f64); 67] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.load_filter_s", c.load_filter_s, 0.0, 10.0),
@@ -703,6 +712,8 @@ impl InhandConfig {
             ("controller.contact_memory_s", c.contact_memory_s, 0.0, 10.0),
             ("controller.null_space_rate_rad_s", c.null_space_rate_rad_s, 0.0, 10.0),
             ("controller.mobility_floor_m_per_rad", c.mobility_floor_m_per_rad, 1e-4, 1.0),
+            ("controller.limit_avoidance_rate_rad_s", c.limit_avoidance_rate_rad_s, 0.0, 10.0),
+            ("controller.limit_zone_rad", c.limit_zone_rad, 0.0, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
             ("timing.stabilise_s", t.stabilise_s, 0.0, 10.0),

@@ -8,6 +8,10 @@
 //! one flickering sample neither fails a held grasp nor passes a contact that is not there.
 //! What goes wrong later in the stabilisation is the later stage's failure.
 
+mod margins;
+
+pub use margins::{JointMargin, JointMargins, MarginTally, NEAR_LIMIT_RAD, worst_joint};
+
 use inhand_frames::{FINGERS, GroundTruth, JointCommand, Phase};
 use inhand_model::config::TimingConfig;
 use inhand_model::task::Task;

@@ -62,9 +62,22 @@ pub fn pregrasp_posture_spread(
     name: &str,
     spread_m: Option<f64>,
 ) -> Result<[f64; JOINTS], Unreachable> {
+    let centre = Point3::from(GRASP_CENTRE_PALM) + grasp_axis_palm() * object_placement_m(half_width_m);
+    pregrasp_posture_at(hand, &centre, half_width_m, half_length_m, clearance_m, name, spread_m)
+}
+
+/// [`pregrasp_posture_spread`] for an object whose centre stands at `centre` (palm frame).
+pub fn pregrasp_posture_at(
+    hand: &HandModel,
+    centre: &Point3<f64>,
+    half_width_m: f64,
+    half_length_m: f64,
+    clearance_m: f64,
+    name: &str,
+    spread_m: Option<f64>,
+) -> Result<[f64; JOINTS], Unreachable> {
     let spread = spread_m.unwrap_or_else(|| (0.8 * half_length_m).clamp(MIN_SPREAD_M, MAX_SPREAD_M));
     let xs = tip_x_positions(spread);
-    let centre = Point3::from(GRASP_CENTRE_PALM) + grasp_axis_palm() * object_placement_m(half_width_m);
     let axis = grasp_axis_palm();
     let mut q = [0.0; JOINTS];
     for i in [6, 7, 8, 10, 11, 12, 14, 15, 16] {
@@ -75,7 +88,8 @@ pub fn pregrasp_posture_spread(
     for finger in Finger::ALL {
         let side = if finger == Finger::Thumb { -1.0 } else { 1.0 };
         let reach = half_width_m + hand.chain(finger).tip_radius_m + clearance_m;
-        let tip = Point3::new(xs[finger.index()], centre.y, centre.z) + axis * (side * reach);
+        let tip =
+            Point3::new(centre.x - TIP_CENTRE_X_M + xs[finger.index()], centre.y, centre.z) + axis * (side * reach);
         let (solved, remaining) = if finger == Finger::Thumb {
             // The thumb has DoFs to spare: point it at the object so that its tip, not its
             // middle phalanx, meets the object first.

@@ -235,8 +235,31 @@ impl FingerChain {
         step_m: &Vector3<f64>,
         damping: f64,
     ) -> IkStep {
-        let jac = self.point_jacobian_at(pose, point_palm);
         let s = self.dof_values(q);
+        let (delta, limited) = self.ik_delta_at(pose, point_palm, step_m, damping, &s);
+        let mut targets = Vec::with_capacity(self.joints.len());
+        for (d, dof) in self.dofs.iter().enumerate() {
+            let value = (s[d] + delta[d]).clamp(dof.lower_rad, dof.upper_rad);
+            targets.extend(dof.joints.iter().map(|&k| (self.joints[k].index, value)));
+        }
+        IkStep { targets, limited }
+    }
+
+    /// The DoF steps of one damped-least-squares step moving `point_palm` by `step_m`, added
+    /// to the DoF values `base` (where the joints are being driven: the measured angles, or
+    /// the targets the step moves). A DoF whose step would carry `base` past a limit is
+    /// clamped there and the rest re-solved without it, so its share of the motion goes to
+    /// the others instead of being lost at the limit. True when a limit cut the step short.
+    pub fn ik_delta_at(
+        &self,
+        pose: &ChainPose,
+        point_palm: &Point3<f64>,
+        step_m: &Vector3<f64>,
+        damping: f64,
+        base: &DofVector,
+    ) -> (DofVector, bool) {
+        let jac = self.point_jacobian_at(pose, point_palm);
+        let s = base;
         let n = self.dofs.len();
         let mut active = [false; MAX_DOFS];
         active[..n].fill(true);
@@ -274,13 +297,47 @@ impl FingerChain {
             remaining -= jac.column(d) * allowed;
             delta = DofVector::zeros();
         }
-        let mut targets = Vec::with_capacity(self.joints.len());
-        for (d, dof) in self.dofs.iter().enumerate() {
-            let value = s[d] + if active[d] { delta[d] } else { fixed[d] };
-            let value = value.clamp(dof.lower_rad, dof.upper_rad);
-            targets.extend(dof.joints.iter().map(|&k| (self.joints[k].index, value)));
+        let delta = DofVector::from_fn(|d, _| if active[d] { delta[d] } else { fixed[d] });
+        (delta, limited)
+    }
+
+    /// A DoF-space direction that moves DoFs out of the last `zone_rad` before their limits
+    /// while barely moving `point_palm`: each DoF pushed away from a limit by the square of its
+    /// depth into the zone, 1 − margin/zone (margins of `base`, the values the joints are
+    /// driven to), projected into the null space of the damped point Jacobian. Its length is the deepest DoF's depth into its zone (1 at the
+    /// limit, 0 outside every zone). Zero without redundancy (three DoFs or fewer).
+    pub fn limit_avoidance_at(
+        &self,
+        pose: &ChainPose,
+        point_palm: &Point3<f64>,
+        damping: f64,
+        zone_rad: f64,
+        base: &DofVector,
+    ) -> DofVector {
+        let n = self.dofs.len();
+        if n <= 3 || zone_rad <= 0.0 {
+            return DofVector::zeros();
         }
-        IkStep { targets, limited }
+        let mut push = DofVector::zeros();
+        let mut deepest: f64 = 0.0;
+        for (d, dof) in self.dofs.iter().enumerate() {
+            let (below, above) = (base[d] - dof.lower_rad, dof.upper_rad - base[d]);
+            // Narrow ranges (THJ3's 0.42 rad) are pushed to their middle at most.
+            let zone = zone_rad.min(0.5 * (dof.upper_rad - dof.lower_rad));
+            let depth = |margin: f64| (1.0 - margin / zone).clamp(0.0, 1.0);
+            let (low, high) = (depth(below), depth(above));
+            push[d] = low * low - high * high;
+            deepest = deepest.max(low.max(high));
+        }
+        if deepest == 0.0 {
+            return DofVector::zeros();
+        }
+        let jac = self.point_jacobian_at(pose, point_palm);
+        let jjt = jac * jac.transpose() + Matrix3::identity() * (damping * damping);
+        let Some(inverse) = jjt.try_inverse() else { return DofVector::zeros() };
+        let projected = push - jac.transpose() * (inverse * (jac * push));
+        let norm = projected.norm();
+        if norm < 1e-9 { DofVector::zeros() } else { projected * (deepest / norm) }
     }
 
     /// Iterates [`Self::ik_step`] until the fingertip centre reaches `target_palm` or stops
