@@ -177,3 +177,35 @@ fn the_factorial_runs_every_cell_of_its_engines_and_merges_from_parts() {
     assert_eq!(merged_rows, rows.iter().map(outcome).collect::<Vec<_>>());
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn the_sensitivity_study_runs_each_change_over_the_nine_episodes_and_lists_its_flips() {
+    // One key, rapier only, short episodes: its two changes and the preset, ideal and
+    // realistic, nine episodes each; every change has its config file beside the tables.
+    let out = fresh_dir("sensitivity");
+    let args = ["ablate", "--sensitivity", "--keys", "grip_max_n", "--engines", "rapier", "--jobs", "2"];
+    let report = inhand_short_json(&args, &out);
+    assert_eq!(report["runs"], 3 * 2 * 9, "{report}");
+    let changes = report["changes"].as_array().unwrap();
+    assert_eq!(changes.len(), 2);
+    for (change, factor) in changes.iter().zip([0.8, 1.2]) {
+        assert_eq!((change["key"].as_str(), change["factor"].as_f64()), (Some("grip_max_n"), Some(factor)));
+        let file = out.join("configs").join(format!("grip_max_n-x{factor}.toml"));
+        let config = std::fs::read_to_string(&file).unwrap();
+        assert!(config.contains(&format!("grip_max_n = {}", change["value"])), "{config}");
+    }
+    let conditions: Vec<_> = report["conditions"].as_array().unwrap().iter().map(|c| c["sensor"].clone()).collect();
+    assert_eq!(conditions, [serde_json::Value::Null, serde_json::json!("realistic")]);
+    // A flip is an episode whose holding differs from the preset's, one per episode at most.
+    let held = report["baseline_held"].as_array().unwrap();
+    assert_eq!(held.len(), 2);
+    for flip in report["flips"].as_array().unwrap() {
+        assert_eq!(flip["key"], "grip_max_n");
+        assert!(flip["held_before"].is_boolean(), "{flip}");
+    }
+    assert!(report["flips"].as_array().unwrap().len() <= 2 * 2 * 9);
+    for file in ["sensitivity.json", "sensitivity.md", "sensitivity.svg"] {
+        assert!(std::fs::metadata(out.join(file)).unwrap().len() > 100, "{file}");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}

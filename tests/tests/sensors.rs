@@ -2,7 +2,7 @@
 //! flags' white noise over the preset's), and a sensor sweep writes each level's config file
 //! and its swept value.
 
-use inhand_tests::{Failure, Summary, fresh_dir, inhand_run, inhand_short_json, short_config, summary_of};
+use inhand_tests::{Summary, fresh_dir, inhand_run, inhand_short_json, short_config, summary_of};
 
 #[test]
 fn a_sensor_preset_is_run_and_recorded() {
@@ -70,21 +70,23 @@ fn the_box_is_translated_under_the_realistic_sensor_within_the_bound() {
 }
 
 #[test]
-fn a_step_under_late_readings_is_lost_without_the_contacts_speed_bound_and_the_posture_turn() {
-    // The whole 5 mm at once, 10 ms-late 100 Hz readings. With neither the contacts' speed
-    // bound nor the thumb's posture turn, the fingertips move the 5 mm in about 30 ms and the
-    // grip opens before a reading shows it: the object is lost. Either one holds it (with the
-    // bound alone it ends above the bound, with the turn alone at 1.45 rad/s it succeeds, at
-    // 1 rad/s it was lost); the default, both, succeeds.
+fn a_step_under_late_readings_is_held_by_the_ik_that_knows_the_limits() {
+    // The whole 5 mm at once, 10 ms-late 100 Hz readings. Before the IK limited each step where
+    // the joints are driven, this step lost the object without the contacts' speed bound and the
+    // thumb's posture turn: the thumb's share of the motion was clamped away at THJ4's limit.
+    // Now a DoF at its limit hands its share to the others, and the step is held with neither,
+    // nor the turn off the limits; the default, all three, tracks within the bound.
     let out = fresh_dir("late-step");
-    let neither = out.join("neither.toml");
-    std::fs::write(&neither, "[controller]\nlate_contact_speed_m_s = 0.0\nnull_space_rate_rad_s = 0.0\n").unwrap();
+    let none = out.join("none.toml");
+    let keys = "late_contact_speed_m_s = 0.0\nnull_space_rate_rad_s = 0.0\nlimit_avoidance_rate_rad_s = 0.0\n";
+    std::fs::write(&none, format!("[controller]\n{keys}")).unwrap();
     let args = ["--sensor", "realistic", "--reference", "step", "--pos-noise", "0.001", "--seed", "1000"];
     let default = summary_of(&inhand_run(&args, &out.join("default")));
-    assert!(default.outcome.success, "{default:?}");
+    assert!(default.outcome.success && default.outcome.max_tracking_error_ratio <= 0.2, "{default:?}");
     let mut bare = args.to_vec();
-    bare.extend(["--config", neither.to_str().unwrap()]);
-    let lost = summary_of(&inhand_run(&bare, &out.join("neither")));
-    assert_eq!(lost.outcome.failure, Some(Failure::ObjectLost), "{lost:?}");
+    bare.extend(["--config", none.to_str().unwrap()]);
+    let held = summary_of(&inhand_run(&bare, &out.join("none")));
+    assert_eq!(held.outcome.failure, None, "{held:?}");
+    assert!(held.outcome.success, "{held:?}");
     std::fs::remove_dir_all(&out).ok();
 }

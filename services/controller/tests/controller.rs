@@ -38,14 +38,21 @@ fn state(
     }
 }
 
-/// The controller without three of inhand's additions, so that a balanced grasp is one whose
+/// The controller without four of inhand's additions, so that a balanced grasp is one whose
 /// sensed forces are the plan: the load term (its plan follows the sensed forces' net, so that
 /// sensed forces equal to one cycle's plan are not the next cycle's, see
 /// `the_loaded_plan_pushes_the_sensed_net_force_and_keeps_every_finger_at_its_plan`), the
-/// grip's release margin (the plan's mean is then `grip_force_n`) and the thumb's posture
-/// turn (it moves the thumb's joints in its contact's null space every cycle).
+/// grip's release margin (the plan's mean is then `grip_force_n`) and the thumb's two turns in
+/// its contact's null space (the posture turn and the turn off the limits: they move the
+/// thumb's joints every cycle, the test grasp's THJ4 being at its limit).
 fn plain(config: ControllerConfig) -> ControllerConfig {
-    ControllerConfig { carry_load: false, release_grip_force_n: 0.0, null_space_rate_rad_s: 0.0, ..config }
+    ControllerConfig {
+        carry_load: false,
+        release_grip_force_n: 0.0,
+        null_space_rate_rad_s: 0.0,
+        limit_avoidance_rate_rad_s: 0.0,
+        ..config
+    }
 }
 
 fn controller(task: Task) -> Controller {

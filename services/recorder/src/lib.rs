@@ -9,7 +9,9 @@ mod plot;
 mod summary;
 
 pub use forces::Forces;
-pub use inhand_metrics::{EpisodeMetrics, Failure, JointMargins, LOST_DISTANCE_M, Outcome, worst_joint};
+pub use inhand_metrics::{
+    EpisodeMetrics, Failure, JointMargins, LOST_DISTANCE_M, Outcome, SUCCESS_ERROR_RATIO, worst_joint,
+};
 pub use inhand_runtime::log::{LogContents, LogError, LogHeader, LogRecord, LogWriter, read_log};
 pub use margins::Margins;
 pub use percentiles::Percentiles;

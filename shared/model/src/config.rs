@@ -878,7 +878,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 65, "every numeric key of the config was tried");
+        assert_eq!(checked, 67, "every numeric key of the config was tried");
         assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));

@@ -37,9 +37,18 @@ pub struct AblateCommand {
     /// The factorial's episodes per cell (the same seeds 1 … N in every cell).
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub cell_runs: u32,
-    /// The factorial's engines, comma-separated (default: all three).
+    /// The factorial's engines, comma-separated (default: all three); with --sensitivity,
+    /// rapier, pybullet or mujoco (default: rapier, mujoco).
     #[arg(long, value_delimiter = ',')]
     pub engines: Vec<String>,
+    /// Instead of the rows, the sensitivity study: every continuous key of the inhand preset's
+    /// controller at ×0.8 and ×1.2 over the nine default episodes (seed 1), on each engine,
+    /// ideal and `--sensor realistic`; writes sensitivity.json, .md and .svg.
+    #[arg(long, conflicts_with = "factorial")]
+    pub sensitivity: bool,
+    /// With --sensitivity: only these keys, comma-separated (default: all).
+    #[arg(long, value_delimiter = ',', requires = "sensitivity")]
+    pub keys: Vec<String>,
     #[command(flatten)]
     pub study: StudyArgs,
 }
@@ -47,6 +56,9 @@ pub struct AblateCommand {
 pub fn ablate(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     if args.factorial {
         return factorial(args, merged);
+    }
+    if args.sensitivity {
+        return sensitivity(args, merged);
     }
     let variants = if args.variants.is_empty() {
         inhand_studies::ablate::VARIANTS.into_iter().filter(|v| v.default).collect()
@@ -116,5 +128,49 @@ fn factorial(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> 
         report.wall_s,
         plan.out.display()
     );
+    args.study.print_json(&report)
+}
+
+/// `inhand ablate --sensitivity`: each continuous key at ×0.8 and ×1.2, the episodes it flips.
+fn sensitivity(args: AblateCommand, merged: Option<Merged>) -> anyhow::Result<()> {
+    use inhand_frames::component::Engine;
+    if !args.variants.is_empty() {
+        return Err(BadInput::rule(
+            "--sensitivity: its changes are every key's; --variants names the other table's rows",
+        )
+        .into());
+    }
+    if let Some(config) = &args.config {
+        InhandConfig::from_toml_file(config).map_err(BadInput::cause)?;
+    }
+    let engines = if args.engines.is_empty() {
+        vec![Engine::Rapier, Engine::Mujoco]
+    } else {
+        let names: Vec<&str> = Engine::ALL.iter().map(|e| e.name()).collect();
+        args.engines
+            .iter()
+            .map(|name| {
+                Engine::ALL
+                    .into_iter()
+                    .find(|e| e.name() == name)
+                    .ok_or_else(|| BadInput::rule(format!("--engines {name}: not one of {}", names.join(", "))))
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let plan = inhand_studies::ablate::sensitivity::SensitivityPlan {
+        out: args.study.out_or("runs/sensitivity"),
+        jobs: args.study.jobs(),
+        engines,
+        keys: args.keys,
+        base_file: args.config,
+    };
+    let Some(report) = inhand_studies::ablate::sensitivity::run(&plan, batch_of(args.study.shard, merged))
+        .map_err(user_or_run_error)?
+    else {
+        part_written(args.study.shard, &plan.out);
+        return Ok(());
+    };
+    eprintln!("{}", inhand_studies::ablate::sensitivity::table(&report));
+    eprintln!("{} episodes in {:.0} s -> {}", report.runs, report.wall_s, plan.out.display());
     args.study.print_json(&report)
 }

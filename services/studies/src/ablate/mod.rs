@@ -10,6 +10,7 @@ pub mod factorial;
 pub mod map;
 pub mod mechanism;
 mod plot;
+pub mod sensitivity;
 
 use crate::paper::{self, paper_rate};
 use crate::settings::Settings;
