@@ -232,7 +232,7 @@ impl Default for ControllerConfig {
             contact_memory_s: 0.05,
             null_space_rate_rad_s: 1.45,
             mobility_floor_m_per_rad: 0.02,
-            limit_avoidance_rate_rad_s: 0.5,
+            limit_avoidance_rate_rad_s: 0.2,
             limit_zone_rad: 0.15,
             force_branch_from: ForceBranchStart::Grasp,
         }
