@@ -192,8 +192,11 @@ def test_corrupt_foreign_and_repeated_states_are_counted_as_inhands_controller_c
 
 
 def test_a_dead_simulator_is_named_by_the_python_controller(inhand, tmp_path):
-    # The launcher logs each component's last words at level info.
-    launcher = subprocess.Popen([inhand, "run", f"--out={tmp_path / 'run'}", f"--controller={HOLD}"],
+    # The launcher logs each component's last words at level info. A 30 s hold keeps the episode
+    # running past the kill however fast the machine is (a default episode can end within 1 s).
+    long = tmp_path / "long.toml"
+    long.write_text("[timing]\nhold_s = 30.0\n")
+    launcher = subprocess.Popen([inhand, "run", f"--out={tmp_path / 'run'}", f"--controller={HOLD}", f"--config={long}"],
                                 stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
     deadline, sim = time.monotonic() + 30, None
     while sim is None and time.monotonic() < deadline:
