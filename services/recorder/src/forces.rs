@@ -2,7 +2,7 @@
 //! per finger, the phases shaded. SVG with the embedded font, as the trajectory plot.
 
 use super::RecorderError;
-use super::plot::use_embedded_font;
+use super::plot::finger_panels;
 use inhand_frames::{FINGERS, JointCommand, Phase, SimState};
 use plotters::prelude::*;
 use std::path::Path;
@@ -49,28 +49,12 @@ impl Forces {
 
     fn draw(&self, path: &Path, title: &str) -> Result<(), String> {
         let fail = |e: &dyn std::fmt::Display| e.to_string();
-        use_embedded_font();
-        let root = SVGBackend::new(path, (900, 720)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| fail(&e))?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| fail(&e))?;
         let t_end = self.samples.last().map_or(1.0, |s| s.0.max(1e-3));
         // Finite readings only: a corrupt state (NaN) is not drawn.
         let top = self.samples.iter().flat_map(|(_, s, p)| s.iter().chain(p)).copied().filter(|f| f.is_finite());
         let f_max = top.fold(0.5f64, f64::max) * 1.1;
-        for (i, panel) in root.split_evenly((FINGERS, 1)).iter().enumerate() {
-            let mut chart = ChartBuilder::on(panel)
-                .margin(6)
-                .x_label_area_size(if i + 1 == FINGERS { 36 } else { 16 })
-                .y_label_area_size(52)
-                .build_cartesian_2d(0.0..t_end, 0.0..f_max)
-                .map_err(|e| fail(&e))?;
-            let x_desc = if i + 1 == FINGERS { "simulated time (s)" } else { "" };
-            chart
-                .configure_mesh()
-                .x_desc(x_desc)
-                .y_desc(format!("{} (N)", FINGER_NAMES[i]))
-                .draw()
-                .map_err(|e| fail(&e))?;
+        let y_desc = |i: usize| format!("{} (N)", FINGER_NAMES[i]);
+        finger_panels(path, title, t_end, 0.0..f_max, y_desc, |i, chart| {
             for (start, stop, phase) in self.phase_spans() {
                 let shade = match phase {
                     Phase::Grasp => RGBColor(230, 230, 230),
@@ -110,8 +94,8 @@ impl Forces {
                     .draw()
                     .map_err(|e| fail(&e))?;
             }
-        }
-        root.present().map_err(|e| fail(&e))
+            Ok(())
+        })
     }
 }
 

@@ -2,8 +2,8 @@
 //! finger, the 0.02 rad band that counts as "at the limit" shaded. Beside `forces.svg`.
 
 use super::RecorderError;
-use super::plot::use_embedded_font;
-use inhand_frames::{FINGERS, JOINTS, Phase, SimState};
+use super::plot::finger_panels;
+use inhand_frames::{JOINTS, Phase, SimState};
 use inhand_metrics::{JointMargins, MarginTally, NEAR_LIMIT_RAD};
 use inhand_model::hand::{FINGER_NAMES, Finger, HandModel, JOINT_NAMES};
 use plotters::prelude::*;
@@ -54,27 +54,11 @@ impl Margins {
 
     fn draw(&self, path: &Path, title: &str) -> Result<(), String> {
         let fail = |e: &dyn std::fmt::Display| e.to_string();
-        use_embedded_font();
-        let root = SVGBackend::new(path, (900, 720)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| fail(&e))?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| fail(&e))?;
         let t_end = self.samples.last().map_or(1.0, |s| s.0.max(1e-3));
         let floor = self.samples.iter().flat_map(|(_, m)| m.iter()).copied().fold(0.0f64, f64::min) - 0.01;
         let colours = [BLUE, RED, RGBColor(0, 140, 0), RGBColor(200, 120, 0), MAGENTA];
-        for (i, panel) in root.split_evenly((FINGERS, 1)).iter().enumerate() {
-            let mut chart = ChartBuilder::on(panel)
-                .margin(6)
-                .x_label_area_size(if i + 1 == FINGERS { 36 } else { 16 })
-                .y_label_area_size(52)
-                .build_cartesian_2d(0.0..t_end, floor..SHOWN_MAX_RAD)
-                .map_err(|e| fail(&e))?;
-            let x_desc = if i + 1 == FINGERS { "simulated time (s)" } else { "" };
-            chart
-                .configure_mesh()
-                .x_desc(x_desc)
-                .y_desc(format!("{} margin (rad)", FINGER_NAMES[i]))
-                .draw()
-                .map_err(|e| fail(&e))?;
+        let y_desc = |i: usize| format!("{} margin (rad)", FINGER_NAMES[i]);
+        finger_panels(path, title, t_end, floor..SHOWN_MAX_RAD, y_desc, |i, chart| {
             let band = Rectangle::new([(0.0, floor), (t_end, NEAR_LIMIT_RAD)], RGBColor(255, 225, 225).filled());
             chart.draw_series(std::iter::once(band)).map_err(|e| fail(&e))?;
             for &(start, phase) in &self.phases {
@@ -101,8 +85,7 @@ impl Margins {
                 .border_style(BLACK)
                 .label_font(("sans-serif", 11))
                 .draw()
-                .map_err(|e| fail(&e))?;
-        }
-        root.present().map_err(|e| fail(&e))
+                .map_err(|e| fail(&e))
+        })
     }
 }

@@ -132,3 +132,41 @@ pub fn overlay_svg(path: &Path, title: &str, x_label: &str, y_label: &str, serie
     }
     root.present().map_err(|e| fail(&e))
 }
+
+/// One finger's panel of a per-finger figure: its chart, time (s) along x.
+pub type FingerChart<'a> = ChartContext<
+    'a,
+    SVGBackend<'a>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A figure of one panel per finger stacked over the episode's time `0..t_end`, each over `y`
+/// with its finger's axis label `y_desc(finger)`; `panel` draws each panel's contents.
+pub fn finger_panels(
+    path: &Path,
+    title: &str,
+    t_end: f64,
+    y: std::ops::Range<f64>,
+    y_desc: impl Fn(usize) -> String,
+    mut panel: impl FnMut(usize, &mut FingerChart<'_>) -> Result<(), String>,
+) -> Result<(), String> {
+    let fail = |e: &dyn std::fmt::Display| e.to_string();
+    use_embedded_font();
+    let root = SVGBackend::new(path, (900, 720)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(|e| fail(&e))?;
+    let fingers = inhand_frames::FINGERS;
+    for (i, area) in root.split_evenly((fingers, 1)).iter().enumerate() {
+        let last = i + 1 == fingers;
+        let mut chart = ChartBuilder::on(area)
+            .margin(6)
+            .x_label_area_size(if last { 36 } else { 16 })
+            .y_label_area_size(52)
+            .build_cartesian_2d(0.0..t_end, y.clone())
+            .map_err(|e| fail(&e))?;
+        let x_desc = if last { "simulated time (s)" } else { "" };
+        chart.configure_mesh().x_desc(x_desc).y_desc(y_desc(i)).draw().map_err(|e| fail(&e))?;
+        panel(i, &mut chart)?;
+    }
+    root.present().map_err(|e| fail(&e))
+}
