@@ -440,9 +440,9 @@ impl Controller {
             // The offset reading's force lead: the joint angles by which the servos must lead
             // to push offset_forces[i] at the contact (τ = Jᵀ f, lead = τ / stiffness, shared
             // by a DoF's coupled joints).
+            let jac = chain.point_jacobian_at(&chain_poses[i], &points[i]);
             let force_lead = if offset_reading {
-                chain.point_jacobian_at(&chain_poses[i], &points[i]).transpose() * offset_forces[i]
-                    / self.config.servo_stiffness_nm_per_rad
+                jac.transpose() * offset_forces[i] / self.config.servo_stiffness_nm_per_rad
             } else {
                 DofVector::zeros()
             };
@@ -450,10 +450,9 @@ impl Controller {
             // a DoF at its limit hands its share of the motion to the others.
             let base = chain.dof_values(&previous);
             let damping = self.config.ik_damping_m;
-            let (delta, _) = chain.ik_delta_at(&chain_poses[i], &points[i], &steps[i], damping, &base);
+            let (delta, _) = chain.ik_delta(&jac, &steps[i], damping, &base);
             // A redundant finger turns, its contact held, out of the zone before a limit.
-            let zone = self.config.limit_zone_rad;
-            let off_limits = chain.limit_avoidance_at(&chain_poses[i], &points[i], EXACT_PROJECTION_M, zone, &base)
+            let off_limits = chain.limit_avoidance(&jac, EXACT_PROJECTION_M, self.config.limit_zone_rad, &base)
                 * (self.config.limit_avoidance_rate_rad_s * dt_s);
             // A redundant finger turns, barely moving its contact, away from a posture where
             // its contact cannot be moved one way (zero for the others and above the floor):

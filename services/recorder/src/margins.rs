@@ -37,9 +37,8 @@ impl Margins {
         {
             self.phases.push((t, phase));
         }
-        self.tally.add(&state.joint_angles_rad);
-        if state.joint_angles_rad.iter().all(|a| a.is_finite()) {
-            self.samples.push((t, self.tally.margins(&state.joint_angles_rad)));
+        if let Some(margins) = self.tally.add(&state.joint_angles_rad) {
+            self.samples.push((t, margins));
         }
     }
 

@@ -284,16 +284,16 @@ fn thumb_at_its_limit() -> (HandModel, [f64; JOINTS], Point3<f64>) {
 fn a_dof_at_its_limit_hands_its_share_of_the_step_to_the_others() {
     let (hand, q, contact) = thumb_at_its_limit();
     let thumb = hand.chain(Finger::Thumb);
-    let pose = thumb.forward(&q);
+    let jac = thumb.point_jacobian(&q, &contact);
     let base = thumb.dof_values(&q);
     // Every direction of 0.1 mm: THJ4 never passes its limit, and the contact still moves by
     // the step (to first order) where the other DoFs can carry it.
     let mut carried = 0;
     for step in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
         let step = step * 1e-4;
-        let (delta, _) = thumb.ik_delta_at(&pose, &contact, &step, 1e-4, &base);
+        let (delta, _) = thumb.ik_delta(&jac, &step, 1e-4, &base);
         assert!(base[1] + delta[1] <= thumb.dofs[1].upper_rad + 1e-12);
-        let moved = thumb.point_jacobian_at(&pose, &contact) * delta;
+        let moved = jac * delta;
         carried += usize::from((moved - step).norm() < 0.2 * step.norm());
     }
     assert!(carried >= 5, "{carried} of 6 directions carried without THJ4");
@@ -303,22 +303,21 @@ fn a_dof_at_its_limit_hands_its_share_of_the_step_to_the_others() {
 fn the_turn_off_the_limits_frees_the_joint_and_holds_the_contact() {
     let (hand, q, contact) = thumb_at_its_limit();
     let thumb = hand.chain(Finger::Thumb);
-    let pose = thumb.forward(&q);
+    let jac = thumb.point_jacobian(&q, &contact);
     let base = thumb.dof_values(&q);
-    let turn = thumb.limit_avoidance_at(&pose, &contact, 1e-6, 0.15, &base);
+    let turn = thumb.limit_avoidance(&jac, 1e-6, 0.15, &base);
     // THJ4 turns down, off its upper limit, and the contact does not move with it.
     assert!(turn[1] < -0.1, "{turn:?}");
-    let moved = thumb.point_jacobian_at(&pose, &contact) * turn;
+    let moved = jac * turn;
     assert!(moved.norm() < 1e-6 * turn.norm(), "{moved:?}");
     // Far from every limit there is nothing to do; a finger without redundancy never turns.
     let mut mid = q;
     for dof in &thumb.dofs {
         mid[thumb.joints[dof.joints[0]].index] = 0.5 * (dof.lower_rad + dof.upper_rad);
     }
-    let mid_pose = thumb.forward(&mid);
-    assert_eq!(thumb.limit_avoidance_at(&mid_pose, &contact, 1e-6, 0.15, &thumb.dof_values(&mid)).norm(), 0.0);
+    let mid_jac = thumb.point_jacobian(&mid, &contact);
+    assert_eq!(thumb.limit_avoidance(&mid_jac, 1e-6, 0.15, &thumb.dof_values(&mid)).norm(), 0.0);
     let first = hand.chain(Finger::First);
-    let first_pose = first.forward(&q);
-    let tip = first.tip_centre(&q);
-    assert_eq!(first.limit_avoidance_at(&first_pose, &tip, 1e-6, 0.15, &first.dof_values(&q)).norm(), 0.0);
+    let first_jac = first.point_jacobian(&q, &first.tip_centre(&q));
+    assert_eq!(first.limit_avoidance(&first_jac, 1e-6, 0.15, &first.dof_values(&q)).norm(), 0.0);
 }

@@ -52,23 +52,26 @@ impl MarginTally {
     }
 
     /// Each joint's distance to its nearer limit at `angles` (negative past it).
-    pub fn margins(&self, angles: &[f64; JOINTS]) -> [f64; JOINTS] {
+    fn margins(&self, angles: &[f64; JOINTS]) -> [f64; JOINTS] {
         std::array::from_fn(|j| {
             let (lo, hi) = self.limits[j];
             (angles[j] - lo).min(hi - angles[j])
         })
     }
 
-    /// Adds one cycle's measured angles; a non-finite angle (a corrupt frame) is not counted.
-    pub fn add(&mut self, angles: &[f64; JOINTS]) {
+    /// Adds one cycle's measured angles and returns their margins; a non-finite angle (a
+    /// corrupt frame) is not counted (None).
+    pub fn add(&mut self, angles: &[f64; JOINTS]) -> Option<[f64; JOINTS]> {
         if !angles.iter().all(|a| a.is_finite()) {
-            return;
+            return None;
         }
         self.cycles += 1;
-        for (j, margin) in self.margins(angles).into_iter().enumerate() {
+        let margins = self.margins(angles);
+        for (j, &margin) in margins.iter().enumerate() {
             self.near[j] += u64::from(margin < NEAR_LIMIT_RAD);
             self.min[j] = self.min[j].min(margin);
         }
+        Some(margins)
     }
 
     /// The figures so far (empty before the first cycle).

@@ -236,7 +236,8 @@ impl FingerChain {
         damping: f64,
     ) -> IkStep {
         let s = self.dof_values(q);
-        let (delta, limited) = self.ik_delta_at(pose, point_palm, step_m, damping, &s);
+        let jac = self.point_jacobian_at(pose, point_palm);
+        let (delta, limited) = self.ik_delta(&jac, step_m, damping, &s);
         let mut targets = Vec::with_capacity(self.joints.len());
         for (d, dof) in self.dofs.iter().enumerate() {
             let value = (s[d] + delta[d]).clamp(dof.lower_rad, dof.upper_rad);
@@ -245,21 +246,19 @@ impl FingerChain {
         IkStep { targets, limited }
     }
 
-    /// The DoF steps of one damped-least-squares step moving `point_palm` by `step_m`, added
-    /// to the DoF values `base` (where the joints are being driven: the measured angles, or
-    /// the targets the step moves). A DoF whose step would carry `base` past a limit is
-    /// clamped there and the rest re-solved without it, so its share of the motion goes to
-    /// the others instead of being lost at the limit. True when a limit cut the step short.
-    pub fn ik_delta_at(
+    /// The DoF steps of one damped-least-squares step moving a point by `step_m`, `jac` the
+    /// point's Jacobian, added to the DoF values `s` (where the joints are being driven: the
+    /// measured angles, or the targets the step moves). A DoF whose step would carry `s` past a
+    /// limit is clamped there and the rest re-solved without it, so its share of the motion
+    /// goes to the others instead of being lost at the limit. True when a limit cut the step
+    /// short.
+    pub fn ik_delta(
         &self,
-        pose: &ChainPose,
-        point_palm: &Point3<f64>,
+        jac: &PointJacobian,
         step_m: &Vector3<f64>,
         damping: f64,
-        base: &DofVector,
+        s: &DofVector,
     ) -> (DofVector, bool) {
-        let jac = self.point_jacobian_at(pose, point_palm);
-        let s = base;
         let n = self.dofs.len();
         let mut active = [false; MAX_DOFS];
         active[..n].fill(true);
@@ -268,7 +267,7 @@ impl FingerChain {
         let mut limited = false;
         let mut delta = DofVector::zeros();
         for _ in 0..=n {
-            let mut j = jac;
+            let mut j = *jac;
             for d in 0..MAX_DOFS {
                 if !active[d] {
                     j.set_column(d, &Vector3::zeros());
@@ -302,18 +301,12 @@ impl FingerChain {
     }
 
     /// A DoF-space direction that moves DoFs out of the last `zone_rad` before their limits
-    /// while barely moving `point_palm`: each DoF pushed away from a limit by the square of its
-    /// depth into the zone, 1 − margin/zone (margins of `base`, the values the joints are
-    /// driven to), projected into the null space of the damped point Jacobian. Its length is the deepest DoF's depth into its zone (1 at the
-    /// limit, 0 outside every zone). Zero without redundancy (three DoFs or fewer).
-    pub fn limit_avoidance_at(
-        &self,
-        pose: &ChainPose,
-        point_palm: &Point3<f64>,
-        damping: f64,
-        zone_rad: f64,
-        base: &DofVector,
-    ) -> DofVector {
+    /// while barely moving the point whose Jacobian is `jac`: each DoF pushed away from a limit
+    /// by the square of its depth into the zone, 1 − margin/zone (margins of `base`, the values
+    /// the joints are driven to), projected into the null space of the damped Jacobian. Its
+    /// length is the deepest DoF's depth into its zone (1 at the limit, 0 outside every zone).
+    /// Zero without redundancy (three DoFs or fewer).
+    pub fn limit_avoidance(&self, jac: &PointJacobian, damping: f64, zone_rad: f64, base: &DofVector) -> DofVector {
         let n = self.dofs.len();
         if n <= 3 || zone_rad <= 0.0 {
             return DofVector::zeros();
@@ -332,7 +325,6 @@ impl FingerChain {
         if deepest == 0.0 {
             return DofVector::zeros();
         }
-        let jac = self.point_jacobian_at(pose, point_palm);
         let jjt = jac * jac.transpose() + Matrix3::identity() * (damping * damping);
         let Some(inverse) = jjt.try_inverse() else { return DofVector::zeros() };
         let projected = push - jac.transpose() * (inverse * (jac * push));
