@@ -450,9 +450,16 @@ impl Controller {
             // a DoF at its limit hands its share of the motion to the others.
             let base = chain.dof_values(&previous);
             let damping = self.config.ik_damping_m;
-            let (delta, _) = chain.ik_delta(&jac, &steps[i], damping, &base);
-            // A redundant finger turns, its contact held, out of the zone before a limit.
-            let off_limits = chain.limit_avoidance(&jac, EXACT_PROJECTION_M, self.config.limit_zone_rad, &base)
+            // A redundant finger's DoFs hand the motion to the others before they meet a limit,
+            // judged at the measured angles: gravity and the grip bend a servo a few hundredths
+            // of a radian off its target, and the measured joint is the one at the stop.
+            let measured = chain.dof_values(&q);
+            let (delta, _) =
+                chain.ik_delta_avoiding(&jac, &steps[i], damping, &base, &measured, self.config.limit_zone_rad);
+            // A redundant finger turns, its contact held, out of the zone before a limit where
+            // it drives them. Judged at the measured angles, the turn kept going where a load
+            // holds a joint at its stop, and the thumb rolled the box out of its turn (MuJoCo).
+            let off_limits = chain.limit_avoidance(&jac, EXACT_PROJECTION_M, self.config.limit_turn_zone_rad, &base)
                 * (self.config.limit_avoidance_rate_rad_s * dt_s);
             // A redundant finger turns, barely moving its contact, away from a posture where
             // its contact cannot be moved one way (zero for the others and above the floor):
@@ -465,6 +472,12 @@ impl Controller {
                     * (self.config.null_space_rate_rad_s * dt_s)
             } else {
                 DofVector::zeros()
+            };
+            // The posture turn never works against the turn off the limits (both lie in the
+            // contact's null space; where they oppose, the limits win).
+            let posture = match off_limits.try_normalize(1e-12) {
+                Some(away) => posture - away * posture.dot(&away).min(0.0),
+                None => posture,
             };
             for (dof, d) in chain.dofs.iter().enumerate() {
                 for joint in d.joints.iter().map(|&k| &chain.joints[k]) {

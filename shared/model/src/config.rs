@@ -165,11 +165,16 @@ pub struct ControllerConfig {
     /// which the null-space turn acts.
     pub mobility_floor_m_per_rad: f64,
     /// How fast a redundant finger (the thumb) turns in the null space of its contact's
-    /// Jacobian away from a joint limit (rad/s, with a joint at its limit; less as it leaves
-    /// the last `limit_zone_rad` before it, nothing beyond). A joint held at a limit takes a
-    /// DoF out of the IK; the turn keeps it off while the contact stays where it is. 0: off.
+    /// Jacobian away from a joint limit (rad/s, with a joint driven to its limit; less as it
+    /// leaves the last `limit_turn_zone_rad` before it, nothing beyond). A joint held at a
+    /// limit takes a DoF out of the IK; the turn keeps it off while the contact stays where it
+    /// is. 0: off.
     pub limit_avoidance_rate_rad_s: f64,
-    /// How far before each limit the turn away from it begins (rad).
+    /// How far before each limit the turn away from it begins, judged at the targets (rad).
+    pub limit_turn_zone_rad: f64,
+    /// How far before each limit a redundant finger's DoF, judged at its measured angle,
+    /// hands its share of a step towards the limit to the others (rad): its share falls with
+    /// the square of its margin over the zone. 0: only at the limit.
     pub limit_zone_rad: f64,
     /// When eq. 6's force branch starts acting: from the grasp of the fixed object (both
     /// presets), or only from its release, the phase the paper analyses. Before it, touching
@@ -233,6 +238,7 @@ impl Default for ControllerConfig {
             null_space_rate_rad_s: 1.45,
             mobility_floor_m_per_rad: 0.02,
             limit_avoidance_rate_rad_s: 0.2,
+            limit_turn_zone_rad: 0.08,
             limit_zone_rad: 0.15,
             force_branch_from: ForceBranchStart::Grasp,
         }
@@ -676,7 +682,7 @@ impl InhandConfig {
         let c = &self.controller;
         let t = &self.timing;
         let s = &self.sensing;
-        let checks: [(&str, f64, f64, f64); 67] = [
+        let checks: [(&str, f64, f64, f64); 68] = [
             ("controller.kp_position", c.kp_position, 0.0, 1.0),
             ("controller.k_stiff_m_per_n", c.k_stiff_m_per_n, 0.0, 0.1),
             ("controller.load_filter_s", c.load_filter_s, 0.0, 10.0),
@@ -713,6 +719,7 @@ impl InhandConfig {
             ("controller.null_space_rate_rad_s", c.null_space_rate_rad_s, 0.0, 10.0),
             ("controller.mobility_floor_m_per_rad", c.mobility_floor_m_per_rad, 1e-4, 1.0),
             ("controller.limit_avoidance_rate_rad_s", c.limit_avoidance_rate_rad_s, 0.0, 10.0),
+            ("controller.limit_turn_zone_rad", c.limit_turn_zone_rad, 0.0, 1.0),
             ("controller.limit_zone_rad", c.limit_zone_rad, 0.0, 1.0),
             ("timing.step_s", t.step_s, 1e-4, 0.002),
             ("timing.grasp_s", t.grasp_s, 0.05, 10.0),
@@ -878,7 +885,7 @@ mod tests {
             }
             checked += 1;
         }
-        assert_eq!(checked, 67, "every numeric key of the config was tried");
+        assert_eq!(checked, 68, "every numeric key of the config was tried");
         assert!(error_of("[grasp]\nfinger_spread_m = 0.01\n").contains("grasp.finger_spread_m"));
         assert!(error_of("[timing]\nreference = \"impulse\"\n").contains("line 2"));
         assert!(error_of("[controller]\naccumulate_targets = 1\n").contains("line 2"));

@@ -6,7 +6,7 @@
 
 use crate::episode::Episode;
 use crate::gravity::Gravity;
-use crate::hand::{HAND_URDF, HandModel, JOINT_NAMES, Unreachable, object_placement_m, palm_in_world};
+use crate::hand::{HAND_URDF, HandModel, JOINT_NAMES, Unreachable, finger_spread_m, object_placement_m, palm_in_world};
 use crate::object::ObjectSpec;
 use inhand_frames::{JOINTS, Phase, Pose};
 use serde::Serialize;
@@ -120,7 +120,7 @@ impl Scenario {
             object.half_length_z_m(),
             PREGRASP_CLEARANCE_M,
             &object.name,
-            spread_m,
+            Some(spread_m.unwrap_or_else(|| finger_spread_m(object.half_length_z_m(), task.sweep_along_spread_m()))),
         )?;
         let y = object_placement_m(object.half_width_y_m());
         Ok(Self {

@@ -48,6 +48,15 @@ impl Task {
         }
     }
 
+    /// How far the reference carries the object along world z, the fingers' spread (m): the
+    /// fingers' abduction joints must cover it.
+    pub fn sweep_along_spread_m(self) -> f64 {
+        match self {
+            Task::FigureEight => FIGURE_EIGHT_HEIGHT_M,
+            Task::TranslateY | Task::RotateY => 0.0,
+        }
+    }
+
     /// True when errors are angles.
     pub fn is_rotation(self) -> bool {
         self == Task::RotateY

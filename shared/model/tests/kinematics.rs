@@ -269,15 +269,81 @@ fn the_pregrasp_puts_the_fingertips_the_asked_spread_apart() {
     }
 }
 
-/// The cylinder's pre-grasp, its thumb closed onto the object: THJ4 at its upper limit, as the
-/// default episodes start.
+/// The cylinder's pre-grasp, its thumb closed onto the object, with THJ4 put at its upper limit
+/// (where the grasp left it before it was turned off its limits, and where a load holds it).
 fn thumb_at_its_limit() -> (HandModel, [f64; JOINTS], Point3<f64>) {
     let hand = HandModel::shadow();
-    let q = inhand_model::hand::pregrasp_posture(&hand, 0.014, 0.045, 0.0, "cylinder").unwrap();
+    let mut q = inhand_model::hand::pregrasp_posture(&hand, 0.014, 0.045, 0.0, "cylinder").unwrap();
     let thumb = hand.chain(Finger::Thumb);
-    assert!(thumb.dofs[1].upper_rad - q[1] < 0.02, "THJ4 {} is at its limit", q[1]);
+    q[1] = thumb.dofs[1].upper_rad;
     let contact = inhand_model::hand::grasp_contacts(&hand, &q)[0];
     (hand, q, contact)
+}
+
+#[test]
+fn the_pregrasp_leaves_the_thumb_room_and_its_tip_where_it_waits() {
+    use inhand_model::hand::{GRASP_CENTRE_PALM, PREGRASP_ROOM_RAD, grasp_axis_palm, object_placement_m};
+    let hand = HandModel::shadow();
+    let thumb = hand.chain(Finger::Thumb);
+    // The three presets' half widths and lengths (sphere, cylinder, box).
+    for (half_width, half_length) in [(0.025, 0.025), (0.014, 0.045), (0.02, 0.105)] {
+        let q = inhand_model::hand::pregrasp_posture(&hand, half_width, half_length, 0.008, "preset").unwrap();
+        let values = thumb.dof_values(&q);
+        for (d, dof) in thumb.dofs.iter().enumerate() {
+            let margin = (values[d] - dof.lower_rad).min(dof.upper_rad - values[d]);
+            assert!(margin > 0.9 * PREGRASP_ROOM_RAD, "thumb DoF {d} {margin} rad from its limit");
+        }
+        let centre = Point3::from(GRASP_CENTRE_PALM) + grasp_axis_palm() * object_placement_m(half_width);
+        let waits = centre - grasp_axis_palm() * (half_width + thumb.tip_radius_m + 0.008);
+        assert!((thumb.tip_centre(&q) - waits).norm() < 1e-4, "the thumb's tip moved with the turn");
+    }
+}
+
+#[test]
+fn a_dof_near_its_limit_hands_the_step_to_the_others_before_it_meets_the_limit() {
+    let (hand, mut q, _) = thumb_at_its_limit();
+    let thumb = hand.chain(Finger::Thumb);
+    q[1] -= 0.01; // 0.01 rad before THJ4's upper limit, inside a 0.15 rad zone
+    let contact = inhand_model::hand::grasp_contacts(&hand, &q)[0];
+    let jac = thumb.point_jacobian(&q, &contact);
+    let base = thumb.dof_values(&q);
+    let mut handed = 0;
+    for step in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
+        let step = step * 1e-4;
+        let (plain, _) = thumb.ik_delta(&jac, &step, 1e-4, &base);
+        let (avoiding, _) = thumb.ik_delta_avoiding(&jac, &step, 1e-4, &base, &base, 0.15);
+        if plain[1] > 0.0 {
+            // Towards the limit: THJ4 moves a small part of what it would, and the contact
+            // still moves by the step.
+            assert!(avoiding[1] < 0.2 * plain[1], "THJ4 {} of {}", avoiding[1], plain[1]);
+            assert!((jac * avoiding - step).norm() < 0.2 * step.norm(), "the step is lost");
+            handed += 1;
+        } else {
+            // Away from it THJ4 is not held back, and the step is carried all the same.
+            assert!(avoiding[1] <= 0.0, "THJ4 {} turned towards its limit", avoiding[1]);
+            assert!((jac * avoiding - step).norm() < 0.2 * step.norm(), "the step is lost");
+        }
+    }
+    assert!(handed >= 1, "some step moves THJ4 towards its limit");
+    // Without a zone, or outside it, the step is the plain one.
+    let step = Vector3::y() * 1e-4;
+    assert_eq!(thumb.ik_delta_avoiding(&jac, &step, 1e-4, &base, &base, 0.0), thumb.ik_delta(&jac, &step, 1e-4, &base));
+}
+
+#[test]
+fn a_reference_along_the_spread_narrows_it() {
+    use inhand_model::hand::{MAX_SPREAD_M, MIN_SPREAD_M, finger_spread_m};
+    use inhand_model::task::Task;
+    for half_length in [0.02, 0.045, 0.105] {
+        for task in Task::ALL {
+            let spread = finger_spread_m(half_length, task.sweep_along_spread_m());
+            assert!((MIN_SPREAD_M..=MAX_SPREAD_M).contains(&spread), "{spread}");
+        }
+    }
+    let long = 0.105;
+    let eight = finger_spread_m(long, Task::FigureEight.sweep_along_spread_m());
+    assert_eq!(finger_spread_m(long, Task::TranslateY.sweep_along_spread_m()), MAX_SPREAD_M);
+    assert!((MAX_SPREAD_M - eight - Task::FigureEight.sweep_along_spread_m()).abs() < 1e-12, "{eight}");
 }
 
 #[test]

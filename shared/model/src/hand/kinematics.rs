@@ -10,6 +10,10 @@ pub type PointJacobian = SMatrix<f64, 3, MAX_DOFS>;
 /// Per-DoF values of one chain; unused entries are zero.
 pub type DofVector = SVector<f64, MAX_DOFS>;
 
+/// The smallest share of a step a DoF near its limit keeps (as a fraction of its margin over the
+/// zone, squared): never zero, so that the step stays solvable.
+const MIN_LIMIT_GAIN: f64 = 0.1;
+
 /// Joint frames of one chain at one configuration.
 #[derive(Debug, Clone)]
 pub struct ChainPose {
@@ -259,6 +263,62 @@ impl FingerChain {
         damping: f64,
         s: &DofVector,
     ) -> (DofVector, bool) {
+        self.ik_delta_weighted(jac, step_m, damping, s, &DofVector::repeat(1.0))
+    }
+
+    /// [`Self::ik_delta`] that keeps a redundant finger's DoFs out of the last `zone_rad`
+    /// before their limits: a DoF whose step would carry it deeper into a zone moves by a share
+    /// that falls with the square of its margin over the zone (weighted least norm, as Chan and
+    /// Dubey's joint-limit gradient weighting), so the others take the motion before the limit
+    /// is met. The margins are those of `judged_at` (the measured angles, where a servo bent
+    /// off its target by its load is nearer its stop). The same as [`Self::ik_delta`] without
+    /// redundancy or with a zero zone.
+    pub fn ik_delta_avoiding(
+        &self,
+        jac: &PointJacobian,
+        step_m: &Vector3<f64>,
+        damping: f64,
+        s: &DofVector,
+        judged_at: &DofVector,
+        zone_rad: f64,
+    ) -> (DofVector, bool) {
+        let plain = self.ik_delta(jac, step_m, damping, s);
+        if self.dofs.len() <= 3 || zone_rad <= 0.0 {
+            return plain;
+        }
+        let gains = self.limit_gains(judged_at, &plain.0, zone_rad);
+        if gains.iter().all(|&g| g == 1.0) {
+            return plain;
+        }
+        self.ik_delta_weighted(jac, step_m, damping, s, &gains)
+    }
+
+    /// Each DoF's share of a motion `direction` at `judged_at`: 1 outside the last `zone_rad`
+    /// before a limit or moving away from it, falling with the square of the margin over the
+    /// zone when moving towards it (never below [`MIN_LIMIT_GAIN`]²).
+    fn limit_gains(&self, judged_at: &DofVector, direction: &DofVector, zone_rad: f64) -> DofVector {
+        let mut gains = DofVector::repeat(1.0);
+        if zone_rad <= 0.0 {
+            return gains;
+        }
+        for (d, dof) in self.dofs.iter().enumerate() {
+            let zone = zone_rad.min(0.5 * (dof.upper_rad - dof.lower_rad));
+            let margin = if direction[d] > 0.0 { dof.upper_rad - judged_at[d] } else { judged_at[d] - dof.lower_rad };
+            gains[d] = (margin / zone).clamp(MIN_LIMIT_GAIN, 1.0).powi(2);
+        }
+        gains
+    }
+
+    /// [`Self::ik_delta`] with each DoF's column scaled by the square root of its gain: the
+    /// weighted least-norm step (a gain of 1 for every DoF is the plain one).
+    fn ik_delta_weighted(
+        &self,
+        jac: &PointJacobian,
+        step_m: &Vector3<f64>,
+        damping: f64,
+        s: &DofVector,
+        gains: &DofVector,
+    ) -> (DofVector, bool) {
         let n = self.dofs.len();
         let mut active = [false; MAX_DOFS];
         active[..n].fill(true);
@@ -266,16 +326,19 @@ impl FingerChain {
         let mut remaining = *step_m;
         let mut limited = false;
         let mut delta = DofVector::zeros();
+        let root = gains.map(f64::sqrt);
         for _ in 0..=n {
             let mut j = *jac;
             for d in 0..MAX_DOFS {
-                if !active[d] {
+                if active[d] {
+                    j.set_column(d, &(jac.column(d) * root[d]));
+                } else {
                     j.set_column(d, &Vector3::zeros());
                 }
             }
             let jjt = j * j.transpose() + Matrix3::identity() * (damping * damping);
             let Some(inverse) = jjt.try_inverse() else { break };
-            delta = j.transpose() * (inverse * remaining);
+            delta = (j.transpose() * (inverse * remaining)).component_mul(&root);
             // Clamp the DoF that overshoots its limit the most, then re-solve without it.
             let mut worst: Option<(usize, f64, f64)> = None;
             for d in 0..n {
