@@ -450,9 +450,10 @@ impl Controller {
             // a DoF at its limit hands its share of the motion to the others.
             let base = chain.dof_values(&previous);
             let damping = self.config.ik_damping_m;
-            // A redundant finger's DoFs hand the motion to the others before they meet a limit,
-            // judged at the measured angles: gravity and the grip bend a servo a few hundredths
-            // of a radian off its target, and the measured joint is the one at the stop.
+            // With `limit_zone_rad` (an option, off in both presets), a redundant finger's DoFs
+            // hand the motion to the others before they meet a limit, judged at the measured
+            // angles: gravity and the grip bend a servo a few hundredths of a radian off its
+            // target, and the measured joint is the one at the stop.
             let measured = chain.dof_values(&q);
             let (delta, _) =
                 chain.ik_delta_avoiding(&jac, &steps[i], damping, &base, &measured, self.config.limit_zone_rad);

@@ -174,7 +174,9 @@ pub struct ControllerConfig {
     pub limit_turn_zone_rad: f64,
     /// How far before each limit a redundant finger's DoF, judged at its measured angle,
     /// hands its share of a step towards the limit to the others (rad): its share falls with
-    /// the square of its margin over the zone. 0: only at the limit.
+    /// the square of its margin over the zone. 0 (both presets): only at the limit. An option:
+    /// 0.15 keeps the thumb off its limits in most of the figure eights' cycles, but lost 8 of
+    /// the tuning objects' 38 eights that hold without it.
     pub limit_zone_rad: f64,
     /// When eq. 6's force branch starts acting: from the grasp of the fixed object (both
     /// presets), or only from its release, the phase the paper analyses. Before it, touching
@@ -239,7 +241,7 @@ impl Default for ControllerConfig {
             mobility_floor_m_per_rad: 0.02,
             limit_avoidance_rate_rad_s: 0.2,
             limit_turn_zone_rad: 0.08,
-            limit_zone_rad: 0.15,
+            limit_zone_rad: 0.0,
             force_branch_from: ForceBranchStart::Grasp,
         }
     }

@@ -13,11 +13,16 @@ pub const MIN_SPREAD_M: f64 = 0.022;
 /// The widest: as far as the abduction joints comfortably reach.
 pub const MAX_SPREAD_M: f64 = 0.034;
 
+/// How much of a reference's sweep along the spread narrows it: the whole sweep (24 mm for
+/// the figure eight) held fewer of MuJoCo's realistic eights on the tuning seeds (14 of 20,
+/// 28 mm 17), and none (34 mm) left the first finger's abduction at its limit in all 20.
+pub const SPREAD_PER_SWEEP: f64 = 0.6;
+
 /// The fingertips' spread for an object `half_length_m` long whose reference carries it
-/// `sweep_m` along the spread: as wide as its length allows, and narrower by the sweep, so that
-/// the outer fingers' abduction joints keep room when the object moves along them.
+/// `sweep_m` along the spread: as wide as its length allows, and narrower with the sweep, so
+/// that the outer fingers' abduction joints keep room when the object moves along them.
 pub fn finger_spread_m(half_length_m: f64, sweep_m: f64) -> f64 {
-    (0.8 * half_length_m).min(MAX_SPREAD_M - sweep_m).max(MIN_SPREAD_M)
+    (0.8 * half_length_m).min(MAX_SPREAD_M - SPREAD_PER_SWEEP * sweep_m).max(MIN_SPREAD_M)
 }
 
 /// Palm-x positions of the fingertips (thumb, first, middle, ring) for a spread.
@@ -107,42 +112,9 @@ pub fn pregrasp_posture_at(
         if remaining > 1e-4 {
             return Err(Unreachable { object: name.to_string(), finger, missing_mm: remaining * 1e3 });
         }
-        let solved = turned_off_limits(hand.chain(finger), &solved, &tip);
         q[finger.joint_range()].copy_from_slice(&solved[finger.joint_range()]);
     }
     Ok(q)
-}
-
-/// The room the pre-grasp leaves a redundant finger's joints (rad): it is turned, its tip
-/// held, out of this zone before each limit as far as its redundancy allows.
-pub const PREGRASP_ROOM_RAD: f64 = 0.025;
-
-/// `q` with `chain` turned in its tip's null space, out of the last [`PREGRASP_ROOM_RAD`]
-/// before its limits (unchanged for a finger without redundancy), its tip kept at `tip`.
-fn turned_off_limits(chain: &super::FingerChain, q: &[f64; JOINTS], tip: &Point3<f64>) -> [f64; JOINTS] {
-    const TURN_RAD: f64 = 0.005;
-    let mut q = *q;
-    for _ in 0..200 {
-        let base = chain.dof_values(&q);
-        let jac = chain.point_jacobian(&q, &chain.tip_centre(&q));
-        let turn = chain.limit_avoidance(&jac, 1e-9, PREGRASP_ROOM_RAD, &base);
-        if turn.norm() < 1e-3 {
-            break;
-        }
-        let mut turned = q;
-        for (d, dof) in chain.dofs.iter().enumerate() {
-            for &k in &dof.joints {
-                let index = chain.joints[k].index;
-                turned[index] = (q[index] + turn[d] * TURN_RAD).clamp(dof.lower_rad, dof.upper_rad);
-            }
-        }
-        let (solved, remaining) = chain.solve_tip_position(&turned, tip, 50);
-        if remaining > 1e-6 {
-            break;
-        }
-        q = solved;
-    }
-    q
 }
 
 /// Pointing weight of the thumb's pre-grasp: metres of tip error worth one radian of pointing.

@@ -5,8 +5,8 @@ mod kinematics;
 mod model;
 
 pub use grasp::{
-    MAX_SPREAD_M, MIN_SPREAD_M, PREGRASP_ROOM_RAD, TIP_CENTRE_X_M, Unreachable, finger_spread_m, grasp_contacts,
-    object_placement_m, pregrasp_posture, pregrasp_posture_at, pregrasp_posture_spread, tip_x_positions,
+    MAX_SPREAD_M, MIN_SPREAD_M, TIP_CENTRE_X_M, Unreachable, finger_spread_m, grasp_contacts, object_placement_m,
+    pregrasp_posture, pregrasp_posture_at, pregrasp_posture_spread, tip_x_positions,
 };
 pub use kinematics::{ChainPose, DofVector, IkStep, PointJacobian};
 pub use model::{
