@@ -280,6 +280,11 @@ fn thumb_at_its_limit() -> (HandModel, [f64; JOINTS], Point3<f64>) {
     (hand, q, contact)
 }
 
+/// Steps of 0.1 mm along each palm axis, both ways.
+fn steps_of_a_tenth_of_a_millimetre() -> [Vector3<f64>; 6] {
+    [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()].map(|v| v * 1e-4)
+}
+
 #[test]
 fn a_dof_near_its_limit_hands_the_step_to_the_others_before_it_meets_the_limit() {
     let (hand, mut q, _) = thumb_at_its_limit();
@@ -289,21 +294,19 @@ fn a_dof_near_its_limit_hands_the_step_to_the_others_before_it_meets_the_limit()
     let jac = thumb.point_jacobian(&q, &contact);
     let base = thumb.dof_values(&q);
     let mut handed = 0;
-    for step in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
-        let step = step * 1e-4;
+    for step in steps_of_a_tenth_of_a_millimetre() {
         let (plain, _) = thumb.ik_delta(&jac, &step, 1e-4, &base);
         let (avoiding, _) = thumb.ik_delta_avoiding(&jac, &step, 1e-4, &base, &base, 0.15);
         if plain[1] > 0.0 {
-            // Towards the limit: THJ4 moves a small part of what it would, and the contact
-            // still moves by the step.
+            // Towards the limit: THJ4 moves a small part of what it would.
             assert!(avoiding[1] < 0.2 * plain[1], "THJ4 {} of {}", avoiding[1], plain[1]);
-            assert!((jac * avoiding - step).norm() < 0.2 * step.norm(), "the step is lost");
             handed += 1;
         } else {
-            // Away from it THJ4 is not held back, and the step is carried all the same.
+            // Away from it THJ4 is not held back.
             assert!(avoiding[1] <= 0.0, "THJ4 {} turned towards its limit", avoiding[1]);
-            assert!((jac * avoiding - step).norm() < 0.2 * step.norm(), "the step is lost");
         }
+        // Either way the contact still moves by the step.
+        assert!((jac * avoiding - step).norm() < 0.2 * step.norm(), "the step is lost");
     }
     assert!(handed >= 1, "some step moves THJ4 towards its limit");
     // Without a zone, or outside it, the step is the plain one.
@@ -336,8 +339,7 @@ fn a_dof_at_its_limit_hands_its_share_of_the_step_to_the_others() {
     // Every direction of 0.1 mm: THJ4 never passes its limit, and the contact still moves by
     // the step (to first order) where the other DoFs can carry it.
     let mut carried = 0;
-    for step in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
-        let step = step * 1e-4;
+    for step in steps_of_a_tenth_of_a_millimetre() {
         let (delta, _) = thumb.ik_delta(&jac, &step, 1e-4, &base);
         assert!(base[1] + delta[1] <= thumb.dofs[1].upper_rad + 1e-12);
         let moved = jac * delta;

@@ -228,14 +228,15 @@ pub fn run(plan: &SensitivityPlan, batch: Batch) -> Result<Option<SensitivityRep
         for (c, condition) in conditions.iter().enumerate() {
             for e in 0..episodes {
                 let (before, after) = (&preset[c * episodes + e], &results[c * episodes + e]);
-                if holds(before) != holds(after) {
+                let held_before = holds(before);
+                if held_before != holds(after) {
                     flips.push(Flip {
                         key: change.key.clone(),
                         factor: change.factor,
                         condition: condition.name(),
                         object: OBJECTS[e / MOTIONS.len()].into(),
                         motion: MOTIONS[e % MOTIONS.len()].into(),
-                        held_before: holds(before),
+                        held_before,
                         max_error_before: max_error(before),
                         max_error_after: max_error(after),
                         failure_after: after.failure().map(|f| f.name().to_string()),
@@ -293,7 +294,12 @@ pub fn table(report: &SensitivityReport) -> String {
          episodes (seed {}): how many episodes each change flipped (held ↔ not held; held: success and \
          maximum tracking error ≤ {SUCCESS_ERROR_RATIO}). With the preset: {}.\n",
         report.seed,
-        names.iter().zip(&report.baseline_held).map(|(n, h)| format!("{n} {h}/9")).collect::<Vec<_>>().join(", ")
+        names
+            .iter()
+            .zip(&report.baseline_held)
+            .map(|(n, h)| format!("{n} {h}/{}", OBJECTS.len() * MOTIONS.len()))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let _ = writeln!(md, "| key | factor | value | {} |", names.join(" | "));
     let _ = writeln!(md, "|---|---|---|{}", "---|".repeat(names.len()));

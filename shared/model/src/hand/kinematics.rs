@@ -295,12 +295,9 @@ impl FingerChain {
 
     /// Each DoF's share of a motion `direction` at `judged_at`: 1 outside the last `zone_rad`
     /// before a limit or moving away from it, falling with the square of the margin over the
-    /// zone when moving towards it (never below [`MIN_LIMIT_GAIN`]²).
+    /// zone when moving towards it (never below [`MIN_LIMIT_GAIN`]²). `zone_rad` > 0.
     fn limit_gains(&self, judged_at: &DofVector, direction: &DofVector, zone_rad: f64) -> DofVector {
         let mut gains = DofVector::repeat(1.0);
-        if zone_rad <= 0.0 {
-            return gains;
-        }
         for (d, dof) in self.dofs.iter().enumerate() {
             let zone = zone_rad.min(0.5 * (dof.upper_rad - dof.lower_rad));
             let margin = if direction[d] > 0.0 { dof.upper_rad - judged_at[d] } else { judged_at[d] - dof.lower_rad };
