@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets up the Python bridge's environment, bridge-pybullet/.venv, with the pinned
-# requirements (pybullet, mujoco-core, the iceoryx2 wheel of the Rust crate's version, numpy, pytest, the
+# requirements (pybullet, mujoco 3.17.0, the iceoryx2 wheel of the Rust crate's version, numpy, pytest, the
 # mcap reader, maturin) and the bridge itself installed in it (`python -m bridge_pybullet` then works from
 # anywhere), then builds inhand's controller as a Python module (`inhand_controller`, PyO3, with maturin)
 # and installs it there. Idempotent: the environment is remade only when requirements.txt changed, and the

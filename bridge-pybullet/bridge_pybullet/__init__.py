@@ -1,3 +1,3 @@
 """inhand's Python simulator process, with two engines: `python -m bridge_pybullet [--sim
-pybullet|mujoco]` takes the place of `inhand-sim-rapier` in a run (`inhand run --sim pybullet`,
-`--sim mujoco`), speaking the same frames and lockstep protocol over iceoryx2."""
+pybullet|mujoco-py]` takes the place of `inhand-sim-rapier` in a run (`inhand run --sim pybullet`,
+`--sim mujoco-py`), speaking the same frames and lockstep protocol over iceoryx2."""

@@ -1,5 +1,5 @@
 """`python -m bridge_pybullet`: the bridge's simulator process, PyBullet (`--sim pybullet`, the
-default) or MuJoCo (`--sim mujoco`), with the same command line as every component binary (see
+default) or MuJoCo (`--sim mujoco-py`), with the same command line as every component binary (see
 `inhand-sim-rapier --help`), plus `--inhand`, the inhand binary that describes the episode."""
 
 import argparse

@@ -2,9 +2,10 @@
 `scene.py` for PyBullet's and `mujoco_scene.py` for MuJoCo's). Each engine's library loads only
 when a run asks for it."""
 
-ENGINES = ("pybullet", "mujoco")
-# Each engine's simulator process, as `inhand contract` names it.
-SIMULATORS = {engine: f"bridge-{engine}" for engine in ENGINES}
+ENGINES = ("pybullet", "mujoco-py")
+# Each engine's simulator process, as `inhand contract` names it (`--sim mujoco` is the Rust host,
+# inhand-sim-mujoco; this package is MuJoCo's Python host).
+SIMULATORS = {"pybullet": "bridge-pybullet", "mujoco-py": "bridge-mujoco"}
 
 
 class MissingEngine(Exception):
@@ -16,7 +17,7 @@ def scene_class(engine):
     try:
         if engine == "pybullet":
             from .scene import Scene
-        elif engine == "mujoco":
+        elif engine == "mujoco-py":
             from .mujoco_scene import Scene
         else:
             raise MissingEngine(f"--sim {engine}: the bridge's engines are {', '.join(ENGINES)}")

@@ -12,9 +12,10 @@ What the URDF needed, and where MuJoCo is set as rapier:
   exactly a MuJoCo `general` actuator with gain K and affine bias (0, -K, -D), force-limited.
   The `implicitfast` integrator takes the damper implicitly: the fingers' links weigh grams,
   and D / I is far beyond what an explicit 1 ms step can hold.
-- Friction: rapier's rule, the smaller coefficient of the two (`fricmix` MIN); the hand's
-  geoms get the scenario's finger friction, the object its own. Sliding friction only
-  (condim 3): rapier has no torsional or rolling friction.
+- Friction: rapier's rule, the smaller coefficient of the two. MuJoCo 3 mixes by the larger,
+  unless one geom has the higher `priority`: the object's does, and carries the smaller of its
+  own and the fingers' friction; finger against finger is the finger friction either way.
+  Sliding friction only (condim 3): rapier has no torsional or rolling friction.
 - Collision filtering: each finger collides with the object and the other fingers, never with
   itself or the palm (`<exclude>` of those body pairs), as in rapier.
 - The object is held where it started through the grasp by a weld to the world, switched off
@@ -26,6 +27,10 @@ What the URDF needed, and where MuJoCo is set as rapier:
 - Tactile: the touching contacts (in the solver, normal force > 0 from `mj_contactForce`) of
   each distal link with the object (`tactile.py`, as the other engines).
 - Solver, step and contact softness: see SUBSTEPS, CONTACT_SOLREF and CONTACT_SOLIMP.
+- Arithmetic: every frame conversion is one of MuJoCo's own functions (mju_sub3,
+  mju_mulMatTVec3, mju_mulQuat, mju_rotVecQuat) and the tactile sums are plain float
+  arithmetic in a fixed order, so that the Rust host (services/sim-mujoco), which does the
+  same, reports the same bits.
 """
 
 import mujoco
@@ -76,7 +81,7 @@ def hand_urdf_for_mujoco(urdf):
     return urdf[:end] + "\n  " + MUJOCO_COMPILER + urdf[end:]
 
 
-def object_geom(body, spec):
+def object_geom(body, spec, finger_friction):
     """The object's collision shape, its mass and friction, on `body`."""
     shape = spec["shape"]
     kind = shape["shape"]
@@ -92,7 +97,8 @@ def object_geom(body, spec):
     else:
         raise SceneError(f"object shape {kind!r} is not one the bridge knows")
     return body.add_geom(
-        name="object", type=geom_type, size=size, mass=spec["mass_kg"], friction=[spec["friction"], 0.0, 0.0],
+        name="object", type=geom_type, size=size, mass=spec["mass_kg"],
+        friction=[min(spec["friction"], finger_friction), 0.0, 0.0], priority=1,
         condim=3, solref=CONTACT_SOLREF, solimp=CONTACT_SOLIMP,
     )
 
@@ -128,7 +134,6 @@ class Scene:
         self.palm_position = np.array(palm["position_m"])
         self.palm_rotation = np.zeros(9)
         mujoco.mju_quat2Mat(self.palm_rotation, np.array(wxyz(palm["orientation_xyzw"])))
-        self.palm_rotation = self.palm_rotation.reshape(3, 3)
         self.palm_quat_inverse = np.zeros(4)
         mujoco.mju_negQuat(self.palm_quat_inverse, np.array(wxyz(palm["orientation_xyzw"])))
         # Scratch arrays for the per-step conversions (MuJoCo's functions write into them).
@@ -136,6 +141,7 @@ class Scene:
         self._quat = np.zeros(4)
         self._inverse = np.zeros(4)
         self._vector = np.zeros(3)
+        self._offset = np.zeros(3)
         self.targets = list(scenario["initial_joint_angles_rad"])
         self.data.qpos[self.qpos_of_joints] = self.targets
         self.data.ctrl[:] = self.targets
@@ -154,7 +160,6 @@ class Scene:
         cones = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
         o.cone = cones[scenario["friction_cone"]]
         o.solver = mujoco.mjtSolver.mjSOL_NEWTON
-        o.fricmix = mujoco.mjtFricMix.mjFRICMIX_MIN
         palm = spec.body("palm")
         if palm is None:
             raise SceneError("hand URDF: no palm link")
@@ -193,7 +198,7 @@ class Scene:
         pose = scenario["object_pose_world"]
         body = spec.worldbody.add_body(name="object", pos=pose["position_m"], quat=wxyz(pose["orientation_xyzw"]))
         body.add_freejoint(name="object")
-        object_geom(body, scenario["object"])
+        object_geom(body, scenario["object"], scenario["finger_friction"])
         # The weld's anchor at the object's origin, its relative pose the start's (a zero
         # quaternion: the pose in the model's reference configuration), torque scale 1.
         weld = [0.0] * 10 + [1.0]
@@ -232,7 +237,9 @@ class Scene:
         return self.data.qpos[self.object_qpos:self.object_qpos + 3].tolist()
 
     def to_palm(self, point):
-        return ((np.asarray(point) - self.palm_position) @ self.palm_rotation).tolist()
+        mujoco.mju_sub3(self._offset, np.asarray(point, dtype=float), self.palm_position)
+        mujoco.mju_mulMatTVec3(self._vector, self.palm_rotation, self._offset)
+        return self._vector.tolist()
 
     def sense(self, state, truth):
         """Fills a SimState's joints, fingertips and object pose and a GroundTruth's body, from

@@ -33,7 +33,7 @@ DEAD_PEER_CHECK_S = CONTRACT["dead_peer_check_ms"] / 1000
 EVENT_ID_MAX_VALUE = CONTRACT["event_id_max_value"]
 COMPONENTS = tuple(c["name"] for c in CONTRACT["components"])
 # The bridge's engines (the simulator processes this package provides).
-BRIDGE_ENGINES = ("pybullet", "mujoco")
+BRIDGE_ENGINES = ("pybullet", "mujoco-py")
 # Each component's process, as an error names it: the bridge for the simulator.
 BINARIES = {
     c["name"]: " or ".join(dict.fromkeys(c["process"][e] for e in BRIDGE_ENGINES)) for c in CONTRACT["components"]

@@ -182,7 +182,7 @@ def test_mujocos_pyramidal_cones_are_the_scenarios_and_change_a_slide(scenario_o
     for cone in ("elliptic", "pyramidal"):
         scenario = dict(scenario_of("cylinder"), friction_cone=cone)
         scenario["object"] = dict(scenario["object"], mass_kg=0.5, friction=0.5)
-        scene = scene_class("mujoco")(scenario)
+        scene = scene_class("mujoco-py")(scenario)
         try:
             expected = mujoco.mjtCone.mjCONE_PYRAMIDAL if cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
             assert scene.model.opt.cone == expected

@@ -10,12 +10,13 @@
 //! - force-based motors (gains in N·m/rad, as in PyBullet), stiffness 5, damping 0.1.
 
 use ::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use inhand_engine::Sensed;
 use inhand_frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_model::config::ForceReading;
 use inhand_model::gravity::Gravity;
 use inhand_model::hand::{Finger, HAND_URDF, JOINT_NAMES, palm_in_world};
 use inhand_model::object::{ObjectSpec, Shape};
-use inhand_model::scenario::{FINGER_FRICTION, SERVO};
+use inhand_model::scenario::{FINGER_FRICTION, SERVO, Scenario};
 use rapier3d::math::{Pose as RPose, Rotation, Vector as RVec};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
@@ -60,15 +61,6 @@ pub enum SceneError {
     Urdf(String),
     #[error("{0}")]
     Unreachable(#[from] inhand_model::hand::Unreachable),
-}
-
-/// What one physics step senses.
-#[derive(Debug, Clone, Copy)]
-pub struct Sensed {
-    pub joint_angles_rad: [f64; JOINTS],
-    pub fingertips: [FingertipContact; FINGERS],
-    pub object_pose_palm: Pose,
-    pub truth: GroundTruth,
 }
 
 /// Collision groups: each finger collides with the object and the other fingers, not with
@@ -429,6 +421,38 @@ impl Scene {
             object_pose_palm: Pose::from_isometry(&(world_to_palm * object_world)),
             truth,
         }
+    }
+}
+
+/// The rapier scene as the shared episode drives it (inherent methods first: `self.step()`
+/// below is rapier's).
+impl inhand_engine::Scene for Scene {
+    type Error = SceneError;
+
+    fn for_scenario(scenario: &Scenario) -> Result<Self, SceneError> {
+        let settings = SimSettings {
+            step_s: scenario.step_s,
+            gravity_m_s2: scenario.gravity_m_s2,
+            force_reading: scenario.force_reading,
+            ..SimSettings::default()
+        };
+        Scene::new(&scenario.object, &scenario.initial_joint_angles_rad, settings)
+    }
+
+    fn sense(&self) -> Sensed {
+        self.sense()
+    }
+
+    fn command(&mut self, targets: &[f64; JOINTS]) {
+        self.command(targets)
+    }
+
+    fn step(&mut self) {
+        self.step()
+    }
+
+    fn set_object_fixed(&mut self, fixed: bool) {
+        self.set_object_fixed(fixed)
     }
 }
 

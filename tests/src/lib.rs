@@ -20,8 +20,12 @@ pub fn bin_dir() -> PathBuf {
             let profile = dir.file_name().and_then(|p| p.to_str()).unwrap_or("debug");
             let profile = if profile == "debug" { "dev" } else { profile };
             eprintln!("building the workspace's binaries ({profile} profile) for the tests that run them");
+            // With MuJoCo set up, the Rust MuJoCo simulator is built with it (scripts/run.sh's rule).
+            let mujoco = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.mujoco/lib/libmujoco.so").exists();
+            let features: &[&str] = if mujoco { &["--features", "inhand-sim-mujoco/mujoco"] } else { &[] };
             let status = Command::new(cargo)
                 .args(["build", "--workspace", "--bins", "--profile", profile])
+                .args(features)
                 .current_dir(env!("CARGO_MANIFEST_DIR"))
                 .status()
                 .expect("cargo runs");

@@ -98,11 +98,22 @@ fn any_component_of_a_pybullet_run_killed_mid_episode_ends_it_within_two_seconds
 }
 
 #[test]
-fn the_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
+fn the_python_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
     if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
         return;
     }
-    kill_mid_episode_on("bridge-mujoco", false, "mujoco");
+    kill_mid_episode_on("bridge-mujoco", false, "mujoco-py");
+}
+
+/// The Rust MuJoCo host, in real time (its lockstep episode is over in a tenth of a second).
+#[test]
+fn the_rust_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
+    let built = Command::new(binary("inhand-sim-mujoco")).arg("--mujoco-version").output().unwrap().status.success();
+    if !built {
+        assert!(std::env::var_os("INHAND_REQUIRE_ENVS").is_none(), "inhand-sim-mujoco has no MuJoCo");
+        return;
+    }
+    kill_mid_episode_on("inhand-sim-mujoco", true, "mujoco");
 }
 
 #[test]

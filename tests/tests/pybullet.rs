@@ -180,5 +180,5 @@ fn the_bridge_refuses_a_peer_of_another_frame_version_naming_both() {
     if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
         return;
     }
-    bridge_engine::refuses_a_peer_of_another_frame_version_naming_both("pybullet");
+    bridge_engine::refuses_a_peer_of_another_frame_version_naming_both("pybullet", "bridge-pybullet");
 }

@@ -28,6 +28,8 @@ pub enum LaunchError {
         "{what}: the Python bridge's environment is not set up ({python} is missing): set it up with: bash scripts/setup-bridge.sh"
     )]
     NoBridgeEnv { what: String, python: String },
+    #[error("--sim mujoco: {0}")]
+    NoMujoco(String),
     #[error("could not start {binary}: {message}")]
     Spawn { binary: String, message: String },
     #[error("{binary} failed ({status}): {message}")]
@@ -48,7 +50,7 @@ impl LaunchError {
 
     /// Whether the user's input is at fault (exit code 2) rather than the run (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, LaunchError::BadInput(_) | LaunchError::NoBridgeEnv { .. })
+        matches!(self, LaunchError::BadInput(_) | LaunchError::NoBridgeEnv { .. } | LaunchError::NoMujoco(_))
     }
 }
 
@@ -224,6 +226,25 @@ fn require_bridge_for(what: &str) -> Result<crate::bridge::Bridge, LaunchError> 
     }
 }
 
+/// That the MuJoCo simulator at `path` was built with MuJoCo and finds its library: it answers
+/// its version flag, or the error says how to set MuJoCo up.
+fn require_mujoco(path: &Path) -> Result<(), LaunchError> {
+    const SETUP: &str = "set it up with: bash scripts/setup-mujoco.sh, then cargo build --release --workspace --features inhand-sim-mujoco/mujoco";
+    let answer = std::process::Command::new(path).arg("--mujoco-version").output();
+    match answer {
+        Ok(out) if out.status.success() => Ok(()),
+        Ok(out) if out.status.code() == Some(2) => {
+            Err(LaunchError::NoMujoco(format!("{} was built without MuJoCo: {SETUP}", path.display())))
+        }
+        Ok(out) => {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let why = stderr.lines().find(|l| !l.trim().is_empty()).unwrap_or("no message").trim().to_string();
+            Err(LaunchError::NoMujoco(format!("{} cannot start ({why}): {SETUP}", path.display())))
+        }
+        Err(e) => Err(LaunchError::NoMujoco(format!("{} cannot start ({e}): {SETUP}", path.display()))),
+    }
+}
+
 fn program(component: Component, run: &Run) -> Result<Program, LaunchError> {
     let sim = run.sim();
     if component == Component::Controller && run.options.controller.is_python() {
@@ -250,13 +271,11 @@ fn program(component: Component, run: &Run) -> Result<Program, LaunchError> {
             env: vec![("PYTHONPATH".into(), bridge.package_dir.display().to_string())],
         });
     }
-    Ok(Program {
-        component,
-        path: binary_path(component.process_name(sim))?,
-        args_before: Vec::new(),
-        args_after: Vec::new(),
-        env: Vec::new(),
-    })
+    let path = binary_path(component.process_name(sim))?;
+    if component == Component::Simulator && sim == Engine::Mujoco {
+        require_mujoco(&path)?;
+    }
+    Ok(Program { component, path, args_before: Vec::new(), args_after: Vec::new(), env: Vec::new() })
 }
 
 /// How one component process ended, and its last words for the message.
@@ -384,4 +403,38 @@ fn wait_with_usage(
         involuntary_switches: usage.ru_nivcsw as u64,
     };
     (Ok(std::process::ExitStatus::from_raw(status)), Some(used))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stand-in for the simulator binary: a script that answers as `body` says.
+    fn fake_simulator(name: &str, body: &str) -> PathBuf {
+        let path = std::env::temp_dir().join(format!("inhand-fake-{name}-{}", std::process::id()));
+        std::fs::write(&path, format!("#!/bin/sh\n{body}\n")).unwrap();
+        std::fs::set_permissions(&path, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_mujoco_simulator_without_mujoco_is_bad_input_naming_the_set_up() {
+        let cases = [
+            // Built without the feature: the binary says so, exit 2.
+            ("stub", "echo 'inhand-sim-mujoco: built without MuJoCo' >&2; exit 2", "was built without MuJoCo"),
+            // Its library gone: the loader's words, exit 127.
+            ("nolib", "echo 'error while loading shared libraries: libmujoco.so.3.17.0' >&2; exit 127", "libmujoco"),
+        ];
+        for (name, body, says) in cases {
+            let path = fake_simulator(name, body);
+            let error = require_mujoco(&path).expect_err(name);
+            std::fs::remove_file(&path).unwrap();
+            let message = error.to_string();
+            assert!(error.is_bad_input(), "{message}");
+            assert!(message.contains(says) && message.contains("bash scripts/setup-mujoco.sh"), "{message}");
+        }
+        let path = fake_simulator("ok", "echo 3.17.0");
+        assert!(require_mujoco(&path).is_ok());
+        std::fs::remove_file(&path).unwrap();
+    }
 }

@@ -310,6 +310,7 @@ fn color_of(engine: Simulator) -> RGBColor {
         Simulator::Rapier => BLUE,
         Simulator::Pybullet => GREEN,
         Simulator::Mujoco => MAGENTA,
+        Simulator::MujocoPy => RGBColor(255, 140, 0),
     }
 }
 

@@ -35,25 +35,31 @@ impl Component {
     }
 }
 
-/// The simulator processes: rapier3d (`inhand-sim-rapier`), or PyBullet (`bridge-pybullet`)
-/// and MuJoCo (`bridge-mujoco`), the two engines of the Python bridge.
+/// The simulator processes: rapier3d (`inhand-sim-rapier`) and MuJoCo (`inhand-sim-mujoco`) in
+/// Rust, or the Python bridge's two engines, PyBullet (`bridge-pybullet`) and MuJoCo again
+/// (`bridge-mujoco`, `--sim mujoco-py`: the same library on the same model, to check the hosts
+/// against each other).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Engine {
     Rapier,
     Pybullet,
     Mujoco,
+    MujocoPy,
 }
 
 impl Engine {
-    pub const ALL: [Engine; 3] = [Engine::Rapier, Engine::Pybullet, Engine::Mujoco];
+    pub const ALL: [Engine; 4] = [Engine::Rapier, Engine::Pybullet, Engine::Mujoco, Engine::MujocoPy];
+    /// One host of each engine: what `inhand crossval` compares by default.
+    pub const DISTINCT: [Engine; 3] = [Engine::Rapier, Engine::Pybullet, Engine::Mujoco];
 
     pub fn name(self) -> &'static str {
         match self {
             Engine::Rapier => "rapier",
             Engine::Pybullet => "pybullet",
             Engine::Mujoco => "mujoco",
+            Engine::MujocoPy => "mujoco-py",
         }
     }
 
@@ -62,13 +68,19 @@ impl Engine {
         match self {
             Engine::Rapier => "inhand-sim-rapier",
             Engine::Pybullet => "bridge-pybullet",
-            Engine::Mujoco => "bridge-mujoco",
+            Engine::Mujoco => "inhand-sim-mujoco",
+            Engine::MujocoPy => "bridge-mujoco",
         }
     }
 
     /// Whether this engine runs in the Python bridge (lockstep only, socket events).
     pub fn is_python(self) -> bool {
-        self != Engine::Rapier
+        matches!(self, Engine::Pybullet | Engine::MujocoPy)
+    }
+
+    /// Whether this is MuJoCo, on either host (pyramidal friction cones, for one).
+    pub fn is_mujoco(self) -> bool {
+        matches!(self, Engine::Mujoco | Engine::MujocoPy)
     }
 }
 

@@ -183,7 +183,7 @@ mod tests {
         let find = |flag: &str| options.iter().find(|o| o.flag == flag).unwrap_or_else(|| panic!("{flag} missing"));
         assert_eq!(find("--object").default.as_deref(), Some("cylinder"));
         assert!(!find("--realtime").takes_value);
-        assert_eq!(find("--sim").choices, ["rapier", "pybullet", "mujoco"]);
+        assert_eq!(find("--sim").choices, ["rapier", "pybullet", "mujoco", "mujoco-py"]);
         assert!(find("--run-id").takes_value && find("--run-id").default.is_none());
         assert!(find("--inject-fault").choices.contains(&"out-of-range-command".to_string()));
     }

@@ -367,8 +367,7 @@ impl RunOptions {
             return Err(RunError::FutexWithPython(self.sim.process_name()));
         }
         self.check_controller()?;
-        if episode.config.engine.friction_cone == inhand_model::config::FrictionCone::Pyramidal
-            && self.sim != Engine::Mujoco
+        if episode.config.engine.friction_cone == inhand_model::config::FrictionCone::Pyramidal && !self.sim.is_mujoco()
         {
             return Err(RunError::PyramidalOutsideMujoco(self.sim.process_name()));
         }
@@ -495,8 +494,8 @@ impl Run {
     pub fn events(&self) -> Events {
         self.options.events.unwrap_or(match self.sim() {
             _ if self.options.controller.is_python() => Events::Socket,
-            Engine::Rapier => Events::Futex,
-            Engine::Pybullet | Engine::Mujoco => Events::Socket,
+            Engine::Rapier | Engine::Mujoco => Events::Futex,
+            Engine::Pybullet | Engine::MujocoPy => Events::Socket,
         })
     }
 
@@ -594,7 +593,8 @@ mod tests {
             ],
         );
         let episode = (text(), text(), any::<f64>(), any::<f64>(), any::<u64>(), proptest::option::of(text()), shape);
-        let engine = prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet), Just(Engine::Mujoco)];
+        let engine =
+            prop_oneof![Just(Engine::Rapier), Just(Engine::Pybullet), Just(Engine::Mujoco), Just(Engine::MujocoPy)];
         let placement = prop_oneof![Just(Placement::Core), Just(Placement::Split), Just(Placement::Free)];
         let events = prop_oneof![Just(Events::Futex), Just(Events::Socket)];
         let fault = prop_oneof![
@@ -717,7 +717,11 @@ mod tests {
         assert!(bad(|o| o.rate = 0.5).starts_with("--rate 0.5"));
         assert!(bad(|o| o.rate = 500.0).contains("only with --realtime"));
         assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Pybullet)).contains("lockstep only"));
-        assert!(bad(|o| (o.realtime, o.sim) = (true, Engine::Mujoco)).contains("bridge-mujoco steps in lockstep only"));
+        assert!(
+            bad(|o| (o.realtime, o.sim) = (true, Engine::MujocoPy)).contains("bridge-mujoco steps in lockstep only")
+        );
+        let rust_mujoco = RunOptions { realtime: true, sim: Engine::Mujoco, ..RunOptions::default() };
+        assert_eq!(rust_mujoco.resolve().expect("MuJoCo in Rust runs in real time").events(), Events::Futex);
         assert!(bad(|o| o.peer_timeout_ms = 0).contains("--peer-timeout-ms"));
         assert!(bad(|o| o.run_id = Some("a/b".into())).contains("run id"));
         assert!(bad(|o| o.episode.pos_noise = f64::NAN).contains("--pos-noise"));
@@ -752,9 +756,10 @@ mod tests {
             o.resolve().err().map(|e| e.to_string())
         };
         let (rapier, pybullet, mujoco) = (with(Engine::Rapier), with(Engine::Pybullet), with(Engine::Mujoco));
+        let mujoco_py = with(Engine::MujocoPy);
         std::fs::remove_file(&file).unwrap();
         assert!(rapier.is_some_and(|e| e.contains("inhand-sim-rapier has no pyramidal cones")));
         assert!(pybullet.is_some_and(|e| e.contains("only MuJoCo")));
-        assert_eq!(mujoco, None);
+        assert_eq!((mujoco, mujoco_py), (None, None));
     }
 }

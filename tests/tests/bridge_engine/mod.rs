@@ -1,5 +1,6 @@
-//! What every engine of the Python bridge must do the same way, as one check each for
-//! `pybullet.rs` and `mujoco.rs` to call with their `--sim`.
+//! What every engine must do the same way, as one check each for `pybullet.rs` and
+//! `mujoco.rs` to call with their `--sim` (the command filter's check holds for the Rust
+//! MuJoCo host too).
 
 use inhand_frames::validate::RejectCounts;
 use inhand_tests::{SHORT_CYCLES, binary, fresh_dir, inhand_run, short_config, summary_of};
@@ -41,8 +42,8 @@ pub fn real_time_is_refused_before_anything_starts(sim: &str, message: &str) {
 }
 
 /// The bridge started by hand on `sim`, beside a peer of frame version 1, exits with the
-/// layout-mismatch status and names itself and both layouts.
-pub fn refuses_a_peer_of_another_frame_version_naming_both(sim: &str) {
+/// layout-mismatch status and names itself (`process`) and both layouts.
+pub fn refuses_a_peer_of_another_frame_version_naming_both(sim: &str, process: &str) {
     let run_id = inhand_tests::run_id(&format!("{sim}old"));
     let old = inhand_tests::OldPeer::hold(&run_id);
     let bridge = inhand_launcher::bridge::locate();
@@ -62,7 +63,7 @@ pub fn refuses_a_peer_of_another_frame_version_naming_both(sim: &str) {
         "{stderr}"
     );
     let error = stderr.lines().last().unwrap();
-    assert!(error.starts_with(&format!("bridge-{sim}: error: frame layout mismatch")), "{error}");
+    assert!(error.starts_with(&format!("{process}: error: frame layout mismatch")), "{error}");
     assert!(
         error.contains("inhand.SimState.v4 (416 bytes, align 8)")
             && error.contains("inhand.SimState.v1 (392 bytes, align 8)"),

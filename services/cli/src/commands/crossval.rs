@@ -17,7 +17,7 @@ pub struct CrossvalCommand {
     #[arg(long = "motion", value_delimiter = ',', default_values_t = inhand_studies::crossval::DEFAULT_MOTIONS.map(String::from))]
     pub motions: Vec<String>,
     /// Engines, comma-separated or repeated (at least two).
-    #[arg(long = "engines", value_delimiter = ',', value_enum, default_values_t = inhand_runtime::Engine::ALL)]
+    #[arg(long = "engines", value_delimiter = ',', value_enum, default_values_t = inhand_runtime::Engine::DISTINCT)]
     pub engines: Vec<inhand_runtime::Engine>,
     /// The seed of every episode.
     #[arg(long, default_value_t = 1)]
