@@ -11,9 +11,10 @@
 #   target/release/inhand-noise      --run-id demo
 #   target/release/inhand-sim-rapier --run-id demo
 # They wait for each other, in any order, for --startup-timeout-ms (20 s by default).
-# SIM=pybullet or SIM=mujoco puts the Python bridge's engine in the simulator's place (after
-# `bash scripts/setup-bridge.sh`):
-#   bridge-pybullet/.venv/bin/python -m bridge_pybullet --sim mujoco --run-id demo --inhand target/release/inhand
+# SIM=mujoco starts the Rust MuJoCo simulator instead (target/release/inhand-sim-mujoco, built
+# with MuJoCo: see scripts/setup-mujoco.sh). SIM=pybullet or SIM=mujoco-py puts the Python
+# bridge's engine in the simulator's place (after `bash scripts/setup-bridge.sh`):
+#   bridge-pybullet/.venv/bin/python -m bridge_pybullet --sim mujoco-py --run-id demo --inhand target/release/inhand
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${INHAND_BIN:-target/release}
@@ -29,10 +30,13 @@ for component in inhand-recorder inhand-controller inhand-noise; do
   pids+=("$!")
   echo "started $component (pid $!) in run $RUN_ID"
 done
-if [ "$SIM" = pybullet ] || [ "$SIM" = mujoco ]; then
+if [ "$SIM" = pybullet ] || [ "$SIM" = mujoco-py ]; then
   [ -x bridge-pybullet/.venv/bin/python ] || bash scripts/setup-bridge.sh
   bridge-pybullet/.venv/bin/python -m bridge_pybullet "${COMMON[@]}" --inhand "$BIN/inhand" &
-  echo "started bridge-$SIM (pid $!) in run $RUN_ID"
+  echo "started the bridge, --sim $SIM (pid $!) in run $RUN_ID"
+elif [ "$SIM" = mujoco ]; then
+  "$BIN/inhand-sim-mujoco" "${COMMON[@]}" &
+  echo "started inhand-sim-mujoco (pid $!) in run $RUN_ID"
 else
   "$BIN/inhand-sim-rapier" "${COMMON[@]}" &
   echo "started inhand-sim-rapier (pid $!) in run $RUN_ID"

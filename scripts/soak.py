@@ -3,7 +3,7 @@ placements and both event kinds, each under a hang timeout. Every episode must e
 summary judged by the recorder — a success, or a failure it judged (a failure class, or the
 final error above the bound) — and `inhand`'s exit status must agree with it; anything else (a hang, a missing summary, a crash, a status
 without a class) is unexplained. Prints one line per 500 episodes and the totals; exit 1 on any
-hang or unexplained failure. Usage: python3 scripts/soak.py [N] [OUT]"""
+hang or unexplained failure. Usage: [SIM=rapier|mujoco] python3 scripts/soak.py [N] [OUT]"""
 
 import itertools
 import json
@@ -18,6 +18,8 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 # The binary under test (`INHAND_BIN`: a copy, so that a rebuild during the soak cannot swap it).
 INHAND = pathlib.Path(os.environ.get("INHAND_BIN", REPO / "target" / "release" / "inhand"))
 HANG_S = 60
+# The engine under test (`SIM`): rapier, or MuJoCo in Rust; both step on futex or socket events.
+SIM = os.environ.get("SIM", "rapier")
 
 # Short episodes (the default phases, a quicker motion and hold) so that thousands fit an hour.
 CONFIG = """[timing]
@@ -44,7 +46,7 @@ def main():
     for k in range(n):
         placement, events, obj, motion = next(combos)
         run_dir = out / "runs" / f"{k}"
-        args = [str(INHAND), "run", "--object", obj, "--motion", motion, "--seed", str(k), "--config", str(config),
+        args = [str(INHAND), "run", "--sim", SIM, "--object", obj, "--motion", motion, "--seed", str(k), "--config", str(config),
                 "--placement", placement, "--events", events, "--out", str(run_dir), "--json"]
         if k % 2:
             args += ["--pos-noise", "0.005", "--force-noise", "0.3"]

@@ -3,7 +3,7 @@ pressing on each preset object held fixed, as `cargo bench --bench sim_step` mea
 servos + physics + tactile sensing, and the engine's physics step on its own beside it
 (Bullet's `stepSimulation`, MuJoCo's `mj_step` over its substeps).
 
-    bridge-pybullet/.venv/bin/python -m bridge_pybullet.bench [--sim pybullet|mujoco] [--steps N] [--inhand PATH] [--json]
+    bridge-pybullet/.venv/bin/python -m bridge_pybullet.bench [--sim pybullet|mujoco-py] [--steps N] [--inhand PATH] [--json]
 """
 
 import argparse

@@ -1,6 +1,8 @@
 //! Helpers shared by the cross-process tests: where the built binaries are, and how to run
 //! an episode and read what it wrote.
 
+pub mod fuzz;
+
 use inhand_runtime::RunOptions;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -8,41 +8,16 @@
 
 use inhand_frames::validate::RejectCounts;
 use inhand_frames::{COMMAND_FLAG_HELD, FrameHeader, JOINTS, JointCommand, Phase, SimState};
-use inhand_model::hand::HandModel;
-use inhand_runtime::memory::{Answer, SinkInputs, run_in_memory, run_sink_in_memory, run_source_in_memory};
+use inhand_runtime::memory::{SinkInputs, run_in_memory, run_sink_in_memory};
 use inhand_runtime::ports::Frame;
 use inhand_runtime::run::run_tag;
-use inhand_runtime::source::Pacing;
 use inhand_runtime::{EpisodeArgs, RunOptions, Settings};
+use inhand_tests::fuzz::{RUN, bad, frames_per_component, limits};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-const RUN: &str = "fuzz";
-
-fn frames_per_component() -> u64 {
-    std::env::var("INHAND_FUZZ_FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(3_000)
-}
-
 fn run() -> inhand_runtime::Run {
     RunOptions::lockstep(EpisodeArgs::default(), RUN, "unused").resolve().expect("valid")
-}
-
-/// A short episode (a quicker motion and hold: 1 500 cycles), for the simulator's target.
-fn short_run(dir: &std::path::Path) -> inhand_runtime::Run {
-    let config = dir.join("short.toml");
-    std::fs::write(&config, "[timing]\nmotion_s = 0.3\nhold_s = 0.2\n").expect("config");
-    let args =
-        EpisodeArgs { settings: Settings { config: Some(config), ..Settings::default() }, ..EpisodeArgs::default() };
-    RunOptions::lockstep(args, RUN, "unused").resolve().expect("valid")
-}
-
-fn limits() -> [(f64, f64); JOINTS] {
-    HandModel::shadow().joint_limits()
-}
-
-/// A value no frame may carry.
-fn bad(rng: &mut StdRng) -> f64 {
-    [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.random_range(0..3)]
 }
 
 /// What a mutated frame is.
@@ -211,82 +186,9 @@ fn noise_passes_every_state_of_its_run_on_once() {
 
 #[test]
 fn simulator_applies_only_its_runs_sound_command_for_the_cycle() {
-    let mut rng = StdRng::seed_from_u64(3);
-    let limits = limits();
-    let tag = run_tag(RUN);
-    let dir = inhand_tests::fresh_dir("fuzz-simulator");
-    let run = short_run(&dir);
-    let (mut frames_done, mut episodes) = (0u64, 0u64);
-    while frames_done < frames_per_component() {
-        let mut expected = RejectCounts::default();
-        let mut sent = 0u64;
-        let mut answer = |state: &SimState| {
-            // No command answers the last state (the controller sends none).
-            if state.header.phase() == Some(Phase::Done) {
-                return Answer { commands: vec![], ack: true };
-            }
-            let seq = state.header.seq;
-            let command = |seq| JointCommand {
-                header: FrameHeader { seq, run_tag: tag, ..FrameHeader::ZERO },
-                target_joint_angles_rad: limits.map(|(lo, hi)| (lo + hi) / 2.0),
-                reference_pose_palm: state.object_pose_palm,
-                planned_force_n: [0.0; 4],
-            };
-            let mut commands = Vec::new();
-            for _ in 0..rng.random_range(0..6) {
-                let mut c = command(seq);
-                match rng.random_range(0..3) {
-                    0 => {
-                        c.header.run_tag ^= rng.random_range(1..u64::MAX);
-                        expected.other_run += 1;
-                    }
-                    1 => {
-                        // Another cycle's: an old one, or one from the future.
-                        c.header.seq =
-                            if rng.random_bool(0.5) { seq.saturating_sub(1 + rng.random_range(0..3)) } else { seq + 1 };
-                        if c.header.seq == seq {
-                            c.header.seq = seq + 1;
-                        }
-                        expected.repeats += 1;
-                    }
-                    _ => {
-                        c.target_joint_angles_rad[rng.random_range(0..JOINTS)] = f64::NAN;
-                        expected.non_finite += 1;
-                    }
-                }
-                commands.push(c);
-            }
-            // The cycle's own answer comes last, sound or not.
-            let mut last = command(seq);
-            match rng.random_range(0..10) {
-                0 => {
-                    last.target_joint_angles_rad[rng.random_range(0..JOINTS)] = bad(&mut rng);
-                    expected.non_finite += 1;
-                }
-                1 => {
-                    let j = rng.random_range(0..JOINTS);
-                    last.target_joint_angles_rad[j] = limits[j].1 + 0.1;
-                    expected.out_of_range += 1;
-                }
-                _ => {}
-            }
-            commands.push(last);
-            sent += commands.len() as u64;
-            Answer { commands, ack: true }
-        };
-        let mut simulation = inhand_sim_rapier::Simulation::for_episode(&run.episode, tag).expect("scene");
-        let done = run_source_in_memory(&mut simulation, limits, Pacing::Lockstep, tag, &mut answer, &[]);
-        assert!(done.result.is_ok(), "{:?}", done.result);
-        assert_eq!(done.report.rejected, expected);
-        assert_eq!(done.rejections[0].0.non_finite, expected.non_finite);
-        assert!(
-            done.states.iter().all(|s| s.joint_angles_rad.iter().all(|q| q.is_finite())),
-            "nothing corrupt applied"
-        );
-        frames_done += sent;
-        episodes += 1;
-    }
-    println!("simulator: {frames_done} commands in {episodes} episodes, 0 panics, every count exact");
+    inhand_tests::fuzz::simulator_applies_only_its_runs_sound_command_for_the_cycle("rapier", |run, tag| {
+        inhand_sim_rapier::Simulation::for_episode(&run.episode, tag)
+    });
 }
 
 /// A corrupt state's payload for the recorder (which records it verbatim): its header stays.

@@ -417,7 +417,7 @@ mod tests {
     #[test]
     fn the_odd_one_out_differs_from_both_others_while_they_agree() {
         use Simulator::{Mujoco, Pybullet, Rapier};
-        let engines = Simulator::ALL;
+        let engines = Simulator::DISTINCT;
         let call = |rp, rm, pm| {
             odd_one_out(&engines, &[pair(Rapier, Pybullet, rp), pair(Rapier, Mujoco, rm), pair(Pybullet, Mujoco, pm)])
         };
