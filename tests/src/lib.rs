@@ -54,6 +54,22 @@ pub fn python_env(python: &Path, setup: &str) -> bool {
     false
 }
 
+/// Whether the Rust MuJoCo simulator was built with MuJoCo (it answers its version flag).
+/// Without it, a test that needs it says how to build it and is skipped, unless
+/// `INHAND_REQUIRE_ENVS` is set (scripts/test.sh sets MuJoCo up first): then it fails.
+pub fn rust_mujoco() -> bool {
+    let answer = Command::new(binary("inhand-sim-mujoco")).arg("--mujoco-version").output().expect("it runs");
+    if answer.status.success() {
+        assert_eq!(String::from_utf8_lossy(&answer.stdout).trim(), "3.17.0");
+        return true;
+    }
+    let setup =
+        "bash scripts/setup-mujoco.sh, then cargo build --release --workspace --features inhand-sim-mujoco/mujoco";
+    assert!(std::env::var_os("INHAND_REQUIRE_ENVS").is_none(), "inhand-sim-mujoco has no MuJoCo: {setup}");
+    eprintln!("skipped: inhand-sim-mujoco has no MuJoCo; build it with: {setup}");
+    false
+}
+
 pub fn binary(name: &str) -> PathBuf {
     bin_dir().join(name)
 }

@@ -108,9 +108,7 @@ fn the_python_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_
 /// The Rust MuJoCo host, in real time (its lockstep episode is over in a tenth of a second).
 #[test]
 fn the_rust_mujoco_process_killed_mid_episode_ends_the_run_within_two_seconds_naming_it() {
-    let built = Command::new(binary("inhand-sim-mujoco")).arg("--mujoco-version").output().unwrap().status.success();
-    if !built {
-        assert!(std::env::var_os("INHAND_REQUIRE_ENVS").is_none(), "inhand-sim-mujoco has no MuJoCo");
+    if !inhand_tests::rust_mujoco() {
         return;
     }
     kill_mid_episode_on("inhand-sim-mujoco", true, "mujoco");

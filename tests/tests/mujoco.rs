@@ -11,20 +11,7 @@ use inhand_frames::FrameHeader;
 use inhand_tests::{binary, fresh_dir, inhand_run, json_of, summary_of};
 use std::process::Command;
 
-/// Whether the Rust MuJoCo simulator was built with MuJoCo (it answers its version flag).
-/// Without it the test says how to build it and is skipped, unless `INHAND_REQUIRE_ENVS` is set.
-fn rust_mujoco() -> bool {
-    let answer = Command::new(binary("inhand-sim-mujoco")).arg("--mujoco-version").output().unwrap();
-    if answer.status.success() {
-        assert_eq!(String::from_utf8_lossy(&answer.stdout).trim(), "3.17.0");
-        return true;
-    }
-    let setup =
-        "bash scripts/setup-mujoco.sh, then cargo build --release --workspace --features inhand-sim-mujoco/mujoco";
-    assert!(std::env::var_os("INHAND_REQUIRE_ENVS").is_none(), "inhand-sim-mujoco has no MuJoCo: {setup}");
-    eprintln!("skipped: inhand-sim-mujoco has no MuJoCo; build it with: {setup}");
-    false
-}
+use inhand_tests::rust_mujoco;
 
 fn python_mujoco() -> bool {
     inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh")

@@ -75,6 +75,10 @@ fn crossval_runs_three_engines_on_the_default_episodes() {
     if !inhand_tests::python_env(&inhand_launcher::bridge::locate().python, "bash scripts/setup-bridge.sh") {
         return;
     }
+    // The default engines include MuJoCo in Rust.
+    if !inhand_tests::rust_mujoco() {
+        return;
+    }
     let out = fresh_dir("crossval");
     let output =
         Command::new(binary("inhand")).args(["crossval", "--out", out.to_str().unwrap(), "--json"]).output().unwrap();

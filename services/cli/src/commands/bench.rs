@@ -75,6 +75,9 @@ pub enum BenchCommand {
         /// A second config file (over the same preset), run on the same objects side by side.
         #[arg(long)]
         compare: Option<PathBuf>,
+        /// The simulator every episode runs on.
+        #[arg(long, value_enum, default_value_t = inhand_runtime::Engine::Rapier)]
+        sim: inhand_runtime::Engine,
         #[command(flatten)]
         study: StudyArgs,
     },
@@ -89,7 +92,7 @@ pub enum PeerTransport {
 /// `inhand bench …`; the object benchmark takes its results from `merged` if given.
 pub fn bench(what: BenchCommand, merged: Option<Merged>) -> anyhow::Result<()> {
     match what {
-        BenchCommand::Objects { n, seed, settings, compare, study } => {
+        BenchCommand::Objects { n, seed, settings, compare, sim, study } => {
             settings.resolve().map_err(BadInput::cause)?;
             if let Some(file) = &compare {
                 Settings { config: Some(file.clone()), ..settings.clone() }
@@ -97,8 +100,15 @@ pub fn bench(what: BenchCommand, merged: Option<Merged>) -> anyhow::Result<()> {
                     .map_err(|e| BadInput::input("--compare", e))?;
             }
             let (jobs, out) = (study.jobs(), study.out_or("runs/bench-objects"));
-            let plan =
-                inhand_studies::objects::ObjectsPlan { n: n as usize, seed, jobs, out: out.clone(), settings, compare };
+            let plan = inhand_studies::objects::ObjectsPlan {
+                n: n as usize,
+                seed,
+                jobs,
+                out: out.clone(),
+                settings,
+                compare,
+                sim,
+            };
             let Some(report) =
                 inhand_studies::objects::run(&plan, batch_of(study.shard, merged)).map_err(user_or_run_error)?
             else {

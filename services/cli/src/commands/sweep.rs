@@ -33,7 +33,7 @@ pub struct SweepCommand {
     /// Keep every episode's log (about 4 MB each), not only the failed episodes'.
     #[arg(long)]
     pub keep_logs: bool,
-    /// The simulator every episode runs on (pybullet and mujoco through the Python bridge).
+    /// The simulator every episode runs on (pybullet and mujoco-py through the Python bridge).
     #[arg(long, value_enum, default_value_t = inhand_runtime::Engine::Rapier)]
     pub sim: inhand_runtime::Engine,
     #[command(flatten)]

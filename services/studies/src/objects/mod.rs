@@ -103,6 +103,8 @@ pub struct ObjectsPlan {
     pub settings: Settings,
     /// A second configuration, run on the same objects.
     pub compare: Option<PathBuf>,
+    /// The simulator every episode runs on.
+    pub sim: inhand_runtime::Engine,
 }
 
 /// One object's outcome under one configuration.
@@ -213,6 +215,9 @@ pub struct ObjectsReport {
     pub config_file: Option<String>,
     pub compare_file: Option<String>,
     pub gravity: String,
+    /// The engine every episode ran on.
+    #[serde(default = "rapier")]
+    pub sim: String,
     pub distribution: String,
     pub rates: Rates,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -269,7 +274,14 @@ fn rates(config: String, rows: &[ObjectRow], result: impl Fn(&ObjectRow) -> Opti
 }
 
 /// The episodes of every object under `settings`, into `dir`.
-fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, tag: &str) -> Vec<RunOptions> {
+fn launches(
+    plan: &ObjectsPlan,
+    draws: &[Draw],
+    files: &[PathBuf],
+    settings: &Settings,
+    dir: &Path,
+    tag: &str,
+) -> Vec<RunOptions> {
     draws
         .iter()
         .zip(files)
@@ -281,6 +293,7 @@ fn launches(draws: &[Draw], files: &[PathBuf], settings: &Settings, dir: &Path, 
             let out = dir.join(format!("object-{:03}", d.index));
             RunOptions {
                 peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
+                sim: plan.sim,
                 ..batch_run(episode, out, format!("{tag}o{}", d.index))
             }
         })
@@ -301,11 +314,11 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
         files.push(file);
     }
     let tag = inhand_runtime::run::fresh_run_id();
-    let mut all = launches(&draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
+    let mut all = launches(plan, &draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
     let compare_settings =
         plan.compare.as_ref().map(|file| Settings { config: Some(file.clone()), ..plan.settings.clone() });
     if let Some(settings) = &compare_settings {
-        all.extend(launches(&draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
+        all.extend(launches(plan, &draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
     let Some(study) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
         return Ok(None);
@@ -338,6 +351,7 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
         config_file: plan.settings.config.as_ref().map(|f| f.display().to_string()),
         compare_file: plan.compare.as_ref().map(|f| f.display().to_string()),
         gravity: plan.settings.gravity.to_string(),
+        sim: plan.sim.name().to_string(),
         distribution: DISTRIBUTION.into(),
         rates: rates(name(&plan.settings), &rows, |r| Some(&r.result)),
         compare_rates: compare_settings.as_ref().map(|s| rates(name(s), &rows, |r| r.compare.as_ref())),
@@ -356,6 +370,10 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
     Ok(Some(report))
 }
 
+fn rapier() -> String {
+    "rapier".into()
+}
+
 /// The distribution, as `objects.json` states it.
 pub const DISTRIBUTION: &str = "shape uniform over sphere, cylinder, box, capsule; thickness along the grasp axis \
     28-50 mm uniform, spheres 40-50 mm (box x 28-60 mm; length: cylinder 60-120 mm, capsule 40-100 mm, box 60-150 mm); mass 10-300 g \
@@ -365,8 +383,8 @@ pub const DISTRIBUTION: &str = "shape uniform over sphere, cylinder, box, capsul
 /// Rows of a text table: each rate of `rates` (and of `compare`).
 pub fn table(report: &ObjectsReport) -> String {
     let mut lines = vec![format!(
-        "{} objects (seed {}), gravity {}, {:.0} s",
-        report.n, report.seed, report.gravity, report.wall_s
+        "{} objects (seed {}), gravity {}, on {}, {:.0} s",
+        report.n, report.seed, report.gravity, report.sim, report.wall_s
     )];
     let mut both = vec![&report.rates];
     both.extend(report.compare_rates.as_ref());
