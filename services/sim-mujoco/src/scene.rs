@@ -4,7 +4,7 @@
 //! own functions for every frame conversion and sums the contacts in the order the Python host
 //! does, so that both hosts, one library on one model, report the same bits.
 
-use inhand_engine::Sensed;
+use inhand_engine::{Scene as EngineScene, Sensed};
 use inhand_frames::{FINGERS, FingertipContact, GroundTruth, JOINTS, Pose, TrueContact};
 use inhand_model::config::{ForceReading, FrictionCone};
 use inhand_model::object::Shape;
@@ -155,25 +155,8 @@ impl Scene {
         Ok(scene)
     }
 
-    /// Holds the object where it started (the grasp phase) or frees it.
-    pub fn set_object_fixed(&mut self, fixed: bool) {
-        self.data.eq_active_mut()[0] = fixed;
-    }
-
     pub fn object_fixed(&self) -> bool {
         self.data.eq_active()[0]
-    }
-
-    pub fn command(&mut self, targets: &[f64; JOINTS]) {
-        self.targets = *targets;
-    }
-
-    /// Applies the servos for the current targets and advances one step.
-    pub fn step(&mut self) {
-        self.data.ctrl_mut().copy_from_slice(&self.targets);
-        for _ in 0..SUBSTEPS {
-            self.data.step();
-        }
     }
 
     pub fn joint_angles(&self) -> [f64; JOINTS] {
@@ -188,104 +171,6 @@ impl Scene {
             mju_mulMatTVec3(&mut palm, &self.palm_rotation, &offset);
         }
         palm
-    }
-
-    /// What the last step left, from the contacts its solver pushed on.
-    pub fn sense(&self) -> Sensed {
-        let (model, d) = (self.data.model(), &self.data);
-        let mut tips = Fingertips::default();
-        let (mut non_tip, mut collisions) = (0u32, 0u32);
-        for (i, contact) in d.contact().iter().enumerate() {
-            if contact.efc_address < 0 {
-                continue; // not in the solver: no touch
-            }
-            let mut force = [0.0; 6];
-            // SAFETY: `i` is one of this step's contacts.
-            unsafe { mj_contactForce(model.ffi(), d.ffi(), i as i32, &mut force) };
-            if force[0] <= 0.0 {
-                continue;
-            }
-            let (g1, g2) = (contact.geom1 as usize, contact.geom2 as usize);
-            if g1 == self.object_geom || g2 == self.object_geom {
-                let hand = if g1 == self.object_geom { g2 } else { g1 };
-                let Some(finger) = self.tip_geom[hand] else {
-                    if let Some(f) = self.geom_finger[hand] {
-                        non_tip |= 1 << f;
-                    }
-                    continue;
-                };
-                // The contact frame's normal points from geom1 to geom2: on the object, outwards.
-                let n = [contact.frame[0], contact.frame[1], contact.frame[2]];
-                let normal = if g1 == self.object_geom { n } else { [-n[0], -n[1], -n[2]] };
-                tips.add(finger, force[0], &contact.pos, &normal, [force[1], force[2]], self.total_force);
-            } else {
-                collisions |= collision_bit(self.geom_finger[g1], self.geom_finger[g2]);
-            }
-        }
-        let q = d.qpos();
-        let position = [q[self.object_qpos], q[self.object_qpos + 1], q[self.object_qpos + 2]];
-        let orientation =
-            [q[self.object_qpos + 3], q[self.object_qpos + 4], q[self.object_qpos + 5], q[self.object_qpos + 6]];
-        let mut inverse = [0.0; 4];
-        // SAFETY: as above.
-        unsafe { mju_negQuat(&mut inverse, &orientation) };
-        let to_object = |v: &[f64; 3]| {
-            let mut out = [0.0; 3];
-            // SAFETY: as above.
-            unsafe { mju_rotVecQuat(&mut out, v, &inverse) };
-            out
-        };
-        let mut fingertips = [FingertipContact::NONE; FINGERS];
-        let mut contacts = [TrueContact::NONE; FINGERS];
-        for (f, &(force, weighted_point, weighted_normal, reading)) in tips.tips.iter().enumerate() {
-            if force <= 0.0 {
-                continue;
-            }
-            let point = weighted_point.map(|x| x / force);
-            let length = weighted_normal.iter().fold(0.0, |sum, n| sum + n * n).sqrt();
-            let length = if length == 0.0 { 1.0 } else { length };
-            let normal = weighted_normal.map(|n| n / length);
-            fingertips[f] = FingertipContact {
-                location_palm_m: self.to_palm(&point),
-                force_n: reading,
-                in_contact: 1,
-                _reserved: 0,
-            };
-            contacts[f] = TrueContact {
-                point_world_m: point,
-                normal_world: normal,
-                normal_object: to_object(&normal),
-                force_n: force,
-                in_contact: 1,
-                _reserved: 0,
-            };
-        }
-        let mut palm_quat = [0.0; 4];
-        // SAFETY: as above.
-        unsafe { mju_mulQuat(&mut palm_quat, &self.palm_quat_inverse, &orientation) };
-        let [w, x, y, z] = palm_quat;
-        let object_pose_palm = Pose { position_m: self.to_palm(&position), orientation_xyzw: [x, y, z, w] };
-        // A free joint's velocity: linear in the world frame, angular in the body's.
-        let v = &d.qvel()[self.object_dof..self.object_dof + 6];
-        let mut angular = [0.0; 3];
-        // SAFETY: as above.
-        unsafe { mju_rotVecQuat(&mut angular, &[v[3], v[4], v[5]], &orientation) };
-        let [w, x, y, z] = orientation;
-        let truth = GroundTruth {
-            header: inhand_frames::FrameHeader::ZERO,
-            object_pose_world: Pose { position_m: position, orientation_xyzw: [x, y, z, w] },
-            object_linear_velocity_m_s: [v[0], v[1], v[2]],
-            object_angular_velocity_rad_s: angular,
-            contacts,
-            finger_collisions: collisions,
-            non_tip_object_contacts: non_tip,
-            object_fixed: u32::from(self.object_fixed()),
-            late_commands: 0,
-            deadline_misses: 0,
-            stale_steps: 0,
-            step_lateness_ns: 0,
-        };
-        Sensed { joint_angles_rad: self.joint_angles(), fingertips, object_pose_palm, truth }
     }
 }
 
@@ -399,26 +284,125 @@ fn spec(scenario: &Scenario) -> Result<MjSpec, SceneError> {
     Ok(spec)
 }
 
-impl inhand_engine::Scene for Scene {
+impl EngineScene for Scene {
     type Error = SceneError;
 
     fn for_scenario(scenario: &Scenario) -> Result<Self, SceneError> {
         Scene::new(scenario)
     }
 
+    /// What the last step left, from the contacts its solver pushed on.
     fn sense(&self) -> Sensed {
-        self.sense()
+        let (model, d) = (self.data.model(), &self.data);
+        let mut tips = Fingertips::default();
+        let (mut non_tip, mut collisions) = (0u32, 0u32);
+        for (i, contact) in d.contact().iter().enumerate() {
+            if contact.efc_address < 0 {
+                continue; // not in the solver: no touch
+            }
+            let mut force = [0.0; 6];
+            // SAFETY: `i` is one of this step's contacts.
+            unsafe { mj_contactForce(model.ffi(), d.ffi(), i as i32, &mut force) };
+            if force[0] <= 0.0 {
+                continue;
+            }
+            let (g1, g2) = (contact.geom1 as usize, contact.geom2 as usize);
+            if g1 == self.object_geom || g2 == self.object_geom {
+                let hand = if g1 == self.object_geom { g2 } else { g1 };
+                let Some(finger) = self.tip_geom[hand] else {
+                    if let Some(f) = self.geom_finger[hand] {
+                        non_tip |= 1 << f;
+                    }
+                    continue;
+                };
+                // The contact frame's normal points from geom1 to geom2: on the object, outwards.
+                let n = [contact.frame[0], contact.frame[1], contact.frame[2]];
+                let normal = if g1 == self.object_geom { n } else { [-n[0], -n[1], -n[2]] };
+                tips.add(finger, force[0], &contact.pos, &normal, [force[1], force[2]], self.total_force);
+            } else {
+                collisions |= collision_bit(self.geom_finger[g1], self.geom_finger[g2]);
+            }
+        }
+        let q = d.qpos();
+        let position = [q[self.object_qpos], q[self.object_qpos + 1], q[self.object_qpos + 2]];
+        let orientation =
+            [q[self.object_qpos + 3], q[self.object_qpos + 4], q[self.object_qpos + 5], q[self.object_qpos + 6]];
+        let mut inverse = [0.0; 4];
+        // SAFETY: as above.
+        unsafe { mju_negQuat(&mut inverse, &orientation) };
+        let to_object = |v: &[f64; 3]| {
+            let mut out = [0.0; 3];
+            // SAFETY: as above.
+            unsafe { mju_rotVecQuat(&mut out, v, &inverse) };
+            out
+        };
+        let mut fingertips = [FingertipContact::NONE; FINGERS];
+        let mut contacts = [TrueContact::NONE; FINGERS];
+        for (f, &(force, weighted_point, weighted_normal, reading)) in tips.tips.iter().enumerate() {
+            if force <= 0.0 {
+                continue;
+            }
+            let point = weighted_point.map(|x| x / force);
+            let length = weighted_normal.iter().fold(0.0, |sum, n| sum + n * n).sqrt();
+            let length = if length == 0.0 { 1.0 } else { length };
+            let normal = weighted_normal.map(|n| n / length);
+            fingertips[f] = FingertipContact {
+                location_palm_m: self.to_palm(&point),
+                force_n: reading,
+                in_contact: 1,
+                _reserved: 0,
+            };
+            contacts[f] = TrueContact {
+                point_world_m: point,
+                normal_world: normal,
+                normal_object: to_object(&normal),
+                force_n: force,
+                in_contact: 1,
+                _reserved: 0,
+            };
+        }
+        let mut palm_quat = [0.0; 4];
+        // SAFETY: as above.
+        unsafe { mju_mulQuat(&mut palm_quat, &self.palm_quat_inverse, &orientation) };
+        let [w, x, y, z] = palm_quat;
+        let object_pose_palm = Pose { position_m: self.to_palm(&position), orientation_xyzw: [x, y, z, w] };
+        // A free joint's velocity: linear in the world frame, angular in the body's.
+        let v = &d.qvel()[self.object_dof..self.object_dof + 6];
+        let mut angular = [0.0; 3];
+        // SAFETY: as above.
+        unsafe { mju_rotVecQuat(&mut angular, &[v[3], v[4], v[5]], &orientation) };
+        let [w, x, y, z] = orientation;
+        let truth = GroundTruth {
+            header: inhand_frames::FrameHeader::ZERO,
+            object_pose_world: Pose { position_m: position, orientation_xyzw: [x, y, z, w] },
+            object_linear_velocity_m_s: [v[0], v[1], v[2]],
+            object_angular_velocity_rad_s: angular,
+            contacts,
+            finger_collisions: collisions,
+            non_tip_object_contacts: non_tip,
+            object_fixed: u32::from(self.object_fixed()),
+            late_commands: 0,
+            deadline_misses: 0,
+            stale_steps: 0,
+            step_lateness_ns: 0,
+        };
+        Sensed { joint_angles_rad: self.joint_angles(), fingertips, object_pose_palm, truth }
     }
 
     fn command(&mut self, targets: &[f64; JOINTS]) {
-        self.command(targets)
+        self.targets = *targets;
     }
 
+    /// Applies the servos for the current targets and advances one step.
     fn step(&mut self) {
-        self.step()
+        self.data.ctrl_mut().copy_from_slice(&self.targets);
+        for _ in 0..SUBSTEPS {
+            self.data.step();
+        }
     }
 
+    /// Holds the object where it started (the grasp phase) or frees it.
     fn set_object_fixed(&mut self, fixed: bool) {
-        self.set_object_fixed(fixed)
+        self.data.eq_active_mut()[0] = fixed;
     }
 }
