@@ -22,6 +22,8 @@ import numpy as np
 from bridge_pybullet import __main__ as bridge_cli
 from bridge_pybullet import frames
 
+from .lockstep import joint_targets_problem
+
 TRACEBACK_FILE = "controller-traceback.txt"
 
 
@@ -89,12 +91,13 @@ class Runner:
             raise UserError(f"{self.name}.{method} raised {type(e).__name__}: {e}{where}{kept}") from e
 
     def targets(self, sensed, seq):
-        targets = self.call("step", sensed, cycle=seq)
-        try:
-            targets = np.asarray(targets, dtype=np.float64).reshape(frames.JOINTS)
-        except (TypeError, ValueError) as e:
-            raise UserError(f"{self.name}.step returned {targets!r} at cycle {seq}: not {frames.JOINTS} joint targets") from e
-        return targets
+        returned = self.call("step", sensed, cycle=seq)
+        # Non-finite targets go on: the simulator's command filter refuses and counts them.
+        problem = joint_targets_problem(returned, finite=False)
+        if problem is not None:
+            raise UserError(f"{self.name}.step returned {problem} at cycle {seq}: not {frames.JOINTS} joint targets")
+        return np.asarray(returned, dtype=np.float64).reshape(frames.JOINTS)
+
 
 
 def run(args, inhand, contract):

@@ -28,7 +28,7 @@ from inhand_controller import SUCCESS_ERROR_RATIO, check_state
 
 from .episode import Episode, Reference, brief_of
 from .options import RunOptions
-from .lockstep import STATE_BYTES, ControllerLink, hold, wait_for_exit
+from .lockstep import STATE_BYTES, ControllerLink, hold, joint_targets_problem, wait_for_exit
 
 # Phase numbers of the observation: grasp 0, stabilise 1, manipulate 2, done 3.
 PHASE_INDEX = {frames.PHASE_GRASP: 0, frames.PHASE_STABILISE: 1, frames.PHASE_MANIPULATE: 2, frames.PHASE_DONE: 3}
@@ -286,6 +286,7 @@ class InHandEnv(gymnasium.Env):
     def step(self, action):
         if self._link is None or self._done:
             raise RuntimeError("inhand/InHand-v0: step() after the episode ended: call reset()")
+        check_action(action)
         command = self._answer(self.targets_of(action))
         reward = self._judge_truth(command)
         state = self._receive()
@@ -349,10 +350,19 @@ class ResidualOnInhand(gymnasium.Wrapper):
         return self._with_base(observation), info
 
     def step(self, action):
+        check_action(action)
         base = self.unwrapped
         targets = np.clip(self._base_targets + self.scale_rad * np.clip(action, -1.0, 1.0), base.low, base.high)
         observation, reward, terminated, truncated, info = self.env.step(base.action_of(targets))
         return self._with_base(observation), reward, terminated, truncated, info
+
+
+def check_action(action):
+    """Refuses an action that is not 17 finite values, naming what it is: a NaN would reach the
+    simulator, which holds the joints and counts it, and a wrong length numpy's broadcast."""
+    problem = joint_targets_problem(action)
+    if problem is not None:
+        raise ValueError(f"inhand/InHand-v0: step() got {problem}: an action is {frames.JOINTS} finite values")
 
 
 def read_summary(run_dir):

@@ -142,3 +142,18 @@ def wait_for_exit(process, seconds):
     except subprocess.TimeoutExpired:
         return False
     return True
+
+
+def joint_targets_problem(value, finite=True):
+    """What is wrong with `value` as 17 joint targets (`finite`: finite ones), in words (its
+    shape or kind, never its repr); None when nothing is."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return f"a {type(value).__name__}"
+    if array.size != frames.JOINTS:
+        return f"{array.size} value{'s' if array.size != 1 else ''}"
+    bad = int(np.count_nonzero(~np.isfinite(array))) if finite else 0
+    if bad:
+        return f"{bad} non-finite value{'s' if bad != 1 else ''}"
+    return None

@@ -126,6 +126,22 @@ def test_a_failure_class_terminates_with_the_ground_truth_in_info(leaves_nothing
         env.close()
 
 
+def test_an_action_that_is_not_17_finite_values_is_refused_naming_what_it_is(leaves_nothing):
+    env = gymnasium.make("inhand/InHand-v0")
+    try:
+        observation, _ = env.reset(seed=1)
+        seq = observation["time_s"][0]
+        for action, words in [(np.full(17, np.nan), "17 non-finite values"), (np.zeros(16), "16 values"),
+                              ("open", "a str")]:
+            with pytest.raises(ValueError, match=f"step\\(\\) got {words}: an action is 17 finite values"):
+                env.step(action)
+        # Nothing was sent: the episode goes on from the same state.
+        observation, *_ = env.step(np.zeros(17))
+        assert observation["time_s"][0] == pytest.approx(seq + 0.001)
+    finally:
+        env.close()
+
+
 def test_four_environments_run_at_once_and_clean_up(leaves_nothing):
     envs = gymnasium.vector.AsyncVectorEnv([lambda: gymnasium.make("inhand/InHand-v0")] * 4)
     observations, _ = envs.reset(seed=[1, 2, 3, 4])

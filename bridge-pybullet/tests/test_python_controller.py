@@ -72,7 +72,32 @@ class Boom:
     # The log is kept up to the failure.
     log = read_log(tmp_path / "run" / "episode.log")
     assert 90 <= len(log.sensed) < 3000
-    assert summary(tmp_path / "run")["cycles"] >= 90
+    s = summary(tmp_path / "run")
+    assert s["cycles"] >= 90
+    # The summary names what ended the run: a component that failed, not a peer gone quiet.
+    assert (s["success"], s["failure"]) == (False, "component_died"), s
+
+
+def test_a_step_that_returns_no_17_targets_is_named_by_what_it_returned(inhand, tmp_path):
+    contract = run_json(inhand, "contract", "--json")
+    for name, returned, words in [
+        ("Short", "np.zeros(16)", "returned 16 values at cycle 0"),
+        ("Long", "[0.0] * 18", "returned 18 values at cycle 0"),
+        ("Text", "'ready'", "returned a str at cycle 0"),
+    ]:
+        path = write_controller(tmp_path, f"""
+class {name}:
+    def reset(self, episode):
+        pass
+
+    def step(self, sensed):
+        return {returned}
+""", name=f"returns_{name.lower()}.py")
+        result = run(inhand, tmp_path / name, f"--controller=python:{path}:{name}")
+        assert result.returncode == contract["exit_codes"]["internal"], result.stderr
+        error = result.stderr.strip().splitlines()[-1]
+        assert f"{name}.step {words}: not 17 joint targets" in error, error
+        assert "array(" not in error, error
 
 
 def test_kill_9_of_the_python_controller_is_named_within_2_s(inhand, tmp_path):
@@ -140,7 +165,8 @@ def test_a_missing_module_class_or_method_is_bad_input(inhand, tmp_path):
         (f"python:{path}:NoStep", "has no step method"),
     ]:
         result = run(inhand, tmp_path / "run", f"--controller={controller}", "--startup-timeout-ms=5000")
-        assert result.returncode != 0, controller
+        # Bad input, as docs/python.md says: the run exits as the controller did.
+        assert result.returncode == contract["exit_codes"]["bad_input"], (controller, result.stderr)
         assert words in result.stderr, result.stderr
         assert f"exit status: {contract['exit_codes']['bad_input']}" in result.stderr, result.stderr
     result = run(inhand, tmp_path / "run", "--controller=python:missing.py:X")

@@ -14,7 +14,9 @@ pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
     let deps = exe.parent().expect("deps dir");
     let dir = deps.parent().expect("profile dir").to_path_buf();
-    let built = || dir.join("inhand").is_file() && dir.join("inhand-sim-rapier").is_file();
+    // Every process of a rapier run: a workspace test run builds only some of them itself.
+    let components = ["inhand", "inhand-sim-rapier", "inhand-noise", "inhand-controller", "inhand-recorder"];
+    let built = || components.iter().all(|c| dir.join(c).is_file());
     static BUILD: std::sync::Once = std::sync::Once::new();
     if !built() {
         BUILD.call_once(|| {

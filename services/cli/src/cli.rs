@@ -142,10 +142,25 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
     execute_merged(cli, None)
 }
 
+/// The merged parts' own command, parsed: a study that shards, or bad input.
+fn merged_study(args: &[String], merged: &Merged) -> anyhow::Result<Cli> {
+    let cli = Cli::try_parse_from(args)
+        .map_err(|e| BadInput::input(format!("merge: the parts' command `{}` does not parse", args.join(" ")), e))?;
+    match &cli.command {
+        Command::Sweep(_)
+        | Command::Ablate(_)
+        | Command::Bench { what: commands::bench::BenchCommand::Objects { .. } } => Ok(cli),
+        _ => Err(BadInput::rule(format!("merge: `{}` is not a study that shards", merged.command.join(" "))).into()),
+    }
+}
+
 /// Runs a parsed command; a study takes its results from `merged` if given.
-pub(crate) fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
+fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
     match cli.command {
-        Command::Merge { dirs, out, json } => commands::merge::merge(&dirs, out, json),
+        Command::Merge { dirs, out, json } => {
+            let (args, merged) = commands::merge::merge(&dirs, out, json)?;
+            execute_merged(merged_study(&args, &merged)?, Some(merged))
+        }
         Command::Layout { json } => commands::introspect::print_layout(json),
         Command::Contract { json: _ } => {
             println!("{}", serde_json::to_string(&inhand_runtime::contract::contract())?);

@@ -7,6 +7,9 @@ use inhand_runtime::RunOptions;
 use std::process::Command;
 
 fn inhand(args: &[&str]) -> std::process::Output {
+    // The run's other processes are other packages' binaries: built first if missing (a bare
+    // `cargo test --workspace` builds only some of them before the tests start).
+    inhand_tests::bin_dir();
     Command::new(env!("CARGO_BIN_EXE_inhand")).args(args).output().expect("inhand runs")
 }
 

@@ -33,7 +33,7 @@ pub enum LaunchError {
     #[error("could not start {binary}: {message}")]
     Spawn { binary: String, message: String },
     #[error("{binary} failed ({status}): {message}")]
-    ComponentFailed { binary: String, status: String, message: String },
+    ComponentFailed { binary: String, status: String, message: String, bad_input: bool },
     #[error("the run did not finish within {0} s")]
     Timeout(f64),
     #[error("{binary} stopped answering: still running, but silent for more than {peer_timeout_ms} ms; killed it")]
@@ -50,7 +50,13 @@ impl LaunchError {
 
     /// Whether the user's input is at fault (exit code 2) rather than the run (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, LaunchError::BadInput(_) | LaunchError::NoBridgeEnv { .. } | LaunchError::NoMujoco(_))
+        matches!(
+            self,
+            LaunchError::BadInput(_)
+                | LaunchError::NoBridgeEnv { .. }
+                | LaunchError::NoMujoco(_)
+                | LaunchError::ComponentFailed { bad_input: true, .. }
+        )
     }
 }
 
@@ -173,10 +179,11 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
         }
     }
     let endings: Vec<(Component, Ending)> = exits.iter().map(|e| (e.component, e.ending)).collect();
+    let cause = if overran { None } else { root_cause(&endings) };
     let failure = if overran {
         Some(LaunchError::Timeout(limit.as_secs_f64()))
     } else {
-        root_cause(&endings).map(|cause| {
+        cause.map(|cause| {
             let exit = exits.iter().find(|e| e.component == cause.component()).expect("the cause ended");
             exit.error(cause, &name_of(cause.component()), run.options.peer_timeout_ms)
         })
@@ -195,6 +202,16 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
             && log.exists()
             && let Ok(s) = inhand_recorder::summary_from_log(&log, run)
         {
+            let _ = s.write(&summary);
+        }
+        // The recorder saw only a peer that went quiet; a component that failed or died is
+        // what ended the run, and the summary says so.
+        if matches!(cause, Some(Cause::Failed(_) | Cause::Died(_)))
+            && let Ok(mut s) = Summary::read(&summary)
+            && s.outcome.failure == Some(inhand_recorder::Failure::Timeout)
+        {
+            s.outcome.failure = Some(inhand_recorder::Failure::ComponentDied);
+            s.outcome.success = false;
             let _ = s.write(&summary);
         }
         return Err(failure);
@@ -311,7 +328,10 @@ impl Exit {
         }
         let silent = if matches!(self.ending, Ending::Killed(_)) { "it died without a word" } else { "no message" };
         let message = self.last_line.clone().unwrap_or_else(|| silent.to_string());
-        LaunchError::ComponentFailed { binary: binary.into(), status: self.status.clone(), message }
+        // A component that refused its input (a Python controller's missing class, say) makes
+        // the run's input bad, as the launcher's own checks do.
+        let bad_input = self.ending == Ending::Exited(Some(ExitKind::BadInput));
+        LaunchError::ComponentFailed { binary: binary.into(), status: self.status.clone(), message, bad_input }
     }
 }
 

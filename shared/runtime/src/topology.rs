@@ -6,13 +6,31 @@
 //! Lockstep's hops: the simulator's state wakes the noise injector, the sensed state wakes the
 //! controller, the command wakes the simulator. The recorder is off that path: it reads the
 //! four streams of a cycle when the simulator rings it once every
-//! [`RECORDER_BATCH`](crate::transport::RECORDER_BATCH) cycles
+//! `RECORDER_BATCH` cycles (`transport.rs`)
 //! (after the batch's last command) and at the last state, and answers each batch with an
 //! acknowledgement. In real time the simulator rings the recorder every cycle instead.
 
-use crate::transport::topic;
 use inhand_frames::component::Component;
 use serde::Serialize;
+
+/// The frame streams' names, below the run's service-name root; [`STREAMS`] says who
+/// produces and consumes each.
+pub mod topic {
+    /// The simulator's sensed state, noise-free.
+    pub const SIM_STATE: &str = "sim_state";
+    /// Ground truth for the recorder.
+    pub const GROUND_TRUTH: &str = "ground_truth";
+    /// The sensed state after the noise injector: what the controller reads.
+    pub const SENSED_STATE: &str = "sensed_state";
+    /// The controller's commands.
+    pub const COMMAND: &str = "command";
+    /// The recorder's acknowledgement of each recorded cycle (a bare header).
+    pub const RECORDER_ACK: &str = "recorder_ack";
+    /// The simulator's count of the commands it rejected, once, before the last state.
+    pub const SIMULATOR_REJECTIONS: &str = "rejections/simulator";
+    /// The controller's count of the sensed states it rejected, once, after the last state.
+    pub const CONTROLLER_REJECTIONS: &str = "rejections/controller";
+}
 
 /// What a stream carries, for the type-erased readiness check and the contract.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -26,24 +26,8 @@ use iceoryx2::prelude::*;
 pub use inhand_frames::component::{Component, Engine, process_names};
 use inhand_frames::{FrameHeader, JointCommand, SimState};
 
-/// The frame streams' names, below the run's service-name root; who produces and consumes
-/// each is `crate::topology`.
-pub mod topic {
-    /// The simulator's sensed state, noise-free.
-    pub const SIM_STATE: &str = "sim_state";
-    /// Ground truth for the recorder.
-    pub const GROUND_TRUTH: &str = "ground_truth";
-    /// The sensed state after the noise injector: what the controller reads.
-    pub const SENSED_STATE: &str = "sensed_state";
-    /// The controller's commands.
-    pub const COMMAND: &str = "command";
-    /// The recorder's acknowledgement of each recorded cycle (a bare header).
-    pub const RECORDER_ACK: &str = "recorder_ack";
-    /// The simulator's count of the commands it rejected, once, before the last state.
-    pub const SIMULATOR_REJECTIONS: &str = "rejections/simulator";
-    /// The controller's count of the sensed states it rejected, once, after the last state.
-    pub const CONTROLLER_REJECTIONS: &str = "rejections/controller";
-}
+/// The frame streams' names (kept with the graph that says who produces and consumes each).
+pub use crate::topology::topic;
 
 /// The wake-up event of a component, below the run's service-name root.
 pub fn wake_topic(component: Component) -> String {

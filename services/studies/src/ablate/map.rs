@@ -126,7 +126,6 @@ pub fn run(out: &Path, jobs: usize, base_file: Option<&Path>) -> Result<Friction
     let json = out.join("map.json");
     std::fs::write(&json, serde_json::to_string_pretty(&map).expect("the map serialises") + "\n")
         .map_err(|e| fail(&json, e.to_string()))?;
-    super::plot::map(&map, &out.join("map.svg")).map_err(|e| fail(&out.join("map.svg"), e))?;
     Ok(map)
 }
 

@@ -256,8 +256,16 @@ pub fn run(plan: &AblationPlan, batch: Batch) -> Result<Option<AblationReport>, 
         let [exp1, exp2]: [SweepReport; 2] = reports.try_into().expect("two sweeps");
         rows.push(row(variant, &sweeps[0].settings, exp1, exp2));
     }
-    let map =
-        if plan.map { Some(map::run(&plan.out.join("map"), plan.jobs, plan.base_file.as_deref())?) } else { None };
+    let map = match plan.map {
+        true => {
+            let dir = plan.out.join("map");
+            let map = map::run(&dir, plan.jobs, plan.base_file.as_deref())?;
+            let svg = dir.join("map.svg");
+            plot::map(&map, &svg).map_err(|e| LaunchError::BadInput(BadInput::input(svg.display().to_string(), e)))?;
+            Some(map)
+        }
+        false => None,
+    };
     let report = AblationReport {
         reference: Reference::Step.name().into(),
         runs_per_level: plan.runs,
