@@ -53,7 +53,6 @@ fn mujoco_in_rust_translates_the_cylinder_without_python_and_replays_to_the_bit(
     let out = translates_the_cylinder_and_replays_to_the_bit("mujoco");
     let processes = std::fs::read_to_string(out.join("processes.json")).unwrap();
     assert!(processes.contains("\"inhand-sim-mujoco\"") && !processes.contains("python"), "{processes}");
-    std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
@@ -61,8 +60,7 @@ fn mujoco_in_python_translates_the_cylinder_and_replays_to_the_bit() {
     if !python_mujoco() {
         return;
     }
-    let out = translates_the_cylinder_and_replays_to_the_bit("mujoco-py");
-    std::fs::remove_dir_all(out).unwrap();
+    translates_the_cylinder_and_replays_to_the_bit("mujoco-py");
 }
 
 /// One library on one model: the two hosts' episodes (the hardest of the nine, under the

@@ -211,7 +211,6 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
             && s.outcome.failure == Some(inhand_recorder::Failure::Timeout)
         {
             s.outcome.failure = Some(inhand_recorder::Failure::ComponentDied);
-            s.outcome.success = false;
             let _ = s.write(&summary);
         }
         return Err(failure);
@@ -289,8 +288,11 @@ fn program(component: Component, run: &Run) -> Result<Program, LaunchError> {
         });
     }
     let path = binary_path(component.process_name(sim))?;
-    if component == Component::Simulator && sim == Engine::Mujoco {
+    // Checked once per process: a study launches the same binary for each of its episodes.
+    static MUJOCO_ANSWERED: std::sync::OnceLock<()> = std::sync::OnceLock::new();
+    if component == Component::Simulator && sim == Engine::Mujoco && MUJOCO_ANSWERED.get().is_none() {
         require_mujoco(&path)?;
+        let _ = MUJOCO_ANSWERED.set(());
     }
     Ok(Program { component, path, args_before: Vec::new(), args_after: Vec::new(), env: Vec::new() })
 }

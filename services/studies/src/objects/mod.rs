@@ -26,7 +26,7 @@ use inhand_model::object::{ObjectSpec, Shape};
 use inhand_model::scenario::Scenario;
 use inhand_model::task::Task;
 use inhand_recorder::Failure;
-use inhand_runtime::RunOptions;
+use inhand_runtime::{Engine, RunOptions};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -104,7 +104,7 @@ pub struct ObjectsPlan {
     /// A second configuration, run on the same objects.
     pub compare: Option<PathBuf>,
     /// The simulator every episode runs on.
-    pub sim: inhand_runtime::Engine,
+    pub sim: Engine,
 }
 
 /// One object's outcome under one configuration.
@@ -216,7 +216,7 @@ pub struct ObjectsReport {
     pub compare_file: Option<String>,
     pub gravity: String,
     /// The engine every episode ran on.
-    #[serde(default = "rapier")]
+    #[serde(default = "rapier_name")]
     pub sim: String,
     pub distribution: String,
     pub rates: Rates,
@@ -275,7 +275,7 @@ fn rates(config: String, rows: &[ObjectRow], result: impl Fn(&ObjectRow) -> Opti
 
 /// The episodes of every object under `settings`, into `dir`.
 fn launches(
-    plan: &ObjectsPlan,
+    sim: Engine,
     draws: &[Draw],
     files: &[PathBuf],
     settings: &Settings,
@@ -293,7 +293,7 @@ fn launches(
             let out = dir.join(format!("object-{:03}", d.index));
             RunOptions {
                 peer_timeout_ms: inhand_launcher::launcher::BATCH_PEER_TIMEOUT_MS,
-                sim: plan.sim,
+                sim,
                 ..batch_run(episode, out, format!("{tag}o{}", d.index))
             }
         })
@@ -314,11 +314,11 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
         files.push(file);
     }
     let tag = inhand_runtime::run::fresh_run_id();
-    let mut all = launches(plan, &draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
+    let mut all = launches(plan.sim, &draws, &files, &plan.settings, &plan.out.join("episodes"), &format!("{tag}a"));
     let compare_settings =
         plan.compare.as_ref().map(|file| Settings { config: Some(file.clone()), ..plan.settings.clone() });
     if let Some(settings) = &compare_settings {
-        all.extend(launches(plan, &draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
+        all.extend(launches(plan.sim, &draws, &files, settings, &plan.out.join("compare"), &format!("{tag}b")));
     }
     let Some(study) = run_study(&all, plan.jobs, "objects", batch, &plan.out)? else {
         return Ok(None);
@@ -370,8 +370,9 @@ pub fn run(plan: &ObjectsPlan, batch: Batch) -> Result<Option<ObjectsReport>, La
     Ok(Some(report))
 }
 
-fn rapier() -> String {
-    "rapier".into()
+/// Reports written before `sim` was recorded ran on rapier.
+fn rapier_name() -> String {
+    Engine::Rapier.name().into()
 }
 
 /// The distribution, as `objects.json` states it.
