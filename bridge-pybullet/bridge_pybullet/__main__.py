@@ -111,6 +111,9 @@ def exit_code(error):
     """The exit status of the kind of `error`, as the Rust components have them."""
     if isinstance(error, BadInput):
         return EXIT_CODES["bad_input"]
+    # The Rust link's errors (inhand_controller.LinkError) name their kind.
+    if getattr(error, "exit_kind", None) in EXIT_CODES:
+        return EXIT_CODES[error.exit_kind]
     from .transport import LayoutMismatch, PeerDied, PeerSilent, PeersNotUp
 
     kinds = [(PeerDied, "peer_died"), (PeerSilent, "peer_silent"),

@@ -78,7 +78,7 @@ def env_episode(env, seed, timers=None):
     if timers is not None:
         base = env.unwrapped
         timers.wrap(base._link, "answer", "send the command")
-        timers.wrap(base._link.wake, "wait", "wait for the next state (the simulator and noise injector)")
+        timers.wrap(base._link, "next_state", "wait for the next state (the simulator and noise injector)")
         timers.wrap(base, "_receive", "take the state and the truth (includes the wait)")
         timers.wrap(base, "_observation", "build the observation")
         timers.wrap(base, "_judge_truth", "metrics and reward (inhand_controller.Judge)")

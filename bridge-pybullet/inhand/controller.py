@@ -10,7 +10,6 @@ inhand's controller process does; an exception of the class ends the run, its tr
 written to the run directory."""
 
 import argparse
-import ctypes
 import importlib
 import importlib.util
 import pathlib
@@ -101,10 +100,8 @@ class Runner:
 
 
 def run(args, inhand, contract):
-    from inhand_controller import check_state
-
     from .episode import Episode, Reference, brief_of
-    from .lockstep import STATE_BYTES, ControllerLink, hold
+    from .lockstep import ControllerLink, hold
     from .sensed import Sensed
 
     module, name = spec_of(args.controller, contract)
@@ -117,35 +114,32 @@ def run(args, inhand, contract):
         raise UserError(f"{name}() raised {type(e).__name__}: {e}") from e
     runner = Runner(instance, name, out)
     runner.call("reset", episode)
-    link = ControllerLink(args.run_id, args.sim, args.peer_timeout_ms / 1000, args.startup_timeout_ms / 1000)
+    link = ControllerLink(args.run_id, args.sim, args.peer_timeout_ms / 1000, args.startup_timeout_ms / 1000,
+                          events=args.events)
     reference = Reference(episode)
     limits = episode.joint_limits_rad
     last = None
     # The reference a held command carries: the last sound state's (a corrupt pose is no reference).
     last_reference = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    sensed = Sensed.at(link.link.state_address)
+    state = link.state
     try:
         while True:
-            sample, state, received = link.next_state()
-            try:
-                seq = state.header.seq
-                if state.header.phase == frames.PHASE_DONE:
-                    link.finish()
-                    return link.processed
-                address = ctypes.addressof(state)
-                problem = check_state(ctypes.string_at(address, STATE_BYTES))
-                flags = 0
-                if problem is None:
-                    targets = runner.targets(Sensed.at(address), seq)
-                else:
-                    link.counts[problem.split(":")[0]] += 1
-                    targets, flags = hold(last, state, limits), frames.COMMAND_FLAG_HELD
-                if problem is None:
-                    pose = state.object_pose_palm
-                    last_reference = reference.at(seq, pose.position_m, pose.orientation_xyzw)
-                link.answer(state, targets, received, flags=flags, reference=last_reference)
-                last = targets
-            finally:
-                sample.delete()
+            # A state that fails the frame checks is counted by the link and answered by holding.
+            problem = link.next_state()
+            if link.done:
+                link.finish()
+                return link.processed
+            seq = state.header.seq
+            flags = 0
+            if problem is None:
+                targets = runner.targets(sensed, seq)
+                pose = state.object_pose_palm
+                last_reference = reference.at(seq, pose.position_m, pose.orientation_xyzw)
+            else:
+                targets, flags = hold(last, state, limits), frames.COMMAND_FLAG_HELD
+            link.answer(targets, flags=flags, reference=last_reference)
+            last = targets
     finally:
         link.close()
 

@@ -24,11 +24,11 @@ from gymnasium import spaces
 from bridge_pybullet import __main__ as bridge_cli
 from bridge_pybullet import frames
 
-from inhand_controller import SUCCESS_ERROR_RATIO, check_state
+from inhand_controller import SUCCESS_ERROR_RATIO
 
 from .episode import Episode, Reference, brief_of
 from .options import RunOptions
-from .lockstep import STATE_BYTES, ControllerLink, hold, joint_targets_problem, wait_for_exit
+from .lockstep import ControllerLink, hold, joint_targets_problem, wait_for_exit
 
 # Phase numbers of the observation: grasp 0, stabilise 1, manipulate 2, done 3.
 PHASE_INDEX = {frames.PHASE_GRASP: 0, frames.PHASE_STABILISE: 1, frames.PHASE_MANIPULATE: 2, frames.PHASE_DONE: 3}
@@ -68,7 +68,7 @@ class InHandEnv(gymnasium.Env):
 
     def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
                  force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=600_000,
-                 startup_timeout_ms=20000):
+                 startup_timeout_ms=20000, pin=True):
         self.inhand = bridge_cli.find_inhand(inhand)
         self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])
         # Every option a run of the launcher takes; None is the command line's default.
@@ -101,6 +101,10 @@ class InHandEnv(gymnasium.Env):
             "phase": spaces.Discrete(len(PHASE_INDEX)),
             "time_s": spaces.Box(low=0.0, high=np.inf, shape=(1,), dtype=np.float64),
         })
+        # Whether each step runs on the run's loop core (see `step`); the caller's own cores.
+        self.pin = pin
+        self._cores = os.sched_getaffinity(0)
+        self._core = None
         self._launcher = None
         self._link = None
         self._log = None
@@ -133,20 +137,17 @@ class InHandEnv(gymnasium.Env):
         self._done = False
 
     def _receive(self):
-        """The next sensed state and its ground truth, copied out of shared memory."""
+        """The next sensed state and its ground truth, copied out of the link."""
         try:
-            sample, state, received = self._link.next_state(started=lambda: self._launcher.poll() is None)
+            self._state_check = self._link.next_state(started=lambda: self._launcher.poll() is None)
         except Exception as e:
             self._abort()
             raise RuntimeError(f"inhand/InHand-v0: {e}{self._launcher_words()}") from e
-        try:
-            self._state = frames.SimState.from_buffer_copy(state)
-            self._sensed_bytes = ctypes.string_at(ctypes.addressof(state), STATE_BYTES)
-        finally:
-            sample.delete()
-        self._received = received
-        self._truth = self._link.truth(self._state.header.seq)
-        self._truth_bytes = bytes(self._truth) if self._truth is not None else None
+        link = self._link.link
+        self._sensed_bytes = link.state_bytes()
+        self._state = frames.SimState.from_buffer_copy(self._sensed_bytes)
+        self._truth_bytes = link.truth_bytes()
+        self._truth = None if self._truth_bytes is None else frames.GroundTruth.from_buffer_copy(self._truth_bytes)
         return self._state
 
     def _observation(self, state):
@@ -175,7 +176,7 @@ class InHandEnv(gymnasium.Env):
 
     def _info(self):
         info = {"seq": self._state.header.seq, "failure": self._judge.failure,
-                "state_check": check_state(self._sensed_bytes),
+                "state_check": self._state_check,
                 "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
         if self._truth is not None:
             truth = np.frombuffer(self._truth_bytes, dtype=GROUND_TRUTH_DTYPE)[0]
@@ -206,10 +207,9 @@ class InHandEnv(gymnasium.Env):
         return reward
 
     def _answer(self, targets, flags=0):
-        command = self._link.answer(self._state, targets, self._received, flags=flags,
-                                    reference=self._reference_pose, keep=True)
+        self._link.answer(targets, flags=flags, reference=self._reference_pose)
         self._last_targets = targets
-        return bytes(command)
+        return self._link.link.command_bytes()
 
     def _finish(self):
         """The run's end: the rejection counts to the recorder, then the processes' exit."""
@@ -270,6 +270,7 @@ class InHandEnv(gymnasium.Env):
         episode_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31))
         self._start(episode_seed)
         state = self._receive()
+        self._core = self._loop_core() if self.pin else None
         observation = self._observation(state)
         # The first cycle's truth is judged with the first command, in `step`.
         return observation, self._info()
@@ -283,10 +284,30 @@ class InHandEnv(gymnasium.Env):
         """The normalised action of joint targets (rad): `targets_of`'s inverse."""
         return np.clip(2.0 * (np.asarray(targets) - self.low) / (self.high - self.low) - 1.0, -1.0, 1.0)
 
+    def _loop_core(self):
+        """The core the run's loop runs on (the launcher's `placement.json`), or None."""
+        try:
+            core = json.loads((self.out / "placement.json").read_text()).get("controller_core")
+        except (OSError, ValueError):
+            return None
+        return {core} if isinstance(core, int) and core in self._cores else None
+
     def step(self, action):
         if self._link is None or self._done:
             raise RuntimeError("inhand/InHand-v0: step() after the episode ended: call reset()")
         check_action(action)
+        # The step runs on the loop's core, where handing over to the simulator is a context
+        # switch (across cores of a virtual machine, a wake-up costs tens of µs); between
+        # steps the caller's thread has its own cores back.
+        if self._core is not None:
+            os.sched_setaffinity(0, self._core)
+        try:
+            return self._step(action)
+        finally:
+            if self._core is not None:
+                os.sched_setaffinity(0, self._cores)
+
+    def _step(self, action):
         command = self._answer(self.targets_of(action))
         reward = self._judge_truth(command)
         state = self._receive()

@@ -1,8 +1,8 @@
-"""The controller's side of a run's lockstep, as the Rust stage runtime speaks it
-(`shared/runtime/src/stage`): take this run's next sensed state (another run's and repeats
-are counted and dropped, skipped cycles counted as gaps), answer it with one command, and at
-the last state (phase done) send the rejection counts to the recorder. A silent upstream or a
-dead peer ends the wait with an error naming its process.
+"""The controller's side of a run's lockstep: `inhand_controller.Link`, the Rust runtime's
+controller link (`shared/runtime/src/stage/link.rs`), which keeps the rules — this run's
+frames only, each cycle once and in order, the frame checks, a silent or dead peer named, the
+rejection counts to the recorder after the last state — and waits on the run's own events.
+Here only what Python adds: the state and the command as ctypes frames over the link's memory.
 
 The user's Python controller process and the Gymnasium environment both speak through it."""
 
@@ -10,118 +10,61 @@ import ctypes
 import subprocess
 
 import numpy as np
+from inhand_controller import Link, LinkError  # noqa: F401 - LinkError is the link's error for callers
 
 from bridge_pybullet import frames
-from bridge_pybullet.transport import (
-    COMMAND, CONTROLLER, CONTROLLER_REJECTIONS, GROUND_TRUTH, SENSED_STATE, SIMULATOR, STREAMS, Node, PeerSilent,
-    TransportError,
-    consumers, monotonic_ns, process_names, settle, woken_by,
-)
 
 JOINT_BYTES = ctypes.sizeof(ctypes.c_double) * frames.JOINTS
-STATE_BYTES = ctypes.sizeof(frames.SimState)
 POSE_BYTES = ctypes.sizeof(frames.Pose)
-# The rejection counts' keys, in the report frame's order (checked against the contract).
-OTHER_RUN, REPEATS, NON_FINITE, OUT_OF_RANGE, GAPS = frames.REJECTION_KEYS
-# Whom a silent input names.
-SENSED_PRODUCER = STREAMS[SENSED_STATE]["producer"]
 
 
 class ControllerLink:
-    """The controller's node and ports in run `run_id` (its frames' tag, its timeouts), on
-    engine `sim` (to name the simulator's process). With `truth`, it also reads the ground
-    truth (the Gymnasium environment's `info`; never a controller's)."""
+    """The controller's link to run `run_id` on engine `sim` (its frames' tag, its timeouts;
+    `events` the run's wake-ups, by default the engine's). With `truth`, it also reads the
+    ground truth (the Gymnasium environment's `info`; never a controller's)."""
 
-    def __init__(self, run_id, sim, peer_timeout_s, startup_timeout_s, truth=False):
-        self.node = Node(run_id, CONTROLLER)
-        self.names = process_names(sim)
-        self.peer_timeout_s, self.startup_timeout_s = peer_timeout_s, startup_timeout_s
-        self.wake = self.node.wake(CONTROLLER)
-        self.wake.names = self.names
-        # Inputs before outputs: the command publisher tells the simulator this controller is up.
-        self.sensed = self.node.inbox(SENSED_STATE, frames.SimState)
-        self.truths = self.node.inbox(GROUND_TRUTH, frames.GroundTruth) if truth else None
-        self.rejections = self.node.outbox(CONTROLLER_REJECTIONS, frames.RejectionReport,
-                                           consumers(CONTROLLER_REJECTIONS))
-        self.commands = self.node.outbox(COMMAND, frames.JointCommand, consumers(COMMAND))
-        self.command_wakes = woken_by(COMMAND)
-        self.node.notifier(SIMULATOR).notify()
-        settle()
-        self.counts = {key: 0 for key in frames.REJECTION_KEYS}
-        self.last_seq = None
-        self.processed = 0
+    def __init__(self, run_id, sim, peer_timeout_s, startup_timeout_s, truth=False, events=None):
+        self.link = Link(run_id, sim, peer_timeout_s, startup_timeout_s, truth=truth, events=events)
+        # Views of the link's memory: the last state taken, the command to send.
+        self.state = frames.SimState.from_address(self.link.state_address)
+        self.command = frames.JointCommand.from_address(self.link.command_address)
 
     def next_state(self, started=None):
-        """The next sensed state of this run: (its sample, the frame in shared memory, when it
-        was received). Delete the sample once answered. `started`, while the first state is
-        awaited, says whether the run's launcher is still going (the environment's)."""
-        timeout = self.startup_timeout_s if self.processed == 0 else self.peer_timeout_s
-        awaited = 0 if self.last_seq is None else self.last_seq + 1
+        """Waits for this run's next sensed state (then in `state`); returns what the frame
+        checks found in it (counted as rejected), or None. `started`, while the first state
+        is awaited, says whether the run's launcher is still going (the environment's)."""
+        return self.link.next_state(started)
 
-        def ready():
-            while (sample := self.sensed.receive()) is not None:
-                state = sample.payload().contents
-                header = state.header
-                if header.run_tag != self.node.run_tag:
-                    self.counts[OTHER_RUN] += 1
-                elif self.last_seq is not None and header.seq <= self.last_seq:
-                    self.counts[REPEATS] += 1
-                else:
-                    if self.last_seq is not None:
-                        self.counts[GAPS] += header.seq - self.last_seq - 1
-                    self.last_seq = header.seq
-                    return sample, state, monotonic_ns()
-                sample.delete()
-            if started is not None and self.processed == 0 and not started():
-                raise TransportError("the run ended before its first state")
-            return None
+    @property
+    def done(self):
+        """Whether the last state is the episode's last: answer it with `finish`."""
+        return self.link.done
 
-        found = self.wake.wait_until(timeout, ready)
-        if found is None:
-            raise PeerSilent(f"no {SENSED_STATE} for cycle {awaited} within {timeout} s: "
-                             f"{self.names[SENSED_PRODUCER]} stopped answering")
-        self.processed += 1
-        return found
+    @property
+    def processed(self):
+        return self.link.processed
 
-    def truth(self, seq):
-        """The ground truth of cycle `seq` (published before its state), or None."""
-        found = None
-        while (frame := self.truths.take()) is not None:
-            if frame.header.run_tag == self.node.run_tag and frame.header.seq == seq:
-                found = frame
-        return found
-
-    def answer(self, state, targets, received_ns, flags=0, reference=None, planned_force_n=None, keep=False):
-        """Sends the command answering `state`: `targets` (17 joint angles, rad), and the
-        reference pose and planned forces it carries for the log; with `keep`, returns a copy
-        of the command's frame (the environment's metrics need it)."""
-        sample, command = self.commands.loan()
-        header = command.header
-        source = state.header
-        header.seq, header.sim_time_ns, header.run_tag = source.seq, source.sim_time_ns, source.run_tag
-        header.phase, header.flags, header.recv_time_ns = source.phase, flags, received_ns
+    def answer(self, targets, flags=0, reference=None, planned_force_n=None):
+        """Sends the command answering the last state: `targets` (17 joint angles, rad), and
+        the reference pose (position, quaternion) and planned forces it carries for the log."""
+        command = self.command
         targets = np.ascontiguousarray(targets, dtype=np.float64)
         ctypes.memmove(ctypes.addressof(command.target_joint_angles_rad), targets.ctypes.data, JOINT_BYTES)
         if reference is None:
-            command.reference_pose_palm = state.object_pose_palm
+            command.reference_pose_palm = self.state.object_pose_palm
         else:
-            pose = np.concatenate(reference).astype(np.float64)
+            pose = np.ascontiguousarray(np.concatenate(reference), dtype=np.float64)
             ctypes.memmove(ctypes.addressof(command.reference_pose_palm), pose.ctypes.data, POSE_BYTES)
-        if planned_force_n is not None:
-            command.planned_force_n[:] = [float(v) for v in planned_force_n]
-        kept = frames.JointCommand.from_buffer_copy(command) if keep else None
-        header.send_time_ns = monotonic_ns()
-        self.commands.send_loaned(sample, wake=self.command_wakes)
-        return kept
+        command.planned_force_n[:] = [0.0] * frames.FINGERS if planned_force_n is None else [
+            float(v) for v in planned_force_n]
+        self.link.answer(flags)
 
     def finish(self):
         """At the last state: the rejection counts, to the recorder."""
-        header = frames.FrameHeader(run_tag=self.node.run_tag, phase=frames.PHASE_DONE, send_time_ns=monotonic_ns())
-        report = frames.RejectionReport(header=header, **self.counts)
-        self.rejections.send(report, wake=woken_by(CONTROLLER_REJECTIONS))
+        self.link.finish()
 
     def close(self):
-        self.node.close()
+        self.link.close()
 
 
 def hold(last_targets, state, limits):

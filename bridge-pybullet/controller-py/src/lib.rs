@@ -8,6 +8,8 @@
 //! `Judge`, the recorder's episode metrics step by step (the Gymnasium environment's reward,
 //! and its ending on a failure class).
 
+mod link;
+
 use ::inhand_controller::GuardedController;
 use ::inhand_controller::frames::validate::{Rejection, check_state as check};
 use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, GroundTruth, JointCommand, SimState};
@@ -148,11 +150,18 @@ fn plan_forces(
 #[pyfunction]
 fn check_state(sensed: &[u8]) -> PyResult<Option<String>> {
     let state: SimState = frame(sensed)?;
-    Ok(check(&state).err().map(|rejection| match rejection {
+    Ok(check(&state).err().map(|rejection| rejection_words(&rejection)))
+}
+
+/// A rejection as Python reads it: `non_finite: FIELD`, `out_of_range: FIELD` (the key of
+/// the rejection counts, then the field).
+fn rejection_words(rejection: &Rejection) -> String {
+    match rejection {
         Rejection::NonFinite(field) => format!("non_finite: {field}"),
         Rejection::OutOfRange(field) => format!("out_of_range: {field}"),
-        other => format!("{other:?}"),
-    }))
+        Rejection::OtherRun => "other_run".into(),
+        Rejection::Repeat => "repeats".into(),
+    }
 }
 
 /// A frame read from its bytes. Every field of the frames is a number or an array of them, so
@@ -170,9 +179,10 @@ fn frame<T: Copy>(bytes: &[u8]) -> PyResult<T> {
     Ok(unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<T>()) })
 }
 
-fn bytes_of(command: &JointCommand) -> &[u8] {
-    // SAFETY: a `#[repr(C)]` frame of plain numbers without padding: every byte is initialised.
-    unsafe { std::slice::from_raw_parts((command as *const JointCommand).cast::<u8>(), size_of::<JointCommand>()) }
+/// A frame's bytes (`SimState`, `GroundTruth`, `JointCommand`).
+fn bytes_of<T: Copy>(frame: &T) -> &[u8] {
+    // SAFETY: the frames are `#[repr(C)]` plain numbers without padding: every byte is initialised.
+    unsafe { std::slice::from_raw_parts(std::ptr::from_ref(frame).cast::<u8>(), size_of::<T>()) }
 }
 
 #[pymodule]
@@ -180,6 +190,8 @@ fn bytes_of(command: &JointCommand) -> &[u8] {
 fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
     m.add_class::<Judge>()?;
+    m.add_class::<link::Link>()?;
+    m.add("LinkError", m.py().get_type::<link::LinkError>())?;
     m.add_function(wrap_pyfunction!(check_state, m)?)?;
     m.add_function(wrap_pyfunction!(plan_forces, m)?)?;
     m.add("GROUND_TRUTH_SIZE", size_of::<GroundTruth>())?;

@@ -105,6 +105,11 @@ pub fn launch_run(run: &Run) -> Result<Summary, LaunchError> {
     let started = Instant::now();
     // Held until the run's processes have ended (this function returns).
     let cores = crate::placement::Cores::take(run.placement());
+    if run.options.controller == ControllerChoice::External {
+        let core =
+            crate::placement::core_of(run.placement(), run.options.realtime, cores.as_ref(), Component::Controller);
+        write_controller_core(&run.out, core);
+    }
     let args = run.to_args();
     let (done_tx, done_rx) = mpsc::channel();
     let mut pids = Vec::new();
@@ -374,6 +379,19 @@ pub struct ProcessUsage {
     /// Context switches: waits (voluntary) and preemptions (involuntary).
     pub voluntary_switches: u64,
     pub involuntary_switches: u64,
+}
+
+/// `DIR/placement.json` of a run with an external controller: the core its loop runs on
+/// (`controller_core`, null when unpinned). The controller moves its waits there (the
+/// Gymnasium environment does): a wake-up across the cores of a virtual machine costs tens
+/// of microseconds, on a running core a context switch.
+pub const PLACEMENT_FILE: &str = "placement.json";
+
+fn write_controller_core(out: &Path, core: Option<usize>) {
+    let text = serde_json::json!({ "controller_core": core }).to_string();
+    if let Err(e) = std::fs::write(out.join(PLACEMENT_FILE), text) {
+        tracing::warn!("{PLACEMENT_FILE}: {e}");
+    }
 }
 
 /// `DIR/processes.json`: the run's wall time as the launcher saw it and each process's usage.

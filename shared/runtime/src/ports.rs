@@ -49,6 +49,9 @@ pub enum TransportError {
     BadRunId(#[from] RunIdError),
     #[error("iceoryx2 {what}: {reason}")]
     Iceoryx { what: String, reason: String },
+    /// The caller of a pulled role broke the protocol's order (a command before any state).
+    #[error("out of order: {0}")]
+    OutOfOrder(&'static str),
     #[error("{} died (its iceoryx2 node is dead)", process_names(.dead, *.sim))]
     PeerDied { dead: Vec<Component>, sim: Engine },
     #[error(

@@ -273,8 +273,6 @@ pub enum RunError {
     FutexWithPython(&'static str),
     #[error("engine.friction_cone = \"pyramidal\": {0} has no pyramidal cones, only MuJoCo does (use --sim mujoco)")]
     PyramidalOutsideMujoco(&'static str),
-    #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
-    FutexWithPythonController(String),
     #[error("--{0} is a part of inhand's controller process, not of {1} (use --controller inhand)")]
     OnlyInhandController(&'static str, String),
     #[error("--controller python:{0}:…: no such file")]
@@ -381,15 +379,12 @@ impl RunOptions {
         Ok(Run { episode, options: self.clone(), run_id, out: self.out_dir() })
     }
 
-    /// The rules of `--controller`: a Python controller wakes on sockets, and only inhand's
-    /// controller process plays a log or injects command faults.
+    /// The rules of `--controller`: only inhand's controller process plays a log or injects
+    /// command faults.
     fn check_controller(&self) -> Result<(), RunError> {
         let controller = &self.controller;
         if !controller.is_python() {
             return Ok(());
-        }
-        if self.events == Some(Events::Futex) {
-            return Err(RunError::FutexWithPythonController(controller.process_name()));
         }
         if self.play_commands.is_some() {
             return Err(RunError::OnlyInhandController("play-commands", controller.process_name()));
@@ -490,13 +485,9 @@ impl Run {
         self.options.sim
     }
 
-    /// The wake-up events of this run: as asked, else futexes unless a Python process takes part.
+    /// The wake-up events of this run: as asked, else as its engine has them.
     pub fn events(&self) -> Events {
-        self.options.events.unwrap_or(match self.sim() {
-            _ if self.options.controller.is_python() => Events::Socket,
-            Engine::Rapier | Engine::Mujoco => Events::Futex,
-            Engine::Pybullet | Engine::MujocoPy => Events::Socket,
-        })
+        self.options.events.unwrap_or(Events::for_engine(self.sim()))
     }
 
     /// The process of `component` in this run, as messages name it.
@@ -733,12 +724,14 @@ mod tests {
             f(&mut o);
             o.resolve().err().map(|e| e.to_string()).unwrap_or_default()
         };
-        assert!(with_python(|o| o.events = Some(Events::Futex)).contains("python controller hold:Hold speaks"));
+        assert!(with_python(|o| o.events = Some(Events::Futex)).is_empty(), "the Python link wakes on futexes");
         assert!(with_python(|o| o.play_commands = Some("x.log".into())).contains("--play-commands is a part of"));
         assert!(with_python(|o| o.inject_fault = Fault::NanCommand).contains("--inject-fault is a part of"));
         assert!(with_python(|o| o.controller = "python:gone.py:X".parse().unwrap()).contains("gone.py"));
         let run = RunOptions { controller: python(), ..RunOptions::default() }.resolve().expect("valid");
-        assert_eq!(run.events(), Events::Socket, "a Python controller wakes on sockets");
+        assert_eq!(run.events(), Events::Futex, "a Python controller speaks through the Rust link");
+        let bridge = RunOptions { controller: python(), sim: Engine::Pybullet, ..RunOptions::default() };
+        assert_eq!(bridge.resolve().expect("valid").events(), Events::Socket, "the bridge wakes on sockets");
         assert_eq!(run.process_name(inhand_frames::Component::Controller), "python controller hold:Hold");
         assert_eq!(RunOptions::default().resolve().unwrap().events(), Events::Futex);
         let run = RunOptions { realtime: true, rate: 500.0, ..RunOptions::default() }.resolve().expect("valid");

@@ -218,6 +218,13 @@ impl<S: Service> RunNode<S> {
         Ok(Self { node, run_id: run_id.to_string(), run_tag, spin: false, sim: Engine::Rapier })
     }
 
+    /// The component's node in run `run_id` on engine `sim` (whose process errors name),
+    /// blocking on events: for a component that is given no run's options (the controller
+    /// link of the Python module).
+    pub fn for_engine(run_id: &str, component: Component, sim: Engine) -> Result<Self, TransportError> {
+        Ok(Self { sim, ..Self::new(run_id, component)? })
+    }
+
     /// The component's node in `run`, waiting as it says (blocking or spinning).
     pub fn for_run(run: &Run, component: Component) -> Result<Self, TransportError> {
         Ok(Self { spin: run.options.spin, sim: run.sim(), ..Self::new(&run.run_id, component)? })

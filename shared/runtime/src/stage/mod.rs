@@ -11,6 +11,7 @@
 //! `crate::sink` (the recorder, which joins the streams by cycle).
 
 pub mod ipc;
+pub mod link;
 
 use crate::peer::{PeerError, silent, waiting_for};
 pub use crate::ports::{DEAD_PEER_CHECK, Frame, Patience, Publish, Receive, TransportError, Waiter, wait_until};
@@ -83,6 +84,41 @@ pub struct StageContext {
     pub sim: Engine,
 }
 
+/// The rules every stage applies to its input before it computes anything: frames of its
+/// own run only, each cycle once and in order, skipped cycles counted as gaps.
+#[derive(Debug, Clone, Default)]
+pub struct InputGate {
+    run_tag: u64,
+    sequence: Sequence,
+    /// The cycle whose input is awaited, for naming a silent or dead upstream.
+    pub awaited: u64,
+}
+
+impl InputGate {
+    pub fn new(run_tag: u64) -> Self {
+        Self { run_tag, ..Self::default() }
+    }
+
+    /// Whether the frame with `header` is this run's next input; what it is not is counted.
+    pub fn admit(&mut self, header: &inhand_frames::FrameHeader, rejected: &mut RejectCounts) -> bool {
+        if header.run_tag != self.run_tag {
+            rejected.add(Rejection::OtherRun);
+            return false;
+        }
+        match self.sequence.accept(header.seq) {
+            Ok(skipped) => {
+                rejected.gaps += skipped;
+                self.awaited = header.seq + 1;
+                true
+            }
+            Err(rejection) => {
+                rejected.add(rejection);
+                false
+            }
+        }
+    }
+}
+
 /// Runs `stage` over its ports until the episode's last input, or the error that stopped it.
 /// The report is filled in either case.
 pub fn drive<St: Stage>(
@@ -97,9 +133,7 @@ pub fn drive<St: Stage>(
     let upstream = topology::stream(St::INPUT).producer;
     let output_stream = topology::stream(St::OUTPUT);
     let (woken, woken_by_last) = (output_stream.woken_by(false), output_stream.woken_by(true));
-    let mut sequence = Sequence::default();
-    // The cycle whose input is awaited, for naming a silent or dead upstream.
-    let mut awaited = 0;
+    let mut gate = InputGate::new(run_tag);
     let mut out = Outputs { frames: Vec::new() };
     loop {
         let timeout = if report.processed == 0 { patience.startup } else { patience.peer };
@@ -108,19 +142,8 @@ pub fn drive<St: Stage>(
             while let Some(frame) = input.take()? {
                 let received = waiter.stamp_ns();
                 let header = *frame.header();
-                if header.run_tag != run_tag {
-                    report.rejected.add(Rejection::OtherRun);
+                if !gate.admit(&header, &mut report.rejected) {
                     continue;
-                }
-                match sequence.accept(header.seq) {
-                    Ok(skipped) => {
-                        report.rejected.gaps += skipped;
-                        awaited = header.seq + 1;
-                    }
-                    Err(rejection) => {
-                        report.rejected.add(rejection);
-                        continue;
-                    }
                 }
                 let clock = Clock { seq: header.seq, sim_time_ns: header.sim_time_ns };
                 if let Err(rejection) = stage.process(clock, &frame, &mut out) {
@@ -142,11 +165,11 @@ pub fn drive<St: Stage>(
             }
             Ok(done)
         })
-        .map_err(waiting_for(St::INPUT, awaited))?;
+        .map_err(waiting_for(St::INPUT, gate.awaited))?;
         match done {
             Some(true) => return Ok(()),
             Some(false) => {}
-            None => return Err(silent(St::INPUT, awaited, timeout, upstream.process_name(sim))),
+            None => return Err(silent(St::INPUT, gate.awaited, timeout, upstream.process_name(sim))),
         }
     }
 }
