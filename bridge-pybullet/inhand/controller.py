@@ -100,7 +100,7 @@ class Runner:
 
 
 def run(args, inhand, contract):
-    from .episode import Episode, Reference, brief_of
+    from .episode import Episode, brief_of, reference_of
     from .lockstep import ControllerLink, hold
     from .sensed import Sensed
 
@@ -116,11 +116,11 @@ def run(args, inhand, contract):
     runner.call("reset", episode)
     link = ControllerLink(args.run_id, args.sim, args.peer_timeout_ms / 1000, args.startup_timeout_ms / 1000,
                           events=args.events)
-    reference = Reference(episode)
+    reference = reference_of(episode)
     limits = episode.joint_limits_rad
     last = None
     # The reference a held command carries: the last sound state's (a corrupt pose is no reference).
-    last_reference = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    last_reference = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     sensed = Sensed.at(link.link.state_address)
     state = link.state
     try:
@@ -135,7 +135,8 @@ def run(args, inhand, contract):
             if problem is None:
                 targets = runner.targets(sensed, seq)
                 pose = state.object_pose_palm
-                last_reference = reference.at(seq, pose.position_m, pose.orientation_xyzw)
+                last_reference = reference.at(state.header.phase, state.header.sim_time_ns,
+                                              [*pose.position_m, *pose.orientation_xyzw])
             else:
                 targets, flags = hold(last, state, limits), frames.COMMAND_FLAG_HELD
             link.answer(targets, flags=flags, reference=last_reference)

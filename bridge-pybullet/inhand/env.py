@@ -26,7 +26,7 @@ from bridge_pybullet import frames
 
 from inhand_controller import SUCCESS_ERROR_RATIO
 
-from .episode import Episode, Reference, brief_of
+from .episode import Episode, brief_of, reference_of
 from .options import RunOptions
 from .lockstep import ControllerLink, hold, joint_targets_problem, wait_for_exit
 
@@ -132,7 +132,7 @@ class InHandEnv(gymnasium.Env):
         self._link = ControllerLink(run_id, self.options.sim, self.peer_timeout_ms / 1000,
                                     self.startup_timeout_ms / 1000, truth=True)
         self._judge = Judge(self.episode.task, self.episode.config_json)
-        self._reference = Reference(self.episode)
+        self._reference = reference_of(self.episode)
         self._last_targets = None
         self._done = False
 
@@ -156,11 +156,10 @@ class InHandEnv(gymnasium.Env):
         f = np.frombuffer(self._sensed_bytes, dtype=np.float64)
         words = np.frombuffer(self._sensed_bytes, dtype=np.uint32)
         header = state.header
-        seq, flags = header.seq, header.flags
+        flags = header.flags
         tips = f[TIPS].reshape(frames.FINGERS, TIP_DOUBLES)
         object_pose = f[POSE].copy()
-        position, orientation = self._reference.at(seq, object_pose[:3], object_pose[3:])
-        self._reference_pose = (position, orientation)
+        self._reference_pose = self._reference.at(header.phase, header.sim_time_ns, object_pose.tolist())
         return {
             "joint_angles_rad": f[JOINTS].copy(),
             "tip_locations_palm_m": tips[:, :3].copy(),
@@ -169,7 +168,7 @@ class InHandEnv(gymnasium.Env):
             "tip_valid": ((flags & TIP_FLAGS) == 0).astype(np.int8),
             "object_pose_palm": object_pose,
             "pose_valid": np.array([not flags & frames.STATE_FLAG_POSE_INVALID], dtype=np.int8),
-            "reference_pose_palm": np.concatenate([position, orientation]),
+            "reference_pose_palm": np.array(self._reference_pose),
             "phase": PHASE_INDEX.get(header.phase, 0),
             "time_s": np.array([header.sim_time_ns * 1e-9]),
         }

@@ -63,49 +63,11 @@ def brief_of(inhand, args):
     return bridge_cli.inhand_json(inhand, ["episode", *(f"{flag}={value}" for flag, value in options if value is not None)])
 
 
-def quat_mul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
+def reference_of(episode):
+    """The episode's reference pose, cycle by cycle, as inhand's controller derives it (the
+    Rust code, `inhand_controller.Reference`): `at(phase, sim_time_ns, pose)` with the frame's
+    phase number and the sensed pose (position, quaternion x, y, z, w) gives the reference's
+    seven numbers; the sensed pose itself while grasping and at the end."""
+    from inhand_controller import Reference
 
-
-def quat_conj(q):
-    return np.array([-q[0], -q[1], -q[2], q[3]])
-
-
-def rotate(q, v):
-    return quat_mul(quat_mul(q, np.array([v[0], v[1], v[2], 0.0])), quat_conj(q))[:3]
-
-
-class Reference:
-    """The reference object pose (palm frame) cycle by cycle, from the sensed pose: none while
-    grasping, the pose at the release while stabilising, then the task's displacement (world
-    axes, about the object's origin) of the pose where the manipulation began."""
-
-    def __init__(self, episode):
-        self.episode = episode
-        self.hold = None
-        self.start = None
-
-    def at(self, seq, position, orientation):
-        """(position (3,), quaternion (4,)) of the reference at cycle `seq`, given the sensed pose."""
-        phases = self.episode.phases
-        if seq < phases["grasp_end"] or seq >= phases["total_steps"]:
-            return np.asarray(position, dtype=float), np.asarray(orientation, dtype=float)
-        if seq < phases["stabilise_end"]:
-            if self.hold is None:
-                self.hold = (np.array(position, dtype=float), np.array(orientation, dtype=float))
-            return self.hold
-        palm_p, palm_q = self.episode.palm_in_world
-        if self.start is None:
-            self.start = (palm_p + rotate(palm_q, position), quat_mul(palm_q, orientation))
-        k = min(seq - phases["stabilise_end"], len(self.episode.displacement_m) - 1)
-        world_p = self.start[0] + self.episode.displacement_m[k]
-        world_q = quat_mul(self.episode.displacement_xyzw[k], self.start[1])
-        inverse = quat_conj(palm_q)
-        return rotate(inverse, world_p - palm_p), quat_mul(inverse, world_q)
+    return Reference(episode.task, episode.config_json)

@@ -15,7 +15,6 @@ from inhand_controller import Link, LinkError  # noqa: F401 - LinkError is the l
 from bridge_pybullet import frames
 
 JOINT_BYTES = ctypes.sizeof(ctypes.c_double) * frames.JOINTS
-POSE_BYTES = ctypes.sizeof(frames.Pose)
 
 
 class ControllerLink:
@@ -46,15 +45,16 @@ class ControllerLink:
 
     def answer(self, targets, flags=0, reference=None, planned_force_n=None):
         """Sends the command answering the last state: `targets` (17 joint angles, rad), and
-        the reference pose (position, quaternion) and planned forces it carries for the log."""
+        the reference pose (seven numbers: position, quaternion x, y, z, w) and planned forces
+        it carries for the log."""
         command = self.command
         targets = np.ascontiguousarray(targets, dtype=np.float64)
         ctypes.memmove(ctypes.addressof(command.target_joint_angles_rad), targets.ctypes.data, JOINT_BYTES)
         if reference is None:
             command.reference_pose_palm = self.state.object_pose_palm
         else:
-            pose = np.ascontiguousarray(np.concatenate(reference), dtype=np.float64)
-            ctypes.memmove(ctypes.addressof(command.reference_pose_palm), pose.ctypes.data, POSE_BYTES)
+            pose = command.reference_pose_palm
+            pose.position_m[:], pose.orientation_xyzw[:] = reference[:3], reference[3:]
         command.planned_force_n[:] = [0.0] * frames.FINGERS if planned_force_n is None else [
             float(v) for v in planned_force_n]
         self.link.answer(flags)

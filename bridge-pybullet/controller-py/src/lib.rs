@@ -12,7 +12,7 @@ mod link;
 
 use ::inhand_controller::GuardedController;
 use ::inhand_controller::frames::validate::{Rejection, check_state as check};
-use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, GroundTruth, JointCommand, SimState};
+use ::inhand_controller::frames::{FINGERS, FRAME_VERSION, GroundTruth, JointCommand, Phase, Pose, SimState};
 use ::inhand_controller::model::config::{InhandConfig, Preset};
 use ::inhand_controller::model::task::Task;
 use inhand_metrics::EpisodeMetrics;
@@ -119,6 +119,39 @@ impl Judge {
     }
 }
 
+/// The reference object pose of one episode, as inhand's controller derives it: none while
+/// grasping, the pose at the release while stabilising, then the task's displacement of
+/// where the manipulation began.
+#[pyclass(module = "inhand_controller")]
+struct Reference {
+    reference: ::inhand_controller::ReferencePose,
+}
+
+#[pymethods]
+impl Reference {
+    /// `task` and `config` as `Controller` takes them (the timing decides the phases).
+    #[new]
+    #[pyo3(signature = (task, config = None, preset = "inhand"))]
+    fn new(task: &str, config: Option<&str>, preset: &str) -> PyResult<Self> {
+        let (task, config) = episode_of(task, config, preset)?;
+        Ok(Self { reference: ::inhand_controller::ReferencePose::new(task, config.timing) })
+    }
+
+    /// The reference (palm frame: position, then quaternion x, y, z, w) for a state of
+    /// `phase` (the frame's number) at `sim_time_ns` whose object pose is `pose` (the same
+    /// seven numbers); the pose itself while grasping, at the end, and for a phase number
+    /// that is none (a corrupt frame's).
+    fn at(&mut self, phase: u32, sim_time_ns: u64, pose: [f64; 7]) -> [f64; 7] {
+        let object =
+            Pose { position_m: [pose[0], pose[1], pose[2]], orientation_xyzw: [pose[3], pose[4], pose[5], pose[6]] };
+        let reference = Phase::from_raw(phase)
+            .and_then(|phase| self.reference.at(phase, sim_time_ns, &object.to_isometry()))
+            .map_or(object, |r| Pose::from_isometry(&r));
+        let (p, q) = (reference.position_m, reference.orientation_xyzw);
+        [p[0], p[1], p[2], q[0], q[1], q[2], q[3]]
+    }
+}
+
 /// A force plan as Python gets it: directions, magnitudes, centroid.
 type Plan = ([[f64; 3]; FINGERS], [f64; FINGERS], [f64; 3]);
 
@@ -191,6 +224,7 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
     m.add_class::<Judge>()?;
     m.add_class::<link::Link>()?;
+    m.add_class::<Reference>()?;
     m.add("LinkError", m.py().get_type::<link::LinkError>())?;
     m.add_function(wrap_pyfunction!(check_state, m)?)?;
     m.add_function(wrap_pyfunction!(plan_forces, m)?)?;

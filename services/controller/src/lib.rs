@@ -15,11 +15,13 @@ mod internal_motion;
 mod load;
 mod pose_estimator;
 mod position_planner;
+mod reference;
 mod tracker_slip;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
 pub use guard::GuardedController;
+pub use reference::ReferencePose;
 /// The crates of the types its API takes (frames; the model's configuration and task), so that
 /// a binding links this one crate.
 pub use {inhand_frames as frames, inhand_model as model, nalgebra};
@@ -31,7 +33,7 @@ use inhand_frames::{
     COMMAND_FLAG_NO_POSITIVE_FORCES, FINGERS, FrameHeader, JOINTS, JointCommand, Phase, Pose, SimState,
 };
 use inhand_model::config::{ControllerConfig, ForceBranchStart, TimingConfig};
-use inhand_model::hand::{ChainPose, DofVector, HandModel, palm_in_world};
+use inhand_model::hand::{ChainPose, DofVector, HandModel};
 use inhand_model::task::Task;
 use load::LoadEstimate;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -44,14 +46,11 @@ pub struct Controller {
     hand: HandModel,
     config: ControllerConfig,
     timing: TimingConfig,
-    task: Task,
     integrators: [ForceIntegrator; FINGERS],
     filter: ContactFilter,
     grip: GripAdapter,
-    /// Object pose (palm frame) when it was released: held during stabilisation.
-    hold_pose: Option<Isometry3<f64>>,
-    /// Sim time and world pose at the start of the manipulate phase.
-    manipulate_start: Option<(u64, Isometry3<f64>)>,
+    /// The reference pose, from the object pose the controller sees.
+    reference: ReferencePose,
     /// The last cycle's reference and its phase: how fast the reference itself moves.
     last_reference: Option<(Phase, Isometry3<f64>)>,
     /// The joint targets of the last command: each cycle moves them by the IK's step.
@@ -167,16 +166,15 @@ impl TactileTiming {
 
 impl Controller {
     pub fn new(hand: HandModel, config: ControllerConfig, timing: TimingConfig, task: Task) -> Self {
+        let reference = ReferencePose::new(task, timing.clone());
         Self {
             hand,
             grip: GripAdapter::new(&config),
             config,
             timing,
-            task,
             integrators: [ForceIntegrator::default(); FINGERS],
             filter: ContactFilter::default(),
-            hold_pose: None,
-            manipulate_start: None,
+            reference,
             last_reference: None,
             targets: None,
             estimator: PoseEstimator::default(),
@@ -249,20 +247,6 @@ impl Controller {
         if self.config.estimate_state && slow { self.config.contact_memory_s } else { 0.0 }
     }
 
-    /// The reference object pose (palm frame) for a state, or `None` while grasping.
-    fn reference(&mut self, phase: Phase, sim_time_ns: u64, object: &Isometry3<f64>) -> Option<Isometry3<f64>> {
-        match phase {
-            Phase::Grasp | Phase::Done => None,
-            Phase::Stabilise => Some(*self.hold_pose.get_or_insert(*object)),
-            Phase::Manipulate => {
-                let mount = palm_in_world();
-                let (start_ns, start_world) = *self.manipulate_start.get_or_insert((sim_time_ns, mount * object));
-                let t = sim_time_ns.saturating_sub(start_ns) as f64 * 1e-9;
-                Some(mount.inverse() * self.task.reference_world(&start_world, t, &self.timing))
-            }
-        }
-    }
-
     /// Each finger's force integral (N·s, eq. 6's ∫Δf, within
     /// `ControllerConfig::force_integral_bound_n_s`): how far a finger's force loop has wound
     /// up, for studies of the planner.
@@ -280,7 +264,7 @@ impl Controller {
         // Released, the object is no longer fixed: it moves with the fingertips and may slip.
         let released = matches!(phase, Phase::Stabilise | Phase::Manipulate);
         let object = self.object_pose(state, phase, released, &tip_links);
-        let reference = self.reference(phase, state.header.sim_time_ns, &object);
+        let reference = self.reference.at(phase, state.header.sim_time_ns, &object);
         let dt_s = self.timing.step_s;
         self.tactile_timing.observe(state, dt_s);
         let times = FilterTimes {
