@@ -67,6 +67,19 @@ def parse(argv, contract):
     return args
 
 
+def run_argv(args, contract):
+    """The run's options as parsed, as the launcher spells them (`--flag=value`): the command
+    line the Rust runtime reads (the bridge's own default engine made explicit)."""
+    argv = []
+    for option in contract["run_options"]:
+        value = getattr(args, option["flag"].lstrip("-").replace("-", "_"))
+        if option["takes_value"] and value is not None:
+            argv.append(f"{option['flag']}={value}")
+        elif not option["takes_value"] and value is True:
+            argv.append(option["flag"])
+    return argv
+
+
 def find_inhand(given):
     if given:
         return given
@@ -114,11 +127,7 @@ def exit_code(error):
     # The Rust link's errors (inhand_controller.LinkError) name their kind.
     if getattr(error, "exit_kind", None) in EXIT_CODES:
         return EXIT_CODES[error.exit_kind]
-    from .transport import LayoutMismatch, PeerDied, PeerSilent, PeersNotUp
-
-    kinds = [(PeerDied, "peer_died"), (PeerSilent, "peer_silent"),
-             (LayoutMismatch, "layout_mismatch"), (PeersNotUp, "peers_not_up")]
-    return next((EXIT_CODES[name] for kind, name in kinds if isinstance(error, kind)), EXIT_CODES["internal"])
+    return EXIT_CODES["internal"]
 
 
 def main(argv=None):
@@ -141,16 +150,17 @@ def main(argv=None):
         except engines.MissingEngine as e:
             raise BadInput(str(e)) from e
         scenario = scenario_of(args, inhand, contract)
-        from . import process  # the engine and iceoryx2 load only for a real run
+        from . import host  # the engine and the runtime load only for a real run
 
+        run = (host.run, scenario, run_argv(args, contract), binary, args.sim)
         if os.environ.get("INHAND_BRIDGE_PROFILE"):
             import cProfile
 
             profiler = cProfile.Profile()
-            cycles = profiler.runcall(process.run, scenario, args)
+            cycles = profiler.runcall(*run)
             profiler.dump_stats(os.environ["INHAND_BRIDGE_PROFILE"])
         else:
-            cycles = process.run(scenario, args)
+            cycles = run[0](*run[1:])
     except Exception as e:  # noqa: BLE001 - one line naming the cause, never a traceback
         print(f"{binary}: error: {e}", file=sys.stderr)
         return exit_code(e)

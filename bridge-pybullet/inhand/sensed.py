@@ -1,6 +1,6 @@
 """The sensed state as numpy sees it: views of the `SimState` frame, in place.
 
-A `Sensed` handed to a controller's `step` reads the frame where the transport holds it (its
+A `Sensed` handed to a controller's `step` reads the frame where the controller link holds it (its
 arrays are views, not copies); it is valid during that call only: copy what you keep."""
 
 import ctypes

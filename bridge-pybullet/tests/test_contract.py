@@ -1,12 +1,15 @@
 """Every name and number the bridge uses is the Rust definitions' own, as `inhand contract
 --json` prints them: a rename on either side fails here."""
 
-import os
+import json
+import pathlib
 import subprocess
 import sys
 
 from bridge_pybullet import __main__ as cli
-from bridge_pybullet import engines, frames, transport
+from bridge_pybullet import engines, frames
+
+CONTRACT_FILE = pathlib.Path(frames.__file__).with_name("contract.json")
 
 from conftest import run_json
 
@@ -26,45 +29,12 @@ def test_frames_phases_and_flags(inhand):
     assert c["iceoryx2_version"] == __import__("importlib.metadata").metadata.version("iceoryx2")
 
 
-def test_names_of_the_domain_streams_nodes_and_events(inhand):
-    c = contract(inhand)
-    assert c["domain_prefix"] == transport.PREFIX_PATTERN
-    assert c["root_path"] == transport.ROOT_PATH_PATTERN
-    config = transport.inhand_config().global_cfg
-    assert f'"{transport.ROOT_PATH_PATTERN.format(uid=os.geteuid())}"' in str(config.root_path)
-    assert set(transport.TOPICS) <= set(c["topics"])
-    for name in ("SIM_STATE", "GROUND_TRUTH", "SENSED_STATE", "COMMAND", "RECORDER_ACK", "SIMULATOR_REJECTIONS"):
-        assert getattr(transport, name) in c["topics"], name
-    run, topic, component = "RUN", "TOPIC", "noise"
-    assert transport.service_name(run, topic) == c["service_name"].format(run_id=run, topic=topic)
-    assert transport.node_name(component, run) == c["node_name"].format(component=component, run_id=run)
-    assert transport.wake_topic(component) == c["wake_topic"].format(component=component)
-    simulator = next(x for x in c["components"] if x["name"] == "simulator")
-    assert simulator["rejections_topic"] == transport.SIMULATOR_REJECTIONS
-
-
-def test_service_attributes_and_dead_peer_checks(inhand):
-    c = contract(inhand)
-    assert c["service"] == {
-        "max_publishers": transport.MAX_PUBLISHERS,
-        "max_subscribers": transport.MAX_SUBSCRIBERS,
-        "subscriber_buffer": transport.SUBSCRIBER_BUFFER,
-        "history_size": transport.HISTORY_SIZE,
-    }
-    assert c["dead_peer_check_ms"] == round(transport.DEAD_PEER_CHECK_S * 1000)
-    assert (c["recorder_batch"], c["recorder_lag"]) == (transport.RECORDER_BATCH, transport.RECORDER_LAG)
-    assert c["core_env"] == transport.CORE_ENV
-    assert c["event_id_max_value"] == transport.EVENT_ID_MAX_VALUE
-
-
 def test_process_names_rejection_keys_and_exit_codes(inhand):
     c = contract(inhand)
-    assert tuple(x["name"] for x in c["components"]) == transport.COMPONENTS
     assert set(engines.ENGINES) < set(c["engines"])
-    for component in c["components"]:
-        for engine in engines.ENGINES:
-            expected = engines.SIMULATORS[engine] if component["name"] == "simulator" else transport.BINARIES[component["name"]]
-            assert component["process"][engine] == expected
+    simulator = next(x for x in c["components"] if x["name"] == "simulator")
+    for engine in engines.ENGINES:
+        assert simulator["process"][engine] == engines.SIMULATORS[engine]
     assert tuple(c["rejection_keys"]) == frames.REJECTION_KEYS
     assert c["exit_codes"] == cli.EXIT_CODES
 
@@ -85,15 +55,14 @@ def test_the_bridge_takes_every_run_option_it_uses(inhand):
 
 
 def test_the_packages_contract_file_is_the_binarys(inhand):
-    # Every name above is derived from this file; it must be what the binary in use prints.
-    assert transport.CONTRACT == contract(inhand)
+    # For tools outside that speak iceoryx2 themselves: what the binary in use prints.
+    assert json.loads(CONTRACT_FILE.read_text()) == contract(inhand)
 
 
 def test_no_topic_is_typed_in_the_bridges_code():
-    import pathlib
     import re
 
-    topics = set(transport.CONTRACT["topics"])
-    for source in pathlib.Path(transport.__file__).parent.glob("*.py"):
+    topics = set(json.loads(CONTRACT_FILE.read_text())["topics"])
+    for source in CONTRACT_FILE.parent.glob("*.py"):
         typed = set(re.findall(r'"([a-z_/]+)"', source.read_text())) & topics
-        assert not typed, f"{source.name} types {sorted(typed)}: read them from transport.STREAMS"
+        assert not typed, f"{source.name} types {sorted(typed)}: the Rust runtime names the streams"

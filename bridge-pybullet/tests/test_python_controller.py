@@ -12,7 +12,7 @@ import time
 import pytest
 
 import inhand as inhand_package
-from bridge_pybullet import transport
+from bridge_pybullet import frames as bridge_frames
 from bridge_pybullet.log import read_log
 
 from conftest import REPO, run_json
@@ -190,8 +190,8 @@ def test_no_name_the_contract_carries_is_typed_in_the_controller_or_the_environm
     """The controller process, the environment and their helpers read every protocol name
     (topics, components, flags, engines, frame types, phases, flags' and counts' names, exit
     statuses, the controller choices) from the contract."""
-    c = transport.CONTRACT
-    names = set(c["topics"]) | set(transport.COMPONENTS) | set(c["engines"]) | set(c["phases"])
+    c = json.loads(pathlib.Path(bridge_frames.__file__).with_name("contract.json").read_text())
+    names = set(c["topics"]) | {x["name"] for x in c["components"]} | set(c["engines"]) | set(c["phases"])
     names |= set(c["command_flags"]) | set(c["state_flags"]) | set(c["rejection_keys"]) | set(c["exit_codes"])
     names |= {o["flag"] for o in c["run_options"]} | {t["name"] for t in c["layout"]["types"]}
     names |= {c["python_controller_prefix"], c["external_controller"], c["service_name"], c["node_name"]}

@@ -9,6 +9,7 @@
 //! and its ending on a failure class).
 
 mod link;
+mod source;
 
 use ::inhand_controller::GuardedController;
 use ::inhand_controller::frames::validate::{Rejection, check_state as check};
@@ -225,6 +226,7 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Judge>()?;
     m.add_class::<link::Link>()?;
     m.add_class::<Reference>()?;
+    m.add_function(wrap_pyfunction!(source::serve_simulator, m)?)?;
     m.add("LinkError", m.py().get_type::<link::LinkError>())?;
     m.add_function(wrap_pyfunction!(check_state, m)?)?;
     m.add_function(wrap_pyfunction!(plan_forces, m)?)?;

@@ -50,7 +50,7 @@ struct OnThisThread<T>(T);
 unsafe impl<T> Send for OnThisThread<T> {}
 
 /// A frame of zeros: the frames are `#[repr(C)]` plain numbers, valid for every bit pattern.
-fn zeroed<T: Copy>() -> T {
+pub(crate) fn zeroed<T: Copy>() -> T {
     // SAFETY: see above.
     unsafe { std::mem::zeroed() }
 }
@@ -100,8 +100,7 @@ impl Link {
             .find(|e| e.name() == sim)
             .ok_or_else(|| PyValueError::new_err(format!("sim {sim:?} is not an engine of inhand")))?;
         let events = match events {
-            None => Events::for_engine(engine),
-            Some("futex") => Events::Futex,
+            None | Some("futex") => Events::Futex,
             Some("socket") => Events::Socket,
             Some(other) => return Err(PyValueError::new_err(format!("events {other:?} is not one of futex, socket"))),
         };

@@ -29,6 +29,10 @@ pub trait Scene: Sized {
     fn step(&mut self);
     /// Holds the object where it started, or frees it.
     fn set_object_fixed(&mut self, fixed: bool);
+    /// Why the scene cannot go on, once it cannot (a Python engine's exception).
+    fn fault(&self) -> Option<String> {
+        None
+    }
 }
 
 /// One episode on one engine's scene.
@@ -43,8 +47,12 @@ pub struct Simulation<S> {
 
 impl<S: Scene> Simulation<S> {
     pub fn new(scenario: &Scenario, run_tag: u64) -> Result<Self, S::Error> {
-        let scene = S::for_scenario(scenario)?;
-        Ok(Self { scene, step_s: scenario.step_s, phases: scenario.phases, seq: 0, run_tag, phase: Phase::Grasp })
+        Ok(Self::with_scene(S::for_scenario(scenario)?, scenario, run_tag))
+    }
+
+    /// The episode of `scenario` on a scene built elsewhere (a Python bridge's).
+    pub fn with_scene(scene: S, scenario: &Scenario, run_tag: u64) -> Self {
+        Self { scene, step_s: scenario.step_s, phases: scenario.phases, seq: 0, run_tag, phase: Phase::Grasp }
     }
 
     /// The simulation of a validated episode (its object, task, timing and gravity).
@@ -113,5 +121,9 @@ impl<S: Scene> Source for Simulation<S> {
 
     fn advance(&mut self, command: &JointCommand) {
         Simulation::advance(self, command)
+    }
+
+    fn fault(&self) -> Option<String> {
+        self.scene.fault()
     }
 }

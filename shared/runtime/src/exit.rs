@@ -87,6 +87,7 @@ impl Classify for crate::peer::PeerError {
             PeerError::NotUp { .. } => ExitKind::PeersNotUp,
             PeerError::Silent { .. } => ExitKind::PeerSilent,
             PeerError::Died { .. } => ExitKind::PeerDied,
+            PeerError::Source(_) => ExitKind::Internal,
         }
     }
 }
@@ -107,6 +108,25 @@ impl Classify for RunError {
     }
 }
 
+/// Every component's command line: the run's options.
+#[cfg(feature = "clap")]
+#[derive(Debug, clap::Parser)]
+#[command(version)]
+struct ComponentArgs {
+    #[command(flatten)]
+    run: crate::run::RunOptions,
+}
+
+#[cfg(feature = "clap")]
+/// The run of a component whose `main` is not Rust's (the Python bridge's simulator) from its
+/// command line (without the program's name), or the kind and message of what is wrong.
+pub fn component_run(process: &'static str, argv: &[String]) -> Result<crate::run::Run, (ExitKind, String)> {
+    use clap::Parser;
+    let args = ComponentArgs::try_parse_from(std::iter::once(process.to_string()).chain(argv.iter().cloned()))
+        .map_err(|e| (ExitKind::BadInput, e.to_string().lines().next().unwrap_or_default().to_string()))?;
+    args.run.resolve_component().map_err(|e| (e.exit_kind(), e.to_string()))
+}
+
 #[cfg(feature = "clap")]
 /// The `main` of a component binary: parse the run's options, validate them, run `body`,
 /// and turn any error into one line on stderr and the exit status of its kind.
@@ -116,14 +136,6 @@ pub fn component_main<E: std::fmt::Display + Classify>(
     body: impl FnOnce(&crate::run::Run) -> Result<(), E>,
 ) -> std::process::ExitCode {
     use clap::{CommandFactory, FromArgMatches};
-
-    /// Every component's command line: the run's options.
-    #[derive(Debug, clap::Parser)]
-    #[command(version)]
-    struct ComponentArgs {
-        #[command(flatten)]
-        run: crate::run::RunOptions,
-    }
 
     crate::logging::init();
     let matches = ComponentArgs::command().name(process).about(about).get_matches();

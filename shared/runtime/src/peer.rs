@@ -20,6 +20,9 @@ pub enum PeerError {
     /// Alive, but nothing came within the timeout.
     #[error("no {what} for cycle {seq} within {seconds} s: {who} stopped answering")]
     Silent { what: String, seq: u64, seconds: f64, who: String },
+    /// The role's own source failed (a Python engine raised): not a peer's doing.
+    #[error("{0}")]
+    Source(String),
     /// Its node is dead (killed, or crashed) while this role waited for it.
     #[error("{} died (its iceoryx2 node is dead) with {what} of cycle {seq} still to come", process_names(.dead, *.sim))]
     Died { dead: Vec<Component>, sim: Engine, what: String, seq: u64 },

@@ -146,8 +146,8 @@ pub struct RunOptions {
     #[cfg_attr(feature = "clap", arg(long))]
     pub spin: bool,
     /// The wake-up events of the run's processes: `futex` (a semaphore in shared memory; the
-    /// default with rapier) or `socket` (iceoryx2's standard `ipc` service, which the Python
-    /// bridge speaks; the default and the only choice with PyBullet and MuJoCo).
+    /// default) or `socket` (iceoryx2's standard `ipc` service: for a tool of another language
+    /// that joins the run speaking iceoryx2 itself).
     #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub events: Option<Events>,
     /// Where the launcher puts the run's processes (components ignore it): `core`, the control
@@ -269,8 +269,6 @@ pub enum RunError {
     RateWithoutRealtime,
     #[error("--realtime: {0} steps in lockstep only (use --sim rapier for real time)")]
     RealtimeOnPython(&'static str),
-    #[error("--events futex: {0} speaks iceoryx2's Python binding, whose events are sockets (use --events socket)")]
-    FutexWithPython(&'static str),
     #[error("engine.friction_cone = \"pyramidal\": {0} has no pyramidal cones, only MuJoCo does (use --sim mujoco)")]
     PyramidalOutsideMujoco(&'static str),
     #[error("--{0} is a part of inhand's controller process, not of {1} (use --controller inhand)")]
@@ -360,9 +358,6 @@ impl RunOptions {
         }
         if self.realtime && self.sim.is_python() {
             return Err(RunError::RealtimeOnPython(self.sim.process_name()));
-        }
-        if self.events == Some(Events::Futex) && self.sim.is_python() {
-            return Err(RunError::FutexWithPython(self.sim.process_name()));
         }
         self.check_controller()?;
         if episode.config.engine.friction_cone == inhand_model::config::FrictionCone::Pyramidal && !self.sim.is_mujoco()
@@ -485,9 +480,11 @@ impl Run {
         self.options.sim
     }
 
-    /// The wake-up events of this run: as asked, else as its engine has them.
+    /// The wake-up events of this run: as asked, else futexes (every process of inhand, the
+    /// Python ones too, speaks through the Rust runtime; sockets are for tools of other
+    /// languages that speak iceoryx2 themselves).
     pub fn events(&self) -> Events {
-        self.options.events.unwrap_or(Events::for_engine(self.sim()))
+        self.options.events.unwrap_or(Events::Futex)
     }
 
     /// The process of `component` in this run, as messages name it.
@@ -731,7 +728,7 @@ mod tests {
         let run = RunOptions { controller: python(), ..RunOptions::default() }.resolve().expect("valid");
         assert_eq!(run.events(), Events::Futex, "a Python controller speaks through the Rust link");
         let bridge = RunOptions { controller: python(), sim: Engine::Pybullet, ..RunOptions::default() };
-        assert_eq!(bridge.resolve().expect("valid").events(), Events::Socket, "the bridge wakes on sockets");
+        assert_eq!(bridge.resolve().expect("valid").events(), Events::Futex, "the bridge speaks through the runtime");
         assert_eq!(run.process_name(inhand_frames::Component::Controller), "python controller hold:Hold");
         assert_eq!(RunOptions::default().resolve().unwrap().events(), Events::Futex);
         let run = RunOptions { realtime: true, rate: 500.0, ..RunOptions::default() }.resolve().expect("valid");

@@ -63,13 +63,6 @@ pub enum Events {
 }
 
 impl Events {
-    /// A run's events unless asked otherwise: futexes, but sockets when the simulator is a
-    /// Python bridge (iceoryx2's Python binding wakes only on sockets). A controller in
-    /// Python speaks through the Rust runtime (the Python module's link) and wakes on either.
-    pub fn for_engine(sim: inhand_frames::component::Engine) -> Self {
-        if sim.is_python() { Events::Socket } else { Events::Futex }
-    }
-
     pub fn name(self) -> &'static str {
         match self {
             Events::Futex => "futex",

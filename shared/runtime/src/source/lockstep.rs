@@ -21,6 +21,7 @@ pub(super) fn run(source: &mut dyn Source, episode: &mut Episode, report: &mut S
     let mut applied = source.observe().0.joint_angles_rad;
     loop {
         let (mut state, mut truth) = source.observe();
+        super::fault_of(source)?;
         state.header.recv_time_ns = command_received_ns;
         truth.header.recv_time_ns = command_received_ns;
         let done = publish_step(ports, &context, wakes, filter, state, truth)?;

@@ -25,6 +25,16 @@ pub trait Source {
     fn observe(&self) -> (SimState, GroundTruth);
     /// Applies the command answering the current state and advances one step.
     fn advance(&mut self, command: &JointCommand);
+    /// Why the source cannot go on, once it cannot (a Python engine that raised): the loop
+    /// then ends with it. A Rust engine never fails.
+    fn fault(&self) -> Option<String> {
+        None
+    }
+}
+
+/// The source's fault, if it has one, as the error that ends its loop.
+fn fault_of(source: &dyn Source) -> Result<(), PeerError> {
+    source.fault().map_or(Ok(()), |f| Err(PeerError::Source(f)))
 }
 
 /// What the source lets through to the joints: commands of this run, for the cycle at hand,

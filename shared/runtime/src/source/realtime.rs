@@ -40,6 +40,7 @@ pub(super) fn run(
     let mut lateness = Duration::ZERO;
     loop {
         let (state, mut truth) = source.observe();
+        super::fault_of(source)?;
         let seq = state.header.seq;
         let tick = start + period.mul_f64(seq as f64);
         truth.late_commands = counts.late_commands;
