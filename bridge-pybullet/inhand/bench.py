@@ -2,9 +2,10 @@
 (a constant action), beside the loop rate of inhand's own controller process in the same run,
 alternated episode by episode (the machine's load drifts): medians of `--runs` episodes each.
 
-Rows: `inhand run` with the Rust controller (futex events, the default on rapier), the same
-with socket events (iceoryx2's standard events, which every Python process speaks), a Python
-controller process (`--controller python:…`, the same trivial policy), and the environment.
+Rows: `inhand run` with the Rust controller (futex events, the default), the same with socket
+events (iceoryx2's standard events, which a tool of another language speaks), a Python
+controller process (`--controller python:…`, the same trivial policy), and the environment
+(both through the Rust controller link, on futexes).
 Loop rates are the recorder's log's (cycles between the first and last state's send stamps,
 as `inhand crossval` computes them); the environment's steps/s is `step()` calls per second of
 its caller's wall time. Then where an environment step's time goes."""
