@@ -86,6 +86,7 @@ class InHandEnv(gymnasium.Env):
         self.out = pathlib.Path(out) if out is not None else pathlib.Path(tempfile.mkdtemp(prefix="inhand-gym-"))
         limits = self.episode.joint_limits_rad
         self.low, self.high = limits[:, 0], limits[:, 1]
+        self._middle, self._half_range = 0.5 * (self.low + self.high), 0.5 * (self.high - self.low)
         self.action_space = spaces.Box(-1.0, 1.0, (frames.JOINTS,), np.float32)
         unbounded = dict(low=-np.inf, high=np.inf, dtype=np.float64)
         fingers = frames.FINGERS
@@ -101,10 +102,8 @@ class InHandEnv(gymnasium.Env):
             "phase": spaces.Discrete(len(PHASE_INDEX)),
             "time_s": spaces.Box(low=0.0, high=np.inf, shape=(1,), dtype=np.float64),
         })
-        # Whether each step runs on the run's loop core (see `step`); the caller's own cores.
+        # Whether each step's hand-over runs on the run's loop core (see `reset`).
         self.pin = pin
-        self._cores = os.sched_getaffinity(0)
-        self._core = None
         self._launcher = None
         self._link = None
         self._log = None
@@ -152,18 +151,19 @@ class InHandEnv(gymnasium.Env):
 
     def _observation(self, state):
         # The frame's bytes seen as 8-byte floats and 4-byte words: plain slices, no per-field
-        # lookups (the frame is `#[repr(C)]` with 8-byte alignment throughout).
-        f = np.frombuffer(self._sensed_bytes, dtype=np.float64)
-        words = np.frombuffer(self._sensed_bytes, dtype=np.uint32)
+        # lookups (the frame is `#[repr(C)]` with 8-byte alignment throughout). One copy, so
+        # that the observation's arrays are writable views of the caller's own.
+        f = np.frombuffer(self._sensed_bytes, dtype=np.float64).copy()
+        words = f.view(np.uint32)
         header = state.header
         flags = header.flags
         tips = f[TIPS].reshape(frames.FINGERS, TIP_DOUBLES)
-        object_pose = f[POSE].copy()
+        object_pose = f[POSE]
         self._reference_pose = self._reference.at(header.phase, header.sim_time_ns, object_pose.tolist())
         return {
-            "joint_angles_rad": f[JOINTS].copy(),
-            "tip_locations_palm_m": tips[:, :3].copy(),
-            "tip_forces_n": tips[:, 3].copy(),
+            "joint_angles_rad": f[JOINTS],
+            "tip_locations_palm_m": tips[:, :3],
+            "tip_forces_n": tips[:, 3],
             "tip_in_contact": (words[IN_CONTACT] != 0).astype(np.int8),
             "tip_valid": ((flags & TIP_FLAGS) == 0).astype(np.int8),
             "object_pose_palm": object_pose,
@@ -269,15 +269,18 @@ class InHandEnv(gymnasium.Env):
         episode_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31))
         self._start(episode_seed)
         state = self._receive()
-        self._core = self._loop_core() if self.pin else None
+        # Each step's hand-over to the simulator runs on the loop's core, where it is a context
+        # switch (across cores of a virtual machine a wake-up costs tens of µs); between steps
+        # the caller's thread has its own cores.
+        if self.pin:
+            self._link.link.pin_hand_overs(self._loop_core())
         observation = self._observation(state)
         # The first cycle's truth is judged with the first command, in `step`.
         return observation, self._info()
 
     def targets_of(self, action):
         """The joint targets (rad) of a normalised action: -1 each joint's lower limit, 1 its upper."""
-        action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        return self.low + (action + 1.0) * 0.5 * (self.high - self.low)
+        return self._middle + self._half_range * np.clip(action, -1.0, 1.0)
 
     def action_of(self, targets):
         """The normalised action of joint targets (rad): `targets_of`'s inverse."""
@@ -289,24 +292,12 @@ class InHandEnv(gymnasium.Env):
             core = json.loads((self.out / "placement.json").read_text()).get("controller_core")
         except (OSError, ValueError):
             return None
-        return {core} if isinstance(core, int) and core in self._cores else None
+        return core if isinstance(core, int) and core in os.sched_getaffinity(0) else None
 
     def step(self, action):
         if self._link is None or self._done:
             raise RuntimeError("inhand/InHand-v0: step() after the episode ended: call reset()")
         check_action(action)
-        # The step runs on the loop's core, where handing over to the simulator is a context
-        # switch (across cores of a virtual machine, a wake-up costs tens of µs); between
-        # steps the caller's thread has its own cores back.
-        if self._core is not None:
-            os.sched_setaffinity(0, self._core)
-        try:
-            return self._step(action)
-        finally:
-            if self._core is not None:
-                os.sched_setaffinity(0, self._cores)
-
-    def _step(self, action):
         command = self._answer(self.targets_of(action))
         reward = self._judge_truth(command)
         state = self._receive()

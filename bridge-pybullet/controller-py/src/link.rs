@@ -70,6 +70,17 @@ pub struct Link {
     has_truth: bool,
     command: Box<JointCommand>,
     problem: Option<String>,
+    /// The run's loop core and this thread's own cores, while the hand-overs are pinned.
+    pinned: Option<(usize, libc::cpu_set_t)>,
+}
+
+/// This thread's cores.
+fn own_cores() -> Option<libc::cpu_set_t> {
+    // SAFETY: a zeroed cpu_set_t is a valid set for sched_getaffinity to fill in.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        (libc::sched_getaffinity(0, size_of::<libc::cpu_set_t>(), &mut set) == 0).then_some(set)
+    }
 }
 
 impl Link {
@@ -123,6 +134,7 @@ impl Link {
             has_truth: false,
             command: Box::new(zeroed()),
             problem: None,
+            pinned: None,
         })
     }
 
@@ -145,6 +157,10 @@ impl Link {
                 .0
                 .map_err(|e| link_error(py, &e))?;
             if let Some(taken) = taken {
+                if let Some((_, own)) = &self.pinned {
+                    // SAFETY: sched_setaffinity of this thread to the set it had.
+                    unsafe { libc::sched_setaffinity(0, size_of::<libc::cpu_set_t>(), own) };
+                }
                 *self.state = taken.state;
                 self.has_truth = taken.truth.is_some();
                 *self.truth = taken.truth.unwrap_or(GroundTruth::ZERO);
@@ -217,6 +233,9 @@ impl Link {
     /// (held, clamped); its header's cycle, time, run and stamps are set here.
     #[pyo3(signature = (flags = 0))]
     fn answer(&mut self, py: Python<'_>, flags: u32) -> PyResult<()> {
+        if let Some((core, _)) = self.pinned {
+            let _ = inhand_runtime::placement::pin(0, core);
+        }
         self.command.header.flags = flags;
         let command = *self.command;
         let links = self.links()?;
@@ -251,6 +270,15 @@ impl Link {
     fn processed(&mut self) -> PyResult<u64> {
         let links = self.links()?;
         Ok(on_link!(links, l => l.processed()))
+    }
+
+    /// Runs each hand-over — from `answer` until `next_state` has the next state — on `core`
+    /// (the run's loop core, where handing over to the simulator is a context switch; across
+    /// the cores of a virtual machine a wake-up costs tens of µs). Between them the thread has
+    /// its own cores back. None stops it.
+    #[pyo3(signature = (core))]
+    fn pin_hand_overs(&mut self, core: Option<usize>) {
+        self.pinned = core.and_then(|core| own_cores().map(|own| (core, own)));
     }
 
     /// Drops the ports and the node now (Python would leave it to the collector).
