@@ -134,6 +134,10 @@ pub enum Command {
         /// The configuration to print (or to fill the checked file's missing keys from).
         #[arg(long, value_enum, default_value = "inhand")]
         preset: Preset,
+        /// Print every key instead (its default, the paper preset's value, its range, unit and
+        /// meaning) as Markdown: docs/config.md.
+        #[arg(long, conflicts_with = "check")]
+        markdown: bool,
     },
 }
 
@@ -189,7 +193,11 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Scene { episode, run_id } => commands::introspect::print_scene(&episode, run_id.as_deref()),
-        Command::Config { check, preset } => {
+        Command::Config { markdown: true, .. } => {
+            print!("{}", InhandConfig::markdown());
+            Ok(())
+        }
+        Command::Config { check, preset, .. } => {
             let config = InhandConfig::load(preset, check.as_deref()).map_err(BadInput::cause)?;
             print!("{}", config.to_toml());
             Ok(())
