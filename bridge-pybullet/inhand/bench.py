@@ -8,7 +8,12 @@ controller process (`--controller python:…`, the same trivial policy), and the
 (both through the Rust controller link, on futexes).
 Loop rates are the recorder's log's (cycles between the first and last state's send stamps,
 as `inhand crossval` computes them); the environment's steps/s is `step()` calls per second of
-its caller's wall time. Then where an environment step's time goes."""
+its caller's wall time. Then where an environment step's time goes.
+
+`--vector 1,2,4`: instead, `gymnasium.make_vec` with that many environments at once (one
+synchronously, more in worker processes), each with the `ResidualOnInhand` wrapper at a zero
+residual (inhand's controller, so that every episode runs its whole length), `--steps` steps
+each: total steps per second."""
 
 import argparse
 import json
@@ -94,15 +99,47 @@ def env_episode(env, seed, timers=None):
     return steps / (time.perf_counter() - start), env.unwrapped.out
 
 
+def vector_rates(engine, counts, steps):
+    """Total `step()` calls per second of `make_vec` with each count of environments."""
+    import gymnasium
+
+    from .env import ResidualOnInhand
+
+    rates = {}
+    for n in counts:
+        mode = "sync" if n == 1 else "async"
+        envs = gymnasium.make_vec("inhand/InHand-v0", num_envs=n, vectorization_mode=mode,
+                                  wrappers=[ResidualOnInhand], sim=engine)
+        envs.reset(seed=list(range(n)))
+        action = np.zeros((n, *envs.single_action_space.shape), dtype=np.float32)
+        start = time.perf_counter()
+        for _ in range(steps):
+            envs.step(action)
+        rates[n] = n * steps / (time.perf_counter() - start)
+        envs.close()
+        print(f"  {n} environment{'s' if n > 1 else ''} ({mode}): {rates[n]:7.0f} steps/s in total", flush=True)
+    return rates
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m inhand.bench", description=__doc__)
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--engine", default=None, help="the simulator's engine (default: inhand run's, rapier)")
     p.add_argument("--json", help="also write the figures to this file")
+    p.add_argument("--vector", help="numbers of environments at once, e.g. 1,2,4: make_vec's total rate instead")
+    p.add_argument("--steps", type=int, default=6000, help="with --vector: steps per environment")
     args = p.parse_args(argv)
     import gymnasium
 
     import inhand  # noqa: F401 - registers the environment
+
+    if args.vector:
+        counts = [int(n) for n in args.vector.split(",")]
+        print(f"make_vec, {args.steps} steps per environment, a zero residual on inhand's controller:")
+        rates = vector_rates(args.engine, counts, args.steps)
+        if args.json:
+            pathlib.Path(args.json).write_text(json.dumps({"steps_per_s": rates}, indent=1))
+        return
 
     inhand_bin = bridge_cli.find_inhand(None)
     work = pathlib.Path(tempfile.mkdtemp(prefix="inhand-bench-"))
