@@ -3,12 +3,22 @@ placements and both event kinds, each under a hang timeout. Every episode must e
 summary judged by the recorder — a success, or a failure it judged (a failure class, or the
 final error above the bound) — and `inhand`'s exit status must agree with it; anything else (a hang, a missing summary, a crash, a status
 without a class) is unexplained. Prints one line per 500 episodes and the totals; exit 1 on any
-hang or unexplained failure. Usage: [SIM=rapier|mujoco] python3 scripts/soak.py [N] [OUT]"""
+hang or unexplained failure. Usage: [SIM=rapier|mujoco] python3 scripts/soak.py [N] [OUT]
+
+`MIX=1` mixes in what runs through the Python binding of the runtime: every engine (rapier,
+MuJoCo in Rust, PyBullet, MuJoCo in Python) and, every other episode, a Python controller
+(`examples/hold.py`, which holds: its episodes end with the final error above the bound), and
+every fifth episode `kill -9` of one of the run's processes at a random moment. A killed
+run is explained when `inhand` exits 1 saying which process died and its summary (written from
+the log) says `component_died`, or, killed as the episode ended, is the one the recorder had
+written; the killed process's shared memory is removed by the launcher.
+The Python engines and controller need the bridge's environment (`bash scripts/setup-bridge.sh`)."""
 
 import itertools
 import json
 import os
 import pathlib
+import random
 import shutil
 import subprocess
 import sys
@@ -20,6 +30,9 @@ INHAND = pathlib.Path(os.environ.get("INHAND_BIN", REPO / "target" / "release" /
 HANG_S = 60
 # The engine under test (`SIM`): rapier, or MuJoCo in Rust; both step on futex or socket events.
 SIM = os.environ.get("SIM", "rapier")
+MIX = os.environ.get("MIX") == "1"
+ENGINES = ("rapier", "mujoco", "pybullet", "mujoco-py")
+HOLD = f"python:{REPO / 'bridge-pybullet' / 'examples' / 'hold.py'}:Hold"
 
 # Short episodes (the default phases, a quicker motion and hold) so that thousands fit an hour.
 CONFIG = """[timing]
@@ -27,6 +40,33 @@ motion_s = 0.3
 figure_eight_s = 1.0
 hold_s = 0.2
 """
+
+
+class Killed:
+    """A finished run whose process `killed` (or None: it ended first) was killed."""
+
+    def __init__(self, returncode, stderr, killed):
+        self.returncode, self.stderr, self.killed = returncode, stderr, killed
+
+
+def run_killing(args, chance):
+    """Runs `args`, and `kill -9`s one of the launcher's children at a random moment."""
+    launcher = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(chance.uniform(0.05, 0.4))
+    children = subprocess.run(["pgrep", "-P", str(launcher.pid)], capture_output=True, text=True).stdout.split()
+    killed = None
+    if children:
+        victim = chance.choice(children)
+        name = pathlib.Path(f"/proc/{victim}/cmdline")
+        try:
+            words = name.read_bytes().split(b"\0")
+            killed = " ".join(w.decode() for w in words[:3])
+            os.kill(int(victim), 9)
+        except (OSError, ValueError):
+            killed = None
+    _, stderr = launcher.communicate(timeout=HANG_S)
+    # A process killed as the episode ended may leave a run that succeeded: judged as any other.
+    return Killed(launcher.returncode, stderr, killed if launcher.returncode != 0 else None)
 
 
 def main():
@@ -43,22 +83,38 @@ def main():
     shm_before = set(pathlib.Path("/dev/shm").glob("inhand_*"))
     tally = {"success": 0, "classed": {}, "hangs": 0, "unexplained": []}
     started = time.monotonic()
+    chance = random.Random(7)
     for k in range(n):
         placement, events, obj, motion = next(combos)
         run_dir = out / "runs" / f"{k}"
-        args = [str(INHAND), "run", "--sim", SIM, "--object", obj, "--motion", motion, "--seed", str(k), "--config", str(config),
+        sim = ENGINES[(k // 2) % len(ENGINES)] if MIX else SIM
+        args = [str(INHAND), "run", "--sim", sim, "--object", obj, "--motion", motion, "--seed", str(k), "--config", str(config),
                 "--placement", placement, "--events", events, "--out", str(run_dir), "--json"]
         if k % 2:
             args += ["--pos-noise", "0.005", "--force-noise", "0.3"]
+        if MIX and k % 2:
+            args += [f"--controller={HOLD}"]
+        kill = MIX and k % 5 == 4
         try:
-            done = subprocess.run(args, capture_output=True, text=True, timeout=HANG_S)
+            done = run_killing(args, chance) if kill else subprocess.run(args, capture_output=True, text=True, timeout=HANG_S)
         except subprocess.TimeoutExpired:
             tally["hangs"] += 1
             tally["unexplained"].append((k, " ".join(args[2:]), f"no end within {HANG_S} s"))
             continue
         summary_file = run_dir / "summary.json"
         why = None
-        if not summary_file.is_file():
+        if kill and done.killed is None:
+            done = subprocess.CompletedProcess(args, done.returncode, "", done.stderr)
+        if kill and getattr(done, "killed", None) is not None:
+            tally["killed"] = tally.get("killed", 0) + 1
+            summary = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
+            last = done.stderr.strip().splitlines()[-1:] or [""]
+            # Killed as it ended, a run keeps the summary the recorder had written (the run still
+            # fails: a process of it died, and what it had left to write is missing).
+            judged = summary.get("failure") == "component_died" or summary.get("success") is not None
+            if done.returncode != 1 or not judged or "died" not in last[0]:
+                why = f"killed {done.killed}: exit {done.returncode}, failure {summary.get('failure')}: {last[0][-200:]}"
+        elif not summary_file.is_file():
             why = f"no summary (exit {done.returncode}): {done.stderr.strip()[-300:]}"
         else:
             summary = json.loads(summary_file.read_text())
@@ -83,7 +139,7 @@ def main():
                   f"{len(tally['unexplained'])} unexplained", flush=True)
     wall = time.monotonic() - started
     print(json.dumps({"episodes": n, "wall_s": round(wall), "successes": tally["success"],
-                      "classed_failures": tally["classed"], "hangs": tally["hangs"],
+                      "classed_failures": tally["classed"], "killed": tally.get("killed", 0), "hangs": tally["hangs"],
                       "unexplained": tally["unexplained"][:20], "unexplained_count": len(tally["unexplained"])}))
     left = set(pathlib.Path("/dev/shm").glob("inhand_*")) - shm_before
     print(f"files the soak left in /dev/shm: {len(left)}")

@@ -333,8 +333,15 @@ impl Exit {
         if let Cause::Stalled(_) = cause {
             return LaunchError::Stalled { binary: binary.into(), peer_timeout_ms };
         }
-        let silent = if matches!(self.ending, Ending::Killed(_)) { "it died without a word" } else { "no message" };
-        let message = self.last_line.clone().unwrap_or_else(|| silent.to_string());
+        let killed = matches!(self.ending, Ending::Killed(_));
+        let silent = if killed { "it died without a word" } else { "no message" };
+        // What a killed process printed last is no cause unless it is its error (a banner, or
+        // "episode done" as it was exiting, is not).
+        let message = self
+            .last_line
+            .clone()
+            .filter(|line| !killed || line.contains("error:"))
+            .unwrap_or_else(|| silent.to_string());
         // A component that refused its input (a Python controller's missing class, say) makes
         // the run's input bad, as the launcher's own checks do.
         let bad_input = self.ending == Ending::Exited(Some(ExitKind::BadInput));
@@ -455,6 +462,19 @@ mod tests {
         std::fs::write(&path, format!("#!/bin/sh\n{body}\n")).unwrap();
         std::fs::set_permissions(&path, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
         path
+    }
+
+    #[test]
+    fn a_killed_process_is_named_by_its_death_not_by_what_it_printed_last() {
+        use std::os::unix::process::ExitStatusExt;
+        let killed = || Ok(std::process::ExitStatus::from_raw(9));
+        let said = |stderr: &str| {
+            let exit = Exit::new(Component::Simulator, killed(), stderr.to_string());
+            exit.error(Cause::Died(Component::Simulator), "bridge-pybullet", 2000).to_string()
+        };
+        assert!(said("pybullet build time: Jan 29 2025\n").ends_with("it died without a word"));
+        assert!(said("bridge-pybullet: episode done, 1500 cycles\n").ends_with("it died without a word"));
+        assert!(said("bridge-pybullet: error: the scene's step raised\n").ends_with("the scene's step raised"));
     }
 
     #[test]
