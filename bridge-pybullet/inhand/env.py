@@ -51,12 +51,20 @@ IN_CONTACT = np.array([(SIM_STATE_DTYPE.fields["fingertips"][1] + i * ctypes.siz
                         + frames.FingertipContact.in_contact.offset) // 4 for i in range(frames.FINGERS)])
 # Each fingertip's invalid bit in a sensed state's flags.
 TIP_FLAGS = np.array([frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)])
-# The reward's weights (docs/python.md): per cycle held at most 1, less the tracking error over
-# the success bound, less these for all four fingertips off the object and for colliding
-# fingers; once for a failure. Holding on is worth more than failing early.
-LOST_CONTACT_PENALTY = 0.25
-COLLISION_PENALTY = 0.25
-FAILURE_PENALTY = 10.0
+# The reward's weights (docs/python.md; `make(..., reward_weights={...})` changes them): per
+# cycle held at most 1, less `tracking` × the tracking error over the success bound (at most
+# 1), less `lost_contact` for all four fingertips off the object and `collision` for
+# colliding fingers; `failure` once for a failure. Holding on is worth more than failing early.
+REWARD_WEIGHTS = {"tracking": 1.0, "lost_contact": 0.25, "collision": 0.25, "failure": 10.0}
+# The observation's bounds where the physics bounds it: the joints within their limits and
+# this margin (a servo pushed by the object overshoots a little), fingertips within the hand's
+# reach of the palm, forces within what the servos can press, a pose's position within this
+# distance of the palm (a dropped object falls until the episode's end) and its quaternion
+# within the unit cube.
+JOINT_MARGIN_RAD = 0.1
+REACH_M = 0.5
+FORCE_MAX_N = 100.0
+POSITION_MAX_M = 20.0
 _runs = itertools.count()
 
 
@@ -68,7 +76,7 @@ class InHandEnv(gymnasium.Env):
 
     def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
                  force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=600_000,
-                 startup_timeout_ms=20000, pin=True):
+                 startup_timeout_ms=20000, pin=True, reward_weights=None, sparse_reward=False):
         self.inhand = bridge_cli.find_inhand(inhand)
         self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])
         # Every option a run of the launcher takes; None is the command line's default.
@@ -87,20 +95,27 @@ class InHandEnv(gymnasium.Env):
         limits = self.episode.joint_limits_rad
         self.low, self.high = limits[:, 0], limits[:, 1]
         self._middle, self._half_range = 0.5 * (self.low + self.high), 0.5 * (self.high - self.low)
+        unknown = set(reward_weights or {}) - set(REWARD_WEIGHTS)
+        if unknown:
+            raise ValueError(f"inhand/InHand-v0: reward_weights {sorted(unknown)}: the weights are {sorted(REWARD_WEIGHTS)}")
+        self.reward_weights = {**REWARD_WEIGHTS, **(reward_weights or {})}
+        self.sparse_reward = sparse_reward
         self.action_space = spaces.Box(-1.0, 1.0, (frames.JOINTS,), np.float32)
-        unbounded = dict(low=-np.inf, high=np.inf, dtype=np.float64)
         fingers = frames.FINGERS
+        pose_bound = np.array([POSITION_MAX_M] * 3 + [1.0] * 4)
+        pose = spaces.Box(low=-pose_bound, high=pose_bound, dtype=np.float64)
         self.observation_space = spaces.Dict({
-            "joint_angles_rad": spaces.Box(shape=(frames.JOINTS,), **unbounded),
-            "tip_locations_palm_m": spaces.Box(shape=(fingers, 3), **unbounded),
-            "tip_forces_n": spaces.Box(shape=(fingers,), **unbounded),
+            "joint_angles_rad": spaces.Box(low=self.low - JOINT_MARGIN_RAD, high=self.high + JOINT_MARGIN_RAD,
+                                           dtype=np.float64),
+            "tip_locations_palm_m": spaces.Box(-REACH_M, REACH_M, shape=(fingers, 3), dtype=np.float64),
+            "tip_forces_n": spaces.Box(0.0, FORCE_MAX_N, shape=(fingers,), dtype=np.float64),
             "tip_in_contact": spaces.MultiBinary(fingers),
             "tip_valid": spaces.MultiBinary(fingers),
-            "object_pose_palm": spaces.Box(shape=(7,), **unbounded),
+            "object_pose_palm": pose,
             "pose_valid": spaces.MultiBinary(1),
-            "reference_pose_palm": spaces.Box(shape=(7,), **unbounded),
+            "reference_pose_palm": pose,
             "phase": spaces.Discrete(len(PHASE_INDEX)),
-            "time_s": spaces.Box(low=0.0, high=np.inf, shape=(1,), dtype=np.float64),
+            "time_s": spaces.Box(low=0.0, high=self.brief["episode_s"] + 1.0, shape=(1,), dtype=np.float64),
         })
         # Whether each step's hand-over runs on the run's loop core (see `reset`).
         self.pin = pin
@@ -198,11 +213,14 @@ class InHandEnv(gymnasium.Env):
         phase = truth.header.phase
         if phase not in (frames.PHASE_STABILISE, frames.PHASE_MANIPULATE):
             return 0.0
+        if self.sparse_reward:
+            return 0.0
+        w = self.reward_weights
         off = sum(1 for c in truth.contacts if not c.in_contact)
-        reward = 1.0 - LOST_CONTACT_PENALTY * off / frames.FINGERS - COLLISION_PENALTY * (truth.finger_collisions > 0)
+        reward = 1.0 - w["lost_contact"] * off / frames.FINGERS - w["collision"] * (truth.finger_collisions > 0)
         error = self._judge.tracking_error_ratio
         if phase == frames.PHASE_MANIPULATE and error is not None:
-            reward -= min(error / SUCCESS_ERROR_RATIO, 1.0)
+            reward -= w["tracking"] * min(error / SUCCESS_ERROR_RATIO, 1.0)
         return reward
 
     def _answer(self, targets, flags=0):
@@ -305,9 +323,11 @@ class InHandEnv(gymnasium.Env):
         failure = self._judge.failure
         terminated = failure is not None
         truncated = state.header.phase == frames.PHASE_DONE and not terminated
-        if terminated:
-            reward -= FAILURE_PENALTY
+        if terminated and not self.sparse_reward:
+            reward -= self.reward_weights["failure"]
         if state.header.phase == frames.PHASE_DONE:
+            if self.sparse_reward and not terminated:
+                reward = float(json.loads(self._judge.outcome_json())["success"])
             self._end_of_episode()
         return observation, reward, terminated, truncated, self._info()
 
@@ -338,7 +358,7 @@ class ResidualOnInhand(gymnasium.Wrapper):
         self.scale_rad, self.preset = scale_rad, preset
         self.observation_space = spaces.Dict({
             **env.observation_space.spaces,
-            "inhand_targets_rad": spaces.Box(low=-np.inf, high=np.inf, shape=(frames.JOINTS,), dtype=np.float64),
+            "inhand_targets_rad": spaces.Box(low=env.unwrapped.low, high=env.unwrapped.high, dtype=np.float64),
         })
 
     def _with_base(self, observation):

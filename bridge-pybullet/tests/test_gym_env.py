@@ -54,11 +54,31 @@ def hold_action(env, observation):
     return env.unwrapped.action_of(observation["joint_angles_rad"])
 
 
-def test_gymnasiums_checker_passes(leaves_nothing):
+def test_gymnasiums_checker_passes_without_a_warning(leaves_nothing):
+    import warnings
+
     env = gymnasium.make("inhand/InHand-v0")
     assert isinstance(env.unwrapped, InHandEnv)
-    check_env(env.unwrapped, skip_render_check=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an infinite bound, say, fails here
+        check_env(env.unwrapped, skip_render_check=True)
     env.close()
+
+
+def test_the_rewards_weights_and_its_sparse_variant_are_keywords(leaves_nothing):
+    with pytest.raises(ValueError, match="reward_weights"):
+        gymnasium.make("inhand/InHand-v0", reward_weights={"speed": 1.0})
+    env = gymnasium.make("inhand/InHand-v0", sparse_reward=True)
+    observation, _ = env.reset(seed=1)
+    rewards = []
+    while True:
+        observation, reward, terminated, truncated, _ = env.step(hold_action(env, observation))
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    env.close()
+    # Zero every cycle; at the end 1 for a success, 0 otherwise (holding is no success).
+    assert set(rewards[:-1]) == {0.0} and rewards[-1] in (0.0, 1.0)
 
 
 def test_two_resets_with_one_seed_give_the_same_observations_and_another_seed_does_not(leaves_nothing):
@@ -121,7 +141,7 @@ def test_a_failure_class_terminates_with_the_ground_truth_in_info(leaves_nothing
             if terminated or truncated:
                 break
         assert terminated and not truncated and info["failure"] == "grasp", info
-        assert reward <= 1.0 - inhand.env.FAILURE_PENALTY
+        assert reward <= 1.0 - inhand.env.REWARD_WEIGHTS["failure"]
     finally:
         env.close()
 
