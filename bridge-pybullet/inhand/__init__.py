@@ -10,6 +10,7 @@ __all__ = ["Episode", "Sensed"]
 try:
     import gymnasium
 
-    gymnasium.register(id="inhand/InHand-v0", entry_point="inhand.env:InHandEnv")
+    # The entry point limits an episode to its steps: `env.spec.max_episode_steps` is its length.
+    gymnasium.register(id="inhand/InHand-v0", entry_point="inhand.env:make_env")
 except ImportError:  # the environment needs gymnasium; a controller does not
     pass

@@ -388,6 +388,16 @@ class ResidualOnInhand(gymnasium.Wrapper):
         return self._with_base(observation), reward, terminated, truncated, info
 
 
+def make_env(**options):
+    """`inhand/InHand-v0`'s entry point: the environment, limited to its episode's steps (the
+    phases' total for its motion and timing), so that `env.spec.max_episode_steps` says how
+    long an episode is. The episode ends at that step anyway (truncated at its last state)."""
+    from gymnasium.wrappers import TimeLimit
+
+    env = InHandEnv(**options)
+    return TimeLimit(env, max_episode_steps=env.brief["phases"]["total_steps"])
+
+
 def check_action(action):
     """Refuses an action that is not 17 finite values, naming what it is: a NaN would reach the
     simulator, which holds the joints and counts it, and a wrong length numpy's broadcast."""

@@ -59,6 +59,11 @@ def test_gymnasiums_checker_passes_without_a_warning(leaves_nothing):
 
     env = gymnasium.make("inhand/InHand-v0")
     assert isinstance(env.unwrapped, InHandEnv)
+    # The episode's length: 3 000 cycles of the default translation, 5 500 of the figure eight.
+    assert env.spec.max_episode_steps == 3000
+    eight = gymnasium.make("inhand/InHand-v0", motion="figure-eight")
+    assert eight.spec.max_episode_steps == 5500
+    eight.close()
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an infinite bound, say, fails here
         check_env(env.unwrapped, skip_render_check=True)
