@@ -7,6 +7,7 @@ sensed state with joint targets and waits for the next one: one lockstep control
 docs/python.md for the spaces, their units, the reward and the ending."""
 
 import atexit
+import copy
 import ctypes
 import itertools
 import json
@@ -65,6 +66,8 @@ JOINT_MARGIN_RAD = 0.1
 REACH_M = 0.5
 FORCE_MAX_N = 100.0
 POSITION_MAX_M = 20.0
+# `make(..., object=RANDOM_OBJECT)`: an object drawn at every reset.
+RANDOM_OBJECT = "random"
 _runs = itertools.count()
 
 
@@ -80,6 +83,11 @@ class InHandEnv(gymnasium.Env):
         self.inhand = bridge_cli.find_inhand(inhand)
         self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])
         # Every option a run of the launcher takes; None is the command line's default.
+        # `object="random"`: each reset draws its object from `inhand bench objects`'
+        # distribution with the reset's seed (the brief, object-blind, is the default object's).
+        self.random_object = object == RANDOM_OBJECT
+        if self.random_object:
+            object = None
         self.options = RunOptions(self.contract, object=object, motion=motion, sensor=sensor, gravity=gravity,
                                   sim=sim, preset=preset, pos_noise=pos_noise, force_noise=force_noise,
                                   config=config, reference=reference, peer_timeout_ms=peer_timeout_ms,
@@ -136,6 +144,14 @@ class InHandEnv(gymnasium.Env):
         self.options.seed, self.options.run_id, self.options.out = seed, run_id, self.out
         self.episode = Episode.from_brief(self.brief, run_id=run_id, seed=seed)
         self.out.mkdir(parents=True, exist_ok=True)
+        if self.random_object:
+            drawn = bridge_cli.inhand_json(self.inhand, ["draw-object", f"--seed={seed}"])
+            path = self.out / "object.toml"
+            path.write_text(drawn["toml"])
+            self.options.object = str(path)
+            self._object = {key: drawn["draw"][key] for key in ("shape", "dimensions_m", "mass_kg", "friction")}
+        else:
+            self._object = self.options.object
         self._out_text = str(self.out)
         argv = [self.inhand, "run", *self.options.argv()]
         self._log = open(self.out / "launcher.log", "w")
@@ -189,7 +205,9 @@ class InHandEnv(gymnasium.Env):
         }
 
     def _info(self):
-        info = {"seq": self._state.header.seq, "failure": self._judge.failure,
+        # A drawn object is the caller's to keep: a copy each time.
+        drawn = self._object if isinstance(self._object, str) else copy.deepcopy(self._object)
+        info = {"seq": self._state.header.seq, "failure": self._judge.failure, "object": drawn,
                 "state_check": self._state_check,
                 "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
         if self._truth is not None:

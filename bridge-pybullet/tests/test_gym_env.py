@@ -70,6 +70,20 @@ def test_gymnasiums_checker_passes_without_a_warning(leaves_nothing):
     env.close()
 
 
+def test_a_random_object_is_drawn_from_the_resets_seed(leaves_nothing):
+    env = gymnasium.make("inhand/InHand-v0", object="random")
+    drawn = {}
+    for seed in (3, 4, 3):
+        _, info = env.reset(seed=seed)
+        drawn.setdefault(seed, []).append(info["object"])
+        for _ in range(5):
+            env.step(env.action_space.sample() * 0.0)
+    env.close()
+    assert drawn[3][0] == drawn[3][1], "the same seed, the same object"
+    assert drawn[3][0] != drawn[4][0], "another seed, another object"
+    assert set(drawn[3][0]) == {"shape", "dimensions_m", "mass_kg", "friction"}
+
+
 def test_the_rewards_weights_and_its_sparse_variant_are_keywords(leaves_nothing):
     with pytest.raises(ValueError, match="reward_weights"):
         gymnasium.make("inhand/InHand-v0", reward_weights={"speed": 1.0})

@@ -114,6 +114,15 @@ pub enum Command {
         #[arg(long)]
         run_id: Option<String>,
     },
+    /// Print one object drawn from `inhand bench objects`' distribution, as JSON: what was
+    /// drawn (shape, dimensions, mass, friction) and its object file's TOML. The Gymnasium
+    /// environment's `object="random"` reads it.
+    #[command(hide = true)]
+    DrawObject {
+        /// The draw's seed: the same seed gives the same object on any machine.
+        #[arg(long)]
+        seed: u64,
+    },
     /// Print what a controller may know of an episode, as JSON: the task, its reference's
     /// displacement per manipulate cycle, the timing and phases, the hand's joint names and
     /// limits, the palm's pose, gravity and the configuration; nothing of the object. A Python
@@ -190,6 +199,12 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         Command::Episode { episode } => {
             let episode = episode.resolve().map_err(BadInput::cause)?;
             println!("{}", serde_json::to_string(&inhand_model::brief::Brief::of(&episode))?);
+            Ok(())
+        }
+        Command::DrawObject { seed } => {
+            let draw = inhand_studies::objects::draw(1, seed).remove(0);
+            let toml = draw.toml();
+            println!("{}", serde_json::json!({ "draw": draw, "toml": toml }));
             Ok(())
         }
         Command::Scene { episode, run_id } => commands::introspect::print_scene(&episode, run_id.as_deref()),
