@@ -1,6 +1,7 @@
 """The examples of docs/python.md do what the docs say: the numpy planner gives inhand's plans,
 the residual policy runs an episode through the wrapper."""
 
+import os
 import pathlib
 import subprocess
 import sys
@@ -58,3 +59,9 @@ def test_the_examples_scripts_run(inhand, tmp_path):
                          check=True, capture_output=True, text=True).stdout
     assert "plans, numpy and inhand's differ by at most" in out
     assert pathlib.Path(EXAMPLES / "hold.py").is_file()
+
+
+def test_the_random_policy_on_random_objects_leaves_nothing_behind(inhand):
+    out = subprocess.run([sys.executable, str(EXAMPLES / "random_policy.py"), "--episodes", "3"],
+                         check=True, capture_output=True, text=True, env={**os.environ, "INHAND_BIN": inhand}).stdout
+    assert out.startswith("3 episodes") and "processes left 0; files left in /dev/shm 0" in out, out
