@@ -655,14 +655,8 @@ impl InhandConfig {
 
     /// Each key's value as TOML writes it, in the order of [`Self::keys`].
     pub fn texts(&self) -> Vec<String> {
-        [
-            self.controller.texts(),
-            self.timing.texts(),
-            self.sensing.texts(),
-            self.engine.texts(),
-            self.grasp.texts(),
-        ]
-        .concat()
+        [self.controller.texts(), self.timing.texts(), self.sensing.texts(), self.engine.texts(), self.grasp.texts()]
+            .concat()
     }
 
     /// `docs/config.md`: every key, its default and the paper preset's value, the values it
@@ -834,7 +828,8 @@ mod tests {
     #[test]
     fn errors_are_typed() {
         let err = InhandConfig::from_toml_str("[controller]\nkp_force = 2.0\n", "f.toml").unwrap_err();
-        let expected = ConfigProblem::OutOfRange { key: "controller.kp_force".into(), value: 2.0, lo: 0.0, hi: 1.0, note: "" };
+        let expected =
+            ConfigProblem::OutOfRange { key: "controller.kp_force".into(), value: 2.0, lo: 0.0, hi: 1.0, note: "" };
         assert_eq!(err, ConfigError::Value { file: "f.toml".into(), problem: expected });
         let err = InhandConfig::from_toml_str("\n[timing]\nstep = 1\n", "f.toml").unwrap_err();
         assert_eq!(err, ConfigError::UnknownKey { file: "f.toml".into(), key: "timing.step".into(), line: 3 });
