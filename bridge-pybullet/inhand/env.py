@@ -165,6 +165,7 @@ class InHandEnv(gymnasium.Env):
         self._reference = reference_of(self.episode)
         self._last_targets = None
         self._done = False
+        self._non_finite_actions = 0
 
     def _receive(self):
         """The next sensed state and its ground truth, copied out of the link."""
@@ -208,6 +209,7 @@ class InHandEnv(gymnasium.Env):
         # A drawn object is the caller's to keep: a copy each time.
         drawn = self._object if isinstance(self._object, str) else copy.deepcopy(self._object)
         info = {"seq": self._state.header.seq, "failure": self._judge.failure, "object": drawn,
+                "non_finite_actions": self._non_finite_actions,
                 "state_check": self._state_check,
                 "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
         if self._truth is not None:
@@ -333,7 +335,8 @@ class InHandEnv(gymnasium.Env):
     def step(self, action):
         if self._link is None or self._done:
             raise RuntimeError("inhand/InHand-v0: step() after the episode ended: call reset()")
-        check_action(action)
+        if not check_action(action):
+            self._non_finite_actions += 1
         command = self._answer(self.targets_of(action))
         reward = self._judge_truth(command)
         state = self._receive()
@@ -417,11 +420,13 @@ def make_env(**options):
 
 
 def check_action(action):
-    """Refuses an action that is not 17 finite values, naming what it is: a NaN would reach the
-    simulator, which holds the joints and counts it, and a wrong length numpy's broadcast."""
-    problem = joint_targets_problem(action)
+    """Refuses an action that is not 17 values, naming what it is (a wrong length would be
+    numpy's broadcast error); returns whether all are finite. A non-finite one goes on: the
+    simulator's command filter holds the joints and counts it, and `info` counts it too."""
+    problem = joint_targets_problem(action, finite=False)
     if problem is not None:
-        raise ValueError(f"inhand/InHand-v0: step() got {problem}: an action is {frames.JOINTS} finite values")
+        raise ValueError(f"inhand/InHand-v0: step() got {problem}: an action is {frames.JOINTS} values, shape ({frames.JOINTS},)")
+    return bool(np.isfinite(action).all())
 
 
 def read_summary(run_dir):

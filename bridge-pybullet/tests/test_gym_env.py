@@ -165,18 +165,20 @@ def test_a_failure_class_terminates_with_the_ground_truth_in_info(leaves_nothing
         env.close()
 
 
-def test_an_action_that_is_not_17_finite_values_is_refused_naming_what_it_is(leaves_nothing):
+def test_an_action_of_another_shape_is_refused_and_a_nan_one_counted(leaves_nothing):
     env = gymnasium.make("inhand/InHand-v0")
     try:
         observation, _ = env.reset(seed=1)
         seq = observation["time_s"][0]
-        for action, words in [(np.full(17, np.nan), "17 non-finite values"), (np.zeros(16), "16 values"),
-                              ("open", "a str")]:
-            with pytest.raises(ValueError, match=f"step\\(\\) got {words}: an action is 17 finite values"):
+        for action, words in [(np.zeros(16), "16 values"), ("open", "a str")]:
+            with pytest.raises(ValueError, match=f"step\\(\\) got {words}: an action is 17 values, shape \\(17,\\)"):
                 env.step(action)
         # Nothing was sent: the episode goes on from the same state.
-        observation, *_ = env.step(np.zeros(17))
-        assert observation["time_s"][0] == pytest.approx(seq + 0.001)
+        observation, _, _, _, info = env.step(np.zeros(17))
+        assert observation["time_s"][0] == pytest.approx(seq + 0.001) and info["non_finite_actions"] == 0
+        # A NaN goes to the simulator, whose filter holds the joints; the environment counts it.
+        observation, _, _, _, info = env.step(np.full(17, np.nan))
+        assert observation["time_s"][0] == pytest.approx(seq + 0.002) and info["non_finite_actions"] == 1
     finally:
         env.close()
 
