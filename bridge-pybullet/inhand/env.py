@@ -348,7 +348,7 @@ class InHandEnv(gymnasium.Env):
             reward -= self.reward_weights["failure"]
         if state.header.phase == frames.PHASE_DONE:
             if self.sparse_reward and not terminated:
-                reward = float(json.loads(self._judge.outcome_json())["success"])
+                reward = float(self._judge.succeeded)
             self._end_of_episode()
         return observation, reward, terminated, truncated, self._info()
 

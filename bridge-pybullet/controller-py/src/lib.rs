@@ -114,6 +114,13 @@ impl Judge {
         self.metrics.tracking_error_ratio()
     }
 
+    /// Whether the episode so far is a success as the recorder judges it (no failure, the
+    /// final error within the bound).
+    #[getter]
+    fn succeeded(&mut self) -> bool {
+        self.metrics.outcome().success
+    }
+
     /// The episode's outcome so far, as `summary.json`'s fields (JSON text).
     fn outcome_json(&mut self) -> PyResult<String> {
         serde_json::to_string(&self.metrics.outcome()).map_err(|e| PyValueError::new_err(e.to_string()))
