@@ -618,7 +618,7 @@ impl InhandConfig {
             file: file.to_string(),
             message: one_line(e.message(), e.span(), text),
         })?;
-        let keys = Self::keys();
+        let keys = Self::default().keys();
         let unknown = |key: String, at: std::ops::Range<usize>| ConfigError::UnknownKey {
             file: file.to_string(),
             key,
@@ -641,21 +641,9 @@ impl InhandConfig {
         Ok(())
     }
 
-    /// Every key of every table, as declared.
-    pub fn keys() -> Vec<Key> {
-        [
-            ControllerConfig::keys(),
-            TimingConfig::keys(),
-            SensingConfig::keys(),
-            EngineConfig::keys(),
-            GraspConfig::keys(),
-        ]
-        .concat()
-    }
-
-    /// Each key's value as TOML writes it, in the order of [`Self::keys`].
-    pub fn texts(&self) -> Vec<String> {
-        [self.controller.texts(), self.timing.texts(), self.sensing.texts(), self.engine.texts(), self.grasp.texts()]
+    /// Every key of every table, as declared, with its value in this configuration.
+    pub fn keys(&self) -> Vec<Key> {
+        [self.controller.keys(), self.timing.keys(), self.sensing.keys(), self.engine.keys(), self.grasp.keys()]
             .concat()
     }
 
@@ -672,9 +660,9 @@ impl InhandConfig {
              file, `inhand config --check FILE` checks one. An unknown key, a value of the wrong \
              type or out of its range is an error naming the key, and nothing starts.\n",
         );
-        let paper = Preset::Paper.config().texts();
+        let paper = Preset::Paper.config().keys();
         let mut table = "";
-        for (key, paper) in Self::keys().iter().zip(paper) {
+        for (key, paper) in Self::default().keys().iter().zip(paper) {
             if key.table != table {
                 table = key.table;
                 out.push_str(&format!(
@@ -685,12 +673,12 @@ impl InhandConfig {
                 Bounds::Range { lo, hi } => format!("{lo} … {hi}"),
                 Bounds::Any => "see the text".to_string(),
             };
-            let paper = if paper == key.default { String::new() } else { format!("`{paper}`") };
+            let paper = if paper.value == key.value { String::new() } else { format!("`{}`", paper.value) };
             let unit = if key.unit.is_empty() { "–" } else { key.unit };
             out.push_str(&format!(
                 "| `{}` | `{}` | {paper} | {values} | {unit} | {} |\n",
                 key.name,
-                key.default,
+                key.value,
                 key.doc.replace('|', "\\|")
             ));
         }
@@ -699,20 +687,11 @@ impl InhandConfig {
 
     /// Each key with a range whose value is outside it.
     fn check_ranges(&self) -> Result<(), ConfigProblem> {
-        let tables = [
-            (ControllerConfig::keys(), self.controller.numbers()),
-            (TimingConfig::keys(), self.timing.numbers()),
-            (SensingConfig::keys(), self.sensing.numbers()),
-            (EngineConfig::keys(), self.engine.numbers()),
-            (GraspConfig::keys(), self.grasp.numbers()),
-        ];
-        for (keys, numbers) in tables {
-            for (key, (_, value)) in keys.iter().zip(numbers) {
-                if let (Bounds::Range { lo, hi }, Some(value)) = (key.bounds, value)
-                    && !(value.is_finite() && (lo..=hi).contains(&value))
-                {
-                    return Err(ConfigProblem::OutOfRange { key: key.path(), value, lo, hi, note: "" });
-                }
+        for key in self.keys() {
+            if let (Bounds::Range { lo, hi }, Some(value)) = (key.bounds, key.number)
+                && !(value.is_finite() && (lo..=hi).contains(&value))
+            {
+                return Err(ConfigProblem::OutOfRange { key: key.path(), value, lo, hi, note: "" });
             }
         }
         Ok(())
@@ -812,8 +791,8 @@ mod tests {
 
     #[test]
     fn every_key_is_declared_once_with_its_unit_and_doc() {
-        let keys = InhandConfig::keys();
-        assert_eq!(keys.len(), InhandConfig::default().texts().len());
+        let keys = InhandConfig::default().keys();
+        assert_eq!(keys.len(), 76, "every key of the five tables");
         for key in &keys {
             assert!(!key.doc.is_empty(), "{} has no documentation", key.path());
             assert_eq!(keys.iter().filter(|k| k.path() == key.path()).count(), 1, "{}", key.path());

@@ -20,14 +20,16 @@ pub const fn range(lo: f64, hi: f64) -> Bounds {
     Bounds::Range { lo, hi }
 }
 
-/// One key of a configuration table.
+/// One key of a configuration table, with its value in one configuration.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Key {
     /// The TOML table (`controller`, `timing` …).
     pub table: &'static str,
     pub name: &'static str,
-    /// The default (the `inhand` preset's), as TOML writes it.
-    pub default: String,
+    /// Its value, as TOML writes it.
+    pub value: String,
+    /// Its value as a number, for a key with a range.
+    pub number: Option<f64>,
     pub bounds: Bounds,
     /// The unit its name carries ("" for none).
     pub unit: &'static str,
@@ -148,32 +150,20 @@ macro_rules! config_table {
         }
 
         impl $name {
-            /// Every key of this table, as declared.
-            pub fn keys() -> Vec<$crate::config::keys::Key> {
+            /// Every key of this table, as declared, with its value here.
+            pub fn keys(&self) -> Vec<$crate::config::keys::Key> {
                 use $crate::config::keys::{Key, KeyValue, paragraph, unit_of};
-                let defaults = Self::default();
                 vec![$(
                     Key {
                         table: $table,
                         name: stringify!($field),
-                        default: KeyValue::text(&defaults.$field),
+                        value: KeyValue::text(&self.$field),
+                        number: KeyValue::number(&self.$field),
                         bounds: $bounds,
                         unit: unit_of(stringify!($field)),
                         doc: paragraph(&[$($doc),*]),
                     },
                 )*]
-            }
-
-            /// Each key's value as TOML writes it, in the order of [`Self::keys`].
-            pub fn texts(&self) -> Vec<String> {
-                use $crate::config::keys::KeyValue;
-                vec![$(KeyValue::text(&self.$field),)*]
-            }
-
-            /// (key, value as a number) of each key, in the order of [`Self::keys`].
-            pub fn numbers(&self) -> Vec<(&'static str, Option<f64>)> {
-                use $crate::config::keys::KeyValue;
-                vec![$((stringify!($field), KeyValue::number(&self.$field)),)*]
             }
         }
     };
