@@ -3,13 +3,13 @@
 //! Gymnasium environment. The lockstep rules, the frame checks, the dead-peer watch and the
 //! waits on the run's events (futexes, or sockets beside a Python bridge) are all Rust's.
 //!
-//! The frames cross as memory: `state_address` (and `truth_address`) hold the last state
+//! The frames cross as memory: `state_address` holds the last state
 //! taken, valid until the next `next_state`; the caller fills the command at
 //! `command_address` (targets, reference pose, planned forces) and calls `answer`.
 
 use ::inhand_controller::frames::{GroundTruth, JointCommand, Phase, SimState};
 use inhand_runtime::Engine;
-use inhand_runtime::exit::Classify;
+use inhand_runtime::exit::{Classify, ExitKind};
 use inhand_runtime::peer::PeerError;
 use inhand_runtime::ports::Patience;
 use inhand_runtime::service::{Events, FutexIpc, SocketIpc};
@@ -55,10 +55,15 @@ pub(crate) fn zeroed<T: Copy>() -> T {
     unsafe { std::mem::zeroed() }
 }
 
-fn link_error(py: Python<'_>, e: &PeerError) -> PyErr {
-    let err = LinkError::new_err(e.to_string());
-    let _ = err.value(py).setattr("exit_kind", e.exit_kind().name());
+/// A `LinkError` of `kind` (its `exit_kind`) saying `message`.
+pub(crate) fn link_error_of(py: Python<'_>, kind: ExitKind, message: impl Into<String>) -> PyErr {
+    let err = LinkError::new_err(message.into());
+    let _ = err.value(py).setattr("exit_kind", kind.name());
     err
+}
+
+fn link_error(py: Python<'_>, e: &PeerError) -> PyErr {
+    link_error_of(py, e.exit_kind(), e.to_string())
 }
 
 /// The controller's link to run `run_id` on engine `sim`.
@@ -66,10 +71,8 @@ fn link_error(py: Python<'_>, e: &PeerError) -> PyErr {
 pub struct Link {
     links: Option<Links>,
     state: Box<SimState>,
-    truth: Box<GroundTruth>,
-    has_truth: bool,
+    truth: Option<GroundTruth>,
     command: Box<JointCommand>,
-    problem: Option<String>,
     /// The run's loop core and this thread's own cores, while the hand-overs are pinned.
     pinned: Option<(usize, libc::cpu_set_t)>,
 }
@@ -92,8 +95,8 @@ impl Link {
 #[pymethods]
 impl Link {
     /// Joins run `run_id` as its controller. `sim` names the engine (rapier, mujoco,
-    /// pybullet, mujoco-py); `events` (futex, socket) the run's wake-ups, by default the
-    /// engine's as the launcher has them. With `truth`, each state's ground truth is read too
+    /// pybullet, mujoco-py); `events` (futex, socket) the run's wake-ups, by default futexes
+    /// as the launcher's. With `truth`, each state's ground truth is read too
     /// (the environment's `info`; never a controller's).
     #[new]
     #[pyo3(signature = (run_id, sim, peer_timeout_s, startup_timeout_s, truth = false, events = None))]
@@ -130,10 +133,8 @@ impl Link {
         Ok(Self {
             links: Some(links),
             state: Box::new(zeroed()),
-            truth: Box::new(GroundTruth::ZERO),
-            has_truth: false,
+            truth: None,
             command: Box::new(zeroed()),
-            problem: None,
             pinned: None,
         })
     }
@@ -162,17 +163,13 @@ impl Link {
                     unsafe { libc::sched_setaffinity(0, size_of::<libc::cpu_set_t>(), own) };
                 }
                 *self.state = taken.state;
-                self.has_truth = taken.truth.is_some();
-                *self.truth = taken.truth.unwrap_or(GroundTruth::ZERO);
-                self.problem = taken.problem.map(|r| crate::rejection_words(&r));
-                return Ok(self.problem.clone());
+                self.truth = taken.truth;
+                return Ok(taken.problem.map(|r| crate::rejection_words(&r)));
             }
             if let Some(started) = &started
                 && !started.call0()?.is_truthy()?
             {
-                let err = LinkError::new_err("the run ended before its first state");
-                let _ = err.value(py).setattr("exit_kind", "internal");
-                return Err(err);
+                return Err(link_error_of(py, ExitKind::Internal, "the run ended before its first state"));
             }
         }
     }
@@ -181,12 +178,6 @@ impl Link {
     #[getter]
     fn state_address(&self) -> usize {
         std::ptr::from_ref::<SimState>(&self.state) as usize
-    }
-
-    /// Where its ground truth is (a `GroundTruth` frame), or None when none came with it.
-    #[getter]
-    fn truth_address(&self) -> Option<usize> {
-        self.has_truth.then(|| std::ptr::from_ref::<GroundTruth>(&self.truth) as usize)
     }
 
     /// Where the command to send is written (a `JointCommand` frame) before `answer`.
@@ -202,7 +193,7 @@ impl Link {
 
     /// Its ground truth's frame, as bytes, or None.
     fn truth_bytes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyBytes>> {
-        self.has_truth.then(|| PyBytes::new(py, crate::bytes_of(&*self.truth)))
+        self.truth.as_ref().map(|truth| PyBytes::new(py, crate::bytes_of(truth)))
     }
 
     /// The last command sent (or being written), as bytes.
@@ -210,23 +201,11 @@ impl Link {
         PyBytes::new(py, crate::bytes_of(&*self.command))
     }
 
-    /// The last state's cycle.
-    #[getter]
-    fn seq(&self) -> u64 {
-        self.state.header.seq
-    }
-
     /// Whether the last state is the episode's last (phase done): no command answers it;
     /// call `finish`.
     #[getter]
     fn done(&self) -> bool {
         self.state.header.phase() == Some(Phase::Done)
-    }
-
-    /// What the frame checks found in the last state, or None.
-    #[getter]
-    fn problem(&self) -> Option<String> {
-        self.problem.clone()
     }
 
     /// Sends the command at `command_address` in answer to the last state, with `flags`

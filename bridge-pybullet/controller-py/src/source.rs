@@ -9,12 +9,12 @@
 //! fingertips, object pose, ground truth), `command(targets)`, `step()` and
 //! `set_object_fixed(fixed)`. An exception in any of them ends the run with its message.
 
-use crate::link::{LinkError, zeroed};
+use crate::link::{link_error_of, zeroed};
 use ::inhand_controller::frames::{GroundTruth, JOINTS, SimState};
 use ::inhand_controller::model::hand::{HandModel, Unreachable};
 use ::inhand_controller::model::scenario::Scenario;
 use inhand_engine::{Scene, Sensed, Simulation};
-use inhand_runtime::exit::{Classify, component_run};
+use inhand_runtime::exit::{Classify, ExitKind, component_run};
 use pyo3::prelude::*;
 use std::cell::RefCell;
 
@@ -108,16 +108,11 @@ impl Scene for PyScene {
 /// stepped. Errors are `LinkError`s with their `exit_kind`.
 #[pyfunction]
 pub fn serve_simulator(py: Python<'_>, process: String, argv: Vec<String>, scene: Py<PyAny>) -> PyResult<u64> {
-    let fail = |kind: inhand_runtime::exit::ExitKind, message: String| {
-        let err = LinkError::new_err(message);
-        let _ = err.value(py).setattr("exit_kind", kind.name());
-        err
-    };
+    let fail = |kind: ExitKind, message: String| link_error_of(py, kind, message);
     // The name the process's messages carry (the bridge's engine's), leaked once per process.
     let process: &'static str = Box::leak(process.into_boxed_str());
     let run = component_run(process, &argv).map_err(|(kind, message)| fail(kind, message))?;
-    let scenario = Scenario::for_episode(&run.episode)
-        .map_err(|e| fail(inhand_runtime::exit::ExitKind::BadInput, e.to_string()))?;
+    let scenario = Scenario::for_episode(&run.episode).map_err(|e| fail(ExitKind::BadInput, e.to_string()))?;
     let scene = PyScene::new(py, scene)?;
     let limits = HandModel::shadow().joint_limits();
     let report = inhand_runtime::with_service!(run.events(), S => {
