@@ -1,5 +1,5 @@
 """The controller's side of a run's lockstep: `inhand_controller.Link`, the Rust runtime's
-controller link (`shared/runtime/src/stage/link.rs`), which keeps the rules — this run's
+controller link (`shared/roles/src/stage/link.rs`), which keeps the rules — this run's
 frames only, each cycle once and in order, the frame checks, a silent or dead peer named, the
 rejection counts to the recorder after the last state — and waits on the run's own events.
 Here only what Python adds: the state and the command as ctypes frames over the link's memory.

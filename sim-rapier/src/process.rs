@@ -15,7 +15,7 @@ pub type SimProcessError = SourceError<SceneError>;
 
 /// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate.
 pub fn run<S: Service>(run: &Run) -> Result<SourceReport, SimProcessError> {
-    run_source::<S, _, _>(run, HandModel::shadow().joint_limits(), |run_tag| {
+    run_source::<S, _, _>(&run.context(), HandModel::shadow().joint_limits(), |run_tag| {
         Simulation::for_episode(&run.episode, run_tag)
     })
 }

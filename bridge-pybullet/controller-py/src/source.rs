@@ -116,7 +116,7 @@ pub fn serve_simulator(py: Python<'_>, process: String, argv: Vec<String>, scene
     let scene = PyScene::new(py, scene)?;
     let limits = HandModel::shadow().joint_limits();
     let report = inhand_runtime::with_service!(run.events(), S => {
-        inhand_runtime::source::ipc::run_source::<S, _, PySceneError>(&run, limits, |run_tag| {
+        inhand_runtime::source::ipc::run_source::<S, _, PySceneError>(&run.context(), limits, |run_tag| {
             Ok(Simulation::with_scene(scene, &scenario, run_tag))
         })
     })

@@ -13,8 +13,8 @@ use inhand_runtime::stage::ipc::run_stage;
 pub fn run_local(run: &Run) -> anyhow::Result<Summary> {
     std::thread::scope(|scope| {
         let sim = scope.spawn(|| inhand_sim_rapier::process::run::<local::Service>(run));
-        let noise = scope.spawn(|| run_stage::<local::Service, _>(run, &mut NoiseStage::new(run)));
-        let controller = scope.spawn(|| run_stage::<local::Service, _>(run, &mut ControllerStage::new(run)));
+        let noise = scope.spawn(|| run_stage::<local::Service, _>(&run.context(), &mut NoiseStage::new(run)));
+        let controller = scope.spawn(|| run_stage::<local::Service, _>(&run.context(), &mut ControllerStage::new(run)));
         let recorder = scope.spawn(|| inhand_recorder::run::<local::Service>(run));
         let joined = |name: &str| anyhow::anyhow!("the {name} thread panicked");
         sim.join().map_err(|_| joined("simulator"))??;

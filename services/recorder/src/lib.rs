@@ -141,7 +141,7 @@ pub fn run<S: Service>(run: &Run) -> Result<Summary, RecorderError> {
             .map_err(|e| RecorderError::Output { file: run.out.display().to_string(), message: e.to_string() })?;
         Recorder::create(run, &run.out.join("episode.log"))
     };
-    let SinkRun { sink: recorder, report, result } = run_sink::<S, _>(run, build)?;
+    let SinkRun { sink: recorder, report, result } = run_sink::<S, _>(&run.context(), build)?;
     // A peer that fell silent or died fails the episode; what was recorded stands.
     let finished = match result {
         Ok(()) => None,

@@ -4,7 +4,7 @@
 
 use inhand_frames::{FINGERS, FingertipContact, FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, Pose, SimState};
 use inhand_model::scenario::{PhaseSteps, Scenario};
-use inhand_runtime::source::Source;
+use inhand_roles::source::Source;
 
 /// What one physics step senses.
 #[derive(Debug, Clone, Copy)]
@@ -56,7 +56,7 @@ impl<S: Scene> Simulation<S> {
     }
 
     /// The simulation of a validated episode (its object, task, timing and gravity).
-    pub fn for_episode(episode: &inhand_runtime::Episode, run_tag: u64) -> Result<Self, S::Error> {
+    pub fn for_episode(episode: &inhand_model::Episode, run_tag: u64) -> Result<Self, S::Error> {
         Self::new(&Scenario::for_episode(episode)?, run_tag)
     }
 

@@ -896,11 +896,6 @@ mod tests {
     }
 
     #[test]
-    fn the_controllers_servo_stiffness_is_the_scenarios() {
-        assert_eq!(ControllerConfig::default().servo_stiffness_nm_per_rad, crate::scenario::SERVO.stiffness_nm_per_rad);
-    }
-
-    #[test]
     fn the_paper_preset_changes_only_inhands_additions() {
         let (paper, inhand) = (Preset::Paper.config(), Preset::Inhand.config());
         let c = &paper.controller;

@@ -150,3 +150,12 @@ impl Scenario {
         Ok(Self { force_reading: config.sensing.force_reading, friction_cone: config.engine.friction_cone, ..scenario })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_controllers_servo_stiffness_is_the_scenarios() {
+        let configured = crate::config::ControllerConfig::default().servo_stiffness_nm_per_rad;
+        assert_eq!(configured, super::SERVO.stiffness_nm_per_rad);
+    }
+}

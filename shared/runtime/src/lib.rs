@@ -1,9 +1,11 @@
-//! The component runtime every inhand process runs on: the run's definition and options,
-//! the run's graph (`topology`), the iceoryx2 transport (with inhand's own futex-event
-//! service type), ports, the three roles — `source` (owns the clock), `stage` (answers each
-//! input), `sink` (joins the streams by cycle) — with their handshake and peer errors
-//! (`peer`) and their in-memory driver (`memory`), exit statuses, the contract, the frames'
-//! layouts and the episode log. The frames are `inhand-frames`, the model `inhand-model`.
+//! The component runtime every inhand process runs on, in layers: the protocol
+//! (`inhand-protocol`: the run's graph, the frames' layouts, the services' names, exit
+//! statuses), the transport (`inhand-transport`: iceoryx2 with inhand's futex events, ports
+//! opened from the graph), the roles (`inhand-roles`: source, stage and sink, their one
+//! lifecycle, their peers and in-memory driver), and here the run's definition ([`run`]: every
+//! option of an episode, validated once), the component binaries' `main` ([`exit`]), the
+//! contract and the episode log. The lower layers are re-exported under their module names,
+//! so a component links this one crate.
 //!
 //! The `clap` feature adds the command line: the run options' clap derives, the component
 //! binaries' `main` and the contract (which lists those options). Binaries turn it on; a
@@ -13,21 +15,13 @@
 pub mod contract;
 pub mod controller_choice;
 pub mod exit;
-pub mod futex_event;
-pub mod layout;
 pub mod log;
 pub mod logging;
-pub mod memory;
-pub mod peer;
-pub mod placement;
-pub mod ports;
 pub mod run;
-pub mod service;
-pub mod sink;
-pub mod source;
-pub mod stage;
-pub mod topology;
-pub mod transport;
+
+pub use inhand_protocol::{layout, topology};
+pub use inhand_roles::{lifecycle, memory, peer, placement, sink, source, stage};
+pub use inhand_transport::{futex_event, port_set, ports, service, transport, with_service};
 
 pub use controller_choice::ControllerChoice;
 pub use inhand_frames::{Component, Engine};

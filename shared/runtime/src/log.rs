@@ -11,7 +11,6 @@
 //! configuration, gravity), each whole.
 
 use crate::run::{Run, RunOptions};
-use inhand_frames::{GroundTruth, JointCommand, SimState};
 use inhand_model::Episode;
 use inhand_model::config::SensingConfig;
 use serde::{Deserialize, Serialize};
@@ -70,14 +69,8 @@ impl LogHeader {
     }
 }
 
-/// One cycle: the true state, what the controller sensed, and its answer (none for the last).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LogRecord {
-    pub truth: GroundTruth,
-    pub state: SimState,
-    pub sensed: SimState,
-    pub command: Option<JointCommand>,
-}
+/// One cycle's record, as the sink joins it.
+pub use inhand_roles::sink::LogRecord;
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -219,6 +212,7 @@ mod tests {
     //! complete record before the cut, never as garbage; foreign files are refused.
     use super::*;
     use inhand_frames::{FingertipContact, FrameHeader, Pose, TrueContact};
+    use inhand_frames::{GroundTruth, JointCommand, SimState};
 
     fn record(seq: u64) -> LogRecord {
         let header = FrameHeader { seq, sim_time_ns: seq * 1_000_000, ..FrameHeader::ZERO };

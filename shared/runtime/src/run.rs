@@ -277,10 +277,7 @@ pub enum RunError {
     NoControllerFile(String),
 }
 
-/// A run id that cannot name files in /dev/shm.
-#[derive(Debug, thiserror::Error)]
-#[error("run id {0:?} must be 1–40 characters of A–Z, a–z, 0–9, '-' or '_'")]
-pub struct RunIdError(pub String);
+pub use inhand_protocol::naming::{RunIdError, run_tag, validate_run_id};
 
 /// A validated run: its episode, its options as given, and the run id and output directory
 /// every process of it shares.
@@ -504,6 +501,22 @@ impl Run {
         Duration::from_millis(self.options.peer_timeout_ms)
     }
 
+    /// What the roles know of this run.
+    pub fn context(&self) -> inhand_roles::RunContext {
+        let pacing = if self.options.realtime {
+            inhand_roles::source::Pacing::Realtime { period: self.period(), spin: self.options.spin }
+        } else {
+            inhand_roles::source::Pacing::Lockstep
+        };
+        inhand_roles::RunContext {
+            run_id: self.run_id.clone(),
+            sim: self.sim(),
+            spin: self.options.spin,
+            patience: inhand_transport::ports::Patience { startup: self.startup_timeout(), peer: self.peer_timeout() },
+            pacing,
+        }
+    }
+
     pub fn startup_timeout(&self) -> Duration {
         Duration::from_millis(self.options.startup_timeout_ms)
     }
@@ -531,19 +544,6 @@ impl Run {
 pub fn fresh_run_id() -> String {
     let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
     format!("r{}x{:x}", std::process::id(), nanos % 0xffff_ffff)
-}
-
-/// A stable 64-bit tag of the run id (FNV-1a), carried in every frame header.
-pub fn run_tag(run_id: &str) -> u64 {
-    run_id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
-}
-
-/// Checks a run id: it becomes part of file names in /dev/shm.
-pub fn validate_run_id(run_id: &str) -> Result<(), RunIdError> {
-    let ok = !run_id.is_empty()
-        && run_id.len() <= 40
-        && run_id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
-    if ok { Ok(()) } else { Err(RunIdError(run_id.to_string())) }
 }
 
 #[cfg(all(test, feature = "clap"))]

@@ -32,7 +32,7 @@ fn main() -> std::process::ExitCode {
                 Some(log) => ControllerStage::playing(CommandPlayer::from_log(log)?),
                 None => ControllerStage::new(run),
             };
-            inhand_runtime::with_service!(run.events(), S => run_stage::<S, _>(run, &mut stage))?;
+            inhand_runtime::with_service!(run.events(), S => run_stage::<S, _>(&run.context(), &mut stage))?;
             Ok(())
         },
     )

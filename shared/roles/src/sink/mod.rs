@@ -8,15 +8,24 @@
 
 pub mod ipc;
 
-use crate::log::LogRecord;
 use crate::peer::{PeerError, silent, waiting_for};
-use crate::ports::{Frame, Patience, Publish, Receive, TransportError, Waiter, wait_until};
-use crate::topology;
-use crate::transport::topic;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection};
 use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
+use inhand_protocol::topology;
+use inhand_transport::ports::{Frame, Patience, Publish, Receive, TransportError, Waiter, wait_until};
+use inhand_transport::transport::topic;
 use std::collections::BTreeMap;
+
+/// One cycle: the true state, what the controller sensed, and its answer (none for the last).
+/// The episode log is a sequence of these.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LogRecord {
+    pub truth: GroundTruth,
+    pub state: SimState,
+    pub sensed: SimState,
+    pub command: Option<JointCommand>,
+}
 
 /// What a sink does with the joined cycles.
 pub trait Sink {

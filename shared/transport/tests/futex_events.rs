@@ -3,7 +3,7 @@
 
 use core::time::Duration;
 use iceoryx2::prelude::*;
-use inhand_runtime::transport::{EVENT_ID_MAX_VALUE, inhand_config};
+use inhand_transport::transport::{EVENT_ID_MAX_VALUE, inhand_config};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -86,5 +86,5 @@ fn race<S: Service>(label: &str) -> u64 {
 
 #[test]
 fn two_notifiers_at_once_never_leave_a_blocked_futex_listener_asleep() {
-    assert_eq!(race::<inhand_runtime::service::FutexIpc>("futex"), ROUNDS);
+    assert_eq!(race::<inhand_transport::service::FutexIpc>("futex"), ROUNDS);
 }

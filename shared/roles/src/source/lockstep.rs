@@ -7,9 +7,9 @@ use super::{
     Episode, RECORDER_BATCH, RECORDER_LAG, Source, SourceReport, drain_acks, holding, publish_step, wait_for_last_ack,
 };
 use crate::peer::{PeerError, silent, waiting_for};
-use crate::ports::{TransportError, wait_until};
 use inhand_frames::JointCommand;
 use inhand_frames::component::Component;
+use inhand_transport::ports::{TransportError, wait_until};
 
 pub(super) fn run(source: &mut dyn Source, episode: &mut Episode, report: &mut SourceReport) -> Result<(), PeerError> {
     let Episode { ports, context, wakes, filter } = episode;

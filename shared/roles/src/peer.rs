@@ -3,10 +3,11 @@
 //! until every peer's first publisher exists), and the one error for a peer that never came
 //! up, fell silent or died.
 
-use crate::ports::{TransportError, Waiter};
-use crate::transport::{RunNode, Wake, missing_components};
 use iceoryx2::prelude::Service;
 use inhand_frames::component::{Component, Engine, process_names};
+use inhand_transport::port_set::missing_components;
+use inhand_transport::ports::{TransportError, Waiter};
+use inhand_transport::transport::{RunNode, Wake};
 use std::time::Duration;
 
 /// Why a role stopped because of a peer (or its transport).
@@ -26,6 +27,19 @@ pub enum PeerError {
     /// Its node is dead (killed, or crashed) while this role waited for it.
     #[error("{} died (its iceoryx2 node is dead) with {what} of cycle {seq} still to come", process_names(.dead, *.sim))]
     Died { dead: Vec<Component>, sim: Engine, what: String, seq: u64 },
+}
+
+impl inhand_protocol::Classify for PeerError {
+    fn exit_kind(&self) -> inhand_protocol::ExitKind {
+        use inhand_protocol::ExitKind;
+        match self {
+            PeerError::Transport(e) => e.exit_kind(),
+            PeerError::NotUp { .. } => ExitKind::PeersNotUp,
+            PeerError::Silent { .. } => ExitKind::PeerSilent,
+            PeerError::Died { .. } => ExitKind::PeerDied,
+            PeerError::Source(_) => ExitKind::Internal,
+        }
+    }
 }
 
 impl From<TransportError> for PeerError {

@@ -14,11 +14,13 @@ pub mod ipc;
 pub mod link;
 
 use crate::peer::{PeerError, silent, waiting_for};
-pub use crate::ports::{DEAD_PEER_CHECK, Frame, Patience, Publish, Receive, TransportError, Waiter, wait_until};
-use crate::topology;
 use inhand_frames::Phase;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection, Sequence};
+use inhand_protocol::topology;
+pub use inhand_transport::ports::{
+    DEAD_PEER_CHECK, Frame, Patience, Publish, Receive, TransportError, Waiter, wait_until,
+};
 
 /// The time a stage is given with each input: the simulator owns time, so a stage reads it
 /// from here, never from the wall clock.

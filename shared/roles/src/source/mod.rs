@@ -9,13 +9,13 @@ pub mod lockstep;
 pub mod realtime;
 
 use crate::peer::PeerError;
-use crate::ports::{Publish, Receive, Ring, TransportError, Waiter, send_rejections};
-use crate::topology;
-use crate::transport::topic;
-pub use crate::transport::{RECORDER_BATCH, RECORDER_LAG};
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection, check_command};
 use inhand_frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, Phase, RejectionReport, SimState};
+use inhand_protocol::topology;
+use inhand_transport::ports::{Publish, Receive, Ring, TransportError, Waiter, send_rejections};
+use inhand_transport::transport::topic;
+pub use inhand_transport::transport::{RECORDER_BATCH, RECORDER_LAG};
 use std::time::Duration;
 
 /// What a source steps: a simulation (or, one day, a real hand's driver).
@@ -87,16 +87,8 @@ pub struct SourcePorts<'a> {
     pub waiter: &'a dyn Waiter,
 }
 
-/// Pacing: lockstep, or the wall clock at `rate` Hz.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Pacing {
-    Lockstep,
-    /// `spin` busy-waits for the tick instead of sleeping.
-    Realtime {
-        period: Duration,
-        spin: bool,
-    },
-}
+/// Pacing: lockstep, or the wall clock (the run's context says which).
+pub use crate::lifecycle::Pacing;
 
 /// What a source needs to know of its run.
 #[derive(Debug, Clone, Copy)]
@@ -199,7 +191,7 @@ fn wait_for_last_ack(
 ) -> Result<(), PeerError> {
     let what = "recorder acknowledgement";
     let who = Component::Recorder.process_name(context.sim);
-    crate::ports::wait_until(ports.waiter, context.peer_timeout, || -> Result<Option<()>, TransportError> {
+    inhand_transport::ports::wait_until(ports.waiter, context.peer_timeout, || -> Result<Option<()>, TransportError> {
         drain_acks(ports.acks, context.run_tag, acked)?;
         Ok(acked.is_some_and(|a| a >= seq).then_some(()))
     })

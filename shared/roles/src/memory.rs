@@ -5,13 +5,13 @@
 //! iceoryx2 or processes.
 
 use crate::peer::PeerError;
-use crate::ports::{Patience, Publish, Receive, Ring, Waiter};
 use crate::sink::{self, Sink, SinkContext, SinkError, SinkPorts, SinkReport};
 use crate::source::{self, Pacing, Source, SourceContext, SourcePorts, SourceReport};
 use crate::stage::{Stage, StageContext, StageReport, drive};
-use crate::transport::TransportError;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::{FrameHeader, GroundTruth, JOINTS, JointCommand, RejectionReport, SimState};
+use inhand_transport::ports::{Patience, Publish, Receive, Ring, Waiter};
+use inhand_transport::transport::TransportError;
 use std::cell::{Cell, RefCell};
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};

@@ -6,7 +6,7 @@
 //! Lockstep's hops: the simulator's state wakes the noise injector, the sensed state wakes the
 //! controller, the command wakes the simulator. The recorder is off that path: it reads the
 //! four streams of a cycle when the simulator rings it once every
-//! `RECORDER_BATCH` cycles (`transport.rs`)
+//! `RECORDER_BATCH` cycles (`naming.rs`)
 //! (after the batch's last command) and at the last state, and answers each batch with an
 //! acknowledgement. In real time the simulator rings the recorder every cycle instead.
 
@@ -186,8 +186,8 @@ pub fn rejections_topic(component: Component) -> Option<&'static str> {
     STREAMS.iter().find(|s| s.producer == component && s.role == Role::Rejections).map(|s| s.topic)
 }
 
-/// The stream whose publisher tells that `component` is up: its first stream of frames
-/// (each component opens its subscribers first, its publishers last).
+/// The stream whose publisher tells that `component` is up: its first stream of frames, which
+/// it opens after every other port.
 pub fn readiness_stream(component: Component) -> Option<&'static Stream> {
     STREAMS.iter().find(|s| s.producer == component && s.role != Role::Rejections)
 }

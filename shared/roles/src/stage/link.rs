@@ -9,14 +9,15 @@
 //! [`ControllerLink::finish`].
 
 use super::{InputGate, Patience, TransportError, wait_until};
-use crate::peer::{PeerError, silent, waiting_for};
-use crate::ports::{Publish, Waiter, send_rejections};
-use crate::topology::{self, topic};
-use crate::transport::{Inbox, Outbox, RunNode, Wake};
+use crate::peer::{PeerError, announce, silent, waiting_for};
 use iceoryx2::prelude::Service;
 use inhand_frames::component::{Component, Engine};
 use inhand_frames::validate::{RejectCounts, Rejection, check_state};
 use inhand_frames::{GroundTruth, JointCommand, Phase, RejectionReport, SimState};
+use inhand_protocol::topology::{self, topic};
+use inhand_transport::port_set::PortSet;
+use inhand_transport::ports::{Publish, Waiter, send_rejections};
+use inhand_transport::transport::{Inbox, RunNode};
 use std::time::{Duration, Instant};
 
 /// A sensed state taken in, with what the frame checks found.
@@ -34,11 +35,10 @@ pub struct Taken {
 /// The controller's node and ports in one run.
 pub struct ControllerLink<S: Service> {
     // Ports before the node: they are dropped first.
-    wake: Wake<S>,
-    sensed: Inbox<S, SimState>,
+    ports: PortSet<S>,
+    /// The ground truth, for the Gymnasium environment's `info`: off the topology, which gives
+    /// a controller no truth.
     truths: Option<Inbox<S, GroundTruth>>,
-    rejections: Outbox<S, RejectionReport>,
-    commands: Outbox<S, JointCommand>,
     node: RunNode<S>,
     gate: InputGate,
     patience: Patience,
@@ -53,26 +53,18 @@ pub struct ControllerLink<S: Service> {
 
 impl<S: Service> ControllerLink<S> {
     /// Joins run `run_id` (on engine `sim`, which names the simulator's process in errors) as
-    /// its controller: inputs before outputs (the command publisher tells the simulator this
-    /// controller is up), then the hello. With `with_truth` it reads the ground truth too:
-    /// the Gymnasium environment's `info`, never a controller's.
+    /// its controller: its ports as the topology gives them (inputs before outputs), then the
+    /// hello. With `with_truth` it reads the ground truth too: the Gymnasium environment's
+    /// `info`, never a controller's.
     pub fn open(run_id: &str, sim: Engine, patience: Patience, with_truth: bool) -> Result<Self, PeerError> {
-        let node = RunNode::<S>::for_engine(run_id, Component::Controller, sim)?;
-        let wake = node.wake(Component::Controller)?;
-        let sensed = node.inbox::<SimState>(topic::SENSED_STATE)?;
+        let node = RunNode::<S>::in_run(run_id, Component::Controller, sim, false)?;
         let truths = with_truth.then(|| node.inbox::<GroundTruth>(topic::GROUND_TRUTH)).transpose()?;
-        let consumers = |t| topology::stream(t).consumer_components();
-        let rejections =
-            node.outbox::<RejectionReport>(topic::CONTROLLER_REJECTIONS, &consumers(topic::CONTROLLER_REJECTIONS))?;
-        let commands = node.outbox::<JointCommand>(topic::COMMAND, &consumers(topic::COMMAND))?;
-        crate::peer::announce(&node)?;
+        let ports = PortSet::open(&node, Component::Controller)?;
+        announce(&node)?;
         Ok(Self {
             gate: InputGate::new(node.run_tag),
-            wake,
-            sensed,
+            ports,
             truths,
-            rejections,
-            commands,
             node,
             patience,
             sim,
@@ -93,8 +85,8 @@ impl<S: Service> ControllerLink<S> {
         let timeout = if self.processed == 0 { self.patience.startup } else { self.patience.peer };
         let since = *self.waiting_since.get_or_insert_with(Instant::now);
         let left = timeout.saturating_sub(since.elapsed());
-        let (sensed, truths, gate, rejected, wake) =
-            (&self.sensed, &self.truths, &mut self.gate, &mut self.rejected, &self.wake);
+        let sensed = self.ports.inbox::<SimState>(topic::SENSED_STATE)?;
+        let (truths, gate, rejected, wake) = (&self.truths, &mut self.gate, &mut self.rejected, &self.ports.wake);
         let found = wait_until(wake, slice.map_or(left, |s| s.min(left)), || -> Result<_, TransportError> {
             while let Some(state) = sensed.take()? {
                 let received_ns = wake.stamp_ns();
@@ -146,8 +138,8 @@ impl<S: Service> ControllerLink<S> {
         (header.seq, header.sim_time_ns, header.run_tag, header.phase) =
             (source.seq, source.sim_time_ns, source.run_tag, source.phase);
         header.recv_time_ns = taken.received_ns;
-        header.send_time_ns = self.wake.stamp_ns();
-        self.commands.publish(command, &self.command_wakes)?;
+        header.send_time_ns = self.ports.wake.stamp_ns();
+        self.ports.outbox::<JointCommand>(topic::COMMAND)?.publish(command, &self.command_wakes)?;
         Ok(())
     }
 
@@ -158,11 +150,11 @@ impl<S: Service> ControllerLink<S> {
             return Err(TransportError::OutOfOrder("the rejection counts before the last state").into());
         }
         send_rejections(
-            &self.rejections,
+            self.ports.outbox::<RejectionReport>(topic::CONTROLLER_REJECTIONS)?,
             topic::CONTROLLER_REJECTIONS,
             self.node.run_tag,
             &self.rejected,
-            self.wake.stamp_ns(),
+            self.ports.wake.stamp_ns(),
         )?;
         Ok(())
     }
@@ -186,9 +178,9 @@ impl<S: Service> ControllerLink<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::run::run_tag;
     use iceoryx2::prelude::local;
     use inhand_frames::{FingertipContact, FrameHeader, JOINTS, Pose};
+    use inhand_protocol::run_tag;
 
     fn state(seq: u64, tag: u64, phase: Phase) -> SimState {
         let tip = FingertipContact { location_palm_m: [0.01, -0.05, 0.11], force_n: 0.5, in_contact: 1, _reserved: 0 };

@@ -14,7 +14,6 @@
 
 pub use crate::ports::TransportError;
 use crate::ports::{Publish, Receive, Waiter};
-use crate::run::{Run, validate_run_id};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::node::NodeView;
@@ -24,64 +23,9 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 pub use inhand_frames::component::{Component, Engine, process_names};
-use inhand_frames::{FrameHeader, JointCommand, SimState};
 
 /// The frame streams' names (kept with the graph that says who produces and consumes each).
-pub use crate::topology::topic;
-
-/// The wake-up event of a component, below the run's service-name root.
-pub fn wake_topic(component: Component) -> String {
-    wake_topic_of(component.name())
-}
-
-/// The wake-up event of `what` (a component's name).
-pub fn wake_topic_of(what: &str) -> String {
-    format!("wake/{what}")
-}
-
-/// A component's iceoryx2 node name in a run.
-pub fn node_name(component: Component, run_id: &str) -> String {
-    node_name_of(component.name(), run_id)
-}
-
-/// The node name of `what` (a component's name) in a run.
-pub fn node_name_of(what: &str, run_id: &str) -> String {
-    format!("{what}/{run_id}")
-}
-
-/// The iceoryx2 domain of a user's runs: the prefix of its files in /dev/shm and the
-/// directory of its node and service records, both per user (`{uid}`). iceoryx2's defaults
-/// (`iox2_`, `/tmp/iceoryx2/`) are shared by every user of a machine, and the first user's
-/// directory (0750) locks the others out.
-pub const PREFIX_PATTERN: &str = "inhand_{uid}_";
-pub const ROOT_PATH_PATTERN: &str = "/dev/shm/inhand-iceoryx2-{uid}/";
-
-/// The effective user id of this process.
-pub fn uid() -> u32 {
-    // SAFETY: geteuid(2) has no preconditions and cannot fail.
-    unsafe { libc::geteuid() }
-}
-
-/// The full iceoryx2 service name of a topic of a run.
-pub fn service_name(run_id: &str, topic: &str) -> String {
-    format!("inhand/{run_id}/{topic}")
-}
-
-/// In lockstep the simulator wakes the recorder once every this many cycles (and at the last
-/// state): the recorder then writes the batch at once, off the control path, instead of
-/// taking a context switch and a write every cycle.
-pub const RECORDER_BATCH: u64 = 32;
-/// The simulator never runs more than this many cycles ahead of the recorder's acknowledgement:
-/// a wake-up's batch, and the next one while the recorder writes.
-pub const RECORDER_LAG: u64 = 2 * RECORDER_BATCH;
-/// Frames a subscriber may hold unread: the recorder's lag and a few more.
-pub const SUBSCRIBER_BUFFER: usize = RECORDER_LAG as usize + 8;
-/// Publishers per stream: each has one producer.
-pub const MAX_PUBLISHERS: usize = 1;
-/// Subscribers per stream.
-pub const MAX_SUBSCRIBERS: usize = 4;
-/// Frames a late subscriber is given: none (lockstep needs none).
-pub const HISTORY_SIZE: usize = 0;
+pub use inhand_protocol::naming::*;
 
 /// When a service exists with another frame type than `T` (a peer of another version or
 /// layout), the error naming both; `None` when that is not why it could not be opened.
@@ -214,20 +158,13 @@ impl<S: Service> RunNode<S> {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
             .map_err(iox(format!("node {what} of run {run_id}")))?;
-        let run_tag = crate::run::run_tag(run_id);
+        let run_tag = inhand_protocol::run_tag(run_id);
         Ok(Self { node, run_id: run_id.to_string(), run_tag, spin: false, sim: Engine::Rapier })
     }
 
-    /// The component's node in run `run_id` on engine `sim` (whose process errors name),
-    /// blocking on events: for a component that is given no run's options (the controller
-    /// link of the Python module).
-    pub fn for_engine(run_id: &str, component: Component, sim: Engine) -> Result<Self, TransportError> {
-        Ok(Self { sim, ..Self::new(run_id, component)? })
-    }
-
-    /// The component's node in `run`, waiting as it says (blocking or spinning).
-    pub fn for_run(run: &Run, component: Component) -> Result<Self, TransportError> {
-        Ok(Self { spin: run.options.spin, sim: run.sim(), ..Self::new(&run.run_id, component)? })
+    /// The component's node in run `run_id` on engine `sim`, waiting by spinning when `spin`.
+    pub fn in_run(run_id: &str, component: Component, sim: Engine, spin: bool) -> Result<Self, TransportError> {
+        Ok(Self { spin, sim, ..Self::new(run_id, component)? })
     }
 
     fn pubsub<T: Debug + ZeroCopySend + 'static>(
@@ -425,27 +362,6 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Publish<T> for Outbox
     fn publish(&self, frame: T, wake: &[Component]) -> Result<(), TransportError> {
         self.send_waking(frame, wake)
     }
-}
-
-/// Components whose ports are not all up yet, of those the simulator waits for (from the
-/// topology). Every component creates its subscribers before its publishers, so its first
-/// publisher's presence means it is ready.
-pub fn missing_components<S: Service>(node: &RunNode<S>) -> Result<Vec<Component>, TransportError> {
-    use crate::topology::FrameKind;
-    let mut missing = Vec::new();
-    for (component, stream) in crate::topology::awaited_by_the_simulator() {
-        let publishers = match stream.frame {
-            FrameKind::SimState => node.connected::<SimState>(stream.topic)?.0,
-            FrameKind::GroundTruth => node.connected::<inhand_frames::GroundTruth>(stream.topic)?.0,
-            FrameKind::JointCommand => node.connected::<JointCommand>(stream.topic)?.0,
-            FrameKind::FrameHeader => node.connected::<FrameHeader>(stream.topic)?.0,
-            FrameKind::RejectionReport => node.connected::<inhand_frames::RejectionReport>(stream.topic)?.0,
-        };
-        if publishers == 0 {
-            missing.push(component);
-        }
-    }
-    Ok(missing)
 }
 
 /// The components of a run whose processes died without closing their node (killed, or

@@ -2,10 +2,10 @@
 //! they go, and how a component waits. The transport implements them on iceoryx2; the
 //! runtime's in-memory driver implements them for unit tests.
 
-use crate::run::RunIdError;
 use inhand_frames::component::{Component, Engine, process_names};
 use inhand_frames::validate::RejectCounts;
 use inhand_frames::{FrameHeader, GroundTruth, JointCommand, Phase, RejectionReport, SimState};
+use inhand_protocol::RunIdError;
 use std::time::{Duration, Instant};
 
 /// Where frames of one stream arrive.
@@ -52,12 +52,27 @@ pub enum TransportError {
     /// The caller of a pulled role broke the protocol's order (a command before any state).
     #[error("out of order: {0}")]
     OutOfOrder(&'static str),
+    /// A role asked for a port its component does not have in the run's topology.
+    #[error("the topology gives the {} component no {what} {topic} of {frame} frames", .component.name())]
+    NotInTopology { component: Component, what: &'static str, topic: String, frame: &'static str },
     #[error("{} died (its iceoryx2 node is dead)", process_names(.dead, *.sim))]
     PeerDied { dead: Vec<Component>, sim: Engine },
     #[error(
         "frame layout mismatch on {service}: this process speaks {ours}, the run's peers speak {theirs}: every process of a run must be built from the same frames (rebuild them together)"
     )]
     LayoutMismatch { service: String, ours: String, theirs: String },
+}
+
+impl inhand_protocol::Classify for TransportError {
+    fn exit_kind(&self) -> inhand_protocol::ExitKind {
+        use inhand_protocol::ExitKind;
+        match self {
+            TransportError::PeerDied { .. } => ExitKind::PeerDied,
+            TransportError::LayoutMismatch { .. } => ExitKind::LayoutMismatch,
+            TransportError::BadRunId(_) => ExitKind::BadInput,
+            _ => ExitKind::Internal,
+        }
+    }
 }
 
 /// A frame with a header: what the runtime reads the run, sequence and phase from, and stamps.
@@ -138,5 +153,5 @@ pub fn send_rejections(
     stamp_ns: u64,
 ) -> Result<(), TransportError> {
     let header = FrameHeader { run_tag, phase: Phase::Done as u32, send_time_ns: stamp_ns, ..FrameHeader::ZERO };
-    reports.publish(counts.to_report(header), &crate::topology::stream(topic).woken_by(true))
+    reports.publish(counts.to_report(header), &inhand_protocol::topology::stream(topic).woken_by(true))
 }
