@@ -6,6 +6,7 @@ environment's machinery, not of any controller."""
 
 import argparse
 import collections
+import os
 import pathlib
 import subprocess
 import time
@@ -36,8 +37,8 @@ def main():
                 endings[info["failure"] or "the episode's end"] += 1
                 break
     env.close()
-    left = subprocess.run(["pgrep", "-f", "inhand-(sim|noise|recorder)|bridge_pybullet"],
-                          capture_output=True, text=True).stdout.split()
+    # This program's runs' processes (their run ids name this process: `gym<pid>x<n>`).
+    left = subprocess.run(["pgrep", "-f", f"gym{os.getpid()}x"], capture_output=True, text=True).stdout.split()
     print(f"{args.episodes} episodes, {steps} steps in {time.monotonic() - started:.0f} s; endings {dict(endings)}; "
           f"objects {dict(shapes)}; processes left {len(left)}; files left in /dev/shm {len(shm() - before)}")
 

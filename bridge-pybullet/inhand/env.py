@@ -75,11 +75,15 @@ class InHandEnv(gymnasium.Env):
     """inhand's in-hand manipulation as a Gymnasium environment (see the module's doc)."""
 
     # AsyncVectorEnv and SyncVectorEnv reset an environment on the step after its episode ended.
-    metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
+    # `render_mode="rgb_array"`: `render()` draws the hand and the object from the ground truth
+    # (one frame per step, 1 ms of simulated time: `render_fps`).
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1000,
+                "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
                  force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=600_000,
-                 startup_timeout_ms=20000, pin=True, reward_weights=None, sparse_reward=False):
+                 startup_timeout_ms=20000, pin=True, reward_weights=None, sparse_reward=False, render_mode=None,
+                 render_size=(480, 360)):
         self.inhand = bridge_cli.find_inhand(inhand)
         self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])
         # Every option a run of the launcher takes; None is the command line's default.
@@ -108,6 +112,13 @@ class InHandEnv(gymnasium.Env):
             raise ValueError(f"inhand/InHand-v0: reward_weights {sorted(unknown)}: the weights are {sorted(REWARD_WEIGHTS)}")
         self.reward_weights = {**REWARD_WEIGHTS, **(reward_weights or {})}
         self.sparse_reward = sparse_reward
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"inhand/InHand-v0: render_mode {render_mode!r}: the modes are "
+                             f"{self.metadata['render_modes']} (or None)")
+        self.render_mode = render_mode
+        self.render_size = tuple(render_size)
+        self._painter = None
+        self._command_bytes = None
         self.action_space = spaces.Box(-1.0, 1.0, (frames.JOINTS,), np.float32)
         fingers = frames.FINGERS
         pose_bound = np.array([POSITION_MAX_M] * 3 + [1.0] * 4)
@@ -131,6 +142,7 @@ class InHandEnv(gymnasium.Env):
         self._link = None
         self._log = None
         self._state = None
+        self._truth_bytes = None
         # An environment never closed still ends its run when the interpreter exits (else the
         # run's processes would wait for it for the peer timeout).
         atexit.register(self.close)
@@ -164,6 +176,8 @@ class InHandEnv(gymnasium.Env):
         self._judge = Judge(self.episode.task, self.episode.config_json)
         self._reference = reference_of(self.episode)
         self._last_targets = None
+        self._command_bytes = None
+        self._painter = None
         self._done = False
         self._non_finite_actions = 0
 
@@ -338,6 +352,7 @@ class InHandEnv(gymnasium.Env):
         if not check_action(action):
             self._non_finite_actions += 1
         command = self._answer(self.targets_of(action))
+        self._command_bytes = command
         reward = self._judge_truth(command)
         state = self._receive()
         observation = self._observation(state)
@@ -351,6 +366,22 @@ class InHandEnv(gymnasium.Env):
                 reward = float(self._judge.succeeded)
             self._end_of_episode()
         return observation, reward, terminated, truncated, self._info()
+
+    def render(self):
+        """With `render_mode="rgb_array"`, the picture of the last state (height × width × 3
+        `uint8`): the hand at its joint angles, the object at its true pose, the true contacts
+        (green), the sensed ones with the sensed force (blue) and the planned force (red);
+        drawn on the CPU by the Rust module, the same on every engine. Else None."""
+        if self.render_mode != "rgb_array" or self._state is None or self._truth_bytes is None:
+            return None
+        if self._painter is None:
+            from inhand_controller import Painter
+
+            width, height = self.render_size
+            self._painter = Painter(self.options.object or "cylinder", width, height)
+        width, height = self._painter.size
+        rgb = self._painter.paint(self._sensed_bytes, self._truth_bytes, self._command_bytes)
+        return np.frombuffer(rgb, dtype=np.uint8).reshape(height, width, 3)
 
     @property
     def sensed_bytes(self):

@@ -68,6 +68,33 @@ def test_gymnasiums_checker_passes_without_a_warning(leaves_nothing):
         warnings.simplefilter("error")  # an infinite bound, say, fails here
         check_env(env.unwrapped, skip_render_check=True)
     env.close()
+    # With pictures, the checker's render check too.
+    drawn = gymnasium.make("inhand/InHand-v0", render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(drawn.unwrapped)
+    drawn.close()
+
+
+@pytest.mark.parametrize("sim", ["rapier", "pybullet", "mujoco"])
+def test_render_draws_the_hand_and_the_object_as_they_move(leaves_nothing, sim):
+    env = gymnasium.make("inhand/InHand-v0", render_mode="rgb_array", sim=sim, render_size=(160, 120))
+    env.reset(seed=3)
+    first = env.render()
+    assert first.shape == (120, 160, 3) and first.dtype == np.uint8
+    assert len(np.unique(first.reshape(-1, 3), axis=0)) > 20, "a picture of something, not a blank"
+    for _ in range(200):  # the grasp closes the hand
+        env.step(np.zeros(env.action_space.shape, np.float32))
+    later = env.render()
+    assert (first != later).any(axis=2).sum() > 500, "the picture did not change as the hand moved"
+    assert (env.render() == later).all(), "the same state drew two pictures"
+    env.close()
+    plain = gymnasium.make("inhand/InHand-v0")
+    plain.reset(seed=3)
+    assert plain.render() is None
+    plain.close()
+    with pytest.raises(ValueError, match="render_mode 'human'"):
+        gymnasium.make("inhand/InHand-v0", render_mode="human")
 
 
 def test_a_random_object_is_drawn_from_the_resets_seed(leaves_nothing):

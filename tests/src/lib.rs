@@ -232,3 +232,28 @@ impl Drop for OldPeer {
         let _ = self.0.wait();
     }
 }
+
+/// `inhand export video` and `inhand export frame` on a run's directory: a playable GIF (its
+/// magic, a frame per 0.1 s of the episode, more than 10 kB), and PNG stills of its start and
+/// end that differ (the hand moved), the same bytes when drawn again.
+pub fn assert_pictures_of(out: &Path) {
+    let export = |args: &[&str]| {
+        let output = Command::new(binary("inhand")).arg("export").args(args).output().unwrap();
+        assert!(output.status.success(), "inhand export {args:?}: {}", String::from_utf8_lossy(&output.stderr));
+    };
+    let dir = out.to_str().unwrap();
+    let gif = out.join("episode.gif");
+    export(&["video", dir, "--fps", "10"]);
+    let bytes = std::fs::read(&gif).unwrap();
+    assert!(bytes.starts_with(b"GIF89a") && bytes.len() > 10_000, "{} bytes", bytes.len());
+    let still = |at: &str, name: &str| {
+        let path = out.join(name);
+        export(&["frame", dir, "--at", at, "--out", path.to_str().unwrap()]);
+        let png = std::fs::read(&path).unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "{name}");
+        png
+    };
+    let (start, end, again) = (still("0", "start.png"), still("100", "end.png"), still("100", "again.png"));
+    assert_ne!(start, end, "the first and the last picture are the same");
+    assert_eq!(end, again, "a picture drawn twice differs");
+}

@@ -3,7 +3,7 @@
 //! presets and on objects from files, with and without noise, with the same blind controller;
 //! the process-per-component loop and the in-process `local` loop give the same episode.
 
-use inhand_tests::{Summary, comparable, fresh_dir, inhand_run, summary_of};
+use inhand_tests::{Summary, assert_pictures_of, comparable, fresh_dir, inhand_run, summary_of};
 
 fn assert_succeeds(args: &[&str]) -> Summary {
     let out = fresh_dir("episode");
@@ -38,6 +38,14 @@ fn assert_succeeds(args: &[&str]) -> Summary {
 #[test]
 fn the_cylinder_translates_within_the_papers_bound() {
     assert_succeeds(&["--object", "cylinder", "--motion", "translate-y"]);
+}
+
+#[test]
+fn a_rapier_episode_exports_as_a_video_and_stills() {
+    let out = fresh_dir("pictures");
+    let summary = summary_of(&inhand_run(&["--object", "box", "--motion", "rotate-y"], &out));
+    assert!(summary.outcome.success, "{summary:?}");
+    assert_pictures_of(&out);
 }
 
 #[test]

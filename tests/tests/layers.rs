@@ -138,7 +138,7 @@ fn the_circle_finder_finds_a_circle() {
 const LAYERS: &[&[&str]] = &[
     &["inhand-frames"],
     &["inhand-model", "inhand-protocol"],
-    &["inhand-transport", "inhand-controller", "inhand-metrics"],
+    &["inhand-transport", "inhand-controller", "inhand-metrics", "inhand-picture"],
     &["inhand-roles"],
     &["inhand-runtime", "inhand-engine"],
     &[

@@ -42,6 +42,7 @@ fn translates_the_cylinder_and_replays_to_the_bit(sim: &str) -> inhand_tests::Te
     let open_loop = replay("--open-loop");
     assert_eq!((open_loop["sim"].as_str(), open_loop["bit_exact"].as_bool()), (Some(sim), Some(true)), "{open_loop}");
     assert_eq!(replay("--controller")["bit_exact"], true);
+    inhand_tests::assert_pictures_of(&out);
     out
 }
 

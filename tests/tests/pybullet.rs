@@ -38,6 +38,7 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
         "{open_loop}"
     );
     assert_eq!(replay("--controller")["bit_exact"], true);
+    inhand_tests::assert_pictures_of(&out);
 }
 
 /// Lockstep makes a PyBullet episode deterministic, and two at once never see each other:

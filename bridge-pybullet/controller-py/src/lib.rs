@@ -6,7 +6,8 @@
 //!
 //! Beside it: `check_state`, the frame checks every consumer of a sensed state runs, and
 //! `Judge`, the recorder's episode metrics step by step (the Gymnasium environment's reward,
-//! and its ending on a failure class).
+//! and its ending on a failure class). `Painter` draws a picture of a run from its frames
+//! (the environment's `render`).
 
 mod link;
 mod source;
@@ -160,6 +161,52 @@ impl Reference {
     }
 }
 
+/// Pictures of one episode from its frames, as `inhand export video` draws them: the hand at
+/// the state's joint angles, the object (its true shape) at the ground truth's pose, the
+/// contacts and force arrows; on the CPU, the same on every engine.
+#[pyclass(module = "inhand_controller")]
+struct Painter {
+    painter: inhand_picture::Painter,
+}
+
+#[pymethods]
+impl Painter {
+    /// `object` as the command line names it (a preset or an object file).
+    #[new]
+    #[pyo3(signature = (object = "cylinder", width = inhand_picture::WIDTH, height = inhand_picture::HEIGHT))]
+    fn new(object: &str, width: usize, height: usize) -> PyResult<Self> {
+        let spec = ::inhand_controller::model::object::ObjectSpec::resolve(object)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let painter = inhand_picture::Painter::new(&spec.shape, width, height)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self { painter })
+    }
+
+    /// (width, height) in pixels.
+    #[getter]
+    fn size(&self) -> (usize, usize) {
+        self.painter.size()
+    }
+
+    /// The picture of a state, its ground truth and the command that answered it (the frames'
+    /// bytes; no command for the last state): height × width × 3 bytes, RGB, row by row.
+    #[pyo3(signature = (state, truth, command = None))]
+    fn paint<'py>(
+        &self,
+        py: Python<'py>,
+        state: &[u8],
+        truth: &[u8],
+        command: Option<&[u8]>,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let state: SimState = frame(state)?;
+        let truth: GroundTruth = frame(truth)?;
+        let command: Option<JointCommand> = command.map(frame).transpose()?;
+        let moment = inhand_picture::Moment { state: &state, truth: &truth, command: command.as_ref() };
+        let rgb = py.detach(|| self.painter.paint(moment));
+        Ok(PyBytes::new(py, &rgb))
+    }
+}
+
 /// A force plan as Python gets it: directions, magnitudes, centroid.
 type Plan = ([[f64; 3]; FINGERS], [f64; FINGERS], [f64; 3]);
 
@@ -233,6 +280,7 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Judge>()?;
     m.add_class::<link::Link>()?;
     m.add_class::<Reference>()?;
+    m.add_class::<Painter>()?;
     m.add_function(wrap_pyfunction!(source::serve_simulator, m)?)?;
     m.add("LinkError", m.py().get_type::<link::LinkError>())?;
     m.add_function(wrap_pyfunction!(check_state, m)?)?;

@@ -43,7 +43,7 @@ pub enum Command {
     },
     /// Run one episode as four processes (simulator, noise injector, controller, recorder)
     /// in lockstep over iceoryx2; writes DIR/summary.json, DIR/episode.log, DIR/trajectory.svg,
-    /// DIR/forces.svg (and DIR/episode.mcap with --mcap).
+    /// DIR/forces.svg (and DIR/episode.mcap with --mcap, DIR/episode.gif with --video).
     Run(RunCommand),
     /// The paper's noise-sensitivity experiments (Fig. 10–12): 10 noise levels × --runs
     /// episodes of the cylinder's 0.5 cm step along y; writes DIR/sweep.json and plots.
@@ -66,7 +66,8 @@ pub enum Command {
     /// simulator with its recorded commands and compares the object's trajectory (writes
     /// RUN_DIR/replay-open-loop/; exit 1 when the recorded engine does not reproduce it).
     Replay(ReplayCommand),
-    /// Export a run: `inhand export mcap RUN_DIR` writes an MCAP recording for Foxglove.
+    /// Export a run: `inhand export mcap RUN_DIR` writes an MCAP recording for Foxglove,
+    /// `inhand export video RUN_DIR` an animated GIF, `inhand export frame RUN_DIR` a PNG.
     Export {
         #[command(subcommand)]
         what: ExportCommand,
@@ -187,6 +188,12 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
         Command::Replay(args) => commands::replay::replay(args),
         Command::Export { what: ExportCommand::Mcap { run_dir, out } } => {
             commands::export::export_mcap(&run_dir, out.as_deref())
+        }
+        Command::Export { what: ExportCommand::Video { run_dir, out, fps, speed, size } } => {
+            commands::export::export_video(&run_dir, out.as_deref(), fps, speed, size)
+        }
+        Command::Export { what: ExportCommand::Frame { run_dir, at, out, size } } => {
+            commands::export::export_frame(&run_dir, at, out.as_deref(), size)
         }
         Command::Bench { what } => commands::bench::bench(what, merged),
         Command::BenchPeer { transport, name, spin, events } => {

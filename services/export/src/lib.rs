@@ -15,8 +15,10 @@
 //! - `/summary` (JSON, once at the end) and the metadata records `episode` and `summary`;
 //! - the hand's URDF as an attachment.
 
-pub mod links;
 pub mod scene;
+pub mod video;
+
+pub use inhand_picture::links;
 
 use foxglove::Encode;
 use foxglove::schemas::{FrameTransform, FrameTransforms, SceneUpdate};
@@ -39,6 +41,8 @@ pub enum ExportError {
     Io { file: String, message: String },
     #[error("the hand model: {0}")]
     Hand(String),
+    #[error("{0}")]
+    Picture(String),
 }
 
 /// What an export wrote.

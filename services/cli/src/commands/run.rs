@@ -1,6 +1,6 @@
 //! `inhand run`: one episode as four processes, its summary's line.
 
-use super::export::export_mcap;
+use super::export::{Size, export_mcap, export_video};
 use super::user_or_run_error;
 use inhand_launcher::bad_input::BadInput;
 use inhand_runtime::RunOptions;
@@ -12,6 +12,10 @@ pub struct RunCommand {
     /// Also write DIR/episode.mcap (as `inhand export mcap`) after the episode.
     #[arg(long)]
     pub mcap: bool,
+    /// Also write DIR/episode.gif (as `inhand export video`, real time at 25 frames/s) after
+    /// the episode.
+    #[arg(long)]
+    pub video: bool,
     /// Print the summary as JSON on the last line of standard output.
     #[arg(long)]
     pub json: bool,
@@ -28,6 +32,17 @@ pub fn run(args: RunCommand) -> anyhow::Result<()> {
             (Err(e), Ok(_)) => return Err(e),
             // The run's own failure is the error to report.
             (Err(e), Err(_)) => eprintln!("inhand: --mcap: {e:#}"),
+            (Ok(()), _) => {}
+        }
+    }
+    if args.video && out.join("episode.log").is_file() {
+        let size = Size {
+            width: inhand_export::video::VideoOptions::default().width,
+            height: inhand_export::video::VideoOptions::default().height,
+        };
+        match (export_video(&out, None, 25.0, 1.0, size), &launched) {
+            (Err(e), Ok(_)) => return Err(e),
+            (Err(e), Err(_)) => eprintln!("inhand: --video: {e:#}"),
             (Ok(()), _) => {}
         }
     }

@@ -1,5 +1,6 @@
 //! The hand's links as a tree of frames, from the URDF: each revolute joint turns its child
-//! link about its axis by the recorded angle. What Foxglove needs to place every link.
+//! link about its axis by the recorded angle. What Foxglove needs to place every link, and
+//! what the pictures draw.
 
 use inhand_frames::JOINTS;
 use inhand_model::hand::{HAND_URDF, JOINT_NAMES, urdf_isometry};
@@ -114,22 +115,13 @@ impl LinkTree {
             })
             .collect()
     }
-}
 
-#[cfg(test)]
-mod tests {
-    //! The tree's fingertip poses are the controller's forward kinematics (one model, two
-    //! readers), at any joint angles.
-    use super::*;
-    use inhand_model::hand::HandModel;
-
-    /// Every link's pose in the root's (palm's) frame, by composing the tree's transforms as
-    /// a viewer does.
-    fn link_poses(tree: &LinkTree, q: &[f64; JOINTS]) -> Vec<(String, Isometry3<f64>)> {
-        let mut poses = vec![(tree.root.clone(), Isometry3::identity())];
-        let relative = tree.transforms(q);
+    /// Every link's pose in the root's (the palm's) frame at the recorded angles, composing
+    /// the joints' transforms as a viewer does. Links not connected to the root are left out.
+    pub fn poses(&self, q: &[f64; JOINTS]) -> Vec<(String, Isometry3<f64>)> {
+        let mut poses = vec![(self.root.clone(), Isometry3::identity())];
         // The URDF lists a parent's joint before its children's, but do not rely on it.
-        let mut pending: Vec<_> = relative.iter().collect();
+        let mut pending: Vec<_> = self.transforms(q);
         while !pending.is_empty() {
             let before = pending.len();
             pending.retain(|(parent, child, t)| match poses.iter().find(|(l, _)| l == parent) {
@@ -141,11 +133,19 @@ mod tests {
                 None => true,
             });
             if pending.len() == before {
-                break; // links not connected to the root are not placed
+                break;
             }
         }
         poses
     }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The tree's fingertip poses are the controller's forward kinematics (one model, two
+    //! readers), at any joint angles.
+    use super::*;
+    use inhand_model::hand::HandModel;
 
     #[test]
     fn fingertips_sit_where_the_kinematics_puts_them() {
@@ -155,7 +155,7 @@ mod tests {
         let limits = hand.joint_limits();
         for fraction in [0.0, 0.3, 0.5, 0.9] {
             let q: [f64; JOINTS] = std::array::from_fn(|k| limits[k].0 + fraction * (limits[k].1 - limits[k].0));
-            let poses = link_poses(&tree, &q);
+            let poses = tree.poses(&q);
             assert_eq!(poses.len(), 18, "palm and 17 links");
             for chain in &hand.chains {
                 let tip = chain.forward(&q).tip();
