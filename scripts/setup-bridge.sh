@@ -3,15 +3,17 @@
 # requirements (pybullet, mujoco 3.17.0, the iceoryx2 wheel of the Rust crate's version, numpy, pytest, the
 # mcap reader, maturin) and the bridge itself installed in it (`python -m bridge_pybullet` then works from
 # anywhere), then builds inhand's controller as a Python module (`inhand_controller`, PyO3, with maturin)
-# and installs it there. Idempotent: the environment is remade only when requirements.txt changed, and the
-# module reinstalled only when its build changed.
+# and installs it there. Idempotent: requirements.txt is installed again only when it changed (into the same
+# environment: what a user added stays), and the
+# module reinstalled only when its build changed. (`pip install ./bridge-pybullet` installs the
+# same, the module built in, into any environment: see the README.)
 set -euo pipefail
 cd "$(dirname "$0")/../bridge-pybullet"
 python="${PYTHON:-python3}"
 stamp=.venv/requirements.installed
 if ! { [[ -x .venv/bin/python ]] && cmp -s requirements.txt "$stamp" 2>/dev/null; }; then
-    rm -rf .venv
-    "$python" -m venv .venv
+    # Made once; a changed requirements.txt is installed into it, keeping what a user added.
+    [[ -x .venv/bin/python ]] || "$python" -m venv .venv
     .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
     # The package itself, in place (what an editable install amounts to): a .pth file naming it.
     site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
