@@ -68,6 +68,13 @@ FORCE_MAX_N = 100.0
 POSITION_MAX_M = 20.0
 # `make(..., object=RANDOM_OBJECT)`: an object drawn at every reset.
 RANDOM_OBJECT = "random"
+# `make(..., randomize={...})`: what each reset draws from its seed. Ranges (LOW, HIGH) of the
+# drawn object's mass (kg, log-uniform), friction and thickness across the grasp (m), which need
+# `object="random"`; ranges of the white noise (m, N), uniform; lists to choose the gravity
+# direction and the sensor preset from, equally likely.
+OBJECT_RANGES = ("mass_kg", "friction", "thickness_m")
+NOISE_RANGES = ("pos_noise", "force_noise")
+CHOICES = ("gravity", "sensor")
 _runs = itertools.count()
 
 
@@ -83,13 +90,14 @@ class InHandEnv(gymnasium.Env):
     def __init__(self, object=None, motion=None, sensor=None, gravity=None, sim=None, preset=None, pos_noise=None,
                  force_noise=None, config=None, reference=None, out=None, inhand=None, peer_timeout_ms=600_000,
                  startup_timeout_ms=20000, pin=True, reward_weights=None, sparse_reward=False, render_mode=None,
-                 render_size=(480, 360)):
+                 render_size=(480, 360), randomize=None):
         self.inhand = bridge_cli.find_inhand(inhand)
         self.contract = bridge_cli.inhand_json(self.inhand, ["contract", "--json"])
         # Every option a run of the launcher takes; None is the command line's default.
         # `object="random"`: each reset draws its object from `inhand bench objects`'
         # distribution with the reset's seed (the brief, object-blind, is the default object's).
         self.random_object = object == RANDOM_OBJECT
+        self.randomize = _checked_randomize(randomize, self.random_object)
         if self.random_object:
             object = None
         self.options = RunOptions(self.contract, object=object, motion=motion, sensor=sensor, gravity=gravity,
@@ -100,6 +108,9 @@ class InHandEnv(gymnasium.Env):
         self.peer_timeout_ms, self.startup_timeout_ms = peer_timeout_ms, startup_timeout_ms
         # What the episode is, checked before any process starts (a bad object or motion here).
         self.brief = brief_of(self.inhand, self.options)
+        for key in CHOICES:  # each choice checked now, not at the reset that draws it
+            for value in self.randomize.get(key, []):
+                brief_of(self.inhand, _with(self.options, key, value))
         self.episode = Episode.from_brief(self.brief, run_id="", seed=1)
         self._temporary = out is None
         self._out_text = str(out) if out is not None else None
@@ -156,14 +167,31 @@ class InHandEnv(gymnasium.Env):
         self.options.seed, self.options.run_id, self.options.out = seed, run_id, self.out
         self.episode = Episode.from_brief(self.brief, run_id=run_id, seed=seed)
         self.out.mkdir(parents=True, exist_ok=True)
+        # What this reset draws (the noise, gravity, sensor), from its seed: the same seed, the
+        # same episode. The object's draw has its own generator, seeded alike.
+        chance = np.random.default_rng(seed)
+        for key in NOISE_RANGES:
+            if key in self.randomize:
+                setattr(self.options, key, float(chance.uniform(*self.randomize[key])))
+        for key in CHOICES:
+            if key in self.randomize:
+                setattr(self.options, key, str(self.randomize[key][chance.integers(len(self.randomize[key]))]))
         if self.random_object:
-            drawn = bridge_cli.inhand_json(self.inhand, ["draw-object", f"--seed={seed}"])
+            ranges = [f"--{key.replace('_', '-')}={lo},{hi}" for key, (lo, hi) in self.randomize.items()
+                      if key in OBJECT_RANGES]
+            drawn = bridge_cli.inhand_json(self.inhand, ["draw-object", f"--seed={seed}", *ranges])
             path = self.out / "object.toml"
             path.write_text(drawn["toml"])
             self.options.object = str(path)
             self._object = {key: drawn["draw"][key] for key in ("shape", "dimensions_m", "mass_kg", "friction")}
         else:
             self._object = self.options.object
+        self._drawn = {key: getattr(self.options, key) for key in (*NOISE_RANGES, *CHOICES)
+                       if key in self.randomize}
+        if any(key in self.randomize for key in CHOICES):
+            # Gravity and the sensor are in what a controller may know: the episode's own.
+            self.brief = brief_of(self.inhand, self.options)
+            self.episode = Episode.from_brief(self.brief, run_id=run_id, seed=seed)
         self._out_text = str(self.out)
         argv = [self.inhand, "run", *self.options.argv()]
         self._log = open(self.out / "launcher.log", "w")
@@ -223,6 +251,7 @@ class InHandEnv(gymnasium.Env):
         # A drawn object is the caller's to keep: a copy each time.
         drawn = self._object if isinstance(self._object, str) else copy.deepcopy(self._object)
         info = {"seq": self._state.header.seq, "failure": self._judge.failure, "object": drawn,
+                "drawn": dict(self._drawn),
                 "non_finite_actions": self._non_finite_actions,
                 "state_check": self._state_check,
                 "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
@@ -438,6 +467,38 @@ class ResidualOnInhand(gymnasium.Wrapper):
         targets = np.clip(self._base_targets + self.scale_rad * np.clip(action, -1.0, 1.0), base.low, base.high)
         observation, reward, terminated, truncated, info = self.env.step(base.action_of(targets))
         return self._with_base(observation), reward, terminated, truncated, info
+
+
+def _with(options, key, value):
+    """A copy of `options` with `key` set to `value`."""
+    changed = copy.copy(options)
+    setattr(changed, key, value)
+    return changed
+
+
+def _checked_randomize(randomize, random_object):
+    """`randomize` as `_start` reads it, or a ValueError naming what is wrong."""
+    randomize = dict(randomize or {})
+    known = (*OBJECT_RANGES, *NOISE_RANGES, *CHOICES)
+    unknown = sorted(set(randomize) - set(known))
+    if unknown:
+        raise ValueError(f"inhand/InHand-v0: randomize {unknown}: the keys are {list(known)}")
+    for key in (*OBJECT_RANGES, *NOISE_RANGES):
+        if key in randomize:
+            value = randomize[key]
+            if not (len(value) == 2 and all(np.isfinite(v) for v in value) and value[0] <= value[1]):
+                raise ValueError(f"inhand/InHand-v0: randomize {key}={value!r}: a range (LOW, HIGH), LOW <= HIGH")
+            randomize[key] = (float(value[0]), float(value[1]))
+    for key in CHOICES:
+        if key in randomize:
+            value = randomize[key]
+            if isinstance(value, str) or len(value) == 0:
+                raise ValueError(f"inhand/InHand-v0: randomize {key}={value!r}: a list of values to choose from")
+            randomize[key] = [str(v) for v in value]
+    if any(key in randomize for key in OBJECT_RANGES) and not random_object:
+        raise ValueError(f"inhand/InHand-v0: randomize {[k for k in OBJECT_RANGES if k in randomize]}: "
+                         f"an object's ranges need object=\"random\"")
+    return randomize
 
 
 def make_env(**options):

@@ -4,6 +4,7 @@ and nothing left behind by `close()` or a crash."""
 
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -109,6 +110,34 @@ def test_a_random_object_is_drawn_from_the_resets_seed(leaves_nothing):
     assert drawn[3][0] == drawn[3][1], "the same seed, the same object"
     assert drawn[3][0] != drawn[4][0], "another seed, another object"
     assert set(drawn[3][0]) == {"shape", "dimensions_m", "mass_kg", "friction"}
+
+
+def test_randomize_draws_each_episode_within_its_ranges_from_the_resets_seed(leaves_nothing):
+    randomize = {"mass_kg": (0.05, 0.08), "friction": (0.9, 1.0), "thickness_m": (0.04, 0.045),
+                 "pos_noise": (0.0, 0.004), "force_noise": (0.1, 0.2), "gravity": ["axis", "palm-down"],
+                 "sensor": ["ideal", "realistic"]}
+    env = gymnasium.make("inhand/InHand-v0", object="random", randomize=randomize)
+    seen = []
+    for seed in (1, 2, 1, 3, 4, 5):
+        _, info = env.reset(seed=seed)
+        drawn, obj = info["drawn"], info["object"]
+        assert 0.05 <= obj["mass_kg"] <= 0.08 and 0.9 <= obj["friction"] <= 1.0, obj
+        thickness = obj["dimensions_m"][1] if obj["shape"] == "box" else 2 * obj["dimensions_m"][0]
+        assert 0.04 <= thickness <= 0.045 + 1e-12, obj
+        assert 0.0 <= drawn["pos_noise"] <= 0.004 and 0.1 <= drawn["force_noise"] <= 0.2, drawn
+        assert drawn["gravity"] in randomize["gravity"] and drawn["sensor"] in randomize["sensor"], drawn
+        # The run is what was drawn: its summary names the episode's noise after the next reset.
+        seen.append((obj, drawn))
+    assert seen[0] == seen[2], "the same seed draws the same episode"
+    assert seen[0] != seen[1]
+    assert len({d["gravity"] for _, d in seen}) == 2 and len({d["sensor"] for _, d in seen}) == 2
+    env.close()
+    for wrong, words in [({"mass": (1, 2)}, "randomize ['mass']"), ({"friction": (1.0, 0.5)}, "LOW <= HIGH"),
+                         ({"gravity": "axis"}, "a list of values")]:
+        with pytest.raises(ValueError, match=re.escape(words)):
+            gymnasium.make("inhand/InHand-v0", object="random", randomize=wrong)
+    with pytest.raises(ValueError, match='need object="random"'):
+        gymnasium.make("inhand/InHand-v0", randomize={"mass_kg": (0.1, 0.2)})
 
 
 def test_the_rewards_weights_and_its_sparse_variant_are_keywords(leaves_nothing):

@@ -120,3 +120,98 @@ pub fn simulator_applies_only_its_runs_sound_command_for_the_cycle<Src: Source, 
     }
     println!("simulator ({engine}): {frames_done} commands in {episodes} episodes, 0 panics, every count exact");
 }
+
+/// What a mutated frame is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Clean,
+    Corrupt,
+    Foreign,
+    /// A sequence number not newer than the last accepted: a repeat, or one out of order.
+    Stale,
+}
+
+/// A sensed state of cycle `seq`, plausible for the controller (fingertips on a 30 mm object).
+pub fn sensed(seq: u64, tag: u64, phase: Phase) -> SimState {
+    let tip = inhand_frames::FingertipContact {
+        location_palm_m: [0.01, -0.05, 0.11],
+        force_n: 0.5,
+        in_contact: 1,
+        _reserved: 0,
+    };
+    SimState {
+        header: FrameHeader {
+            seq,
+            run_tag: tag,
+            phase: phase as u32,
+            sim_time_ns: seq * 10_000_000,
+            ..FrameHeader::ZERO
+        },
+        joint_angles_rad: limits().map(|(lo, hi)| (lo + hi) / 2.0),
+        fingertips: [tip; 4],
+        object_pose_palm: inhand_frames::Pose { position_m: [0.011, -0.05, 0.115], ..inhand_frames::Pose::IDENTITY },
+        tactile_time_ns: seq * 10_000_000,
+        pose_time_ns: seq * 10_000_000,
+    }
+}
+
+/// Makes `state` one the state check must refuse: not finite, a negative force, a contact
+/// flag that is no flag, a quaternion that is not unit, a sample from the future, an unknown
+/// header flag.
+pub fn corrupt_state(state: &mut SimState, rng: &mut StdRng) {
+    let tip = rng.random_range(0..4);
+    match rng.random_range(0..10) {
+        0 => state.fingertips[tip].force_n = bad(rng),
+        1 => state.fingertips[tip].location_palm_m[rng.random_range(0..3)] = bad(rng),
+        2 => state.joint_angles_rad[rng.random_range(0..JOINTS)] = bad(rng),
+        3 => state.object_pose_palm.orientation_xyzw[rng.random_range(0..4)] = bad(rng),
+        4 => state.object_pose_palm.position_m[rng.random_range(0..3)] = bad(rng),
+        5 => state.fingertips[tip].force_n = -rng.random_range(0.001..10.0),
+        6 => state.fingertips[tip].in_contact = rng.random_range(2..u32::MAX),
+        7 => state.object_pose_palm.orientation_xyzw[rng.random_range(0..4)] += rng.random_range(0.1..5.0),
+        8 => state.tactile_time_ns = state.header.sim_time_ns + rng.random_range(1..1_000_000),
+        _ => state.header.flags |= 1 << rng.random_range(8..32),
+    }
+}
+
+/// A stream of `n` states of one episode of run tag `tag`, mutated, ending with the last state; and the oracle:
+/// each frame's kind as the stage's runtime must judge it.
+pub fn state_stream(n: u64, rng: &mut StdRng, tag: u64) -> (Vec<SimState>, Vec<Kind>) {
+    let (mut frames, mut kinds) = (Vec::new(), Vec::new());
+    let mut last: Option<u64> = None;
+    let mut seq = 0u64;
+    while (frames.len() as u64) < n {
+        let kind = match rng.random_range(0..100) {
+            0..70 => Kind::Clean,
+            70..82 => Kind::Corrupt,
+            82..90 => Kind::Foreign,
+            _ => Kind::Stale,
+        };
+        let mut frame = sensed(seq, tag, Phase::Manipulate);
+        match kind {
+            Kind::Foreign => frame.header.run_tag = tag ^ rng.random_range(1..u64::MAX),
+            Kind::Stale => match last {
+                // A repeat, or an older cycle out of order.
+                Some(l) => frame.header.seq = l.saturating_sub(rng.random_range(0..3)),
+                None => continue,
+            },
+            Kind::Corrupt => corrupt_state(&mut frame, rng),
+            Kind::Clean => {}
+        }
+        if matches!(kind, Kind::Clean | Kind::Corrupt) {
+            last = Some(seq);
+            // Now and then a jump: the cycles between are gaps.
+            seq += if rng.random_range(0..20) == 0 { rng.random_range(2..5) } else { 1 };
+        }
+        frames.push(frame);
+        kinds.push(kind);
+    }
+    frames.push(sensed(seq, tag, Phase::Done));
+    kinds.push(Kind::Clean);
+    (frames, kinds)
+}
+
+pub fn expected_counts(kinds: &[Kind]) -> (u64, u64) {
+    let count = |k| kinds.iter().filter(|x| **x == k).count() as u64;
+    (count(Kind::Foreign), count(Kind::Stale))
+}

@@ -123,6 +123,15 @@ pub enum Command {
         /// The draw's seed: the same seed gives the same object on any machine.
         #[arg(long)]
         seed: u64,
+        /// The mass's range, LOW,HIGH (kg; log-uniform; default 0.01,0.3).
+        #[arg(long, value_parser = range_of)]
+        mass_kg: Option<(f64, f64)>,
+        /// The friction's range, LOW,HIGH (default 0.3,1.2).
+        #[arg(long, value_parser = range_of)]
+        friction: Option<(f64, f64)>,
+        /// The thickness across the grasp axis, LOW,HIGH (m; default 0.028,0.05; spheres at least 0.04).
+        #[arg(long, value_parser = range_of)]
+        thickness_m: Option<(f64, f64)>,
     },
     /// Print what a controller may know of an episode, as JSON: the task, its reference's
     /// displacement per manipulate cycle, the timing and phases, the hand's joint names and
@@ -208,8 +217,15 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
             println!("{}", serde_json::to_string(&inhand_model::brief::Brief::of(&episode))?);
             Ok(())
         }
-        Command::DrawObject { seed } => {
-            let draw = inhand_studies::objects::draw(1, seed).remove(0);
+        Command::DrawObject { seed, mass_kg, friction, thickness_m } => {
+            let default = inhand_studies::objects::Ranges::default();
+            let ranges = inhand_studies::objects::Ranges {
+                mass_kg: mass_kg.unwrap_or(default.mass_kg),
+                friction: friction.unwrap_or(default.friction),
+                thickness_m: thickness_m.unwrap_or(default.thickness_m),
+            };
+            ranges.check().map_err(BadInput::rule)?;
+            let draw = inhand_studies::objects::draw_within(1, seed, &ranges).remove(0);
             let toml = draw.toml();
             println!("{}", serde_json::json!({ "draw": draw, "toml": toml }));
             Ok(())
@@ -224,5 +240,14 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
             print!("{}", config.to_toml());
             Ok(())
         }
+    }
+}
+
+/// A range on the command line: `LOW,HIGH`.
+fn range_of(text: &str) -> Result<(f64, f64), String> {
+    let parsed: Option<Vec<f64>> = text.split(',').map(|v| v.trim().parse().ok()).collect();
+    match parsed.as_deref() {
+        Some([lo, hi]) => Ok((*lo, *hi)),
+        _ => Err(format!("{text:?}: a range is LOW,HIGH (two numbers)")),
     }
 }

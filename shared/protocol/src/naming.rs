@@ -52,8 +52,13 @@ pub const RECORDER_BATCH: u64 = 32;
 /// The simulator never runs more than this many cycles ahead of the recorder's acknowledgement:
 /// a wake-up's batch, and the next one while the recorder writes.
 pub const RECORDER_LAG: u64 = 2 * RECORDER_BATCH;
-/// Frames a subscriber may hold unread: the recorder's lag and a few more.
-pub const SUBSCRIBER_BUFFER: usize = RECORDER_LAG as usize + 8;
+/// Frames a producer may send a cycle that the recorder still holds unread until its batch: a
+/// controller's command and up to three strays (another run's, a repeat), the most the fuzz
+/// target over processes sends (`tests/tests/fuzz_python.rs`). More, and the oldest unread
+/// frames are dropped: the recorder misses those cycles and the episode ends as a timeout.
+pub const FRAMES_PER_CYCLE: usize = 4;
+/// Frames a subscriber may hold unread: the recorder's lag of frames per cycle, and a few more.
+pub const SUBSCRIBER_BUFFER: usize = FRAMES_PER_CYCLE * RECORDER_LAG as usize + 8;
 /// Publishers per stream: each has one producer.
 pub const MAX_PUBLISHERS: usize = 1;
 /// Subscribers per stream.

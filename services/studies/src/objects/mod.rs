@@ -71,21 +71,74 @@ impl Draw {
     }
 }
 
+/// The ranges of the distribution's continuous draws: what `inhand draw-object` (the
+/// Gymnasium environment's `randomize`) may narrow or widen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ranges {
+    /// Log-uniform.
+    pub mass_kg: (f64, f64),
+    pub friction: (f64, f64),
+    /// Across the grasp axis: a cylinder's or capsule's diameter, a box's y extent; a sphere's
+    /// diameter within it but never below 40 mm (smaller spheres are not held).
+    pub thickness_m: (f64, f64),
+}
+
+impl Default for Ranges {
+    fn default() -> Self {
+        Self { mass_kg: (0.01, 0.3), friction: (0.3, 1.2), thickness_m: (0.028, 0.05) }
+    }
+}
+
+impl Ranges {
+    /// What the draws may be: masses 1 g–2 kg, friction 0.05–2, thickness 20–60 mm (what the
+    /// pre-grasp reaches), each range low ≤ high.
+    pub fn check(&self) -> Result<(), String> {
+        let within = |name: &str, (lo, hi): (f64, f64), (min, max): (f64, f64)| {
+            if lo.is_finite() && hi.is_finite() && min <= lo && lo <= hi && hi <= max {
+                Ok(())
+            } else {
+                Err(format!("{name} {lo},{hi}: a range LOW,HIGH within {min}–{max}, LOW ≤ HIGH"))
+            }
+        };
+        within("mass_kg", self.mass_kg, (0.001, 2.0))?;
+        within("friction", self.friction, (0.05, 2.0))?;
+        within("thickness_m", self.thickness_m, (0.02, 0.06))
+    }
+}
+
+/// A uniform draw from `lo..hi` (`lo` when the range is one value, with a draw still taken so
+/// that the draws after it do not shift).
+fn uniform(rng: &mut StdRng, lo: f64, hi: f64) -> f64 {
+    if hi > lo {
+        rng.random_range(lo..hi)
+    } else {
+        let _: f64 = rng.random();
+        lo
+    }
+}
+
 /// `n` objects of the distribution, from `seed`.
 pub fn draw(n: usize, seed: u64) -> Vec<Draw> {
+    draw_within(n, seed, &Ranges::default())
+}
+
+/// `n` objects of the distribution with `ranges`, from `seed`.
+pub fn draw_within(n: usize, seed: u64, ranges: &Ranges) -> Vec<Draw> {
     let mut rng = StdRng::seed_from_u64(seed);
+    let (thin, thick) = ranges.thickness_m;
     (0..n)
         .map(|index| {
             let shape = SHAPES[rng.random_range(0..SHAPES.len())];
-            let half_width = rng.random_range(0.014..0.025);
+            let half_width = uniform(&mut rng, thin / 2.0, thick / 2.0);
             let dimensions_m = match shape {
-                "sphere" => vec![rng.random_range(0.020..0.025)],
+                "sphere" => vec![uniform(&mut rng, thin.max(0.04) / 2.0, thick.max(0.04) / 2.0)],
                 "cylinder" => vec![half_width, rng.random_range(0.06..0.12)],
                 "capsule" => vec![half_width, rng.random_range(0.04..0.10)],
                 _ => vec![rng.random_range(0.028..0.06), 2.0 * half_width, rng.random_range(0.06..0.15)],
             };
-            let mass_kg = (rng.random_range(0.01f64.ln()..0.3f64.ln())).exp();
-            let friction = rng.random_range(0.3..1.2);
+            let (light, heavy) = ranges.mass_kg;
+            let mass_kg = uniform(&mut rng, light.ln(), heavy.ln()).exp();
+            let friction = uniform(&mut rng, ranges.friction.0, ranges.friction.1);
             let motion = MOTIONS[rng.random_range(0..MOTIONS.len())].to_string();
             let noisy = rng.random_bool(0.5);
             Draw { index, shape: shape.into(), dimensions_m, mass_kg, friction, motion, noisy }
@@ -431,6 +484,26 @@ pub fn reachable(draw: &Draw) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn narrowed_ranges_bound_every_draw_and_a_range_of_one_value_is_that_value() {
+        let ranges = Ranges { mass_kg: (0.1, 0.2), friction: (0.5, 0.5), thickness_m: (0.03, 0.045) };
+        assert!(ranges.check().is_ok());
+        for d in draw_within(200, 4, &ranges) {
+            assert!((0.1..0.2).contains(&d.mass_kg), "{d:?}");
+            assert_eq!(d.friction, 0.5);
+            let thickness = match d.shape.as_str() {
+                "box" => d.dimensions_m[1],
+                _ => 2.0 * d.dimensions_m[0],
+            };
+            let thinnest = if d.shape == "sphere" { 0.04 } else { 0.03 };
+            assert!((thinnest..0.045 + 1e-12).contains(&thickness), "{d:?}");
+        }
+        // The default ranges are the benchmark's distribution, draw for draw.
+        assert_eq!(draw_within(30, 9, &Ranges::default()), draw(30, 9));
+        let wrong = Ranges { mass_kg: (0.3, 0.1), ..Ranges::default() };
+        assert_eq!(wrong.check().unwrap_err(), "mass_kg 0.3,0.1: a range LOW,HIGH within 0.001–2, LOW ≤ HIGH");
+    }
 
     #[test]
     fn only_an_object_still_in_the_hand_after_the_hold_has_a_sag() {
