@@ -3,15 +3,20 @@ Gymnasium environment, and draws its learning curve.
 
     bash scripts/setup-rl.sh
     scripts/.venv-rl/bin/python bridge-pybullet/examples/train_ppo.py --timesteps 150000 --out runs/ppo
+    # N environments at once (`gymnasium.make_vec`, each its own run), a new random object each episode:
+    scripts/.venv-rl/bin/python bridge-pybullet/examples/train_ppo.py --envs 2 --object random --out runs/ppo-random
 
 The policy sees the flattened observation (the sensed state, the reference pose, inhand's
 targets) and adds up to `--scale-rad` to each of inhand's joint targets. It starts with noise
 on every joint (the Gaussian policy's initial standard deviation, e^-1 of the scale), which
 costs tracking and grasps; what it learns first is how much of that noise the task tolerates. Each episode's
-return and outcome go to OUT/episodes.csv; the curve to OUT/learning_curve.svg."""
+return and outcome go to OUT/episodes*.csv (one file per environment); the curve to
+OUT/learning_curve.svg, beside the zero residual's mean return over `--baseline-episodes`
+episodes on seeds no training episode starts from (10 000 on)."""
 
 import argparse
 import csv
+import os
 import pathlib
 import time
 
@@ -27,6 +32,8 @@ class EpisodeLog(gymnasium.Wrapper):
 
     def __init__(self, env, path):
         super().__init__(env)
+        # One file per process: each environment of a vector runs in its own.
+        path = pathlib.Path(str(path).replace("{pid}", str(os.getpid())))
         self.file = open(path, "w", newline="")
         self.rows = csv.writer(self.file)
         self.rows.writerow(["episode", "steps_total", "return", "length", "failure", "final_tracking_error",
@@ -53,28 +60,38 @@ class EpisodeLog(gymnasium.Wrapper):
         return observation, reward, terminated, truncated, info
 
 
-def baseline_return(scale_rad, out):
-    """The return of one episode of the zero residual: inhand's controller alone."""
-    env = ResidualOnInhand(gymnasium.make("inhand/InHand-v0", out=str(out)), scale_rad=scale_rad)
-    env.reset(seed=0)
-    total = 0.0
-    while True:
-        _, reward, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape))
-        total += reward
-        if terminated or truncated:
-            env.close()
-            return total
+def baseline_return(scale_rad, out, make_kwargs, episodes):
+    """The mean return of the zero residual (inhand's controller alone) over `episodes`
+    episodes on seeds 10 000 on, which no training episode starts from; and how many failed."""
+    env = ResidualOnInhand(gymnasium.make("inhand/InHand-v0", out=str(out), **make_kwargs), scale_rad=scale_rad)
+    totals, failures = [], 0
+    for k in range(episodes):
+        env.reset(seed=10_000 + k)
+        total = 0.0
+        while True:
+            _, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+            total += reward
+            if terminated or truncated:
+                totals.append(total)
+                failures += info["failure"] is not None
+                break
+    env.close()
+    return float(np.mean(totals)), failures
 
 
-def plot(csv_path, svg_path, baseline=None):
+def plot(csv_paths, svg_path, baseline=None, title="cylinder translate-y", envs=1):
     import matplotlib
 
     matplotlib.use("svg")
     import matplotlib.pyplot as plt
 
-    with open(csv_path) as f:
-        rows = list(csv.DictReader(f))
-    steps = np.array([int(r["steps_total"]) for r in rows])
+    rows = []
+    for path in csv_paths:
+        with open(path) as f:
+            # Steps counted per environment: the vector's steps are their sum, in wall-time order.
+            rows.extend(csv.DictReader(f))
+    rows.sort(key=lambda r: float(r["wall_s"]))
+    steps = np.array([int(r["steps_total"]) for r in rows]) * envs
     returns = np.array([float(r["return"]) for r in rows])
     failed = np.array([bool(r["failure"]) for r in rows])
     window = max(1, len(returns) // 10)
@@ -87,7 +104,7 @@ def plot(csv_path, svg_path, baseline=None):
         ax.axhline(baseline, color="grey", ls="--", label="zero residual (inhand's controller)")
     ax.set_xlabel("environment steps (control cycles)")
     ax.set_ylabel("episode return")
-    ax.set_title("PPO residual on inhand's controller, cylinder translate-y")
+    ax.set_title(f"PPO residual on inhand's controller, {title}")
     ax.legend()
     fig.tight_layout()
     fig.savefig(svg_path)
@@ -99,6 +116,9 @@ def main():
     p.add_argument("--scale-rad", type=float, default=0.01)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="runs/ppo")
+    p.add_argument("--envs", type=int, default=1, help="environments at once (gymnasium.make_vec, async)")
+    p.add_argument("--object", default=None, help='the object (default cylinder); "random": a new one each episode')
+    p.add_argument("--baseline-episodes", type=int, default=1)
     args = p.parse_args()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -112,8 +132,17 @@ def main():
     from skrl.utils.model_instantiators.jax import deterministic_model, gaussian_model
 
     set_seed(args.seed)
-    base = ResidualOnInhand(gymnasium.make("inhand/InHand-v0", out=str(out / "episode")), scale_rad=args.scale_rad)
-    env = wrap_env(EpisodeLog(gymnasium.wrappers.FlattenObservation(base), out / "episodes.csv"), wrapper="gymnasium")
+    make_kwargs = {"object": args.object} if args.object else {}
+    log = lambda env: EpisodeLog(gymnasium.wrappers.FlattenObservation(  # noqa: E731
+        ResidualOnInhand(env, scale_rad=args.scale_rad)), out / "episodes-{pid}.csv")
+    if args.envs == 1:
+        env = wrap_env(log(gymnasium.make("inhand/InHand-v0", out=str(out / "episode"), **make_kwargs)),
+                       wrapper="gymnasium")
+    else:
+        # Each environment its own run in a temporary directory, in its own process.
+        vector = gymnasium.make_vec("inhand/InHand-v0", num_envs=args.envs, vectorization_mode="async",
+                                    wrappers=[log], **make_kwargs)
+        env = wrap_env(vector, wrapper="gymnasium")
     network = [{"name": "net", "input": "OBSERVATIONS", "layers": [64, 64], "activations": "tanh"}]
     models = {
         "policy": gaussian_model(observation_space=env.observation_space, action_space=env.action_space,
@@ -143,8 +172,12 @@ def main():
                 action_space=env.action_space, device=env.device, cfg=cfg)
     started = time.monotonic()
     SequentialTrainer(env=env, agents=agent, cfg={"timesteps": args.timesteps, "headless": True, "disable_progressbar": True}).train()
-    print(f"{args.timesteps} steps in {time.monotonic() - started:.0f} s")
-    plot(out / "episodes.csv", out / "learning_curve.svg", baseline_return(args.scale_rad, out / "baseline"))
+    print(f"{args.timesteps} steps per environment, {args.envs} at once, in {time.monotonic() - started:.0f} s")
+    env.close()
+    baseline, failed = baseline_return(args.scale_rad, out / "baseline", make_kwargs, args.baseline_episodes)
+    print(f"zero residual: mean return {baseline:.1f} over {args.baseline_episodes} episodes, {failed} failed")
+    title = "a random object each episode" if args.object == "random" else (args.object or "cylinder") + " translate-y"
+    plot(sorted(out.glob("episodes-*.csv")), out / "learning_curve.svg", baseline, title, args.envs)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,8 @@ from inhand_controller import Link, LinkError  # noqa: F401 - LinkError is the l
 from bridge_pybullet import frames
 
 JOINT_BYTES = ctypes.sizeof(ctypes.c_double) * frames.JOINTS
+POSE_BYTES = ctypes.sizeof(frames.Pose)
+FORCE_BYTES = ctypes.sizeof(ctypes.c_double) * frames.FINGERS
 
 
 class ControllerLink:
@@ -27,6 +29,11 @@ class ControllerLink:
         # Views of the link's memory: the last state taken, the command to send.
         self.state = frames.SimState.from_address(self.link.state_address)
         self.command = frames.JointCommand.from_address(self.link.command_address)
+        # Where `answer` writes: the command's fields, the state's pose.
+        self._targets = ctypes.addressof(self.command.target_joint_angles_rad)
+        self._reference = ctypes.addressof(self.command.reference_pose_palm)
+        self._planned = ctypes.addressof(self.command.planned_force_n)
+        self._state_pose = ctypes.addressof(self.state.object_pose_palm)
 
     def next_state(self, started=None):
         """Waits for this run's next sensed state (then in `state`); returns what the frame
@@ -47,16 +54,19 @@ class ControllerLink:
         """Sends the command answering the last state: `targets` (17 joint angles, rad), and
         the reference pose (seven numbers: position, quaternion x, y, z, w) and planned forces
         it carries for the log."""
-        command = self.command
+        # Whole fields written as memory: a ctypes element at a time costs microseconds a step.
         targets = np.ascontiguousarray(targets, dtype=np.float64)
-        ctypes.memmove(ctypes.addressof(command.target_joint_angles_rad), targets.ctypes.data, JOINT_BYTES)
+        ctypes.memmove(self._targets, targets.ctypes.data, JOINT_BYTES)
         if reference is None:
-            command.reference_pose_palm = self.state.object_pose_palm
+            ctypes.memmove(self._reference, self._state_pose, POSE_BYTES)
         else:
-            pose = command.reference_pose_palm
-            pose.position_m[:], pose.orientation_xyzw[:] = reference[:3], reference[3:]
-        command.planned_force_n[:] = [0.0] * frames.FINGERS if planned_force_n is None else [
-            float(v) for v in planned_force_n]
+            reference = np.ascontiguousarray(reference, dtype=np.float64)
+            ctypes.memmove(self._reference, reference.ctypes.data, POSE_BYTES)
+        if planned_force_n is None:
+            ctypes.memset(self._planned, 0, FORCE_BYTES)
+        else:
+            planned = np.ascontiguousarray(planned_force_n, dtype=np.float64)
+            ctypes.memmove(self._planned, planned.ctypes.data, FORCE_BYTES)
         self.link.answer(flags)
 
     def finish(self):
