@@ -52,6 +52,10 @@ fn next<T: inhand_runtime::port_set::Carried>(
             return frame;
         }
         if let Ok(Some(status)) = child.try_wait() {
+            // It may have sent the frame and ended since the take above.
+            if let Some(frame) = inbox.take().unwrap() {
+                return frame;
+            }
             let mut stderr = String::new();
             if let Some(mut pipe) = child.stderr.take() {
                 let _ = std::io::Read::read_to_string(&mut pipe, &mut stderr);
