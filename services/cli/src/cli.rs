@@ -199,7 +199,8 @@ fn execute_merged(cli: Cli, merged: Option<Merged>) -> anyhow::Result<()> {
             commands::export::export_mcap(&run_dir, out.as_deref())
         }
         Command::Export { what: ExportCommand::Video { run_dir, out, fps, speed, size } } => {
-            commands::export::export_video(&run_dir, out.as_deref(), fps, speed, size)
+            let options = inhand_export::video::VideoOptions { fps, speed, width: size.width, height: size.height };
+            commands::export::export_video(&run_dir, out.as_deref(), &options)
         }
         Command::Export { what: ExportCommand::Frame { run_dir, at, out, size } } => {
             commands::export::export_frame(&run_dir, at, out.as_deref(), size)

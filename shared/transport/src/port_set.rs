@@ -22,6 +22,8 @@ pub trait Carried: Debug + ZeroCopySend + Copy + 'static {
     const KIND: FrameKind;
     fn inbox<S: Service>(any: &AnyInbox<S>) -> Option<&Inbox<S, Self>>;
     fn outbox<S: Service>(any: &AnyOutbox<S>) -> Option<&Outbox<S, Self>>;
+    fn into_inbox<S: Service>(any: AnyInbox<S>) -> Result<Inbox<S, Self>, AnyInbox<S>>;
+    fn into_outbox<S: Service>(any: AnyOutbox<S>) -> Result<Outbox<S, Self>, AnyOutbox<S>>;
 }
 
 macro_rules! carried {
@@ -37,6 +39,12 @@ macro_rules! carried {
             }
             fn outbox<S: Service>(any: &AnyOutbox<S>) -> Option<&Outbox<S, Self>> {
                 match any { AnyOutbox::$kind(outbox) => Some(outbox), #[allow(unreachable_patterns)] _ => None }
+            }
+            fn into_inbox<S: Service>(any: AnyInbox<S>) -> Result<Inbox<S, Self>, AnyInbox<S>> {
+                match any { AnyInbox::$kind(inbox) => Ok(inbox), #[allow(unreachable_patterns)] other => Err(other) }
+            }
+            fn into_outbox<S: Service>(any: AnyOutbox<S>) -> Result<Outbox<S, Self>, AnyOutbox<S>> {
+                match any { AnyOutbox::$kind(outbox) => Ok(outbox), #[allow(unreachable_patterns)] other => Err(other) }
             }
         })*
         fn open_inbox<S: Service>(node: &RunNode<S>, stream: &Stream) -> Result<AnyInbox<S>, TransportError> {
@@ -95,6 +103,21 @@ impl<S: Service> PortSet<S> {
     pub fn outbox<T: Carried>(&self, topic: &str) -> Result<&Outbox<S, T>, TransportError> {
         let found = self.outboxes.iter().find(|(t, _)| *t == topic).and_then(|(_, any)| T::outbox(any));
         found.ok_or_else(|| self.not_in_topology("output", topic, T::KIND))
+    }
+
+    /// Moves the subscriber of `topic` out of the set (for a caller that holds its ports for
+    /// the whole run and reads them every cycle); the same error as [`Self::inbox`].
+    pub fn take_inbox<T: Carried>(&mut self, topic: &str) -> Result<Inbox<S, T>, TransportError> {
+        let at = self.inboxes.iter().position(|(t, any)| *t == topic && T::inbox(any).is_some());
+        let any = at.map(|k| self.inboxes.remove(k).1);
+        any.and_then(|a| T::into_inbox(a).ok()).ok_or_else(|| self.not_in_topology("input", topic, T::KIND))
+    }
+
+    /// Moves the publisher of `topic` out of the set, likewise.
+    pub fn take_outbox<T: Carried>(&mut self, topic: &str) -> Result<Outbox<S, T>, TransportError> {
+        let at = self.outboxes.iter().position(|(t, any)| *t == topic && T::outbox(any).is_some());
+        let any = at.map(|k| self.outboxes.remove(k).1);
+        any.and_then(|a| T::into_outbox(a).ok()).ok_or_else(|| self.not_in_topology("output", topic, T::KIND))
     }
 
     fn not_in_topology(&self, what: &'static str, topic: &str, kind: FrameKind) -> TransportError {

@@ -65,13 +65,10 @@ pub struct Size {
 pub fn export_video(
     run_dir: &std::path::Path,
     out: Option<&std::path::Path>,
-    fps: f64,
-    speed: f64,
-    size: Size,
+    options: &inhand_export::video::VideoOptions,
 ) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let options = inhand_export::video::VideoOptions { fps, speed, width: size.width, height: size.height };
-    let written = inhand_export::video::export_video(run_dir, out, &options).map_err(BadInput::cause)?;
+    let written = inhand_export::video::export_video(run_dir, out, options).map_err(BadInput::cause)?;
     eprintln!(
         "{}: {} frames, {:.1} MB in {:.2} s",
         written.path.display(),

@@ -1,6 +1,6 @@
 //! `inhand run`: one episode as four processes, its summary's line.
 
-use super::export::{Size, export_mcap, export_video};
+use super::export::{export_mcap, export_video};
 use super::user_or_run_error;
 use inhand_launcher::bad_input::BadInput;
 use inhand_runtime::RunOptions;
@@ -26,24 +26,14 @@ pub fn run(args: RunCommand) -> anyhow::Result<()> {
     let run = args.options.resolve().map_err(BadInput::cause)?;
     let out = run.out.clone();
     let launched = inhand_launcher::launcher::launch_run(&run);
-    // The recording is written for a failed episode too: its log holds what happened.
-    if args.mcap && out.join("episode.log").is_file() {
-        match (export_mcap(&out, None), &launched) {
-            (Err(e), Ok(_)) => return Err(e),
-            // The run's own failure is the error to report.
-            (Err(e), Err(_)) => eprintln!("inhand: --mcap: {e:#}"),
-            (Ok(()), _) => {}
+    // The recording and the video are written for a failed episode too: its log holds what happened.
+    if out.join("episode.log").is_file() {
+        if args.mcap {
+            after_the_run("--mcap", export_mcap(&out, None), &launched)?;
         }
-    }
-    if args.video && out.join("episode.log").is_file() {
-        let size = Size {
-            width: inhand_export::video::VideoOptions::default().width,
-            height: inhand_export::video::VideoOptions::default().height,
-        };
-        match (export_video(&out, None, 25.0, 1.0, size), &launched) {
-            (Err(e), Ok(_)) => return Err(e),
-            (Err(e), Err(_)) => eprintln!("inhand: --video: {e:#}"),
-            (Ok(()), _) => {}
+        if args.video {
+            let options = inhand_export::video::VideoOptions::default();
+            after_the_run("--video", export_video(&out, None, &options), &launched)?;
         }
     }
     let summary = launched.map_err(user_or_run_error)?;
@@ -68,4 +58,17 @@ pub fn run(args: RunCommand) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&summary)?);
     }
     Ok(())
+}
+
+/// What an export after the run did: its error is the command's when the run succeeded; after a
+/// failed run the run's own failure is the error to report, and the export's is only printed.
+fn after_the_run<T>(flag: &str, exported: anyhow::Result<()>, launched: &Result<T, impl Sized>) -> anyhow::Result<()> {
+    match (exported, launched) {
+        (Err(e), Ok(_)) => Err(e),
+        (Err(e), Err(_)) => {
+            eprintln!("inhand: {flag}: {e:#}");
+            Ok(())
+        }
+        (Ok(()), _) => Ok(()),
+    }
 }

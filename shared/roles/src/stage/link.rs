@@ -17,7 +17,7 @@ use inhand_frames::{GroundTruth, JointCommand, Phase, RejectionReport, SimState}
 use inhand_protocol::topology::{self, topic};
 use inhand_transport::port_set::PortSet;
 use inhand_transport::ports::{Publish, Waiter, send_rejections};
-use inhand_transport::transport::{Inbox, RunNode};
+use inhand_transport::transport::{Inbox, Outbox, RunNode, Wake};
 use std::time::{Duration, Instant};
 
 /// A sensed state taken in, with what the frame checks found.
@@ -34,8 +34,12 @@ pub struct Taken {
 
 /// The controller's node and ports in one run.
 pub struct ControllerLink<S: Service> {
-    // Ports before the node: they are dropped first.
-    ports: PortSet<S>,
+    // Ports before the node: they are dropped first. Taken out of the topology's set once, so
+    // that each cycle reads and writes them without a lookup.
+    wake: Wake<S>,
+    sensed: Inbox<S, SimState>,
+    commands: Outbox<S, JointCommand>,
+    rejections: Outbox<S, RejectionReport>,
     /// The ground truth, for the Gymnasium environment's `info`: off the topology, which gives
     /// a controller no truth.
     truths: Option<Inbox<S, GroundTruth>>,
@@ -59,11 +63,17 @@ impl<S: Service> ControllerLink<S> {
     pub fn open(run_id: &str, sim: Engine, patience: Patience, with_truth: bool) -> Result<Self, PeerError> {
         let node = RunNode::<S>::in_run(run_id, Component::Controller, sim, false)?;
         let truths = with_truth.then(|| node.inbox::<GroundTruth>(topic::GROUND_TRUTH)).transpose()?;
-        let ports = PortSet::open(&node, Component::Controller)?;
+        let mut ports = PortSet::open(&node, Component::Controller)?;
+        let sensed = ports.take_inbox::<SimState>(topic::SENSED_STATE)?;
+        let commands = ports.take_outbox::<JointCommand>(topic::COMMAND)?;
+        let rejections = ports.take_outbox::<RejectionReport>(topic::CONTROLLER_REJECTIONS)?;
         announce(&node)?;
         Ok(Self {
             gate: InputGate::new(node.run_tag),
-            ports,
+            wake: ports.wake,
+            sensed,
+            commands,
+            rejections,
             truths,
             node,
             patience,
@@ -85,8 +95,8 @@ impl<S: Service> ControllerLink<S> {
         let timeout = if self.processed == 0 { self.patience.startup } else { self.patience.peer };
         let since = *self.waiting_since.get_or_insert_with(Instant::now);
         let left = timeout.saturating_sub(since.elapsed());
-        let sensed = self.ports.inbox::<SimState>(topic::SENSED_STATE)?;
-        let (truths, gate, rejected, wake) = (&self.truths, &mut self.gate, &mut self.rejected, &self.ports.wake);
+        let (sensed, truths, gate, rejected, wake) =
+            (&self.sensed, &self.truths, &mut self.gate, &mut self.rejected, &self.wake);
         let found = wait_until(wake, slice.map_or(left, |s| s.min(left)), || -> Result<_, TransportError> {
             while let Some(state) = sensed.take()? {
                 let received_ns = wake.stamp_ns();
@@ -138,8 +148,8 @@ impl<S: Service> ControllerLink<S> {
         (header.seq, header.sim_time_ns, header.run_tag, header.phase) =
             (source.seq, source.sim_time_ns, source.run_tag, source.phase);
         header.recv_time_ns = taken.received_ns;
-        header.send_time_ns = self.ports.wake.stamp_ns();
-        self.ports.outbox::<JointCommand>(topic::COMMAND)?.publish(command, &self.command_wakes)?;
+        header.send_time_ns = self.wake.stamp_ns();
+        self.commands.publish(command, &self.command_wakes)?;
         Ok(())
     }
 
@@ -150,11 +160,11 @@ impl<S: Service> ControllerLink<S> {
             return Err(TransportError::OutOfOrder("the rejection counts before the last state").into());
         }
         send_rejections(
-            self.ports.outbox::<RejectionReport>(topic::CONTROLLER_REJECTIONS)?,
+            &self.rejections,
             topic::CONTROLLER_REJECTIONS,
             self.node.run_tag,
             &self.rejected,
-            self.ports.wake.stamp_ns(),
+            self.wake.stamp_ns(),
         )?;
         Ok(())
     }
