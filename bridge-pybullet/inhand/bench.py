@@ -83,11 +83,8 @@ def env_episode(env, seed, timers=None):
     observation, _ = env.reset(seed=seed)
     if timers is not None:
         base = env.unwrapped
-        timers.wrap(base._link, "answer", "send the command")
-        timers.wrap(base._link, "next_state", "wait for the next state (the simulator and noise injector)")
-        timers.wrap(base, "_receive", "take the state and the truth (includes the wait)")
+        timers.wrap(base, "_cycle", "the cycle in Rust (command, metrics, reward, the wait)")
         timers.wrap(base, "_observation", "build the observation")
-        timers.wrap(base, "_judge_truth", "metrics and reward (inhand_controller.Judge)")
         timers.wrap(base, "_info", "build info")
     action = np.zeros(env.action_space.shape, dtype=np.float32)
     steps, start = 0, time.perf_counter()
@@ -96,7 +93,8 @@ def env_episode(env, seed, timers=None):
         steps += 1
         if observation["phase"] == 3:  # the last state: the episode's end
             break
-    return steps / (time.perf_counter() - start), env.unwrapped.out
+    rate = steps / (time.perf_counter() - start)
+    return rate, env.unwrapped.out, env.unwrapped._link.waited_s
 
 
 def vector_rates(engine, counts, steps):
@@ -158,26 +156,28 @@ def main(argv=None):
         rows["rust controller, socket events"].append(run_process(inhand_bin, contract, work / "socket", *sim, *sockets))
         rows["python controller process (--controller python:)"].append(
             run_process(inhand_bin, contract, work / "python", *sim, *python))
-        steps_per_s, out = env_episode(env, seed=k + 1)
+        steps_per_s, out, _ = env_episode(env, seed=k + 1)
         wait_for_exit(env.unwrapped._launcher, 60)  # the recorder completes the log
         rows["gymnasium env: step() calls/s"].append(steps_per_s)
         rows["gymnasium env: log loop rate"].append(loop_rate(out))
         print(f"round {k + 1}: " + ", ".join(f"{v[-1]:.0f}" for v in rows.values()), file=sys.stderr)
     timers = Timers()
-    steps_per_s, _ = env_episode(env, seed=99, timers=timers)
+    steps_per_s, _, waited_s = env_episode(env, seed=99, timers=timers)
     env.close()
     medians = {name: statistics.median(values) for name, values in rows.items()}
     rust = medians["rust controller, futex events"]
     print(f"{args.runs} episodes each, alternated; median cycles (steps) per second, and ÷ the Rust controller's:")
     for name, value in medians.items():
         print(f"  {name:<52} {value:7.0f}   {value / rust:4.2f}   (all: {', '.join(f'{v:.0f}' for v in rows[name])})")
-    steps = timers.calls["send the command"]
+    steps = timers.calls["build info"]
+    per_step = {label: ns / steps / 1000 for label, ns in timers.ns.items()}
+    per_step["of which the wait for the next state (the simulator and noise injector)"] = waited_s / steps * 1e6
     print(f"where an environment step's time goes (one more episode, {steps} steps, {steps_per_s:.0f} steps/s):")
-    for label, ns in timers.ns.items():
-        print(f"  {label:<60} {ns / steps / 1000:6.1f} µs")
+    for label, us in per_step.items():
+        print(f"  {label:<72} {us:6.1f} µs")
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps({"runs": rows, "medians": medians,
-                                                       "per_step_us": {k: v / steps / 1000 for k, v in timers.ns.items()}},
+                                                       "per_step_us": per_step},
                                                       indent=1))
 
 

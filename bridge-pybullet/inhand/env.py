@@ -25,33 +25,59 @@ from gymnasium import spaces
 from bridge_pybullet import __main__ as bridge_cli
 from bridge_pybullet import frames
 
-from inhand_controller import SUCCESS_ERROR_RATIO
+from inhand_controller import OBSERVATION_SIZE, TRUTH_NUMBERS_SIZE
 
-from .episode import Episode, brief_of, reference_of
+from .episode import Episode, brief_of
 from .options import RunOptions
-from .lockstep import ControllerLink, hold, joint_targets_problem, wait_for_exit
+from .lockstep import joint_targets_problem, wait_for_exit
 
 # Phase numbers of the observation: grasp 0, stabilise 1, manipulate 2, done 3.
 PHASE_INDEX = {frames.PHASE_GRASP: 0, frames.PHASE_STABILISE: 1, frames.PHASE_MANIPULATE: 2, frames.PHASE_DONE: 3}
-SIM_STATE_DTYPE = np.dtype(frames.SimState)
-GROUND_TRUTH_DTYPE = np.dtype(frames.GroundTruth)
+# The Rust step's records (`inhand_controller.Environment`'s observation and truth numbers),
+# `#[repr(C)]`: their fields as numpy reads them, checked against the module's sizes.
+FINGERS, JOINTS = frames.FINGERS, frames.JOINTS
+OBSERVATION_DTYPE = np.dtype([
+    ("joint_angles_rad", np.float64, JOINTS), ("tip_locations_palm_m", np.float64, (FINGERS, 3)),
+    ("tip_forces_n", np.float64, FINGERS), ("object_pose_palm", np.float64, 7),
+    ("reference_pose_palm", np.float64, 7), ("time_s", np.float64, 1), ("tip_in_contact", np.int8, FINGERS),
+    ("tip_valid", np.int8, FINGERS), ("pose_valid", np.int8, 1)], align=True)
+TRUTH_DTYPE = np.dtype([
+    ("object_pose_world", np.float64, 7), ("object_velocity_m_s", np.float64, 3),
+    ("object_angular_velocity_rad_s", np.float64, 3), ("true_contacts", np.bool_, FINGERS),
+    ("finger_collisions", np.uint32)], align=True)
+assert OBSERVATION_DTYPE.itemsize == OBSERVATION_SIZE and TRUTH_DTYPE.itemsize == TRUTH_NUMBERS_SIZE
 
 
-def _doubles(field, count):
-    """The slice of a sensed state's field among its 8-byte words."""
-    start = SIM_STATE_DTYPE.fields[field][1] // 8
-    return slice(start, start + count)
+def _array_at(address, dtype, offset, count):
+    """`count` elements of `dtype` at `address + offset` (the Rust module's memory), viewed."""
+    dtype = np.dtype(dtype)
+    memory = (ctypes.c_char * (dtype.itemsize * count)).from_address(address + offset)
+    return np.frombuffer(memory, dtype=dtype)
 
 
-JOINTS = _doubles("joint_angles_rad", frames.JOINTS)
-TIP_DOUBLES = ctypes.sizeof(frames.FingertipContact) // 8
-TIPS = _doubles("fingertips", frames.FINGERS * TIP_DOUBLES)
-POSE = _doubles("object_pose_palm", 7)
-# Each fingertip's contact flag among the frame's 4-byte words.
-IN_CONTACT = np.array([(SIM_STATE_DTYPE.fields["fingertips"][1] + i * ctypes.sizeof(frames.FingertipContact)
-                        + frames.FingertipContact.in_contact.offset) // 4 for i in range(frames.FINGERS)])
-# Each fingertip's invalid bit in a sensed state's flags.
-TIP_FLAGS = np.array([frames.state_flag_tip_invalid(i) for i in range(frames.FINGERS)])
+def _plan(record, base):
+    """How a record's fields of element type `base` are read out of one copy of them all: the
+    start of that run of fields, their count, and each field as (name, slice, shape). Plain
+    slices: a structured field's lookup costs microseconds a step."""
+    fields = [(name, record.fields[name]) for name in record.names if record.fields[name][0].base == base]
+    start = fields[0][1][1]
+    plan, count = [], 0
+    for name, (kind, offset) in fields:
+        first = (offset - start) // base.itemsize
+        count = first + int(np.prod(kind.shape, dtype=int))
+        plan.append((name, slice(first, count), kind.shape))
+    return start, count, plan
+
+
+def _read(plan, copied):
+    """The fields of `plan`, as arrays viewing `copied` (the caller's own copy)."""
+    return {name: copied[part] if len(shape) < 2 else copied[part].reshape(shape) for name, part, shape in plan}
+
+
+OBSERVATION_NUMBERS = _plan(OBSERVATION_DTYPE, np.dtype(np.float64))
+OBSERVATION_FLAGS = _plan(OBSERVATION_DTYPE, np.dtype(np.int8))
+TRUTH_NUMBERS = _plan(TRUTH_DTYPE, np.dtype(np.float64))
+TRUTH_FLAGS = _plan(TRUTH_DTYPE, np.dtype(np.bool_))
 # The reward's weights (docs/python.md; `make(..., reward_weights={...})` changes them): per
 # cycle held at most 1, less `tracking` × the tracking error over the success bound (at most
 # 1), less `lost_contact` for all four fingertips off the object and `collision` for
@@ -129,7 +155,7 @@ class InHandEnv(gymnasium.Env):
         self.render_mode = render_mode
         self.render_size = tuple(render_size)
         self._painter = None
-        self._command_bytes = None
+        self._stepped = False
         self.action_space = spaces.Box(-1.0, 1.0, (frames.JOINTS,), np.float32)
         fingers = frames.FINGERS
         pose_bound = np.array([POSITION_MAX_M] * 3 + [1.0] * 4)
@@ -152,8 +178,6 @@ class InHandEnv(gymnasium.Env):
         self._launcher = None
         self._link = None
         self._log = None
-        self._state = None
-        self._truth_bytes = None
         # An environment never closed still ends its run when the interpreter exits (else the
         # run's processes would wait for it for the peer timeout).
         atexit.register(self.close)
@@ -161,7 +185,7 @@ class InHandEnv(gymnasium.Env):
     # -- the episode's run -------------------------------------------------------------------
 
     def _start(self, seed):
-        from inhand_controller import Judge
+        from inhand_controller import Environment
 
         run_id = f"gym{os.getpid()}x{next(_runs)}"
         self.options.seed, self.options.run_id, self.options.out = seed, run_id, self.out
@@ -199,123 +223,77 @@ class InHandEnv(gymnasium.Env):
         # reaches this process only.
         self._launcher = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=self._log, stderr=self._log,
                                           start_new_session=True)
-        self._link = ControllerLink(run_id, self.options.sim, self.peer_timeout_ms / 1000,
-                                    self.startup_timeout_ms / 1000, truth=True)
-        self._judge = Judge(self.episode.task, self.episode.config_json)
-        self._reference = reference_of(self.episode)
-        self._last_targets = None
-        self._command_bytes = None
+        self._link = Environment(run_id, self.options.sim, self.peer_timeout_ms / 1000, self.startup_timeout_ms / 1000,
+                                 self.episode.task, self.episode.config_json,
+                                 [tuple(limit) for limit in self.episode.joint_limits_rad.tolist()],
+                                 self.reward_weights, self.sparse_reward)
+        # numpy's views of the Rust step's records, copied once per step.
+        self._views = [(_array_at(address, base, start, count), plan)
+                       for address, base, (start, count, plan) in (
+                           (self._link.observation_address, np.float64, OBSERVATION_NUMBERS),
+                           (self._link.observation_address, np.int8, OBSERVATION_FLAGS),
+                           (self._link.truth_address, np.float64, TRUTH_NUMBERS),
+                           (self._link.truth_address, np.bool_, TRUTH_FLAGS))]
         self._painter = None
-        self._done = False
-        self._non_finite_actions = 0
+        self._stepped = False
 
-    def _receive(self):
-        """The next sensed state and its ground truth, copied out of the link."""
+    def _started(self):
+        return self._launcher.poll() is None
+
+    def _failed(self, e):
+        """The run's link failed: the run ended, and the error with the launcher's last words."""
+        self._abort()
+        return RuntimeError(f"inhand/InHand-v0: {e}{self._launcher_words()}")
+
+    def _cycle(self, action):
+        """One control cycle in Rust: (reward, terminated, truncated)."""
         try:
-            self._state_check = self._link.next_state(started=lambda: self._launcher.poll() is None)
+            try:
+                return self._link.step(action)
+            except ValueError:  # not 17 numbers as Rust reads them: named, or converted
+                check_action(action)
+                return self._link.step(np.asarray(action, dtype=np.float64).reshape(-1))
+        except ValueError:
+            raise
         except Exception as e:
-            self._abort()
-            raise RuntimeError(f"inhand/InHand-v0: {e}{self._launcher_words()}") from e
-        link = self._link.link
-        self._sensed_bytes = link.state_bytes()
-        self._state = frames.SimState.from_buffer_copy(self._sensed_bytes)
-        self._truth_bytes = link.truth_bytes()
-        self._truth = None if self._truth_bytes is None else frames.GroundTruth.from_buffer_copy(self._truth_bytes)
-        return self._state
+            raise self._failed(e) from e
 
-    def _observation(self, state):
-        # The frame's bytes seen as 8-byte floats and 4-byte words: plain slices, no per-field
-        # lookups (the frame is `#[repr(C)]` with 8-byte alignment throughout). One copy, so
-        # that the observation's arrays are writable views of the caller's own.
-        f = np.frombuffer(self._sensed_bytes, dtype=np.float64).copy()
-        words = f.view(np.uint32)
-        header = state.header
-        flags = header.flags
-        tips = f[TIPS].reshape(frames.FINGERS, TIP_DOUBLES)
-        object_pose = f[POSE]
-        self._reference_pose = self._reference.at(header.phase, header.sim_time_ns, object_pose.tolist())
-        return {
-            "joint_angles_rad": f[JOINTS],
-            "tip_locations_palm_m": tips[:, :3],
-            "tip_forces_n": tips[:, 3],
-            "tip_in_contact": (words[IN_CONTACT] != 0).astype(np.int8),
-            "tip_valid": ((flags & TIP_FLAGS) == 0).astype(np.int8),
-            "object_pose_palm": object_pose,
-            "pose_valid": np.array([not flags & frames.STATE_FLAG_POSE_INVALID], dtype=np.int8),
-            "reference_pose_palm": np.array(self._reference_pose),
-            "phase": PHASE_INDEX.get(header.phase, 0),
-            "time_s": np.array([header.sim_time_ns * 1e-9]),
-        }
+    def _observation(self):
+        (numbers, numbers_plan), (flags, flags_plan) = self._views[:2]
+        observation = _read(numbers_plan, numbers.copy())
+        observation.update(_read(flags_plan, flags.copy()))
+        observation["phase"] = self._link.phase_index
+        return observation
 
     def _info(self):
+        link = self._link
         # A drawn object is the caller's to keep: a copy each time.
         drawn = self._object if isinstance(self._object, str) else copy.deepcopy(self._object)
-        info = {"seq": self._state.header.seq, "failure": self._judge.failure, "object": drawn,
-                "drawn": dict(self._drawn),
-                "non_finite_actions": self._non_finite_actions,
-                "state_check": self._state_check,
-                "tracking_error_ratio": self._judge.tracking_error_ratio, "run_dir": self._out_text}
-        if self._truth is not None:
-            truth = np.frombuffer(self._truth_bytes, dtype=GROUND_TRUTH_DTYPE)[0]
-            pose = truth["object_pose_world"]
-            info.update({
-                "object_pose_world": np.concatenate([pose["position_m"], pose["orientation_xyzw"]]),
-                "object_velocity_m_s": truth["object_linear_velocity_m_s"].copy(),
-                "object_angular_velocity_rad_s": truth["object_angular_velocity_rad_s"].copy(),
-                "true_contacts": truth["contacts"]["in_contact"] != 0,
-                "finger_collisions": int(truth["finger_collisions"]),
-            })
+        info = {"seq": link.seq, "failure": link.failure, "object": drawn, "drawn": dict(self._drawn),
+                "non_finite_actions": link.non_finite_actions, "state_check": link.state_check,
+                "tracking_error_ratio": link.tracking_error_ratio, "run_dir": self._out_text}
+        if link.has_truth:
+            (numbers, numbers_plan), (flags, flags_plan) = self._views[2:]
+            info.update(_read(numbers_plan, numbers.copy()))
+            info.update(_read(flags_plan, flags.copy()))
+            info["finger_collisions"] = link.finger_collisions
         return info
-
-    def _judge_truth(self, command_bytes):
-        """Adds this cycle's truth to the metrics; the reward it earns."""
-        truth = self._truth
-        if truth is None:
-            return 0.0
-        self._judge.add(self._truth_bytes, command_bytes)
-        phase = truth.header.phase
-        if phase not in (frames.PHASE_STABILISE, frames.PHASE_MANIPULATE):
-            return 0.0
-        if self.sparse_reward:
-            return 0.0
-        w = self.reward_weights
-        off = sum(1 for c in truth.contacts if not c.in_contact)
-        reward = 1.0 - w["lost_contact"] * off / frames.FINGERS - w["collision"] * (truth.finger_collisions > 0)
-        error = self._judge.tracking_error_ratio
-        if phase == frames.PHASE_MANIPULATE and error is not None:
-            reward -= w["tracking"] * min(error / SUCCESS_ERROR_RATIO, 1.0)
-        return reward
-
-    def _answer(self, targets, flags=0):
-        self._link.answer(targets, flags=flags, reference=self._reference_pose)
-        self._last_targets = targets
-        return self._link.link.command_bytes()
 
     def _finish(self):
         """The run's end: the rejection counts to the recorder, then the processes' exit."""
         if self._link is None:
             return
-        if not self._done:
-            # Answered with held targets to its last state: every process then ends as in any run.
-            try:
-                while self._state.header.phase != frames.PHASE_DONE:
-                    self._answer(hold(self._last_targets, self._state, self.episode.joint_limits_rad),
-                                 flags=frames.COMMAND_FLAG_HELD)
-                    self._receive()
-                self._end_of_episode()
-            except RuntimeError:
-                return
+        # Answered with held targets to its last state: every process then ends as in any run.
+        try:
+            self._link.hold_to_end()
+        except Exception:
+            self._abort()
+            return
         self._link.close()
         self._link = None
         if not wait_for_exit(self._launcher, self.peer_timeout_ms / 1000 + 30):
             self._abort()
         self._close_log()
-
-    def _end_of_episode(self):
-        """The last state is in: the rejection counts go to the recorder, which then completes
-        the log and the summary while the caller goes on."""
-        self._link.finish()
-        self._done = True
 
     def _abort(self):
         """Ends the run at once: its processes killed, and what they leave in shared memory
@@ -349,15 +327,17 @@ class InHandEnv(gymnasium.Env):
         self._finish()
         episode_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31))
         self._start(episode_seed)
-        state = self._receive()
+        try:
+            self._link.first(started=self._started)
+        except Exception as e:
+            raise self._failed(e) from e
         # Each step's hand-over to the simulator runs on the loop's core, where it is a context
         # switch (across cores of a virtual machine a wake-up costs tens of µs); between steps
         # the caller's thread has its own cores.
         if self.pin:
-            self._link.link.pin_hand_overs(self._loop_core())
-        observation = self._observation(state)
+            self._link.pin_hand_overs(self._loop_core())
         # The first cycle's truth is judged with the first command, in `step`.
-        return observation, self._info()
+        return self._observation(), self._info()
 
     def targets_of(self, action):
         """The joint targets (rad) of a normalised action: -1 each joint's lower limit, 1 its upper."""
@@ -376,32 +356,18 @@ class InHandEnv(gymnasium.Env):
         return core if isinstance(core, int) and core in os.sched_getaffinity(0) else None
 
     def step(self, action):
-        if self._link is None or self._done:
+        if self._link is None or self._link.ended:
             raise RuntimeError("inhand/InHand-v0: step() after the episode ended: call reset()")
-        if not check_action(action):
-            self._non_finite_actions += 1
-        command = self._answer(self.targets_of(action))
-        self._command_bytes = command
-        reward = self._judge_truth(command)
-        state = self._receive()
-        observation = self._observation(state)
-        failure = self._judge.failure
-        terminated = failure is not None
-        truncated = state.header.phase == frames.PHASE_DONE and not terminated
-        if terminated and not self.sparse_reward:
-            reward -= self.reward_weights["failure"]
-        if state.header.phase == frames.PHASE_DONE:
-            if self.sparse_reward and not terminated:
-                reward = float(self._judge.succeeded)
-            self._end_of_episode()
-        return observation, reward, terminated, truncated, self._info()
+        reward, terminated, truncated = self._cycle(action)
+        self._stepped = True
+        return self._observation(), reward, terminated, truncated, self._info()
 
     def render(self):
         """With `render_mode="rgb_array"`, the picture of the last state (height × width × 3
         `uint8`): the hand at its joint angles, the object at its true pose, the true contacts
         (green), the sensed ones with the sensed force (blue) and the planned force (red);
         drawn on the CPU by the Rust module, the same on every engine. Else None."""
-        if self.render_mode != "rgb_array" or self._state is None or self._truth_bytes is None:
+        if self.render_mode != "rgb_array" or self._link is None or not self._link.has_truth:
             return None
         if self._painter is None:
             from inhand_controller import Painter
@@ -409,13 +375,15 @@ class InHandEnv(gymnasium.Env):
             width, height = self.render_size
             self._painter = Painter(self.options.object or "cylinder", width, height)
         width, height = self._painter.size
-        rgb = self._painter.paint(self._sensed_bytes, self._truth_bytes, self._command_bytes)
+        link = self._link
+        command = link.command_bytes() if self._stepped else None
+        rgb = self._painter.paint(link.state_bytes(), link.truth_bytes(), command)
         return np.frombuffer(rgb, dtype=np.uint8).reshape(height, width, 3)
 
     @property
     def sensed_bytes(self):
         """The last sensed state's frame (bytes), as `inhand_controller.Controller.step` takes it."""
-        return self._sensed_bytes
+        return self._link.state_bytes()
 
     def close(self):
         try:

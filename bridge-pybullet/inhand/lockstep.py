@@ -4,7 +4,8 @@ frames only, each cycle once and in order, the frame checks, a silent or dead pe
 rejection counts to the recorder after the last state — and waits on the run's own events.
 Here only what Python adds: the state and the command as ctypes frames over the link's memory.
 
-The user's Python controller process and the Gymnasium environment both speak through it."""
+The user's Python controller process speaks through it; the Gymnasium environment through
+`inhand_controller.Environment`, which steps the same link in Rust."""
 
 import ctypes
 import subprocess

@@ -9,6 +9,7 @@
 //! and its ending on a failure class). `Painter` draws a picture of a run from its frames
 //! (the environment's `render`).
 
+mod environment;
 mod link;
 mod source;
 
@@ -56,7 +57,7 @@ impl Controller {
 }
 
 /// The task and the configuration the constructors take.
-fn episode_of(task: &str, config: Option<&str>, preset: &str) -> PyResult<(Task, InhandConfig)> {
+pub(crate) fn episode_of(task: &str, config: Option<&str>, preset: &str) -> PyResult<(Task, InhandConfig)> {
     let preset = match preset {
         "inhand" => Preset::Inhand,
         "paper" => Preset::Paper,
@@ -279,6 +280,7 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
     m.add_class::<Judge>()?;
     m.add_class::<link::Link>()?;
+    m.add_class::<environment::Environment>()?;
     m.add_class::<Reference>()?;
     m.add_class::<Painter>()?;
     m.add_function(wrap_pyfunction!(source::serve_simulator, m)?)?;
@@ -289,6 +291,8 @@ fn controller_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SUCCESS_ERROR_RATIO", inhand_metrics::SUCCESS_ERROR_RATIO)?;
     m.add("FRAME_VERSION", FRAME_VERSION)?;
     m.add("SIM_STATE_SIZE", size_of::<SimState>())?;
+    m.add("OBSERVATION_SIZE", size_of::<environment::Observation>())?;
+    m.add("TRUTH_NUMBERS_SIZE", size_of::<environment::TruthNumbers>())?;
     m.add("JOINT_COMMAND_SIZE", size_of::<JointCommand>())?;
     Ok(())
 }

@@ -87,6 +87,25 @@ fn own_cores() -> Option<libc::cpu_set_t> {
 }
 
 impl Link {
+    /// The last state taken.
+    pub(crate) fn state(&self) -> &SimState {
+        &self.state
+    }
+
+    /// Its ground truth, when the link reads it and it came.
+    pub(crate) fn truth(&self) -> Option<&GroundTruth> {
+        self.truth.as_ref()
+    }
+
+    /// The command `answer` sends.
+    pub(crate) fn command(&self) -> &JointCommand {
+        &self.command
+    }
+
+    pub(crate) fn command_mut(&mut self) -> &mut JointCommand {
+        &mut self.command
+    }
+
     fn links(&mut self) -> PyResult<&mut Links> {
         self.links.as_mut().ok_or_else(|| PyRuntimeError::new_err("the link is closed"))
     }
@@ -100,7 +119,7 @@ impl Link {
     /// (the environment's `info`; never a controller's).
     #[new]
     #[pyo3(signature = (run_id, sim, peer_timeout_s, startup_timeout_s, truth = false, events = None))]
-    fn new(
+    pub(crate) fn new(
         py: Python<'_>,
         run_id: &str,
         sim: &str,
@@ -145,7 +164,7 @@ impl Link {
     /// 200 ms while the first state is awaited: when it returns False (the run's launcher
     /// ended), the wait ends with a LinkError.
     #[pyo3(signature = (started = None))]
-    fn next_state(&mut self, py: Python<'_>, started: Option<Bound<'_, PyAny>>) -> PyResult<Option<String>> {
+    pub(crate) fn next_state(&mut self, py: Python<'_>, started: Option<Bound<'_, PyAny>>) -> PyResult<Option<String>> {
         loop {
             let first = self.processed()? == 0;
             let slice = started.as_ref().filter(|_| first).map(|_| STARTED_CHECK);
@@ -187,17 +206,17 @@ impl Link {
     }
 
     /// The last state's frame, as bytes.
-    fn state_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+    pub(crate) fn state_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
         PyBytes::new(py, crate::bytes_of(&*self.state))
     }
 
     /// Its ground truth's frame, as bytes, or None.
-    fn truth_bytes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyBytes>> {
+    pub(crate) fn truth_bytes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyBytes>> {
         self.truth.as_ref().map(|truth| PyBytes::new(py, crate::bytes_of(truth)))
     }
 
     /// The last command sent (or being written), as bytes.
-    fn command_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+    pub(crate) fn command_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
         PyBytes::new(py, crate::bytes_of(&*self.command))
     }
 
@@ -211,7 +230,7 @@ impl Link {
     /// Sends the command at `command_address` in answer to the last state, with `flags`
     /// (held, clamped); its header's cycle, time, run and stamps are set here.
     #[pyo3(signature = (flags = 0))]
-    fn answer(&mut self, py: Python<'_>, flags: u32) -> PyResult<()> {
+    pub(crate) fn answer(&mut self, py: Python<'_>, flags: u32) -> PyResult<()> {
         if let Some((core, _)) = self.pinned {
             let _ = inhand_runtime::placement::pin(0, core);
         }
@@ -222,7 +241,7 @@ impl Link {
     }
 
     /// After the last state: the rejection counts, to the recorder.
-    fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
+    pub(crate) fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
         let links = self.links()?;
         on_link!(links, l => l.finish()).map_err(|e| link_error(py, &e))
     }
@@ -256,12 +275,12 @@ impl Link {
     /// the cores of a virtual machine a wake-up costs tens of µs). Between them the thread has
     /// its own cores back. None stops it.
     #[pyo3(signature = (core))]
-    fn pin_hand_overs(&mut self, core: Option<usize>) {
+    pub(crate) fn pin_hand_overs(&mut self, core: Option<usize>) {
         self.pinned = core.and_then(|core| own_cores().map(|own| (core, own)));
     }
 
     /// Drops the ports and the node now (Python would leave it to the collector).
-    fn close(&mut self) {
+    pub(crate) fn close(&mut self) {
         self.links = None;
     }
 }
