@@ -2,7 +2,7 @@
 placements and both event kinds, each under a hang timeout. Every episode must end with a
 summary judged by the recorder — a success, or a failure it judged (a failure class, or the
 final error above the bound) — and `inhand`'s exit status must agree with it; anything else (a hang, a missing summary, a crash, a status
-without a class) is unexplained. Prints one line per 500 episodes and the totals; exit 1 on any
+without a class, a file left in /dev/shm) is unexplained: the soak runs alone on the machine. Prints one line per 500 episodes and the totals; exit 1 on any
 hang or unexplained failure. Usage: [SIM=rapier|mujoco] python3 scripts/soak.py [N] [OUT]
 
 `MIX=1` mixes in what runs through the Python binding of the runtime: every engine (rapier,
@@ -69,6 +69,16 @@ def run_killing(args, chance):
     return Killed(launcher.returncode, stderr, killed if launcher.returncode != 0 else None)
 
 
+def shm_files():
+    """inhand's files in /dev/shm (iceoryx2's, with the run's prefix)."""
+    found = set()
+    # os.walk passes over directories that vanish while it looks (a run ending beside it).
+    for root, _, files in os.walk("/dev/shm"):
+        top = pathlib.Path(root).relative_to("/dev/shm").parts
+        found |= {pathlib.Path(root, name) for name in files if (top[0] if top else name).startswith("inhand")}
+    return found
+
+
 def main():
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 5000
     out = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "/tmp/inhand-soak")
@@ -80,7 +90,8 @@ def main():
         ("core", "split", "free"), ("futex", "socket"), ("cylinder", "sphere", "box"),
         ("translate-y", "rotate-y", "figure-eight"),
     ))
-    shm_before = set(pathlib.Path("/dev/shm").glob("inhand_*"))
+    shm_before = shm_files()
+    left = set()
     tally = {"success": 0, "classed": {}, "hangs": 0, "unexplained": []}
     started = time.monotonic()
     chance = random.Random(7)
@@ -128,6 +139,13 @@ def main():
                 tally["classed"][judged] = tally["classed"].get(judged, 0) + 1
                 if done.returncode not in (0, 1):
                     why = f"a judged failure but exit {done.returncode}"
+        # Whatever a run leaves in shared memory is its launcher's to remove, a killed process's too.
+        new = shm_files() - shm_before - left
+        if new and not why:
+            killed = getattr(done, "killed", None)
+            why = f"left {len(new)} file(s) in /dev/shm ({', '.join(sorted(p.name for p in new))[:200]})" + (
+                f", {killed} killed" if killed else "")
+        left |= new
         if why:
             tally["unexplained"].append((k, " ".join(args[2:]), why))
         # Keep the logs of what is unexplained only: thousands of logs fill a disk.
@@ -141,8 +159,7 @@ def main():
     print(json.dumps({"episodes": n, "wall_s": round(wall), "successes": tally["success"],
                       "classed_failures": tally["classed"], "killed": tally.get("killed", 0), "hangs": tally["hangs"],
                       "unexplained": tally["unexplained"][:20], "unexplained_count": len(tally["unexplained"])}))
-    left = set(pathlib.Path("/dev/shm").glob("inhand_*")) - shm_before
-    print(f"files the soak left in /dev/shm: {len(left)}")
+    print(f"files the soak left in /dev/shm: {len(shm_files() - shm_before)}")
     sys.exit(1 if tally["hangs"] or tally["unexplained"] else 0)
 
 

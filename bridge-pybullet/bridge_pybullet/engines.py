@@ -27,3 +27,15 @@ def scene_class(engine):
             "set it up with: bash scripts/setup-bridge.sh"
         ) from e
     return Scene
+
+
+# Each engine's library as its package is installed (the run's provenance names it).
+LIBRARIES = {"pybullet": ("PyBullet", "pybullet"), "mujoco-py": ("MuJoCo", "mujoco")}
+
+
+def library_of(engine):
+    """(name, version) of `engine`'s physics library, as installed."""
+    from importlib.metadata import version
+
+    name, package = LIBRARIES[engine]
+    return name, version(package)

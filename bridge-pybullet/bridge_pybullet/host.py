@@ -6,7 +6,7 @@ Rust simulators' own code; the scene here only senses, takes targets and steps."
 import os
 
 from . import frames
-from .engines import scene_class
+from .engines import library_of, scene_class
 
 
 class BoundScene:
@@ -43,7 +43,7 @@ def run(scenario, argv, process, engine):
     from inhand_controller import serve_simulator
 
     scene = BoundScene(scene_class(engine)(scenario), Trace.from_environment())
-    return serve_simulator(process, argv, scene)
+    return serve_simulator(process, argv, scene, library=library_of(engine))
 
 
 class Trace:

@@ -185,6 +185,32 @@ pub fn summary_of(output: &Output) -> Summary {
     serde_json::from_value(json_of(output)).expect("the last line is a summary")
 }
 
+/// Asserts that the run in `out` (summarised as `summary`) names this checkout's build: the
+/// commit `git rev-parse HEAD` gives, the versions `Cargo.lock` resolved, the configuration's
+/// hash, and `engine` as the library its simulator stepped with; its log header the same build.
+pub fn assert_provenance(summary: &Summary, out: &Path, engine: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let head = Command::new("git").arg("-C").arg(&root).args(["rev-parse", "HEAD"]).output().expect("git runs");
+    let provenance = &summary.provenance;
+    assert_eq!(provenance.commit, String::from_utf8_lossy(&head.stdout).trim(), "{provenance:?}");
+    assert!(provenance.dirty.is_some(), "{provenance:?}");
+    let lock = std::fs::read_to_string(root.join("Cargo.lock")).expect("Cargo.lock");
+    let locked = |package: &str| {
+        let at = lock.find(&format!("name = \"{package}\"\nversion = \"")).expect("locked") + package.len() + 19;
+        lock[at..].split('"').next().unwrap().to_string()
+    };
+    let versions = &provenance.versions;
+    assert_eq!((versions.rapier3d.clone(), versions.iceoryx2.clone()), (locked("rapier3d"), locked("iceoryx2")));
+    assert_eq!(versions.inhand, env!("CARGO_PKG_VERSION"));
+    let library = versions.engine.as_ref().unwrap_or_else(|| panic!("no engine library: {provenance:?}"));
+    assert!(library.name == engine && !library.version.is_empty(), "{library:?}");
+    assert!(provenance.config_hash.len() == 64 && provenance.config_hash.chars().all(|c| c.is_ascii_hexdigit()));
+    let header = inhand_recorder::read_log(&out.join("episode.log")).expect("the log").header;
+    let mut built = provenance.clone();
+    built.versions.engine = None;
+    assert_eq!(header.provenance, built);
+}
+
 /// The `summary.json` of the run in `dir`.
 pub fn read_summary(dir: &Path) -> Summary {
     Summary::read(&dir.join("summary.json")).unwrap_or_else(|e| panic!("{}: {e}", dir.display()))

@@ -3,7 +3,7 @@
 //! presets and on objects from files, with and without noise, with the same blind controller;
 //! the process-per-component loop and the in-process `local` loop give the same episode.
 
-use inhand_tests::{Summary, assert_pictures_of, comparable, fresh_dir, inhand_run, summary_of};
+use inhand_tests::{Summary, assert_pictures_of, assert_provenance, comparable, fresh_dir, inhand_run, summary_of};
 
 fn assert_succeeds(args: &[&str]) -> Summary {
     let out = fresh_dir("episode");
@@ -38,6 +38,14 @@ fn assert_succeeds(args: &[&str]) -> Summary {
 #[test]
 fn the_cylinder_translates_within_the_papers_bound() {
     assert_succeeds(&["--object", "cylinder", "--motion", "translate-y"]);
+}
+
+#[test]
+fn a_run_names_the_build_and_the_library_it_came_from() {
+    let out = fresh_dir("provenance");
+    let summary = summary_of(&inhand_run(&[], &out));
+    assert_provenance(&summary, &out, "rapier3d");
+    assert_eq!(summary.provenance.versions.engine.unwrap().version, inhand_runtime::provenance::RAPIER3D_VERSION);
 }
 
 #[test]

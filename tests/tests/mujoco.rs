@@ -30,6 +30,9 @@ fn translates_the_cylinder_and_replays_to_the_bit(sim: &str) -> inhand_tests::Te
     let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert_eq!(log.header.sim, sim);
     assert_eq!(log.records.len() as u64, outcome.cycles + 1);
+    // Both hosts step MuJoCo 3.17.0, the version the Rust binding and the Python wheel pin.
+    inhand_tests::assert_provenance(&summary, &out, "MuJoCo");
+    assert_eq!(summary.provenance.versions.engine.as_ref().unwrap().version, "3.17.0");
     let grasp_end = log.records.iter().rposition(|r| r.truth.object_fixed == 1).unwrap();
     let held = log.records[grasp_end].truth.object_pose_world.position_m;
     assert!(held.iter().all(|x| x.abs() < 1e-4), "the object moved in the grasp: {held:?}");

@@ -21,6 +21,8 @@ fn pybullet_translates_the_cylinder_within_the_papers_bound() {
     let log = inhand_recorder::read_log(&out.join("episode.log")).unwrap();
     assert_eq!(log.header.sim, "pybullet");
     assert_eq!(log.records.len() as u64, outcome.cycles + 1);
+    inhand_tests::assert_provenance(&summary, &out, "PyBullet");
+    assert_eq!(summary.provenance.versions.engine.as_ref().unwrap().version, "3.2.7");
     // The bridge's command filter counted nothing: every command was for its cycle and sound.
     let filtered = summary.rejected.simulator_commands.expect("the bridge reports its counts");
     assert_eq!((filtered.repeats, filtered.non_finite), (0, 0), "{summary:?}");

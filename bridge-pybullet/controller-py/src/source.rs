@@ -105,13 +105,26 @@ impl Scene for PyScene {
 
 /// Runs one episode of the run that `argv` (the component's command line, as the launcher
 /// gives every component) describes, with `scene` as its simulator; returns the cycles
-/// stepped. Errors are `LinkError`s with their `exit_kind`.
+/// stepped; `library`, (name, version), is the physics library the scene steps with, reported
+/// into the run's directory for its `summary.json`. Errors are `LinkError`s with their `exit_kind`.
 #[pyfunction]
-pub fn serve_simulator(py: Python<'_>, process: String, argv: Vec<String>, scene: Py<PyAny>) -> PyResult<u64> {
+#[pyo3(signature = (process, argv, scene, library = None))]
+pub fn serve_simulator(
+    py: Python<'_>,
+    process: String,
+    argv: Vec<String>,
+    scene: Py<PyAny>,
+    library: Option<(String, String)>,
+) -> PyResult<u64> {
     let fail = |kind: ExitKind, message: String| link_error_of(py, kind, message);
     // The name the process's messages carry (the bridge's engine's), leaked once per process.
     let process: &'static str = Box::leak(process.into_boxed_str());
     let run = component_run(process, &argv).map_err(|(kind, message)| fail(kind, message))?;
+    if let Some((name, version)) = &library
+        && let Err(e) = inhand_runtime::provenance::report_engine_library(&run.out, name, version)
+    {
+        eprintln!("{process}: the engine's library not reported: {e}");
+    }
     let scenario = Scenario::for_episode(&run.episode).map_err(|e| fail(ExitKind::BadInput, e.to_string()))?;
     let scene = PyScene::new(py, scene)?;
     let limits = HandModel::shadow().joint_limits();

@@ -160,6 +160,23 @@ pub enum Command {
     },
 }
 
+impl Command {
+    /// Whether the command only prints (no run, no file written): a closed pipe may end it
+    /// as it ends other Unix tools (`inhand layout | head`), where a run must clean up first.
+    pub fn only_prints(&self) -> bool {
+        matches!(
+            self,
+            Command::Layout { .. }
+                | Command::Contract { .. }
+                | Command::Episode { .. }
+                | Command::DrawObject { .. }
+                | Command::Scene { .. }
+                | Command::Config { .. }
+                | Command::Iox2Config
+        )
+    }
+}
+
 /// Runs a parsed command; errors are one line for `main` to print.
 pub fn execute(cli: Cli) -> anyhow::Result<()> {
     execute_merged(cli, None)

@@ -5,7 +5,12 @@ use inhand_cli::cli::{BadInput, Cli, execute};
 
 fn main() -> std::process::ExitCode {
     inhand_runtime::logging::init();
-    match execute(Cli::parse()) {
+    let cli = Cli::parse();
+    if cli.command.only_prints() {
+        // SAFETY: restoring a signal's default disposition before any thread starts.
+        unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
+    }
+    match execute(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("inhand: error: {e:#}");

@@ -9,6 +9,7 @@ use inhand_metrics::{JointMargins, Outcome};
 use inhand_model::config::{Preset, Reference, SensingConfig};
 use inhand_model::gravity::Gravity;
 use inhand_runtime::log::LogHeader;
+use inhand_runtime::provenance::{Provenance, Versions, reported_engine_library};
 use inhand_runtime::{Run, RunOptions};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -59,6 +60,9 @@ pub struct Summary {
     /// The run's options as given, whole (the fields above name what they resolved to).
     #[serde(default)]
     pub options: RunOptions,
+    /// The build, the engine's library and the configuration's hash.
+    #[serde(default)]
+    pub provenance: Provenance,
 }
 
 /// What the components refused or changed (frames of another run, repeats, non-finite or
@@ -175,6 +179,10 @@ impl Summary {
             realtime: None,
             rejected: Rejected::default(),
             options: run.options.clone(),
+            provenance: Provenance {
+                versions: Versions { engine: reported_engine_library(&run.out), ..header.provenance.versions.clone() },
+                ..header.provenance.clone()
+            },
         }
     }
 

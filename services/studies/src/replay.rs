@@ -13,6 +13,7 @@ use inhand_launcher::launcher::LaunchError;
 use inhand_model::config::InhandConfig;
 use inhand_model::hand::HandModel;
 use inhand_recorder::{LogContents, LogHeader, Summary, overlay_svg, read_log};
+use inhand_runtime::provenance::Provenance;
 use inhand_runtime::run::FaultPlan;
 use inhand_runtime::{Engine, EpisodeArgs, RunOptions, Settings};
 use plotters::style::{BLUE, GREEN, MAGENTA, RED};
@@ -75,6 +76,14 @@ fn read(run_dir: &Path) -> Result<(PathBuf, LogContents), BadInput> {
     let contents = read_log(&log).map_err(BadInput::cause)?;
     if contents.records.iter().all(|r| r.command.is_none()) {
         return Err(BadInput::rule(format!("{}: the log holds no command", log.display())));
+    }
+    let header = &contents.header;
+    let differences = Provenance::of_build(&header.episode.config).build_differences(&header.provenance);
+    if !differences.is_empty() {
+        eprintln!(
+            "inhand replay: this build is not the recording's: {}; the replay need not match it bit for bit",
+            differences.join(", ")
+        );
     }
     Ok((log, contents))
 }

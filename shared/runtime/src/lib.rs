@@ -17,6 +17,7 @@ pub mod controller_choice;
 pub mod exit;
 pub mod log;
 pub mod logging;
+pub mod provenance;
 pub mod run;
 
 pub use inhand_protocol::{layout, topology};

@@ -10,6 +10,7 @@
 //! and carries everything a replay needs: the run's options and the resolved episode (object,
 //! configuration, gravity), each whole.
 
+use crate::provenance::Provenance;
 use crate::run::{Run, RunOptions};
 use inhand_model::Episode;
 use inhand_model::config::SensingConfig;
@@ -18,7 +19,8 @@ use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
 pub const LOG_MAGIC: &[u8; 8] = b"INHNDLOG";
-/// Bump when [`LogHeader`] or [`LogRecord`] change.
+/// Bump when [`LogRecord`] changes or [`LogHeader`] loses or changes a field (a new header
+/// field with a default reads from older logs).
 pub const LOG_VERSION: u32 = 6;
 /// No record is this large; a larger length prefix is garbage.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
@@ -45,6 +47,10 @@ pub struct LogHeader {
     /// `--gravity` as given, and the world vector it was.
     pub gravity: String,
     pub gravity_m_s2: [f64; 3],
+    /// The build the run's binaries came from, and the configuration's hash (unknown in a log
+    /// written before they were recorded).
+    #[serde(default)]
+    pub provenance: Provenance,
 }
 
 impl LogHeader {
@@ -65,6 +71,7 @@ impl LogHeader {
             sensing: episode.sensing(),
             gravity: episode.gravity.to_string(),
             gravity_m_s2: episode.gravity.world_m_s2(),
+            provenance: Provenance::of_build(&episode.config),
         }
     }
 }

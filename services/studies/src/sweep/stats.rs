@@ -192,6 +192,7 @@ mod tests {
             gravity: "axis".into(),
             gravity_m_s2: [0.0, 0.0, -9.81],
             options: Default::default(),
+            provenance: Default::default(),
             joint_margins: Default::default(),
             outcome: Outcome {
                 success: failure.is_none() && final_error_ratio <= 0.2,
