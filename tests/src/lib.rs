@@ -196,7 +196,8 @@ pub fn assert_provenance(summary: &Summary, out: &Path, engine: &str) {
     assert!(provenance.dirty.is_some(), "{provenance:?}");
     let lock = std::fs::read_to_string(root.join("Cargo.lock")).expect("Cargo.lock");
     let locked = |package: &str| {
-        let at = lock.find(&format!("name = \"{package}\"\nversion = \"")).expect("locked") + package.len() + 19;
+        let entry = format!("name = \"{package}\"\nversion = \"");
+        let at = lock.find(&entry).expect("locked") + entry.len();
         lock[at..].split('"').next().unwrap().to_string()
     };
     let versions = &provenance.versions;
