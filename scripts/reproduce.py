@@ -11,7 +11,7 @@ within a factor of RATIO_TOLERANCE.
 Usage: python3 scripts/reproduce.py [--quick] [--out DIR] (`bash scripts/reproduce.sh` builds
 first). `--quick`: the episodes, MuJoCo's translations, Exp1 and Exp2 on the reporting seeds,
 the three engines, one gravity direction of the object benchmark and the engines' speed ratio
-(about 10 minutes on two cores); without it also the other four directions and the whole
+(143 s on this project's two-core machine); without it also the other four directions and the whole
 evaluation (`inhand report`)."""
 
 import argparse
@@ -43,7 +43,10 @@ class Tally:
         same = (documented == today) if same is None else same
         self.rows.append(same)
         mark = "as documented" if same else "DIFFERS"
-        print(f"  {name:<58} documented {documented!s:<34} today {today!s:<34} {mark}", flush=True)
+        if len(str(documented)) > 34 or len(str(today)) > 34:
+            print(f"  {name:<58} {mark}\n    documented {documented}\n    today      {today}", flush=True)
+        else:
+            print(f"  {name:<58} documented {documented!s:<34} today {today!s:<34} {mark}", flush=True)
 
     def missing(self, name, what):
         self.rows.append(False)
@@ -142,7 +145,8 @@ def rate_words(rate):
 def reporting_sweeps(doc, out, tally):
     print("Exp1 and Exp2 on the reporting seeds (`inhand sweep --exp E --seed 20001`)")
     for exp in ("Exp1", "Exp2"):
-        match = re.search(rf"{exp} \*\*(\d+/\d+, [0-9.]+ \[[0-9.]+, [0-9.]+\])\*\*", section(doc, "The paper's evaluation"))
+        text = " ".join(section(doc, "The paper's evaluation").split())
+        match = re.search(rf"{exp} \*\*(\d+/\d+, [0-9.]+ \[[0-9.]+, [0-9.]+\])\*\*", text)
         if not match:
             tally.missing(f"{exp}, seeds 20001–20100", "its rate")
             continue
@@ -185,7 +189,8 @@ def gravity(doc, out, tally, directions):
         report = json.loads((place / "objects.json").read_text())
         rates = report["rates"]
         words = lambda rate: f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}]"
-        held = lambda keep: sum(1 for o in report["objects"] if keep(o["draw"]) and o["result"]["success"])
+        # Each object row is its draw (shape, mass, …) and its result.
+        held = lambda keep: sum(1 for o in report["objects"] if keep(o) and o["result"]["success"])
         today = [words(rates["overall"]), words(rates["friction_from_0_4"]),
                  str(held(lambda d: 0.15 <= d["mass_kg"] <= 0.3)), str(held(lambda d: d["shape"] == "sphere"))]
         documented = [row[1], row[2].strip("*"), row[5], row[6]]
@@ -239,7 +244,7 @@ def wilson(successes, runs, z=1.959963984540054):
 
 def main():
     p = argparse.ArgumentParser(prog="reproduce", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--quick", action="store_true", help="a documented subset, about 10 minutes")
+    p.add_argument("--quick", action="store_true", help="a documented subset (143 s on two cores)")
     p.add_argument("--out", default=str(REPO / "runs" / "reproduce"))
     args = p.parse_args()
     if not INHAND.is_file():

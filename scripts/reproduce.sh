@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Reruns the figures of docs/results.md, each beside its documented value; the last line says
-# `K of N figures as documented`. `--quick`: a documented subset (about 10 minutes on two cores).
+# `K of N figures as documented`. `--quick`: a documented subset (143 s on this project's two-core machine).
 # Builds the binaries first (with the Rust MuJoCo simulator: MuJoCo set up if it is not) and
 # the bridge's environment (the three-engine figures run PyBullet).
 set -euo pipefail
