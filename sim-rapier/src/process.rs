@@ -16,13 +16,11 @@ pub type SimProcessError = SourceError<SceneError>;
 /// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate.
 pub fn run<S: Service>(run: &Run) -> Result<SourceReport, SimProcessError> {
     // The run's summary names the library it stepped with; without the report it goes on.
-    if let Err(e) = inhand_runtime::provenance::report_engine_library(
+    inhand_runtime::provenance::report_engine_library(
         &run.out,
         "rapier3d",
         inhand_runtime::provenance::RAPIER3D_VERSION,
-    ) {
-        tracing::warn!("the engine's library not reported: {e}");
-    }
+    );
     run_source::<S, _, _>(&run.context(), HandModel::shadow().joint_limits(), |run_tag| {
         Simulation::for_episode(&run.episode, run_tag)
     })

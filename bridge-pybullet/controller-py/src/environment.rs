@@ -166,16 +166,9 @@ impl Environment {
         reward_of(&truth, &self.weights, self.metrics.tracking_error_ratio())
     }
 
-    /// The targets that hold the joints: the last sent; before the first, the measured angles
-    /// where finite (within the limits), else the limit nearest zero (as the Rust guard holds).
+    /// The targets that hold the joints: the last sent; before the first, as the Rust guard holds.
     fn hold(&self) -> [f64; JOINTS] {
-        self.last_targets.unwrap_or_else(|| {
-            let measured = self.state().joint_angles_rad;
-            std::array::from_fn(|k| {
-                let (lo, hi) = self.limits[k];
-                if measured[k].is_finite() { measured[k] } else { 0.0 }.clamp(lo, hi)
-            })
-        })
+        self.last_targets.unwrap_or_else(|| ::inhand_controller::first_hold(self.state(), &self.limits))
     }
 
     fn done(&self) -> bool {

@@ -120,10 +120,8 @@ pub fn serve_simulator(
     // The name the process's messages carry (the bridge's engine's), leaked once per process.
     let process: &'static str = Box::leak(process.into_boxed_str());
     let run = component_run(process, &argv).map_err(|(kind, message)| fail(kind, message))?;
-    if let Some((name, version)) = &library
-        && let Err(e) = inhand_runtime::provenance::report_engine_library(&run.out, name, version)
-    {
-        eprintln!("{process}: the engine's library not reported: {e}");
+    if let Some((name, version)) = &library {
+        inhand_runtime::provenance::report_engine_library(&run.out, name, version);
     }
     let scenario = Scenario::for_episode(&run.episode).map_err(|e| fail(ExitKind::BadInput, e.to_string()))?;
     let scene = PyScene::new(py, scene)?;

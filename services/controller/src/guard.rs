@@ -80,12 +80,7 @@ impl GuardedController {
         match self.last {
             Some(last) => JointCommand { header, ..last },
             None => {
-                let mut targets = [0.0; JOINTS];
-                for (k, target) in targets.iter_mut().enumerate() {
-                    let (lo, hi) = self.limits[k];
-                    let measured = state.joint_angles_rad[k];
-                    *target = if measured.is_finite() { measured } else { 0.0 }.clamp(lo, hi);
-                }
+                let targets = first_hold(state, &self.limits);
                 let pose = state.object_pose_palm;
                 let finite = pose.position_m.iter().chain(&pose.orientation_xyzw).all(|v| v.is_finite());
                 JointCommand {
@@ -97,6 +92,16 @@ impl GuardedController {
             }
         }
     }
+}
+
+/// The targets that hold the joints before any command: the measured angles where they are
+/// finite, else zero, each clamped into its limits.
+pub fn first_hold(state: &SimState, limits: &[(f64, f64); JOINTS]) -> [f64; JOINTS] {
+    std::array::from_fn(|k| {
+        let (lo, hi) = limits[k];
+        let measured = state.joint_angles_rad[k];
+        if measured.is_finite() { measured } else { 0.0 }.clamp(lo, hi)
+    })
 }
 
 #[cfg(test)]

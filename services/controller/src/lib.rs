@@ -20,7 +20,7 @@ mod tracker_slip;
 
 pub use force_planner::{ForcePlan, NoForcePlan, plan_forces};
 pub use grip::{Contacts, GripAdapter};
-pub use guard::GuardedController;
+pub use guard::{GuardedController, first_hold};
 pub use reference::ReferencePose;
 /// The crates of the types its API takes (frames; the model's configuration and task), so that
 /// a binding links this one crate.

@@ -14,9 +14,7 @@ pub type SimProcessError = SourceError<SceneError>;
 /// Runs one episode, in lockstep or (`--realtime`) at wall-clock rate.
 pub fn run<S: Service>(run: &Run) -> Result<SourceReport, SimProcessError> {
     // The run's summary names the library it stepped with; without the report it goes on.
-    if let Err(e) = inhand_runtime::provenance::report_engine_library(&run.out, "MuJoCo", crate::mujoco_version()) {
-        tracing::warn!("the engine's library not reported: {e}");
-    }
+    inhand_runtime::provenance::report_engine_library(&run.out, "MuJoCo", crate::mujoco_version());
     run_source::<S, _, _>(&run.context(), HandModel::shadow().joint_limits(), |run_tag| {
         Simulation::for_episode(&run.episode, run_tag)
     })

@@ -101,11 +101,15 @@ impl Provenance {
 }
 
 /// The simulator's report of its library, into the run's directory `out` (the recorder adds
-/// it to `summary.json`). A failure to write is the caller's to log: the run goes on without it.
-pub fn report_engine_library(out: &Path, name: &str, version: &str) -> std::io::Result<()> {
+/// it to `summary.json`). A failure to write is logged: the run goes on without the report.
+pub fn report_engine_library(out: &Path, name: &str, version: &str) {
     let library = EngineLibrary { name: name.into(), version: version.into() };
-    std::fs::create_dir_all(out)?;
-    std::fs::write(out.join(ENGINE_LIBRARY_FILE), serde_json::to_vec(&library).expect("plain data serialises"))
+    let written = std::fs::create_dir_all(out).and_then(|()| {
+        std::fs::write(out.join(ENGINE_LIBRARY_FILE), serde_json::to_vec(&library).expect("plain data serialises"))
+    });
+    if let Err(e) = written {
+        tracing::warn!("the engine's library not reported into {}: {e}", out.display());
+    }
 }
 
 /// What the simulator of the run in `out` reported, if it did.
@@ -138,7 +142,7 @@ mod tests {
     #[test]
     fn an_engine_library_report_reads_back() {
         let dir = std::env::temp_dir().join(format!("inhand-provenance-{}", std::process::id()));
-        report_engine_library(&dir, "rapier3d", RAPIER3D_VERSION).unwrap();
+        report_engine_library(&dir, "rapier3d", RAPIER3D_VERSION);
         let library = reported_engine_library(&dir).unwrap();
         assert_eq!((library.name.as_str(), library.version.as_str()), ("rapier3d", RAPIER3D_VERSION));
         std::fs::remove_dir_all(&dir).unwrap();
