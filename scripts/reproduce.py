@@ -1,18 +1,22 @@
 """Reruns the figures of docs/results.md and prints, figure by figure, the documented value
 beside today's; the last line is `K of N figures as documented`. Exit 0 when all are.
 
-The documented values are read from docs/results.md itself (its tables and sentences), so
-the script and the document cannot drift apart unnoticed: a figure the document no longer
-states is counted as not as documented. Lockstep runs are deterministic, so a rate, an error
-or a count is compared as the document prints it (its rounding). Times depend on the machine
-and are compared as the document states them: as ratios measured side by side in one run,
-within a factor of RATIO_TOLERANCE.
+The documented values are read from docs/results.md itself (its tables and sentences; for the
+sensor models' episodes, docs/sensors.md; for the sensitivity and the factorial, the run pages
+kept in docs/sensitivity/ and docs/factorial/), so the script and the document cannot drift
+apart unnoticed: a figure the document no longer states is counted as not as documented.
+Lockstep runs are deterministic, so a rate, an error or a count is compared as the document
+prints it (its rounding). Times depend on the machine and are compared as the document states
+them: ratios measured side by side in one run within a factor of RATIO_TOLERANCE, ranges
+widened by that factor; system calls and context switches per cycle within a tenth.
 
-Usage: python3 scripts/reproduce.py [--quick] [--out DIR] (`bash scripts/reproduce.sh` builds
-first). `--quick`: the episodes, MuJoCo's translations, Exp1 and Exp2 on the reporting seeds,
-the three engines, one gravity direction of the object benchmark and the engines' speed ratio
-(143 s on this project's two-core machine); without it also the other four directions and the whole
-evaluation (`inhand report`)."""
+Usage: python scripts/reproduce.py [--quick] [--only PART,...] [--reuse] [--out DIR], with the
+bridge's Python (`bash scripts/reproduce.sh` builds first and uses it). `--quick` runs the parts
+marked quick in PARTS; without it every part runs. `--reuse` compares the runs already in
+--out instead of rerunning them (the timed ones are always rerun).
+
+Not rerun: the criterion and bridge micro-benchmarks and the test suite's times (results.md
+gives their commands), and docs/python.md's figures (`python -m inhand.bench`)."""
 
 import argparse
 import json
@@ -24,6 +28,9 @@ import sys
 import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
+# The episode log's reader (numpy), from the bridge's environment that reproduce.sh runs this in.
+sys.path.insert(0, str(REPO / "bridge-pybullet"))
+
 INHAND = REPO / "target" / "release" / "inhand"
 RESULTS = REPO / "docs" / "results.md"
 # Times vary with the machine's load: a ratio measured side by side is as documented within this factor.
@@ -53,13 +60,22 @@ class Tally:
         print(f"  {name:<58} not in docs/results.md ({what})", flush=True)
 
 
-def inhand(*args, out=None, check=True):
-    """`inhand ARGS` (with `--out OUT`); its JSON summary when it prints one."""
+# With --reuse, a run whose directory has this marker is not run again (times are always rerun).
+DONE = ".reproduced"
+REUSE = False
+
+
+def inhand(*args, out=None, timed=False):
+    """`inhand ARGS` (with `--out OUT`), unless --reuse finds OUT already run; exit 0 or 1 (a
+    failed episode) is a result, anything else ends the script."""
+    if REUSE and not timed and out is not None and (out / DONE).is_file():
+        return
     argv = [str(INHAND), *args] + (["--out", str(out)] if out else [])
     done = subprocess.run(argv, capture_output=True, text=True, cwd=REPO)
-    if check and done.returncode not in (0, 1):
+    if done.returncode not in (0, 1):
         raise SystemExit(f"reproduce: `inhand {' '.join(args)}` exited {done.returncode}: {done.stderr.strip()[-300:]}")
-    return done
+    if out is not None:
+        (out / DONE).touch()
 
 
 def run_summary(out, *args):
@@ -175,44 +191,104 @@ def crossval(doc, out, tally):
         tally.add(f"engines, {obj} {motion}", "; ".join([errors, forces, joints, rm, rp]), "; ".join(today))
 
 
+FAILURE_WORDS = [("object_lost", "lost", "lost"), ("grasp", "grasp", "grasp"),
+                 ("finger_collision", "collision", "collisions"), ("surface_change", "surface change", "surface changes"),
+                 ("timeout", "timeout", "timeouts"), ("component_died", "dead component", "dead components"),
+                 ("inaccurate", "above the bound", "above the bound")]
+
+
+def failure_counts(words):
+    """"2 lost, 1 collision" (or "none") as {"object_lost": 2, "finger_collision": 1}."""
+    counts = {}
+    for part in words.split(", ") if words not in ("none", "") else []:
+        n, what = part.split(" ", 1)
+        key = next(k for k, one, many in FAILURE_WORDS if what in (one, many))
+        counts[key] = int(n)
+    return counts
+
+
+def failure_words(rates):
+    """A benchmark's failures (`rates` of objects.json) as the gravity tables print them."""
+    counts = dict(rates["failures"], inaccurate=rates["inaccurate"])
+    parts = [f"{counts[k]} {one if counts[k] == 1 else many}" for k, one, many in FAILURE_WORDS if counts.get(k)]
+    return ", ".join(parts) or "none"
+
+
+def rate_cell(rate, with_count=False):
+    words = f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}]"
+    return words + (f" ({rate['successes']}/{rate['runs']})" if with_count else "")
+
+
+def held_where(report, keep, result="result"):
+    return sum(1 for o in report["objects"] if keep(o) and o[result] and o[result]["success"])
+
+
+def heavy(o):
+    return 0.15 <= o["mass_kg"] <= 0.3
+
+
 def gravity(doc, out, tally, directions):
-    rows = table_rows(section(doc, "Gravity and generalisation"), "gravity")
-    rows = [row for row in rows if row[0] in directions]
-    if len(rows) < len(directions):
+    text = section(doc, "Gravity and generalisation")
+    rows = {row[0]: row for row in table_rows(text, "gravity | all 200")}
+    if not all(d in rows for d in directions):
         return tally.missing("the gravity table", f"rows {directions}")
-    print("the object benchmark (`inhand bench objects --n 200 --seed 2000 --gravity G`: all 200, friction ≥ 0.4, "
-          "150–300 g, spheres)")
-    for row in rows:
-        name = row[0]
-        place = out / "objects" / GRAVITY[name]
-        inhand("bench", "objects", "--n", "200", "--seed", "2000", "--jobs", "2", "--gravity", GRAVITY[name], out=place)
+    print("the object benchmark (`inhand bench objects --n 200 --seed 2000 --gravity G`; palm and thumb down with "
+          "`--compare` a file setting `carry_load = false`)")
+    load_off = out / "objects" / "load-off.toml"
+    load_off.parent.mkdir(parents=True, exist_ok=True)
+    load_off.write_text("[controller]\ncarry_load = false\n")
+    sags = {row[0]: row[1:] for row in table_rows(text, "gravity | 10–50 g")}
+    for name in directions:
+        row = rows[name]
+        compare = name in ("palm down", "thumb down")
+        place = out / "objects" / (GRAVITY[name] + ("-compare" if compare else ""))
+        inhand("bench", "objects", "--n", "200", "--seed", "2000", "--jobs", "2", "--gravity", GRAVITY[name],
+               *(["--compare", str(load_off)] if compare else []), out=place)
         report = json.loads((place / "objects.json").read_text())
         rates = report["rates"]
-        words = lambda rate: f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}]"
-        # Each object row is its draw (shape, mass, …) and its result.
-        held = lambda keep: sum(1 for o in report["objects"] if keep(o) and o["result"]["success"])
-        today = [words(rates["overall"]), words(rates["friction_from_0_4"]),
-                 str(held(lambda d: 0.15 <= d["mass_kg"] <= 0.3)), str(held(lambda d: d["shape"] == "sphere"))]
-        documented = [row[1], row[2].strip("*"), row[5], row[6]]
-        tally.add(f"gravity {name}", "; ".join(documented), "; ".join(today))
+        today = [rate_cell(rates["overall"]), rate_cell(rates["friction_from_0_4"]), str(held_where(report, heavy)),
+                 str(held_where(report, lambda o: o["shape"] == "sphere")), failure_words(rates)]
+        documented = [row[1], row[2].strip("*"), row[3], row[4], row[5]]
+        tally.add(f"gravity {name}", "; ".join(documented), "; ".join(today),
+                  same=documented[:4] == today[:4] and failure_counts(row[5]) == failure_counts(today[4]))
+        sag_rows = [(name, "load plan", rates)]
+        if compare:
+            off = rows.get(f"{name}, load plan off")
+            off_rates = report["compare_rates"]
+            today = [rate_cell(off_rates["overall"]), rate_cell(off_rates["friction_from_0_4"]),
+                     str(held_where(report, heavy, "compare")),
+                     str(held_where(report, lambda o: o["shape"] == "sphere", "compare")), failure_words(off_rates)]
+            if off is None:
+                tally.missing(f"gravity {name}, load plan off", "its row")
+            else:
+                documented = [off[1], off[2].strip("*"), off[3], off[4], off[5]]
+                tally.add(f"gravity {name}, load plan off", "; ".join(documented), "; ".join(today),
+                          same=documented[:4] == today[:4] and failure_counts(off[5]) == failure_counts(today[4]))
+            sag_rows.append((name, "load plan off", off_rates))
+        for direction, plan, figures in sag_rows:
+            label = f"{direction}, {plan}"
+            if label not in sags:
+                continue
+            today = [f"{s['median_ratio']:.3f} ({s['max_ratio']:.3f})" for _, s in figures["sag_by_mass_g"]]
+            tally.add(f"the hold's sag, {label}", joined(sags[label]), joined(today))
 
 
-def speed_ratio(doc, out, tally):
-    rows = table_rows(section(doc, "MuJoCo in Rust"), "")
-    row = next((r for r in rows if r[0].startswith("the default episode, wall")), None)
-    if row is None:
-        return tally.missing("rapier ÷ MuJoCo, the default episode's wall time", "its row")
-    print(f"speed (the default episode's wall time, start-up included, {SPEED_RUNS} alternated runs each, medians)")
-    walls = {"rapier": [], "mujoco": []}
-    for k in range(SPEED_RUNS):
-        for sim in walls:
-            start = time.perf_counter()
-            inhand("run", "--sim", sim, out=out / "speed" / f"{sim}-{k}")
-            walls[sim].append(time.perf_counter() - start)
-    ratio = statistics.median(walls["rapier"]) / statistics.median(walls["mujoco"])
-    documented = float(row[3])
-    tally.add("rapier ÷ MuJoCo, the default episode's wall time", f"{documented:.1f}", f"{ratio:.1f}",
-              same=documented / RATIO_TOLERANCE <= ratio <= documented * RATIO_TOLERANCE)
+def gravity_realistic(doc, out, tally):
+    text = section(doc, "Gravity and generalisation")
+    rows = table_rows(text, "gravity | friction ≥ 0.4 (176) | all 200")
+    if not rows:
+        return tally.missing("the gravity table on the realistic sensor", "its table")
+    print("the object benchmark on the realistic sensor (`inhand bench objects --n 200 --seed 2000 --gravity G "
+          "--sensor realistic`)")
+    for name, friction, every, failures in rows:
+        place = out / "objects-realistic" / GRAVITY[name]
+        inhand("bench", "objects", "--n", "200", "--seed", "2000", "--jobs", "2", "--gravity", GRAVITY[name],
+               "--sensor", "realistic", out=place)
+        rates = json.loads((place / "objects.json").read_text())["rates"]
+        today = [rate_cell(rates["friction_from_0_4"]), f"{rates['overall']['rate']:.3f}", failure_words(rates)]
+        documented = [friction.strip("*"), every, failures]
+        tally.add(f"gravity {name}, realistic", "; ".join(documented), "; ".join(today),
+                  same=documented[:2] == today[:2] and failure_counts(failures) == failure_counts(today[2]))
 
 
 def evaluation(doc, out, tally):
@@ -227,7 +303,18 @@ def evaluation(doc, out, tally):
     summaries = (json.loads(p.read_text()) for p in (out / "report" / "episodes").glob("*/summary.json"))
     tracking = max(s["max_tracking_error_ratio"] for s in summaries)
     tally.add("the worst max tracking error, Fig. 7–9", worst.group(1), f"{tracking * 100:.1f}")
-    rates = [json.loads((out / "report" / exp / "sweep.json").read_text())["paper_rate"] for exp in ("exp1", "exp2")]
+    means = re.search(r"Exp1 ([0-9.]+)–([0-9.]+) % \(the largest at σ_p ([0-9.]+) cm\), Exp2 ([0-9.]+)–([0-9.]+) %",
+                      " ".join(text.split()))
+    sweeps = [json.loads((out / "report" / exp / "sweep.json").read_text()) for exp in ("exp1", "exp2")]
+    if means:
+        levels = [[level["final_error_mean"] * 100 for level in sweep["levels"]] for sweep in sweeps]
+        noisiest = sweeps[0]["levels"][levels[0].index(max(levels[0]))]["pos_noise_m"] * 100
+        tally.add("the mean final error per level: Exp1 (worst σ_p), Exp2", f"{means.group(1)}–{means.group(2)} % "
+                  f"({means.group(3)} cm), {means.group(4)}–{means.group(5)} %", f"{min(levels[0]):.1f}–{max(levels[0]):.1f} % "
+                  f"({noisiest:g} cm), {min(levels[1]):.1f}–{max(levels[1]):.1f} %")
+    else:
+        tally.missing("the mean final error per level", "its sentence")
+    rates = [sweep["paper_rate"] for sweep in sweeps]
     successes, runs = sum(r["successes"] for r in rates), sum(r["runs"] for r in rates)
     low, high = wilson(successes, runs)
     tally.add("Exp1 + Exp2, seeds 1–100, the paper's formula", rate.group(1),
@@ -242,25 +329,475 @@ def wilson(successes, runs, z=1.959963984540054):
     return centre - half, centre + half
 
 
+# ---- the studies: the ablation, the map, sensitivity, the factorial ----
+
+def joined(cells):
+    return " | ".join(cells)
+
+
+def compare_tables(tally, name, documented_rows, today_rows, key_cells=1):
+    """One figure per documented row: its cells beside today's row of the same key (its first
+    `key_cells` cells)."""
+    today = {tuple(r[:key_cells]): r for r in today_rows}
+    for row in documented_rows:
+        got = today.get(tuple(row[:key_cells]))
+        tally.add(f"{name}, {' '.join(row[:key_cells])}", joined(row[key_cells:]),
+                  joined(got[key_cells:]) if got else "no such row today")
+
+
+def compare_whole_table(tally, name, documented_rows, today_rows):
+    """One figure for a whole table (a study's own page): the rows that differ, named."""
+    differing = [r for r in documented_rows if r not in today_rows]
+    extra = len(today_rows) - len(documented_rows)
+    today = f"{len(today_rows)} rows" + (f", {len(differing)} differ: {joined(differing[0])} …" if differing else "")
+    tally.add(name, f"{len(documented_rows)} rows", today, same=not differing and extra == 0)
+
+
+def ablation(doc, out, tally):
+    text = section(doc, "The ablation")
+    rows = table_rows(text, "controller")
+    if not rows:
+        return tally.missing("the ablation", "its table")
+    print("the ablation and the map (`inhand ablate`: seven rows × Exp1 + Exp2 on seeds 1–100, and the map)")
+    inhand("ablate", "--jobs", "2", out=out / "ablation")
+    today = table_rows((out / "ablation" / "ablation.md").read_text(), "controller")
+    compare_tables(tally, "ablation", rows, today)
+
+
+def planner_map(doc, out, tally):
+    text = " ".join(section(doc, "Where the paper's planner works").split())
+    collide = re.search(r"The paper's controller collides in (\d+) of the (\d+) cells\*\* \(the other (\d+), at μ "
+                        r"([0-9.]+), ([a-z ]+)\)", text)
+    outer = re.search(r"first and ring fingers' lie \*\*([0-9.]+)° \((\d+) mm spread\) to ([0-9.]+)° \((\d+) mm\)", text)
+    inner = re.search(r"thumb's and middle finger's planned forces lie (\d+)–(\d+)° off", text)
+    held = re.search(r"plans every force within ([0-9.]+)° of its normal.*?succeeds in (\d+) of the (\d+) cells", text)
+    if not (collide and outer and inner and held):
+        return tally.missing("the map", "its sentences")
+    path = out / "ablation" / "map" / "map.json"
+    if not path.is_file():
+        return tally.missing("the map", f"{path} (run with the ablation)")
+    cells = json.loads(path.read_text())["cells"]
+    paper = [c for c in cells if c["preset"] == "paper"]
+    mine = [c for c in cells if c["preset"] == "inhand"]
+    collided = [c for c in paper if c["outcome"] == "finger_collision"]
+    other = [c for c in paper if c["outcome"] != "finger_collision"]
+    words = {"object_lost": "lose the object", "grasp": "fail the grasp", "success": "succeed"}
+    others = "; ".join(sorted({f"μ {c['friction']:g} {words.get(c['outcome'], c['outcome'])}" for c in other}))
+    tally.add("the map, the paper's controller's collisions; the other cells",
+              f"{collide.group(1)} of {collide.group(2)}; the other {collide.group(3)}: μ {float(collide.group(4)):g} "
+              f"{collide.group(5)}", f"{len(collided)} of {len(paper)}; the other {len(other)}: {others}")
+    angled = [c for c in paper if c["force_normal_angle_deg"]]
+    outer_angle = lambda c: statistics.median([c["force_normal_angle_deg"][1], c["force_normal_angle_deg"][3]])
+    spreads = sorted({c["spread_m"] for c in angled})
+    at = lambda spread: statistics.median(outer_angle(c) for c in angled if c["spread_m"] == spread)
+    tally.add("the map, the outer fingers' angle at the smallest and largest spread",
+              f"{outer.group(1)}° ({outer.group(2)} mm) to {outer.group(3)}° ({outer.group(4)} mm)",
+              f"{at(spreads[0]):.1f}° ({spreads[0] * 1000:.0f} mm) to {at(spreads[-1]):.1f}° ({spreads[-1] * 1000:.0f} mm)")
+    inner_angles = [c["force_normal_angle_deg"][i] for c in angled for i in (0, 2)]
+    tally.add("the map, the thumb's and middle finger's angles", f"{inner.group(1)}–{inner.group(2)}°",
+              f"{min(inner_angles):.0f}–{max(inner_angles):.0f}°")
+    worst = max(c["worst_angle_deg"] for c in mine if c["worst_angle_deg"] is not None)
+    tally.add("the map, inhand's largest force–normal angle; its successes",
+              f"{held.group(1)}°; {held.group(2)} of {held.group(3)}",
+              f"{worst:.1f}°; {sum(c['success'] for c in mine)} of {len(mine)}")
+
+
+def paper_sphere(doc, out, tally):
+    text = " ".join(section(doc, "Where the paper's planner works").split())
+    match = re.search(r"succeed in (\d+) of (\d+) episodes \(maximum tracking error ([0-9.]+)–([0-9.]+) %\), while the "
+                      r"same (\d+) of the box and (\d+) of the cylinder all end in finger collisions", text)
+    if not match:
+        return tally.missing("the paper's planner on the sphere", "its sentence")
+    print("the paper's planner on the sphere, the box, the cylinder (`inhand run --preset paper`, "
+          "noise-free seed 1 and the paper's noise seeds 1–3)")
+    results = {}
+    for obj in ("sphere", "box", "cylinder"):
+        results[obj] = []
+        for motion in ("translate-y", "rotate-y", "figure-eight"):
+            for noise, seed in (([], 1), *((["--pos-noise", "0.005", "--force-noise", "0.3"], s) for s in (1, 2, 3))):
+                name = f"{obj}-{motion}-{'noisy' if noise else 'ideal'}-{seed}"
+                results[obj].append(run_summary(out / "paper-planner" / name, "--preset", "paper", "--object", obj,
+                                                "--motion", motion, "--seed", str(seed), *noise))
+    sphere = results["sphere"]
+    errors = [s["max_tracking_error_ratio"] * 100 for s in sphere]
+    collided = {obj: sum(s["failure"] == "finger_collision" for s in results[obj]) for obj in ("box", "cylinder")}
+    tally.add("the paper's planner: the sphere, then the box's and cylinder's collisions",
+              f"{match.group(1)} of {match.group(2)} ({match.group(3)}–{match.group(4)} %); {match.group(5)}, {match.group(6)}",
+              f"{sum(s['success'] for s in sphere)} of {len(sphere)} ({min(errors):.1f}–{max(errors):.1f} %); "
+              f"{collided['box']}, {collided['cylinder']}")
+
+
+def sensitivity(doc, out, tally):
+    text = " ".join(section(doc, "Sensitivity").split())
+    flips = re.search(r"\*\*(\d+) flips in (\d+) runs", text)
+    hold = re.search(r"With the preset all (\d+) hold", text)
+    page = REPO / "docs" / "sensitivity" / "sensitivity.md"
+    if not (flips and hold and page.is_file()):
+        return tally.missing("the sensitivity study", "its sentences or docs/sensitivity/sensitivity.md")
+    print("sensitivity (`inhand ablate --sensitivity --jobs 2`: 37 keys × 2 × 9 episodes × 2 engines × 2 sensors)")
+    inhand("ablate", "--sensitivity", "--jobs", "2", out=out / "sensitivity")
+    report = json.loads((out / "sensitivity" / "sensitivity.json").read_text())
+    today_page = (out / "sensitivity" / "sensitivity.md").read_text()
+    today_flips = re.search(r"^(\d+) flips in (\d+) runs", today_page, re.M)
+    tally.add("sensitivity, flips in runs", f"{flips.group(1)} in {flips.group(2)}",
+              f"{today_flips.group(1)} in {today_flips.group(2)}" if today_flips else "no count")
+    tally.add("sensitivity, episodes held with the preset", hold.group(1), str(sum(report["baseline_held"])))
+    documented = page.read_text()
+    compare_whole_table(tally, "sensitivity, the table of flips per key (docs/sensitivity)",
+                        table_rows(documented, "key"), table_rows(today_page, "key"))
+    flip_list = lambda page_text: table_rows(page_text[page_text.index(" flips in "):], "key")
+    compare_whole_table(tally, "sensitivity, the list of flips (docs/sensitivity)", flip_list(documented),
+                        flip_list(today_page))
+
+
+def doc_number(cell):
+    """A table cell as results.md prints a final error: whole numbers from 10 on."""
+    try:
+        value = float(cell)
+    except ValueError:
+        return "–" if cell in ("-", "–") else cell
+    return f"{value:.0f}" if value >= 10 else cell
+
+
+def factorial(doc, out, tally):
+    text = section(doc, "Reproducing the paper")
+    flat = " ".join(text.split())
+    none = re.search(r"\*\*(\d+) of (\d+) in each of the (\d+) cells\*\*", flat)
+    replayed = re.search(r"\((\d+) of (\d+) differed\)", flat)
+    pooled = table_rows(text, "u | engine")
+    mechanism = table_rows(text, "u | force branch from")
+    page = REPO / "docs" / "factorial" / "factorial.md"
+    if not (none and replayed and pooled and mechanism and page.is_file()):
+        return tally.missing("the factorial", "its sentences, its two tables or docs/factorial/factorial.md")
+    print("the factorial (`inhand ablate --factorial --cell-runs 20 --jobs 2`: 72 cells × 20 runs)")
+    place = out / "factorial"
+    inhand("ablate", "--factorial", "--cell-runs", "20", "--jobs", "2", out=place)
+    report = json.loads((place / "factorial.json").read_text())
+    cells = report["rows"]
+    tally.add("factorial, successes per cell", f"{none.group(1)} of {none.group(2)} in each of {none.group(3)}",
+              f"{max(c['successes'] for c in cells)} of {min(c['runs'] for c in cells)} at most in each of {len(cells)}",
+              same=all(c["successes"] == int(none.group(1)) and c["runs"] == int(none.group(2)) for c in cells)
+              and len(cells) == int(none.group(3)))
+    tally.add("factorial, replays that differed", f"{replayed.group(1)} of {replayed.group(2)}",
+              f"{sum(c['replays_inexact'] for c in cells)} of {sum(c['runs'] for c in cells)}")
+    compare_whole_table(tally, "factorial, the cells' table (docs/factorial)", table_rows(page.read_text(), "u"),
+                        table_rows((place / "factorial.md").read_text(), "u"))
+    engines = {"rapier": "rapier", "MuJoCo, elliptic": "mujoco-elliptic", "MuJoCo, pyramidal": "mujoco-pyramidal"}
+    for reading, engine, *documented in pooled:
+        chosen = [c for c in cells if c["reading"] == reading and c["engine"] == engines.get(engine)]
+        runs = [json.loads(p.read_text()) for c in chosen for p in (place / c["cell"]).glob("run-*/summary.json")]
+        collided = [s for s in runs if s["failure"] == "finger_collision"]
+        within = sum(s["final_error_ratio"] <= 0.2 for s in collided)
+        today = [str(sum(c["failures"]["grasp"] for c in chosen)), str(sum(c["failures"]["finger_collision"] for c in chosen)),
+                 str(within) if collided else "–"]
+        tally.add(f"factorial pooled, {reading} on {engine}", joined(documented), joined(today))
+    table = table_rows((place / "factorial.md").read_text(), "u")
+    names = {"grasp": "from-grasp", "release": "from-release", "rapier": "rapier", "MuJoCo elliptic": "mujoco-elliptic",
+             "MuJoCo pyramidal": "mujoco-pyramidal"}
+    for reading, branch, engine, *documented in mechanism:
+        row = next((r for r in table if r[:5] == [reading, "normal", names[branch], names[engine], "22mm"]), None)
+        today = [f"{row[7]} / {row[8]}", row[15], row[16], row[17], row[18], doc_number(row[13])] if row else ["no row"]
+        tally.add(f"factorial mechanism, {reading} from the {branch}, {engine}", joined(documented), joined(today))
+
+
+# ---- the sensor models ----
+
+SENSOR_COLUMNS = ("ideal", "biotac", "uskin", "realistic")
+
+
+def sensor_tables(out, tally):
+    """docs/sensors.md's two tables of the nine default episodes under each sensor model."""
+    page = (REPO / "docs" / "sensors.md").read_text()
+    starts = {"rapier": page.find("rapier3d:\n"), "mujoco": page.find("MuJoCo (`--sim mujoco`):")}
+    if min(starts.values()) < 0:
+        return tally.missing("the sensor models' episodes", "docs/sensors.md's two tables")
+    print("the sensor models (`inhand run --sensor S [--sim mujoco] --object O --motion M --seed 1`, docs/sensors.md)")
+    worst, held, total = 0.0, 0, 0
+    for sim, start in starts.items():
+        for obj, motion, *cells in table_rows(page[start:], "object"):
+            today = []
+            for sensor, cell in zip(SENSOR_COLUMNS, cells):
+                args = ["--sim", sim, "--object", obj, "--motion", motion, "--seed", "1"]
+                args += [] if sensor == "ideal" else ["--sensor", sensor]
+                s = run_summary(out / "sensors" / f"{sim}-{obj}-{motion}-{sensor}", *args)
+                value = f"{s['max_tracking_error_ratio']:.3f} / {s['final_error_ratio']:.3f}"
+                if s["max_grip_n"] >= 2.05:  # above 2.0 N as printed: the late grip's 1.5 N and its margin
+                    value += f" (grip {s['max_grip_n']:.1f} N)"
+                today.append(value)
+                if sensor != "ideal":
+                    total += 1
+                    held += s["success"] and s["max_tracking_error_ratio"] <= 0.2
+                    worst = max(worst, s["max_tracking_error_ratio"])
+            tally.add(f"sensors, {sim} {obj} {motion}", joined(cells), joined(today))
+    return held, total, worst
+
+
+def sensor_models(doc, out, tally, quick):
+    text = " ".join(section(doc, "Sensor models").split())
+    slow = re.search(r"\*\*all (\d+) slow-sensor default episodes hold\*\*.*?every maximum at or below ([0-9.]*[0-9])", text)
+    seeds = re.search(r"Over the reporting seeds 11–20 under `--sensor realistic`: rapier (\d+) of (\d+), MuJoCo (\d+) of (\d+)", text)
+    exps = re.search(r"\*\*Exp1 ([0-9.]+ \[[0-9.]+, [0-9.]+\]) and Exp2 ([0-9.]+ \[[0-9.]+, [0-9.]+\])\*\*", text)
+    objects = re.search(r"\*\*([0-9.]+ \[[0-9.]+, [0-9.]+\]) for friction ≥ 0.4\*\* \((\d+) of (\d+)\)", text)
+    timing = re.search(r"cost nothing: (\d+) of (\d+) at every level", text)
+    paper_formula = re.search(r"as the paper counts it, ([0-9.]+) and ([0-9.]*[0-9])", text)
+    heavy_held = re.search(r"(\d+) of the (\d+) of 150–300 g hold", text)
+    if not (slow and seeds and exps and objects and timing and paper_formula and heavy_held):
+        return tally.missing("the sensor models", "the sentences of its section")
+    counted = sensor_tables(out, tally)
+    if counted:
+        held, total, worst = counted
+        tally.add("sensors, slow-sensor episodes held; the largest maximum", f"{slow.group(1)}; {slow.group(2)}",
+                  f"{held} of {total}; {worst:.3f}", same=held == total == int(slow.group(1))
+                  and f"{worst:.3f}" == slow.group(2))
+    if quick:
+        return
+    print("the realistic sensor on the reporting seeds 11–20 (`inhand run --sensor realistic --seed N`, nine episodes)")
+    counts = {}
+    for sim in ("rapier", "mujoco"):
+        counts[sim] = 0
+        for seed in range(11, 21):
+            for obj in ("sphere", "cylinder", "box"):
+                for motion in ("translate-y", "rotate-y", "figure-eight"):
+                    s = run_summary(out / "sensor-seeds" / f"{sim}-{obj}-{motion}-{seed}", "--sim", sim, "--object", obj,
+                                    "--motion", motion, "--sensor", "realistic", "--seed", str(seed))
+                    counts[sim] += s["success"] and s["max_tracking_error_ratio"] <= 0.2
+    tally.add("sensors, seeds 11–20 realistic, held: rapier; MuJoCo", f"{seeds.group(1)} of {seeds.group(2)}; "
+              f"{seeds.group(3)} of {seeds.group(4)}", f"{counts['rapier']} of 90; {counts['mujoco']} of 90")
+    print("the experiments on the realistic timing (`inhand sweep --exp E --sensor realistic --seed 1000`)")
+    for k, (exp, documented) in enumerate((("exp1", exps.group(1)), ("exp2", exps.group(2)))):
+        inhand("sweep", "--exp", exp, "--sensor", "realistic", "--seed", "1000", "--jobs", "2", out=out / f"sensor-{exp}")
+        sweep = json.loads((out / f"sensor-{exp}" / "sweep.json").read_text())
+        rate, paper = sweep["rate_all_runs"], sweep["paper_rate"]
+        tally.add(f"sensors, {exp.capitalize()} realistic over all runs; the paper's formula",
+                  f"{documented}; {paper_formula.group(k + 1)}",
+                  f"{rate['rate']:.2f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}]; {paper['rate']:.2f}")
+    print("the object benchmark on the realistic sensor (`inhand bench objects --n 200 --sensor realistic --seed 1000`)")
+    place = out / "sensor-objects"
+    inhand("bench", "objects", "--n", "200", "--sensor", "realistic", "--seed", "1000", "--jobs", "2", out=place)
+    report = json.loads((place / "objects.json").read_text())
+    rate = report["rates"]["friction_from_0_4"]
+    tally.add("sensors, objects with friction ≥ 0.4; 150–300 g held",
+              f"{objects.group(1)} ({objects.group(2)} of {objects.group(3)}); {heavy_held.group(1)} of {heavy_held.group(2)}",
+              f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}] ({rate['successes']} of {rate['runs']}); "
+              f"{held_where(report, heavy)} of {sum(map(heavy, report['objects']))}")
+    print("the sensors' timing (`inhand sweep --exp E --seed 1000`, five sweeps)")
+    for exp in ("tactile-rate", "tactile-latency", "pose-rate", "pose-latency", "dropout"):
+        inhand("sweep", "--exp", exp, "--seed", "1000", "--jobs", "2", out=out / f"timing-{exp}")
+        levels = json.loads((out / f"timing-{exp}" / "sweep.json").read_text())["levels"]
+        tally.add(f"sensors' timing, {exp}: successes at every level", f"{timing.group(1)} of {timing.group(2)}",
+                  f"{sum(l['successes'] for l in levels)} of {sum(l['runs'] for l in levels)}",
+                  same=all(l["successes"] == l["runs"] for l in levels)
+                  and sum(l["runs"] for l in levels) == int(timing.group(2)))
+
+
+# ---- performance: ratios and counts, as the document states them ----
+
+def within_ratio(documented, today):
+    return documented / RATIO_TOLERANCE <= today <= documented * RATIO_TOLERANCE
+
+
+def within_range(documented, today):
+    """A range the document states ("a–b"), widened by the ratio tolerance for the machine's load."""
+    low, high = (float(x.replace(" ", "")) for x in documented.split("–"))
+    return low / RATIO_TOLERANCE <= today <= high * RATIO_TOLERANCE
+
+
+def loop_figures(log_path):
+    """The loop's figures from a log's state stamps: its seconds, one cycle's and the step's p50 (µs)."""
+    from bridge_pybullet.log import read_log  # numpy, from the bridge's environment
+
+    header = read_log(log_path).state["header"]
+    sent, received = header["send_time_ns"].astype("int64"), header["recv_time_ns"].astype("int64")
+    steps = [s - r for s, r in zip(sent, received) if r > 0 and s > r]
+    cycle = statistics.median(int(d) for d in (sent[1:] - sent[:-1]))
+    return (sent[-1] - sent[0]) * 1e-9, cycle * 1e-3, statistics.median(steps) * 1e-3
+
+
+def speed(doc, out, tally):
+    rows = table_rows(section(doc, "MuJoCo in Rust"), "")
+    documented = {r[0]: r for r in rows}
+    wall = next((r for r in rows if r[0].startswith("the default episode, wall")), None)
+    if wall is None:
+        return tally.missing("rapier ÷ MuJoCo, the default episode's wall time", "its row")
+    print(f"speed (the default episode, start-up included, {SPEED_RUNS} alternated runs each, medians)")
+    walls = {"rapier": [], "mujoco": []}
+    loops = {"rapier": [], "mujoco": []}
+    for k in range(SPEED_RUNS):
+        for sim in walls:
+            start = time.perf_counter()
+            inhand("run", "--sim", sim, out=out / "speed" / f"{sim}-{k}", timed=True)
+            walls[sim].append(time.perf_counter() - start)
+            loops[sim].append(loop_figures(out / "speed" / f"{sim}-{k}" / "episode.log"))
+    ratio = statistics.median(walls["rapier"]) / statistics.median(walls["mujoco"])
+    tally.add("rapier ÷ MuJoCo, the default episode's wall time", wall[3], f"{ratio:.1f}",
+              same=within_ratio(float(wall[3]), ratio))
+    median = lambda sim, i: statistics.median(f[i] for f in loops[sim])
+    for label, today in (("its loop (first to last state)", median("rapier", 0) / median("mujoco", 0)),
+                         ("one cycle, p50", median("rapier", 1) / median("mujoco", 1)),
+                         ("the simulator's step in the loop, p50", median("rapier", 2) / median("mujoco", 2)),
+                         ("the rest of the cycle (hops, noise injector, controller)",
+                          (median("rapier", 1) - median("rapier", 2)) / (median("mujoco", 1) - median("mujoco", 2)))):
+        row = documented.get(label)
+        if row is None:
+            tally.missing(f"rapier ÷ MuJoCo, {label}", "its row")
+            continue
+        tally.add(f"rapier ÷ MuJoCo, {label}", row[3], f"{today:.1f}", same=within_ratio(float(row[3]), today))
+    studies = [("`inhand sweep --exp exp1 --seed 20001 --jobs 2` (100 episodes)",
+                ["sweep", "--exp", "exp1", "--seed", "20001", "--jobs", "2"], "sweep.json"),
+               ("`inhand bench objects --n 100 --seed 7000 --jobs 2`",
+                ["bench", "objects", "--n", "100", "--seed", "7000", "--jobs", "2"], "objects.json")]
+    held = {}
+    for label, args, result in studies:
+        seconds = {}
+        for sim in ("rapier", "mujoco"):
+            place = out / "speed" / f"{args[0]}-{sim}"
+            start = time.perf_counter()
+            inhand(*args, "--sim", sim, out=place, timed=True)
+            seconds[sim] = time.perf_counter() - start
+            report = json.loads((place / result).read_text())
+            held[(args[0], sim)] = report["rate_all_runs" if result == "sweep.json" else "rates"]
+        row = documented.get(label)
+        today = seconds["rapier"] / seconds["mujoco"]
+        if row is None:
+            tally.missing(f"rapier ÷ MuJoCo, {label}", "its row")
+        else:
+            tally.add(f"rapier ÷ MuJoCo, {args[0]} {args[1]}", row[3], f"{today:.1f}", same=within_ratio(float(row[3]), today))
+    outcomes = re.search(r"Exp1 (\d+) of (\d+) \(rapier (\d+)\), the benchmark's objects along the axis (\d+) of (\d+) "
+                         r"\(rapier (\d+)\)", " ".join(section(doc, "MuJoCo in Rust").split()))
+    if not outcomes:
+        return tally.missing("MuJoCo's outcomes of the sweep and the benchmark", "their sentence")
+    count = lambda kind, sim: (held[kind, sim] if kind == "sweep" else held[kind, sim]["overall"])["successes"]
+    tally.add("MuJoCo's Exp1 (rapier's); its objects (rapier's)",
+              f"{outcomes.group(1)} ({outcomes.group(3)}); {outcomes.group(4)} ({outcomes.group(6)})",
+              f"{count('sweep', 'mujoco')} ({count('sweep', 'rapier')}); {count('bench', 'mujoco')} ({count('bench', 'rapier')})")
+
+
+def syscalls(doc, out, tally):
+    text = " ".join(section(doc, "MuJoCo in Rust").split())
+    match = re.search(r"system calls per cycle ([0-9.]+) on MuJoCo and ([0-9.]+) on rapier", text)
+    if not match:
+        return tally.missing("system calls per cycle", "their sentence")
+    print("system calls per cycle (`strace -f -c inhand run --sim S`, start-up included)")
+    for sim, documented in (("mujoco", match.group(1)), ("rapier", match.group(2))):
+        counts = out / "strace" / f"{sim}.txt"
+        counts.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["strace", "-f", "-c", "-o", str(counts), str(INHAND), "run", "--sim", sim, "--out",
+                        str(out / "strace" / sim)], capture_output=True, check=True, cwd=REPO)
+        total = int(counts.read_text().strip().splitlines()[-1].split()[3])
+        cycles = json.loads((out / "strace" / sim / "summary.json").read_text())["cycles"]
+        # Who sleeps and who is preempted varies from run to run: a count within a tenth is as documented.
+        tally.add(f"system calls per cycle, {sim}", documented, f"{total / cycles:.2f}",
+                  same=abs(total / cycles - float(documented)) <= 0.1 * float(documented))
+
+
+def episode_bench(doc, out, tally):
+    text = section(doc, "The episode benchmark")
+    rows = {r[0].strip("`").split("`")[0]: r for r in table_rows(text, "placement")}
+    calls = re.search(r"System calls: \*\*([0-9.]+) per cycle\*\*", text)
+    if not ({"core", "free"} <= rows.keys() and calls):
+        return tally.missing("the episode benchmark", "its table and its system calls")
+    print("the episode benchmark (`inhand bench episode --runs 10 --syscalls`)")
+    inhand("bench", "episode", "--runs", "10", "--syscalls", out=out / "bench-episode", timed=True)
+    report = json.loads((out / "bench-episode" / "bench-episode.json").read_text())
+    today = {p["placement"]: p for p in report["placements"]}
+    seconds = lambda cell: float(cell.strip("*").split(" s")[0])
+    documented = seconds(rows["free"][1]) / seconds(rows["core"][1])
+    ratio = today["free"]["wall_s_median"] / today["core"]["wall_s_median"]
+    tally.add("episode benchmark, wall p50 free ÷ core", f"{documented:.2f}", f"{ratio:.2f}", same=within_ratio(documented, ratio))
+    switches = float(rows["core"][2].strip("*"))
+    got = today["core"]["context_switches_per_cycle"]
+    tally.add("episode benchmark, context switches per cycle (core)", f"{switches:.2f}", f"{got:.2f}",
+              same=abs(got - switches) <= 0.1 * switches)
+    per_cycle = report["syscalls_per_cycle"]
+    tally.add("episode benchmark, system calls per cycle", calls.group(1), f"{per_cycle:.2f}",
+              same=abs(per_cycle - float(calls.group(1))) <= 0.1 * float(calls.group(1)))
+
+
+def latency(doc, out, tally):
+    rows = table_rows(section(doc, "Latency"), "")
+    row = next((r for r in rows if r[0].startswith("**slowest hop")), None)
+    if row is None:
+        return tally.missing("the hop ratio", "its row")
+    print("latency (`inhand bench latency`, 20 000 cycles, five runs)")
+    ratios = []
+    for k in range(5):
+        inhand("bench", "latency", out=out / "latency" / str(k), timed=True)
+        ratios.append(json.loads((out / "latency" / str(k) / "latency.json").read_text())["hop_ratio_p50"])
+    documented = float(row[1].split("**")[1])
+    today = statistics.median(ratios)
+    tally.add("slowest hop ÷ half the raw round trip, p50, median of five", f"{documented:.2f}", f"{today:.2f}",
+              same=within_ratio(documented, today))
+
+
+def loop_rates(doc, out, tally):
+    """The three-engine run's loop rates and steps, against the ranges the document states."""
+    rows = table_rows(section(doc, "Three engines"), "host")
+    path = out / "crossval" / "crossval.json"
+    if not rows or not path.is_file():
+        return tally.missing("the engines' loop rates", "their table or the crossval run")
+    runs = [r for e in json.loads(path.read_text())["episodes"] for r in e["runs"]]
+    hosts = {"MuJoCo in Rust": "mujoco", "rapier": "rapier", "MuJoCo in Python": "mujoco-py", "PyBullet": "pybullet"}
+    for host, rate, step in rows:
+        engine = next((v for k, v in hosts.items() if host.startswith(k)), None)
+        mine = [r for r in runs if r["engine"] == engine and r["cycles_per_s"]]
+        if not mine:
+            tally.missing(f"loop rate, {host}", "its runs")
+            continue
+        cycles = statistics.median(r["cycles_per_s"] for r in mine)
+        step_us = statistics.median(r["sim_step_p50_us"] for r in mine)
+        tally.add(f"loop rate and step, {host.split(' (')[0]}", f"{rate}; {step}", f"{cycles:.0f}; {step_us:.0f} µs",
+                  same=within_range(rate, cycles) and within_range(step.replace(" µs", ""), step_us))
+
+
+# Each part of the document, in the order it is rerun: its name (for --only), whether --quick
+# runs it, and what reruns it.
+PARTS = [
+    ("episodes", True, lambda doc, out, tally, quick: episodes(doc, out, tally)),
+    ("mujoco", True, lambda doc, out, tally, quick: mujoco_translations(doc, out, tally)),
+    ("reporting", True, lambda doc, out, tally, quick: reporting_sweeps(doc, out, tally)),
+    ("crossval", True, lambda doc, out, tally, quick: (crossval(doc, out, tally), loop_rates(doc, out, tally))),
+    ("gravity", True, lambda doc, out, tally, quick: gravity(doc, out, tally, ["along the axis"] if quick else list(GRAVITY))),
+    ("speed", True, lambda doc, out, tally, quick: (speed(doc, out, tally), syscalls(doc, out, tally))),
+    ("paper-planner", True, lambda doc, out, tally, quick: paper_sphere(doc, out, tally)),
+    ("sensors", True, sensor_models),
+    ("gravity-realistic", False, lambda doc, out, tally, quick: gravity_realistic(doc, out, tally)),
+    ("evaluation", False, lambda doc, out, tally, quick: evaluation(doc, out, tally)),
+    ("ablation", False, lambda doc, out, tally, quick: (ablation(doc, out, tally), planner_map(doc, out, tally))),
+    ("sensitivity", False, lambda doc, out, tally, quick: sensitivity(doc, out, tally)),
+    ("factorial", False, lambda doc, out, tally, quick: factorial(doc, out, tally)),
+    ("performance", False, lambda doc, out, tally, quick: (episode_bench(doc, out, tally), latency(doc, out, tally))),
+]
+
+
 def main():
     p = argparse.ArgumentParser(prog="reproduce", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--quick", action="store_true", help="a documented subset (143 s on two cores)")
+    p.add_argument("--quick", action="store_true", help="the parts marked quick (about 5 minutes on two cores)")
+    p.add_argument("--only", help=f"these parts, comma-separated: {', '.join(name for name, _, _ in PARTS)}")
     p.add_argument("--out", default=str(REPO / "runs" / "reproduce"))
+    p.add_argument("--keep-logs", action="store_true", help="keep every run's episode log (the whole run writes "
+                   "about 30 GB of them; by default they are deleted after each part, the summaries kept)")
+    p.add_argument("--reuse", action="store_true", help="compare the runs already in --out instead of rerunning them "
+                   "(not the timed ones): after an interrupted run, or after the document was corrected")
     args = p.parse_args()
+    global REUSE
+    REUSE = args.reuse
     if not INHAND.is_file():
         raise SystemExit(f"reproduce: no {INHAND}: build it first (bash scripts/reproduce.sh does)")
+    names = [name for name, _, _ in PARTS]
+    only = args.only.split(",") if args.only else None
+    unknown = [name for name in only or [] if name not in names]
+    if unknown:
+        raise SystemExit(f"reproduce: --only {','.join(unknown)}: not a part (the parts: {', '.join(names)})")
     out = pathlib.Path(args.out)
     doc = RESULTS.read_text()
     tally = Tally()
     started = time.monotonic()
-    episodes(doc, out, tally)
-    mujoco_translations(doc, out, tally)
-    reporting_sweeps(doc, out, tally)
-    crossval(doc, out, tally)
-    gravity(doc, out, tally, ["along the axis"] if args.quick else list(GRAVITY))
-    speed_ratio(doc, out, tally)
-    if not args.quick:
-        evaluation(doc, out, tally)
+    for name, quick, rerun in PARTS:
+        if (only and name in only) or (not only and (quick or not args.quick)):
+            rerun(doc, out, tally, args.quick)
+            if not args.keep_logs:
+                for log in out.rglob("episode.log"):
+                    log.unlink()
     print(f"({time.monotonic() - started:.0f} s)")
     print(f"{sum(tally.rows)} of {len(tally.rows)} figures as documented")
     sys.exit(0 if all(tally.rows) else 1)
