@@ -491,6 +491,15 @@ def factorial(doc, out, tally):
         today = [str(sum(c["failures"]["grasp"] for c in chosen)), str(sum(c["failures"]["finger_collision"] for c in chosen)),
                  str(within) if collided else "–"]
         tally.add(f"factorial pooled, {reading} on {engine}", joined(documented), joined(today))
+    touch = re.search(r"the outer contacts close at ([0-9.]+–[0-9.]+) mm/s each .*?the first touch comes ([0-9.]+–[0-9.]+) s "
+                      r"after the release\. That holds in (\d+) of the (\d+) accumulating cells; in the other (\d+) .*?"
+                      r"In (\d+) of the \d+ it comes before the step.*?mean \|∫Δf\| is ([0-9.]+–[0-9.]+) of the limit", flat)
+    if touch:
+        tally.add("factorial, the accumulating cells' slide, touch, cells, before the step, integrals",
+                  "; ".join(touch.groups()), "; ".join(accumulating_touch(cells)))
+    else:
+        tally.missing("factorial, the accumulating cells' touch", "its sentence")
+    best_cells(text, place, out, tally)
     table = table_rows((place / "factorial.md").read_text(), "u")
     names = {"grasp": "from-grasp", "release": "from-release", "rapier": "rapier", "MuJoCo elliptic": "mujoco-elliptic",
              "MuJoCo pyramidal": "mujoco-pyramidal"}
@@ -498,6 +507,44 @@ def factorial(doc, out, tally):
         row = next((r for r in table if r[:5] == [reading, "normal", names[branch], names[engine], "22mm"]), None)
         today = [f"{row[7]} / {row[8]}", row[15], row[16], row[17], row[18], doc_number(row[13])] if row else ["no row"]
         tally.add(f"factorial mechanism, {reading} from the {branch}, {engine}", joined(documented), joined(today))
+
+
+def accumulating_touch(cells):
+    """What the factorial's prose says of the accumulating cells whose fingertips first touch
+    after the release: their slide (mm/s) and touch time ranges, how many, how many touch in
+    the grasp instead, how many touch before the step, the outer integrals' range."""
+    accumulating = [c for c in cells if c["reading"] == "accumulate"]
+    after = [c for c in accumulating if (c["first_collision_after_release_s"] or -1) > 0]
+    span = lambda values, digits: f"{min(v for v in values if v is not None):.{digits}f}–{max(v for v in values if v is not None):.{digits}f}"
+    return [span([c["inward_slide_mm_s"] for c in after], 0), span([c["first_collision_after_release_s"] for c in after], 2),
+            str(len(after)), str(len(accumulating)), str(len(accumulating) - len(after)),
+            str(sum(c["first_collision_after_step_s"] < 0 for c in after)), span([c["integral_share"] for c in after], 2)]
+
+
+def best_cells(text, place, out, tally):
+    """The best cells' whole Exp1 and Exp2 on fresh seeds, with the factorial's cell configurations."""
+    rows = table_rows(text, "cell | Exp1")
+    if not rows:
+        return tally.missing("the best cells' Exp1 + Exp2", "its table")
+    print("the best cells (`inhand sweep --exp E --preset paper --config configs/CELL.toml --sim mujoco --seed 30001`)")
+    for cell, *documented in rows:
+        name = cell.strip("`")
+        results, within = [], []
+        for exp in ("exp1", "exp2"):
+            where = out / "best" / name / exp
+            inhand("sweep", "--exp", exp, "--preset", "paper", "--config", str(place / "configs" / f"{name}.toml"),
+                   "--sim", "mujoco", "--seed", "30001", "--jobs", "2", out=where)
+            sweep = json.loads((where / "sweep.json").read_text())
+            counts = {"failures": {}, "inaccurate": sum(level["inaccurate"] for level in sweep["levels"])}
+            for level in sweep["levels"]:
+                for kind, n in level["failures"].items():
+                    counts["failures"][kind] = counts["failures"].get(kind, 0) + n
+            rate = sweep["rate_all_runs"]
+            results.append(f"{rate['successes']}/{rate['runs']} ({failure_words(counts)})")
+            collided = [json.loads(p.read_text()) for p in where.glob("level-*/run-*/summary.json")]
+            collided = [summary for summary in collided if summary["failure"] == "finger_collision"]
+            within.append(f"{sum(summary['final_error_ratio'] <= 0.2 for summary in collided)} of {len(collided)}")
+        tally.add(f"best cell {name}", joined(documented), joined(results + [" and ".join(within)]))
 
 
 # ---- the sensor models ----
@@ -729,6 +776,68 @@ def latency(doc, out, tally):
               same=within_ratio(documented, today))
 
 
+def realtime(doc, out, tally):
+    text = " ".join(section(doc, "Other figures").split())
+    match = re.search(r"four runs: deadline misses (\d+)–(\d+) .*? step jitter p50 ([0-9–]+) µs, .*?every run succeeded "
+                      r"\(max tracking error ([0-9.]+)–([0-9.]+)\)", text)
+    if not match:
+        return tally.missing("real time", "its sentence")
+    print("real time (`inhand run --realtime --motion figure-eight` with `[timing] figure_eight_s = 8.5`, four runs)")
+    config = out / "realtime" / "figure-eight-8.5s.toml"
+    config.parent.mkdir(parents=True, exist_ok=True)
+    config.write_text("[timing]\nfigure_eight_s = 8.5\n")
+    runs = []
+    for k in range(4):
+        runs.append(run_summary(out / "realtime" / str(k), "--realtime", "--motion", "figure-eight", "--config", str(config)))
+    errors = [s["max_tracking_error_ratio"] for s in runs]
+    low, high = float(match.group(4)), float(match.group(5))
+    # Real time is not lockstep: a run's error varies a little with its timing.
+    tally.add("real time: runs succeeded; max tracking error", f"4 of 4; {match.group(4)}–{match.group(5)}",
+              f"{sum(s['success'] for s in runs)} of 4; {min(errors):.3f}–{max(errors):.3f}",
+              same=all(s["success"] for s in runs) and low - 0.01 <= min(errors) and max(errors) <= high + 0.01)
+    misses = [s["realtime"]["deadline_misses"] for s in runs]
+    jitter = statistics.median(s["realtime"]["jitter_p50_us"] for s in runs)
+    tally.add("real time: deadline misses (at most); step jitter p50", f"{match.group(2)}; {match.group(3)} µs",
+              f"{max(misses)}; {jitter:.0f} µs",
+              same=max(misses) <= int(match.group(2)) * RATIO_TOLERANCE and within_range(match.group(3), jitter))
+
+
+def bridge(doc, out, tally):
+    """The Python bridge's step alone against its loop in a run, and the step-alone table rows."""
+    rows = {r[0]: r for r in table_rows(section(doc, "Other figures"), "what")}
+    share = re.search(r"\*\*([0-9]+–[0-9]+) % of the step-alone rate\*\*", " ".join(section(doc, "The PyBullet bridge").split()))
+    steps = {"pybullet": rows.get("one PyBullet bridge step (servos, Bullet's 3 substeps, sensing; no IPC)"),
+             "mujoco-py": rows.get("one MuJoCo bridge step")}
+    if not (share and all(steps.values())):
+        return tally.missing("the bridge's step", "its rows and its share of the step-alone rate")
+    print("the bridge (`python -m bridge_pybullet.bench --sim S`, and the cylinder's translate-y on PyBullet, alternated)")
+    python = REPO / "bridge-pybullet" / ".venv" / "bin" / "python"
+    alone, loops = {"pybullet": [], "mujoco-py": []}, []
+    for k in range(3):
+        for sim in alone:
+            done = subprocess.run([str(python), "-m", "bridge_pybullet.bench", "--sim", sim, "--json", "--inhand", str(INHAND)],
+                                  capture_output=True, text=True, cwd=REPO / "bridge-pybullet", check=True)
+            alone[sim].append(json.loads(done.stdout.strip().splitlines()[-1]))
+        place = out / "bridge" / str(k)
+        inhand("run", "--sim", "pybullet", "--object", "cylinder", "--motion", "translate-y", out=place, timed=True)
+        loops.append(loop_figures(place / "episode.log")[0])
+    for sim, row in steps.items():
+        whole = [r["step_p50_us"] for run in alone[sim] for r in run.values()]
+        physics = [r["physics_only_p50_us"] for run in alone[sim] for r in run.values()]
+        documented = re.match(r"\*{0,2}([0-9]+–[0-9]+) µs\*{0,2} \(`[a-zA-Z_]+` alone ([0-9]+–[0-9]+) µs\)|"
+                              r"([0-9]+–[0-9]+) µs \(`[a-zA-Z_]+` ([0-9]+–[0-9]+) µs\)", row[1])
+        step_range, physics_range = [g for g in documented.groups() if g] if documented else (row[1], "")
+        today = f"{min(whole):.0f}–{max(whole):.0f} µs; {min(physics):.0f}–{max(physics):.0f} µs"
+        tally.add(f"the {sim} bridge's step alone; its physics", f"{step_range} µs; {physics_range} µs", today,
+                  same=bool(documented) and within_range(step_range, min(whole)) and within_range(step_range, max(whole))
+                  and within_range(physics_range, min(physics)) and within_range(physics_range, max(physics)))
+    cylinder = [run["cylinder"]["step_p50_us"] for run in alone["pybullet"]]
+    cycles = 2999 / statistics.median(loops)
+    ratio = cycles / (1e6 / statistics.median(cylinder)) * 100
+    tally.add("PyBullet's loop rate ÷ its step-alone rate (cylinder)", f"{share.group(1)} %", f"{ratio:.0f} %",
+              same=within_range(share.group(1), ratio))
+
+
 def loop_rates(doc, out, tally):
     """The three-engine run's loop rates and steps, against the ranges the document states."""
     rows = table_rows(section(doc, "Three engines"), "host")
@@ -749,6 +858,14 @@ def loop_rates(doc, out, tally):
                   same=within_range(rate, cycles) and within_range(step.replace(" µs", ""), step_us))
 
 
+def prune_logs(out):
+    """Deletes the episode logs of the runs done (their directories marked), keeping their
+    summaries: a run still going, another process's, keeps its logs."""
+    for marker in out.rglob(DONE):
+        for log in marker.parent.rglob("episode.log"):
+            log.unlink(missing_ok=True)
+
+
 # Each part of the document, in the order it is rerun: its name (for --only), whether --quick
 # runs it, and what reruns it.
 PARTS = [
@@ -765,7 +882,8 @@ PARTS = [
     ("ablation", False, lambda doc, out, tally, quick: (ablation(doc, out, tally), planner_map(doc, out, tally))),
     ("sensitivity", False, lambda doc, out, tally, quick: sensitivity(doc, out, tally)),
     ("factorial", False, lambda doc, out, tally, quick: factorial(doc, out, tally)),
-    ("performance", False, lambda doc, out, tally, quick: (episode_bench(doc, out, tally), latency(doc, out, tally))),
+    ("performance", False, lambda doc, out, tally, quick: (episode_bench(doc, out, tally), latency(doc, out, tally),
+                                                           realtime(doc, out, tally), bridge(doc, out, tally))),
 ]
 
 
@@ -796,8 +914,7 @@ def main():
         if (only and name in only) or (not only and (quick or not args.quick)):
             rerun(doc, out, tally, args.quick)
             if not args.keep_logs:
-                for log in out.rglob("episode.log"):
-                    log.unlink()
+                prune_logs(out)
     print(f"({time.monotonic() - started:.0f} s)")
     print(f"{sum(tally.rows)} of {len(tally.rows)} figures as documented")
     sys.exit(0 if all(tally.rows) else 1)

@@ -19,6 +19,7 @@ TABLES = [
     ("The ablation", "controller", 8),
     ("Reproducing the paper", "u | engine", 6),
     ("Reproducing the paper", "u | force branch from", 12),
+    ("Reproducing the paper", "cell | Exp1", 2),
     ("Gravity and generalisation", "gravity | all 200", 5),
     ("Gravity and generalisation", "gravity | 10–50 g", 5),
     ("Gravity and generalisation", "gravity | friction ≥ 0.4 (176) | all 200", 5),
