@@ -15,8 +15,10 @@ bridge's Python (`bash scripts/reproduce.sh` builds first and uses it). `--quick
 marked quick in PARTS; without it every part runs. `--reuse` compares the runs already in
 --out instead of rerunning them (the timed ones are always rerun).
 
-Not rerun: the criterion and bridge micro-benchmarks and the test suite's times (results.md
-gives their commands), and docs/python.md's figures (`python -m inhand.bench`)."""
+Not rerun: the profile and start-up times, the criterion micro-benchmarks and the test suite's
+times (results.md gives their commands), and docs/python.md's figures (`python -m inhand.bench`).
+Each part's episode logs are deleted once its runs are done (`--keep-logs` keeps them: about
+30 GB for the whole run)."""
 
 import argparse
 import json
@@ -892,7 +894,8 @@ PARTS = [
 
 def main():
     p = argparse.ArgumentParser(prog="reproduce", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--quick", action="store_true", help="the parts marked quick (about 5 minutes on two cores)")
+    p.add_argument("--quick", action="store_true",
+                   help="the parts marked quick (about 5 minutes on two cores; the whole run about 40)")
     p.add_argument("--only", help=f"these parts, comma-separated: {', '.join(name for name, _, _ in PARTS)}")
     p.add_argument("--out", default=str(REPO / "runs" / "reproduce"))
     p.add_argument("--keep-logs", action="store_true", help="keep every run's episode log (the whole run writes "
