@@ -21,6 +21,7 @@ Each part's episode logs are deleted once its runs are done (`--keep-logs` keeps
 30 GB for the whole run)."""
 
 import argparse
+import collections
 import json
 import pathlib
 import re
@@ -109,6 +110,10 @@ def table_rows(text, first_header):
                 rows.append([cell.strip() for cell in row.strip().strip("|").split("|")])
             return rows
     return []
+
+
+def joined(cells):
+    return " | ".join(cells)
 
 
 def worst_joint(summary):
@@ -216,17 +221,28 @@ def failure_words(rates):
     return ", ".join(parts) or "none"
 
 
-def rate_cell(rate, with_count=False):
-    words = f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}]"
-    return words + (f" ({rate['successes']}/{rate['runs']})" if with_count else "")
+def rate_cell(rate):
+    return f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}]"
 
 
-def held_where(report, keep, result="result"):
-    return sum(1 for o in report["objects"] if keep(o) and o[result] and o[result]["success"])
+def band(rates, key, name):
+    """One band of a benchmark's rates (`by_mass_g` "150–300", `by_shape` "sphere")."""
+    return dict(rates[key])[name]
 
 
-def heavy(o):
-    return 0.15 <= o["mass_kg"] <= 0.3
+def objects_cells(rates):
+    """A benchmark's rates as the gravity table's cells: all, friction ≥ 0.4, 150–300 g and
+    spheres held, failures."""
+    return [rate_cell(rates["overall"]), rate_cell(rates["friction_from_0_4"]),
+            str(band(rates, "by_mass_g", "150–300")["successes"]), str(band(rates, "by_shape", "sphere")["successes"]),
+            failure_words(rates)]
+
+
+def compare_objects_row(tally, name, row, rates):
+    """A gravity table's row (its label, then the cells `objects_cells` gives) against a run's rates."""
+    documented, today = [row[1], row[2].strip("*"), *row[3:6]], objects_cells(rates)
+    tally.add(name, "; ".join(documented), "; ".join(today),
+              same=documented[:4] == today[:4] and failure_counts(documented[4]) == failure_counts(today[4]))
 
 
 def gravity(doc, out, tally, directions):
@@ -247,26 +263,15 @@ def gravity(doc, out, tally, directions):
         inhand("bench", "objects", "--n", "200", "--seed", "2000", "--jobs", "2", "--gravity", GRAVITY[name],
                *(["--compare", str(load_off)] if compare else []), out=place)
         report = json.loads((place / "objects.json").read_text())
-        rates = report["rates"]
-        today = [rate_cell(rates["overall"]), rate_cell(rates["friction_from_0_4"]), str(held_where(report, heavy)),
-                 str(held_where(report, lambda o: o["shape"] == "sphere")), failure_words(rates)]
-        documented = [row[1], row[2].strip("*"), row[3], row[4], row[5]]
-        tally.add(f"gravity {name}", "; ".join(documented), "; ".join(today),
-                  same=documented[:4] == today[:4] and failure_counts(row[5]) == failure_counts(today[4]))
-        sag_rows = [(name, "load plan", rates)]
+        compare_objects_row(tally, f"gravity {name}", row, report["rates"])
+        sag_rows = [(name, "load plan", report["rates"])]
         if compare:
             off = rows.get(f"{name}, load plan off")
-            off_rates = report["compare_rates"]
-            today = [rate_cell(off_rates["overall"]), rate_cell(off_rates["friction_from_0_4"]),
-                     str(held_where(report, heavy, "compare")),
-                     str(held_where(report, lambda o: o["shape"] == "sphere", "compare")), failure_words(off_rates)]
             if off is None:
                 tally.missing(f"gravity {name}, load plan off", "its row")
             else:
-                documented = [off[1], off[2].strip("*"), off[3], off[4], off[5]]
-                tally.add(f"gravity {name}, load plan off", "; ".join(documented), "; ".join(today),
-                          same=documented[:4] == today[:4] and failure_counts(off[5]) == failure_counts(today[4]))
-            sag_rows.append((name, "load plan off", off_rates))
+                compare_objects_row(tally, f"gravity {name}, load plan off", off, report["compare_rates"])
+            sag_rows.append((name, "load plan off", report["compare_rates"]))
         for direction, plan, figures in sag_rows:
             label = f"{direction}, {plan}"
             if label not in sags:
@@ -316,26 +321,12 @@ def evaluation(doc, out, tally):
                   f"({noisiest:g} cm), {min(levels[1]):.1f}–{max(levels[1]):.1f} %")
     else:
         tally.missing("the mean final error per level", "its sentence")
-    rates = [sweep["paper_rate"] for sweep in sweeps]
-    successes, runs = sum(r["successes"] for r in rates), sum(r["runs"] for r in rates)
-    low, high = wilson(successes, runs)
-    tally.add("Exp1 + Exp2, seeds 1–100, the paper's formula", rate.group(1),
-              f"{successes / runs:.3f} [{low:.2f}, {high:.2f}] ({successes}/{runs})")
-
-
-def wilson(successes, runs, z=1.959963984540054):
-    """The 95 % Wilson interval of a rate, as inhand's studies give it."""
-    p = successes / runs
-    centre = (p + z * z / (2 * runs)) / (1 + z * z / runs)
-    half = z * ((p * (1 - p) / runs + z * z / (4 * runs * runs)) ** 0.5) / (1 + z * z / runs)
-    return centre - half, centre + half
+    pooled = re.search(r"\| success rate, Exp1 \+ Exp2, the paper's formula \| \*\*(.*?)\*\*",
+                       (out / "report" / "report.md").read_text())
+    tally.add("Exp1 + Exp2, seeds 1–100, the paper's formula", rate.group(1), pooled.group(1) if pooled else "no rate")
 
 
 # ---- the studies: the ablation, the map, sensitivity, the factorial ----
-
-def joined(cells):
-    return " | ".join(cells)
-
 
 def compare_tables(tally, name, documented_rows, today_rows, key_cells=1):
     """One figure per documented row: its cells beside today's row of the same key (its first
@@ -623,12 +614,11 @@ def sensor_models(doc, out, tally, quick):
     print("the object benchmark on the realistic sensor (`inhand bench objects --n 200 --sensor realistic --seed 1000`)")
     place = out / "sensor-objects"
     inhand("bench", "objects", "--n", "200", "--sensor", "realistic", "--seed", "1000", "--jobs", "2", out=place)
-    report = json.loads((place / "objects.json").read_text())
-    rate = report["rates"]["friction_from_0_4"]
+    rates = json.loads((place / "objects.json").read_text())["rates"]
+    rate, heaviest = rates["friction_from_0_4"], band(rates, "by_mass_g", "150–300")
     tally.add("sensors, objects with friction ≥ 0.4; 150–300 g held",
               f"{objects.group(1)} ({objects.group(2)} of {objects.group(3)}); {heavy_held.group(1)} of {heavy_held.group(2)}",
-              f"{rate['rate']:.3f} [{rate['ci95'][0]:.2f}, {rate['ci95'][1]:.2f}] ({rate['successes']} of {rate['runs']}); "
-              f"{held_where(report, heavy)} of {sum(map(heavy, report['objects']))}")
+              f"{rate_cell(rate)} ({rate['successes']} of {rate['runs']}); {heaviest['successes']} of {heaviest['runs']}")
     print("the sensors' timing (`inhand sweep --exp E --seed 1000`, five sweeps)")
     for exp in ("tactile-rate", "tactile-latency", "pose-rate", "pose-latency", "dropout"):
         inhand("sweep", "--exp", exp, "--seed", "1000", "--jobs", "2", out=out / f"timing-{exp}")
@@ -652,15 +642,20 @@ def within_range(documented, today):
     return low / RATIO_TOLERANCE <= today <= high * RATIO_TOLERANCE
 
 
+Loop = collections.namedtuple("Loop", "seconds cycles_per_s cycle_us step_us")
+
+
 def loop_figures(log_path):
-    """The loop's figures from a log's state stamps: its seconds, one cycle's and the step's p50 (µs)."""
+    """The loop's figures from a log's state stamps: first to last state, its rate, one cycle's
+    and the step's p50."""
     from bridge_pybullet.log import read_log  # numpy, from the bridge's environment
 
     header = read_log(log_path).state["header"]
     sent, received = header["send_time_ns"].astype("int64"), header["recv_time_ns"].astype("int64")
     steps = [s - r for s, r in zip(sent, received) if r > 0 and s > r]
     cycle = statistics.median(int(d) for d in (sent[1:] - sent[:-1]))
-    return (sent[-1] - sent[0]) * 1e-9, cycle * 1e-3, statistics.median(steps) * 1e-3
+    seconds = (sent[-1] - sent[0]) * 1e-9
+    return Loop(seconds, (len(sent) - 1) / seconds, cycle * 1e-3, statistics.median(steps) * 1e-3)
 
 
 def speed(doc, out, tally):
@@ -681,12 +676,12 @@ def speed(doc, out, tally):
     ratio = statistics.median(walls["rapier"]) / statistics.median(walls["mujoco"])
     tally.add("rapier ÷ MuJoCo, the default episode's wall time", wall[3], f"{ratio:.1f}",
               same=within_ratio(float(wall[3]), ratio))
-    median = lambda sim, i: statistics.median(f[i] for f in loops[sim])
-    for label, today in (("its loop (first to last state)", median("rapier", 0) / median("mujoco", 0)),
-                         ("one cycle, p50", median("rapier", 1) / median("mujoco", 1)),
-                         ("the simulator's step in the loop, p50", median("rapier", 2) / median("mujoco", 2)),
-                         ("the rest of the cycle (hops, noise injector, controller)",
-                          (median("rapier", 1) - median("rapier", 2)) / (median("mujoco", 1) - median("mujoco", 2)))):
+    median = lambda sim, field: statistics.median(getattr(f, field) for f in loops[sim])
+    rest = lambda sim: median(sim, "cycle_us") - median(sim, "step_us")
+    for label, today in (("its loop (first to last state)", median("rapier", "seconds") / median("mujoco", "seconds")),
+                         ("one cycle, p50", median("rapier", "cycle_us") / median("mujoco", "cycle_us")),
+                         ("the simulator's step in the loop, p50", median("rapier", "step_us") / median("mujoco", "step_us")),
+                         ("the rest of the cycle (hops, noise injector, controller)", rest("rapier") / rest("mujoco"))):
         row = documented.get(label)
         if row is None:
             tally.missing(f"rapier ÷ MuJoCo, {label}", "its row")
@@ -825,7 +820,7 @@ def bridge(doc, out, tally):
             alone[sim].append(json.loads(done.stdout.strip().splitlines()[-1]))
         place = out / "bridge" / str(k)
         inhand("run", "--sim", "pybullet", "--object", "cylinder", "--motion", "translate-y", out=place, timed=True)
-        loops.append(loop_figures(place / "episode.log")[0])
+        loops.append(loop_figures(place / "episode.log").cycles_per_s)
     for sim, row in steps.items():
         whole = [r["step_p50_us"] for run in alone[sim] for r in run.values()]
         physics = [r["physics_only_p50_us"] for run in alone[sim] for r in run.values()]
@@ -837,8 +832,7 @@ def bridge(doc, out, tally):
                   same=bool(documented) and within_range(step_range, min(whole)) and within_range(step_range, max(whole))
                   and within_range(physics_range, min(physics)) and within_range(physics_range, max(physics)))
     cylinder = [run["cylinder"]["step_p50_us"] for run in alone["pybullet"]]
-    cycles = 2999 / statistics.median(loops)
-    ratio = cycles / (1e6 / statistics.median(cylinder)) * 100
+    ratio = statistics.median(loops) / (1e6 / statistics.median(cylinder)) * 100
     tally.add("PyBullet's loop rate ÷ its step-alone rate (cylinder)", f"{share.group(1)} %", f"{ratio:.0f} %",
               same=within_range(share.group(1), ratio))
 
